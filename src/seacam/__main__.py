@@ -1,0 +1,5 @@
+import sys
+
+from seacam.cli import main
+
+sys.exit(main())
