@@ -1,0 +1,1 @@
+"""Camera roll, pitch and yaw from the skyline and a Digital Surface Model (thesis ch. 3)."""
