@@ -44,9 +44,17 @@ def _root(
     """seacam <part> <verb> [options]."""
 
 
+def module_exists(module_name: str) -> bool:
+    """True if ``module_name`` can be found (its parent package may be missing too)."""
+    try:
+        return importlib.util.find_spec(module_name) is not None
+    except ModuleNotFoundError:
+        return False
+
+
 def _mount_groups() -> None:
     for name, module_name in GROUPS.items():
-        if importlib.util.find_spec(module_name) is None:
+        if not module_exists(module_name):
             continue
         module = importlib.import_module(module_name)
         app.add_typer(module.app, name=name)
