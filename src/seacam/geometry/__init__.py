@@ -2,6 +2,7 @@
 pixel is on the ground, where the horizon is (thesis 3.2.3, 4.2.2-4.2.4, 5.2.5-5.2.6,
 6.2.3). Conventions: docs/conventions.md."""
 
+from seacam.geometry.camera import Camera, SeaLocation
 from seacam.geometry.cameras import CameraSpec, camera_names, load_camera, parse_camera
 from seacam.geometry.earth import (
     DEFAULT_REFRACTION,
@@ -26,6 +27,7 @@ from seacam.geometry.orientation import (
 )
 
 __all__ = [
+    "Camera", "SeaLocation",
     "CameraSpec", "camera_names", "load_camera", "parse_camera",
     "DEFAULT_REFRACTION", "curvature_drop_m", "effective_radius_m", "horizon_dip_rad",
     "horizon_distance_m", "horizon_points_ned", "local_radius_m", "relative_elevation_m",
