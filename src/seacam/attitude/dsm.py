@@ -1,0 +1,295 @@
+"""Digital Surface Models: a height grid in a projected CRS, read from GeoTIFFs or SRTM tiles.
+
+A :class:`Dsm` is a (rows, cols) float32 height grid (metres above the sea, NaN where the
+source had no data) with its rasterio ``transform`` (cell edges) and a projected ``crs``.
+Geographic sources (SRTM ``.hgt`` tiles, lat/lon GeoTIFFs) are reprojected on load to the
+local UTM zone, bilinear, with square cells as fine as the finer native spacing, so every
+DSM seacam works with is metric. I/O lives only in :func:`read_dsm` and :func:`write_dsm`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import affine
+import numpy as np
+import pyproj
+import rasterio
+from numba import njit
+from rasterio.warp import Resampling, calculate_default_transform, reproject
+
+from seacam.errors import BadInputError
+from seacam.geometry import geodetic_to_crs, utm_crs_for
+from seacam.validate import finite
+
+__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm", "generate_dsm"]
+
+_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})$", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Dsm:
+    """A height grid in a projected CRS.
+
+    Attributes
+    ----------
+    heights_m : (rows, cols) float32
+        Surface heights above the sea, metres; NaN where there is no data. Row 0 is the
+        grid's first row of ``transform`` (north for north-up grids).
+    transform : affine.Affine
+        Grid (col, row) of cell *edges* -> (x, y) in ``crs``, metres.
+    crs : pyproj.CRS
+        A projected CRS (UTM etc.).
+    source : str
+        Where the grid came from (file name or generator description).
+    """
+
+    heights_m: np.ndarray
+    transform: affine.Affine
+    crs: pyproj.CRS
+    source: str = "<memory>"
+
+    def __post_init__(self):
+        heights = np.asarray(self.heights_m)
+        if heights.ndim != 2 or min(heights.shape) < 2:
+            raise BadInputError("heights_m", f"must be a 2-D grid of at least 2x2, got {heights.shape}",
+                                self.source)
+        if heights.dtype != np.float32 or not heights.flags.c_contiguous:
+            heights = np.ascontiguousarray(heights, dtype=np.float32)
+        object.__setattr__(self, "heights_m", heights)
+        crs = pyproj.CRS.from_user_input(self.crs)
+        if not crs.is_projected:
+            raise BadInputError("crs", f"must be projected (metres), got {crs.to_string()}", self.source)
+        object.__setattr__(self, "crs", crs)
+        if self.transform.b != 0 or self.transform.d != 0:
+            raise BadInputError("transform", f"must be north-up (no rotation), got {tuple(self.transform)[:6]}",
+                                self.source)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.heights_m.shape
+
+    @property
+    def cell_size_xy_m(self) -> tuple[float, float]:
+        """(width, height) of a cell in CRS units (metres)."""
+        return abs(self.transform.a), abs(self.transform.e)
+
+    @property
+    def cell_size_m(self) -> float:
+        """The smaller side of a cell, metres."""
+        return min(self.cell_size_xy_m)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(left, bottom, right, top) of the grid's outer cell edges in ``crs``."""
+        rows, cols = self.shape
+        x0, y0 = self.transform * (0, 0)
+        x1, y1 = self.transform * (cols, rows)
+        return min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)
+
+    def xy_of(self, row, col) -> tuple[np.ndarray, np.ndarray]:
+        """Cell-centre (x, y) in ``crs`` of (fractional) row/col indices."""
+        row = np.asarray(row, dtype=np.float64)
+        col = np.asarray(col, dtype=np.float64)
+        t = self.transform
+        return t.c + (col + 0.5) * t.a, t.f + (row + 0.5) * t.e
+
+    def rowcol_of(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """Fractional (row, col) indices, cell centres at integers, of (x, y) in ``crs``."""
+        t = self.transform
+        col = (np.asarray(x, dtype=np.float64) - t.c) / t.a - 0.5
+        row = (np.asarray(y, dtype=np.float64) - t.f) / t.e - 0.5
+        return row, col
+
+    def sample_bilinear(self, x, y) -> np.ndarray:
+        """Heights at (x, y) in ``crs`` by bilinear interpolation between cell centres.
+
+        NaN outside the grid of cell centres and where a neighbouring cell has no data.
+        """
+        row, col = self.rowcol_of(x, y)
+        shape = np.broadcast(row, col).shape
+        row, col = np.broadcast_arrays(row, col)
+        out = _bilinear_many(self.heights_m, np.ravel(row).astype(np.float64),
+                             np.ravel(col).astype(np.float64))
+        return out.reshape(shape)
+
+    def position_xy(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        """A geodetic position's (x, y) in the DSM's CRS; BadInputError if outside the grid."""
+        lat = finite("lat_deg", lat_deg)
+        lon = finite("lon_deg", lon_deg)
+        x, y = geodetic_to_crs(lat, lon, self.crs)
+        x, y = float(x), float(y)
+        row, col = self.rowcol_of(x, y)
+        rows, cols = self.shape
+        if not (0.0 <= row <= rows - 1 and 0.0 <= col <= cols - 1):
+            left, bottom, right, top = self.bounds
+            raise BadInputError(
+                "position", f"({lat:.6f}, {lon:.6f}) lies outside the DSM "
+                f"(x={x:.0f}, y={y:.0f} not in [{left:.0f}, {right:.0f}] x [{bottom:.0f}, {top:.0f}] "
+                f"of {self.crs.to_string()})", self.source)
+        return x, y
+
+    def max_height_m(self) -> float:
+        """Highest surface in the grid (0 for an all-sea or all-nodata grid)."""
+        finite_heights = self.heights_m[np.isfinite(self.heights_m)]
+        return float(max(0.0, finite_heights.max())) if finite_heights.size else 0.0
+
+
+@njit(cache=True)
+def _bilinear_many(grid, row, col):
+    out = np.empty(row.shape[0], dtype=np.float64)
+    rows, cols = grid.shape
+    for i in range(row.shape[0]):
+        r, c = row[i], col[i]
+        if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
+            out[i] = np.nan
+            continue
+        r0 = min(int(r), rows - 2)
+        c0 = min(int(c), cols - 2)
+        fr, fc = r - r0, c - c0
+        top = grid[r0, c0] * (1.0 - fc) + grid[r0, c0 + 1] * fc
+        bottom = grid[r0 + 1, c0] * (1.0 - fc) + grid[r0 + 1, c0 + 1] * fc
+        out[i] = top * (1.0 - fr) + bottom * fr
+    return out
+
+
+# ---------------------------------------------------------------------- reading
+def read_dsm(path: str | os.PathLike, target_crs=None) -> Dsm:
+    """Read a DSM: a GeoTIFF in any CRS (nodata -> NaN) or an SRTM ``.hgt`` tile.
+
+    Geographic grids are reprojected to the local UTM zone of their centre (or to
+    ``target_crs``), bilinear, with square cells of the finer native spacing.
+
+    Raises
+    ------
+    BadInputError
+        The file is missing or unreadable, or has no CRS.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise BadInputError("dsm", f"no such file: {str(path)!r}")
+    if path.suffix.lower() == ".hgt":
+        heights, transform, crs = _read_hgt(path)
+    else:
+        try:
+            with rasterio.open(path) as src:
+                if src.crs is None:
+                    raise BadInputError("crs", "missing: the DSM has no coordinate reference system "
+                                        "(georeference it, e.g. gdal_edit.py -a_srs EPSG:25833)", str(path))
+                band = src.read(1, masked=True)
+                heights = np.ma.filled(band.astype(np.float32), np.nan)
+                transform, crs = src.transform, pyproj.CRS.from_user_input(src.crs.to_wkt())
+        except rasterio.errors.RasterioIOError as error:
+            raise BadInputError("dsm", f"cannot read {str(path)!r}: {error}") from None
+    if target_crs is None and not crs.is_projected:
+        left, top = transform * (0, 0)
+        right, bottom = transform * (heights.shape[1], heights.shape[0])
+        target_crs = utm_crs_for((top + bottom) / 2.0, (left + right) / 2.0)
+    if target_crs is not None and pyproj.CRS.from_user_input(target_crs) != crs:
+        return reproject_dsm(heights, transform, crs, target_crs, source=str(path))
+    return Dsm(heights, transform, crs, str(path))
+
+
+def _read_hgt(path: Path):
+    """SRTM tile: square big-endian int16, samples on the grid lines, row 0 north."""
+    match = _HGT_NAME.match(path.stem)
+    if not match:
+        raise BadInputError("dsm", f"an .hgt file is named like N69E018.hgt, got {path.name!r}")
+    lat0 = int(match.group(2)) * (1 if match.group(1).upper() == "N" else -1)
+    lon0 = int(match.group(4)) * (1 if match.group(3).upper() == "E" else -1)
+    raw = np.fromfile(path, dtype=">i2")
+    n = int(round(math.sqrt(raw.size)))
+    if n * n != raw.size or n < 2:
+        raise BadInputError("dsm", f"not a square int16 grid ({raw.size} samples)", str(path))
+    heights = raw.reshape(n, n).astype(np.float32)
+    heights[raw.reshape(n, n) == -32768] = np.nan  # SRTM voids
+    step = 1.0 / (n - 1)
+    # Samples sit on the grid lines: sample (0, 0) is the NW corner, so cell edges are
+    # half a step outside the tile.
+    transform = affine.Affine(step, 0.0, lon0 - step / 2, 0.0, -step, lat0 + 1 + step / 2)
+    return heights, transform, pyproj.CRS.from_epsg(4326)
+
+
+def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
+                  cell_m: float | None = None) -> Dsm:
+    """Reproject a height grid to ``target_crs`` (bilinear; NaN outside / nodata).
+
+    ``cell_m``: the square output cell; default the finer of the two native spacings
+    measured on the ground at the grid's centre.
+    """
+    crs = pyproj.CRS.from_user_input(crs)
+    target = pyproj.CRS.from_user_input(target_crs)
+    rows, cols = heights.shape
+    if cell_m is None:
+        cx, cy = transform * (cols / 2, rows / 2)
+        to_target = pyproj.Transformer.from_crs(crs, target, always_xy=True)
+        x0, y0 = to_target.transform(cx, cy)
+        xa, ya = to_target.transform(cx + transform.a, cy)
+        xb, yb = to_target.transform(cx, cy + transform.e)
+        cell_m = min(math.hypot(xa - x0, ya - y0), math.hypot(xb - x0, yb - y0))
+    left, top = transform * (0, 0)
+    right, bottom = transform * (cols, rows)
+    dst_transform, width, height = calculate_default_transform(
+        crs.to_wkt(), target.to_wkt(), cols, rows,
+        left=min(left, right), bottom=min(top, bottom), right=max(left, right), top=max(top, bottom),
+        resolution=cell_m)
+    out = np.full((height, width), np.nan, dtype=np.float32)
+    reproject(np.asarray(heights, dtype=np.float32), out, src_transform=transform, src_crs=crs.to_wkt(),
+              dst_transform=dst_transform, dst_crs=target.to_wkt(), resampling=Resampling.bilinear,
+              src_nodata=np.nan, dst_nodata=np.nan)
+    return Dsm(out, dst_transform, target, source)
+
+
+def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:
+    """Write a DSM as a tiled, compressed float32 GeoTIFF (nodata NaN), atomically."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise BadInputError("out", f"{str(path)!r} exists (use --force to overwrite)")
+    rows, cols = dsm.shape
+    fd, tmp = tempfile.mkstemp(suffix=".tif", dir=path.parent or ".")
+    os.close(fd)
+    try:
+        with rasterio.open(tmp, "w", driver="GTiff", width=cols, height=rows, count=1, dtype="float32",
+                           crs=dsm.crs.to_wkt(), transform=dsm.transform, nodata=np.nan,
+                           compress="deflate", predictor=3, tiled=cols >= 256 and rows >= 256) as dst:
+            dst.write(dsm.heights_m, 1)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def downsample(dsm: Dsm, factor: int) -> Dsm:
+    """Coarser DSM by block means of ``factor`` x ``factor`` cells (NaN if a block has none).
+
+    Cells left over at the right/bottom edges are dropped.
+    """
+    factor = int(factor)
+    if factor < 1:
+        raise BadInputError("factor", f"must be a positive integer, got {factor!r}")
+    if factor == 1:
+        return dsm
+    rows, cols = dsm.shape[0] // factor, dsm.shape[1] // factor
+    blocks = dsm.heights_m[: rows * factor, : cols * factor].reshape(rows, factor, cols, factor)
+    valid = np.isfinite(blocks)
+    total = np.where(valid, blocks, 0.0).sum(axis=(1, 3), dtype=np.float64)
+    count = valid.sum(axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
+    t = dsm.transform
+    transform = affine.Affine(t.a * factor, 0.0, t.c, 0.0, t.e * factor, t.f)
+    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor})")
+
+
+def generate_dsm(*args, **kwargs) -> Dsm:
+    """Fractal terrain with fjords, islands and sea at 0 m; see :mod:`seacam.attitude.dsm_generate`."""
+    from seacam.attitude.dsm_generate import generate_dsm as _generate
+
+    return _generate(*args, **kwargs)

@@ -1,0 +1,92 @@
+"""Objects at the sea surface and how many pixels they cover (thesis 5.2.6).
+
+An object is a box (or a sphere) resting on the sea; its apparent size is its outline
+projected into the image: the smallest apparent dimension is the outline's minimum width
+(the thesis's geometric detection limit: one pixel), the largest its extent across that.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from seacam.errors import BadInputError
+from seacam.geometry.camera import Camera
+from seacam.validate import finite, points_array
+
+__all__ = ["SeaObject", "STANDARD_OBJECTS", "object_points_ned", "apparent_size_px", "convex_widths"]
+
+
+@dataclass(frozen=True)
+class SeaObject:
+    """A box ``length_m`` x ``width_m`` rising ``height_m`` above the sea, or a floating sphere."""
+
+    name: str
+    length_m: float
+    width_m: float
+    height_m: float
+    shape: str = "box"
+
+    def __post_init__(self):
+        for key in ("length_m", "width_m", "height_m"):
+            if finite(key, getattr(self, key)) < 0:
+                raise BadInputError(key, f"must be >= 0, got {getattr(self, key)}")
+        if self.shape not in ("box", "sphere"):
+            raise BadInputError("shape", f"must be 'box' or 'sphere', got {self.shape!r}")
+
+
+# Thesis 5.2.6 and table 5.6: a 60 cm buoy floating on the surface; a person in the water
+# shows a head and shoulders 0.5 m wide, 0.3 m deep, 0.25 m above the water; an EUR pallet
+# (1.2 x 0.8 m) flush with the surface; the 26 ft (7.9 m) boat, 2.5 m beam, 1.2 m high.
+STANDARD_OBJECTS = {
+    "buoy": SeaObject("buoy (0.6 m)", 0.6, 0.6, 0.6, "sphere"),
+    "human_head": SeaObject("human head (0.5 m)", 0.5, 0.3, 0.25),
+    "pallet": SeaObject("EUR pallet (1.2 x 0.8 m)", 1.2, 0.8, 0.0),
+    "boat": SeaObject("boat (7.9 m)", 7.9, 2.5, 1.2),
+}
+
+
+def object_points_ned(obj: SeaObject, centre_ned: np.ndarray, heading_deg: float = 0.0) -> np.ndarray:
+    """Outline points of an object on the sea at ``centre_ned`` (its foot), (M, 3) NED."""
+    centre = points_array("centre_ned", centre_ned, 3)[0]
+    heading = math.radians(finite("heading_deg", heading_deg))
+    if obj.shape == "sphere":
+        radius = obj.length_m / 2.0
+        lat, lon = np.meshgrid(np.linspace(-math.pi / 2, math.pi / 2, 37), np.linspace(0, 2 * math.pi, 144, endpoint=False))
+        local = radius * np.column_stack(
+            [(np.cos(lat) * np.cos(lon)).ravel(), (np.cos(lat) * np.sin(lon)).ravel(), np.sin(lat).ravel() - 1.0]
+        )
+    else:
+        l, w, h = obj.length_m / 2.0, obj.width_m / 2.0, obj.height_m
+        local = np.array([[x, y, -z] for x in (-l, l) for y in (-w, w) for z in (0.0, h)])
+    c, s = math.cos(heading), math.sin(heading)
+    rotated = local @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    return centre + rotated
+
+
+def convex_widths(points_2d: np.ndarray) -> tuple[float, float]:
+    """(minimum width, extent perpendicular to it) of a 2-D point set's convex hull."""
+    points = points_array("points_2d", points_2d, 2)
+    centred = points - points.mean(axis=0)
+    # the minimum width is attained perpendicular to one hull edge; 3600 directions over
+    # a half turn bound the error of a plain scan at 1 - cos(0.025 deg) ~ 1e-7
+    angles = np.linspace(0.0, math.pi, 3600, endpoint=False)
+    directions = np.column_stack([np.cos(angles), np.sin(angles)])
+    projections = centred @ directions.T
+    widths = projections.max(axis=0) - projections.min(axis=0)
+    best = int(np.argmin(widths))
+    across = projections[:, (best + 1800) % 3600]
+    return float(widths[best]), float(across.max() - across.min())
+
+
+def apparent_size_px(
+    camera: Camera, obj: SeaObject, centre_ned: np.ndarray, heading_deg: float = 0.0
+) -> tuple[float, float]:
+    """(smallest, largest) apparent dimension of an object in pixels, or NaNs if any
+    part of it is behind the camera."""
+    pixels = camera.project_ned(object_points_ned(obj, centre_ned, heading_deg))
+    if not np.isfinite(pixels).all():
+        return math.nan, math.nan
+    return convex_widths(pixels)
