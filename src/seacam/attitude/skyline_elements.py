@@ -1,0 +1,375 @@
+"""Skyline elements (thesis 3.2.1): per true azimuth, the DSM element that hides all others.
+
+From the camera, ``n_lines`` radial elevation profiles run to the edge of the DSM (or a
+drawing distance) in equally spaced TRUE azimuths. Each profile samples the DSM between
+cells (bilinear, at a step finer than a cell) and keeps the sample of greatest apparent
+elevation angle, computed exactly on the (effective, refracting) spherical earth:
+
+    up    = (h - a) - (R_e + h) (1 - cos g)      # = cos(g) * e_relative of eq. 3.1
+    horiz = (R_e + h) sin g                      # g = ground distance / R_e
+    elevation = atan2(up, horiz)
+
+with ``a`` the camera's altitude, ``h`` the element's height and R_e = R / (1 - k) the
+effective radius (refraction coefficient k). Where nothing rises above the sea horizon,
+the element is the sea horizon itself (elevation = minus the dip, eq. 4.3).
+
+Paths: a grid's north is not true north (meridian convergence is ~5 deg in UTM 33 at
+20 E, 70 N) and its cells are not exactly their nominal size (scale factor k). Two ways of
+laying the profile on the grid are offered:
+
+``"geodesic"`` (default)
+    the profile follows the geodesic from the camera in the true azimuth: a few nodes
+    (``geodesic_nodes``) are computed exactly with pyproj (Geod.fwd, then the CRS), the
+    profile runs straight on the grid between them, and distances are the geodesic ones.
+    Works for any projected CRS; the polyline lies within centimetres of the geodesic.
+``"grid"``
+    the fast corrected-grid method: a straight grid line in grid bearing
+    ``azimuth - convergence(camera)``, distances scaled by the point scale factor (pyproj
+    ``Proj.get_factors``) along it. It ignores the curvature of the geodesic's image on
+    the grid (the arc-to-chord correction, ~ dN (2E1 + E2) / (6 R^2) rad for a path from
+    easting E1 to E2 off the central meridian), which grows with the distance from the
+    central meridian and the length of the profile; see docs/dsm_and_skylines.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyproj
+from numba import njit
+
+from seacam.attitude.dsm import Dsm
+from seacam.errors import BadInputError
+from seacam.geometry import (
+    DEFAULT_REFRACTION,
+    GEOD,
+    crs_to_geodetic,
+    effective_radius_m,
+    horizon_dip_rad,
+    local_radius_m,
+)
+from seacam.geometry.geodesy import transformer
+from seacam.validate import finite, in_range, positive
+
+__all__ = ["SkylineConfig", "SkylineElements", "skyline_elements", "SkylineElementsCache",
+           "profile_nodes"]
+
+
+@dataclass(frozen=True)
+class SkylineConfig:
+    """How skyline elements are searched.
+
+    n_lines: number of profiles (equally spaced true azimuths from 0).
+    refraction: coefficient k of the effective earth R / (1 - k); 0 = geometric (thesis).
+    max_distance_m: drawing distance (None: to the DSM's edge).
+    step_cells: sample spacing along a profile, in cells (0.5: twice per cell).
+    sampling: "bilinear" (between cells) or "nearest" (the nearest cell; for comparison).
+    path: "geodesic" (exact) or "grid" (straight grid line corrected for convergence/scale).
+    geodesic_nodes: exact nodes per profile for the geodesic path (>= 2).
+    """
+
+    n_lines: int = 2000
+    refraction: float = DEFAULT_REFRACTION
+    max_distance_m: float | None = None
+    step_cells: float = 0.5
+    sampling: str = "bilinear"
+    path: str = "geodesic"
+    geodesic_nodes: int = 9
+
+    def __post_init__(self):
+        if int(self.n_lines) != self.n_lines or self.n_lines < 1:
+            raise BadInputError("n_lines", f"must be a positive integer, got {self.n_lines!r}")
+        in_range("refraction", self.refraction, -1.0, 0.99)
+        if self.max_distance_m is not None:
+            positive("max_distance_m", self.max_distance_m)
+        in_range("step_cells", self.step_cells, 0.01, 4.0)
+        if self.sampling not in ("bilinear", "nearest"):
+            raise BadInputError("sampling", f"must be 'bilinear' or 'nearest', got {self.sampling!r}")
+        if self.path not in ("geodesic", "grid"):
+            raise BadInputError("path", f"must be 'geodesic' or 'grid', got {self.path!r}")
+        if int(self.geodesic_nodes) != self.geodesic_nodes or self.geodesic_nodes < 2:
+            raise BadInputError("geodesic_nodes", f"must be an integer >= 2, got {self.geodesic_nodes!r}")
+
+
+@dataclass(frozen=True)
+class SkylineElements:
+    """Per true azimuth, the DSM element that hides all others seen from the camera.
+
+    Arrays have shape (n,). Azimuths are TRUE (clockwise from true north), radians;
+    elevations are apparent (refraction applied), radians, minus the horizon dip where
+    only sea is seen.
+    """
+
+    azimuth_rad: np.ndarray
+    elevation_rad: np.ndarray
+    ground_distance_m: np.ndarray   # ellipsoidal distance camera foot -> element
+    height_m: np.ndarray            # DSM height of the element (0 for the sea horizon)
+    is_sea_horizon: np.ndarray      # bool
+    element_lat_deg: np.ndarray
+    element_lon_deg: np.ndarray
+    lat_deg: float                  # camera
+    lon_deg: float
+    alt_m: float
+    refraction: float
+    radius_m: float                 # local earth radius used (Gaussian mean, WGS84)
+    max_distance_m: float | None = None
+
+    def __len__(self) -> int:
+        return len(self.azimuth_rad)
+
+    def directions_ned(self) -> np.ndarray:
+        """(n, 3) unit apparent lines of sight from the camera to the elements, NED."""
+        ce = np.cos(self.elevation_rad)
+        return np.column_stack([ce * np.cos(self.azimuth_rad), ce * np.sin(self.azimuth_rad),
+                                -np.sin(self.elevation_rad)])
+
+    @property
+    def horizon_dip_rad(self) -> float:
+        return horizon_dip_rad(self.alt_m, self.radius_m, self.refraction)
+
+
+# ------------------------------------------------------------------------ paths
+def _grid_exit_length(dsm: Dsm, row0: float, col0: float, drow: np.ndarray, dcol: np.ndarray):
+    """Index-space length from (row0, col0) along unit directions to the grid's last centres."""
+    rows, cols = dsm.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tr = np.where(drow > 0, (rows - 1 - row0) / drow, np.where(drow < 0, -row0 / drow, np.inf))
+        tc = np.where(dcol > 0, (cols - 1 - col0) / dcol, np.where(dcol < 0, -col0 / dcol, np.inf))
+    return np.minimum(tr, tc)
+
+
+def profile_nodes(dsm: Dsm, lat_deg: float, lon_deg: float, azimuth_rad: np.ndarray,
+                  config: SkylineConfig):
+    """Polyline nodes of each profile on the grid.
+
+    Returns (node_row, node_col, node_dist_m), each (n, m): fractional grid indices and the
+    ground (ellipsoidal) distance from the camera's foot at each node.
+    """
+    azimuth = np.asarray(azimuth_rad, dtype=np.float64)
+    x0, y0 = dsm.position_xy(lat_deg, lon_deg)
+    row0, col0 = (float(v) for v in dsm.rowcol_of(x0, y0))
+    t = dsm.transform
+    factors = pyproj.Proj(dsm.crs).get_factors(lon_deg, lat_deg)
+    convergence = math.radians(factors.meridian_convergence)
+    scale = math.sqrt(factors.meridional_scale * factors.parallel_scale)
+    # grid bearing of the true azimuth at the camera; grid x east, y north
+    bearing = azimuth - convergence
+    dx, dy = np.sin(bearing), np.cos(bearing)
+    dcol, drow = dx / t.a, dy / t.e
+    norm = np.hypot(dcol, drow)
+    length = _grid_exit_length(dsm, row0, col0, drow / norm, dcol / norm)  # index units
+    metres_per_index = 1.0 / norm  # metres of grid per index unit along the direction
+    grid_length_m = length * metres_per_index
+    m = int(config.geodesic_nodes)
+    fraction = np.linspace(0.0, 1.0, m)
+    if config.path == "grid":
+        s = grid_length_m[:, None] * fraction  # grid metres along the line
+        x = x0 + dx[:, None] * s
+        y = y0 + dy[:, None] * s
+        lat, lon = crs_to_geodetic(x.ravel(), y.ravel(), dsm.crs)
+        k = np.asarray(pyproj.Proj(dsm.crs).get_factors(lon, lat).parallel_scale).reshape(x.shape)
+        k[:, 0] = scale
+        # ground distance = integral of grid length / k (trapezoid between nodes)
+        inv = 1.0 / k
+        dist = np.concatenate([np.zeros((len(azimuth), 1)),
+                               np.cumsum(0.5 * (inv[:, 1:] + inv[:, :-1]) * np.diff(s, axis=1), axis=1)],
+                              axis=1)
+        rows_, cols_ = dsm.rowcol_of(x, y)
+        return rows_, cols_, dist
+    # geodesic: exact nodes out to a little beyond where the straight line leaves the grid
+    ground = grid_length_m / scale * 1.03 + 2.0 * dsm.cell_size_m
+    if config.max_distance_m is not None:
+        ground = np.minimum(ground, config.max_distance_m * 1.0001 + dsm.cell_size_m)
+    dist = ground[:, None] * fraction
+    lon, lat, _ = GEOD.fwd(np.full(dist.size, lon_deg), np.full(dist.size, lat_deg),
+                           np.repeat(np.degrees(azimuth), m), dist.ravel())
+    x, y = transformer("EPSG:4326", dsm.crs.to_wkt()).transform(lon, lat)
+    rows_, cols_ = dsm.rowcol_of(np.asarray(x).reshape(dist.shape), np.asarray(y).reshape(dist.shape))
+    return rows_, cols_, dist
+
+
+# ----------------------------------------------------------------------- kernel
+@njit(cache=True, inline="always")
+def _one_minus_cos_and_sin(g):
+    if g < 0.05:
+        g2 = g * g
+        c1 = g2 * (0.5 - g2 * (1.0 / 24.0 - g2 * (1.0 / 720.0)))
+        s = g * (1.0 - g2 * (1.0 / 6.0 - g2 * (1.0 / 120.0)))
+        return c1, s
+    return 1.0 - math.cos(g), math.sin(g)
+
+
+@njit(cache=True, inline="always")
+def _sample(grid, r, c, nearest):
+    rows, cols = grid.shape
+    if nearest:
+        return grid[int(r + 0.5), int(c + 0.5)]
+    r0 = min(int(r), rows - 2)
+    c0 = min(int(c), cols - 2)
+    fr = r - r0
+    fc = c - c0
+    top = grid[r0, c0] + (grid[r0, c0 + 1] - grid[r0, c0]) * fc
+    bottom = grid[r0 + 1, c0] + (grid[r0 + 1, c0 + 1] - grid[r0 + 1, c0]) * fc
+    return top + (bottom - top) * fr
+
+
+@njit(cache=True)
+def _skyline_kernel(grid, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
+                    nearest, out_ratio, out_dist, out_height, out_row, out_col):
+    """Per profile, the sample with the greatest tan(elevation); -inf where none."""
+    rows, cols = grid.shape
+    n, m = node_row.shape
+    rh = radius + h_max
+    # beyond the central angle g0 the best conceivable element (height h_max) only sinks
+    g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
+    for i in range(n):
+        best = -np.inf
+        best_d = np.nan
+        best_h = np.nan
+        best_r = np.nan
+        best_c = np.nan
+        done = False
+        counter = 0
+        t_start = step  # skip the camera's own cell
+        for j in range(m - 1):
+            r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
+            dr = node_row[i, j + 1] - r_a
+            dc = node_col[i, j + 1] - c_a
+            dd = node_dist[i, j + 1] - d_a
+            seg = math.sqrt(dr * dr + dc * dc)
+            if seg <= 0.0:
+                continue
+            ur, uc, ud = dr / seg, dc / seg, dd / seg
+            t = t_start
+            while t < seg:
+                r = r_a + ur * t
+                c = c_a + uc * t
+                d = d_a + ud * t
+                t += step
+                if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1) or d > max_dist:
+                    done = True
+                    break
+                h = _sample(grid, r, c, nearest)
+                if h != h:  # nodata
+                    continue
+                g = d / radius
+                c1, s = _one_minus_cos_and_sin(g)
+                ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
+                if ratio > best:
+                    best = ratio
+                    best_d = d
+                    best_h = h
+                    best_r = r
+                    best_c = c
+                counter += 1
+                if counter >= 32:
+                    counter = 0
+                    if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
+                        done = True
+                        break
+            if done:
+                break
+            t_start = t - seg  # carry the step across the node
+        out_ratio[i] = best
+        out_dist[i] = best_d
+        out_height[i] = best_h
+        out_row[i] = best_r
+        out_col[i] = best_c
+
+
+# ------------------------------------------------------------------------ public
+def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
+                     config: SkylineConfig = SkylineConfig(),
+                     azimuth_rad: np.ndarray | None = None) -> SkylineElements:
+    """Skyline elements of a DSM seen from a camera (thesis 3.2.1, exact curvature).
+
+    Parameters
+    ----------
+    dsm : Dsm
+    lat_deg, lon_deg : float
+        Camera position, WGS84 degrees; must lie inside the DSM.
+    alt_m : float
+        Camera height above the sea, metres; must be above the DSM surface there.
+    config : SkylineConfig
+    azimuth_rad : (n,) float, optional
+        True azimuths to use instead of ``config.n_lines`` equally spaced ones from 0.
+
+    Returns
+    -------
+    SkylineElements
+    """
+    alt = finite("alt_m", alt_m)
+    x0, y0 = dsm.position_xy(lat_deg, lon_deg)
+    ground = float(dsm.sample_bilinear(x0, y0))
+    if alt <= 0 or (math.isfinite(ground) and alt <= ground):
+        raise BadInputError("alt_m", f"the camera must be above the sea and the DSM surface "
+                            f"({ground:.1f} m there), got {alt_m!r}", dsm.source)
+    if azimuth_rad is None:
+        azimuth = np.arange(config.n_lines) * (2.0 * math.pi / config.n_lines)
+    else:
+        azimuth = np.mod(np.asarray(azimuth_rad, dtype=np.float64).ravel(), 2.0 * math.pi)
+    radius = local_radius_m(lat_deg)
+    r_eff = effective_radius_m(radius, config.refraction)
+    node_row, node_col, node_dist = profile_nodes(dsm, lat_deg, lon_deg, azimuth, config)
+    n = len(azimuth)
+    ratio, dist, height, row, col = (np.empty(n) for _ in range(5))
+    max_dist = np.inf if config.max_distance_m is None else float(config.max_distance_m)
+    _skyline_kernel(dsm.heights_m, np.ascontiguousarray(node_row), np.ascontiguousarray(node_col),
+                    np.ascontiguousarray(node_dist), float(config.step_cells), alt, r_eff,
+                    dsm.max_height_m(), max_dist, config.sampling == "nearest",
+                    ratio, dist, height, row, col)
+    dip = horizon_dip_rad(alt, radius, config.refraction)
+    sea = ~(ratio > math.tan(-dip))
+    elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, ratio)))
+    horizon_distance = r_eff * dip
+    dist = np.where(sea, horizon_distance, dist)
+    height = np.where(sea, 0.0, height)
+    x, y = dsm.xy_of(np.where(sea, 0.0, row), np.where(sea, 0.0, col))
+    lat, lon = crs_to_geodetic(x, y, dsm.crs)
+    lat, lon = np.array(lat, dtype=np.float64), np.array(lon, dtype=np.float64)
+    if sea.any():
+        lon_h, lat_h, _ = GEOD.fwd(np.full(sea.sum(), lon_deg), np.full(sea.sum(), lat_deg),
+                                   np.degrees(azimuth[sea]), np.full(sea.sum(), horizon_distance))
+        lat[sea], lon[sea] = lat_h, lon_h
+    return SkylineElements(azimuth, elevation, dist, height, sea, lat, lon, float(lat_deg),
+                           float(lon_deg), alt, float(config.refraction), radius,
+                           config.max_distance_m)
+
+
+@dataclass
+class SkylineElementsCache:
+    """Skyline elements of one DSM, recomputed only when the camera has moved enough.
+
+    The tolerance: a move of ``angle_tol_rad`` times the distance to the nearest skyline
+    element (3.5e-5 rad: its direction then changes by < 0.002 deg), at least
+    ``min_move_m``. ``n_computed`` counts the recomputations.
+    """
+
+    dsm: Dsm
+    config: SkylineConfig = SkylineConfig()
+    angle_tol_rad: float = 3.5e-5
+    min_move_m: float = 0.1
+    n_computed: int = 0
+    _elements: SkylineElements | None = field(default=None, repr=False)
+    _tolerance_m: float = field(default=0.0, repr=False)
+
+    def get(self, lat_deg: float, lon_deg: float, alt_m: float) -> SkylineElements:
+        """Elements for this position (cached unless it moved more than the tolerance)."""
+        cached = self._elements
+        if cached is not None:
+            _, _, moved = GEOD.inv(cached.lon_deg, cached.lat_deg, lon_deg, lat_deg)
+            if math.hypot(moved, alt_m - cached.alt_m) <= self._tolerance_m:
+                return cached
+        elements = skyline_elements(self.dsm, lat_deg, lon_deg, alt_m, self.config)
+        nearest = float(np.min(elements.ground_distance_m))
+        self._tolerance_m = max(self.min_move_m, nearest * self.angle_tol_rad)
+        self._elements = elements
+        self.n_computed += 1
+        return elements
+
+    @property
+    def tolerance_m(self) -> float:
+        """The current move tolerance, metres (0 before the first computation)."""
+        return self._tolerance_m

@@ -1,0 +1,80 @@
+"""A simple, reusable camera sensor model: optics blur, read noise, quantisation.
+
+The renderers produce a noise-free image of scene radiance as floats in [0, 1] (with
+any lens distortion already applied geometrically, see :attr:`SensorModel.distortion`);
+:meth:`SensorModel.apply` turns it into what the camera would record.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from seacam.errors import BadInputError
+from seacam.geometry import Distortion
+from seacam.validate import in_range
+
+__all__ = ["SensorModel"]
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """What the sensor does to the ideal image.
+
+    Attributes
+    ----------
+    noise_std : float
+        Gaussian read noise, grey levels of an 8-bit scale (0-255), whatever ``bit_depth``.
+    blur_sigma_px : float
+        Standard deviation of the Gaussian point spread (optics, motion), pixels; 0 = none.
+    distortion : Distortion or None
+        Lens distortion the renderer applies to the image geometry (None = ideal pinhole).
+        It overrides the camera spec's own distortion while rendering.
+    bit_depth : int
+        8 gives uint8; 9-16 give uint16 with full scale 2**bit_depth - 1.
+    """
+
+    noise_std: float = 2.0
+    blur_sigma_px: float = 0.8
+    distortion: Distortion | None = None
+    bit_depth: int = 8
+
+    def __post_init__(self):
+        in_range("noise_std", self.noise_std, 0.0, 255.0)
+        in_range("blur_sigma_px", self.blur_sigma_px, 0.0, 50.0)
+        if int(self.bit_depth) != self.bit_depth or not 8 <= self.bit_depth <= 16:
+            raise BadInputError("bit_depth", f"must be an integer in [8, 16], got {self.bit_depth!r}")
+
+    @property
+    def full_scale(self) -> int:
+        return 2 ** int(self.bit_depth) - 1
+
+    @property
+    def dtype(self):
+        return np.uint8 if self.bit_depth == 8 else np.uint16
+
+    def apply(self, image_float: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Ideal radiance (H, W) or (H, W, C) floats in [0, 1] -> recorded integer image.
+
+        Blur, then additive Gaussian noise, then rounding and clipping to the bit depth.
+        Deterministic for a given ``rng`` state.
+        """
+        image = np.asarray(image_float)
+        if image.ndim not in (2, 3):
+            raise BadInputError("image_float", f"must be (H, W) or (H, W, C), got {image.shape}")
+        work = image.astype(np.float32, copy=True)
+        if self.blur_sigma_px > 0:
+            # kernel out to 3.5 sigma; BORDER_REFLECT keeps the edges unbiased
+            size = 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
+            work = cv2.GaussianBlur(work, (size, size), self.blur_sigma_px,
+                                    borderType=cv2.BORDER_REFLECT)
+        scale = np.float32(self.full_scale)
+        work *= scale
+        if self.noise_std > 0:
+            noise = rng.standard_normal(work.shape, dtype=np.float32)
+            noise *= np.float32(self.noise_std * self.full_scale / 255.0)
+            work += noise
+        np.clip(work, 0.0, scale, out=work)
+        return np.rint(work, out=work).astype(self.dtype)
