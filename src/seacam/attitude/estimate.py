@@ -1,0 +1,527 @@
+"""Camera roll, pitch and yaw from the skyline and a DSM's skyline elements (thesis 3.2.3-3.2.4).
+
+The synthetic skyline is the skyline elements projected with the camera model (3.2.3).
+Its distance to the detected skyline, e_skyline, is measured at the synthetic points: the
+detected skyline's row is linearly interpolated at each synthetic point's column and the
+vertical distance taken (the detected skyline is dense, one row per image column, while
+the synthetic one is sparse, one point per profile, so this direction compares exact
+samples with exact samples).
+
+The estimate (3.2.4):
+
+1. yaw by a coarse-to-fine grid search: 0-360 deg at 1 deg, then +-3 deg at 0.1 deg
+   around the best few, then +-0.2 deg at 0.005 deg around the best; at every grid yaw
+   the roll and pitch are updated from the skylines' shapes (eqs. 3.9-3.11). A tracked
+   sequence starts each frame from the previous estimate and skips the global stage.
+   Every stage is one vectorised pass over all grid yaws (:mod:`.yaw_search`).
+2. a joint least-squares refinement of the three angles on the skyline residuals
+   (scipy ``least_squares``, soft-L1 loss) for precision below the grid.
+3. a yaw-uniqueness figure ``1 - e_best / e_alt``: the best cost against the best cost
+   more than ``uniqueness_exclusion_deg`` away. Flat or ambiguous skylines (open sea, a
+   repeating ridge) score near 0 and yaw is then reported unobservable (NaN, never a
+   guess) while roll and pitch are still fitted, to the sea horizon if that is all there is.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from seacam.attitude.yaw_search import (
+    Candidates,
+    PreparedElements,
+    SkylineTable,
+    evaluate,
+    project_w,
+)
+from seacam.errors import BadInputError
+from seacam.geometry import camera_attitude, camera_attitude_deg
+from seacam.validate import finite, in_range
+
+__all__ = [
+    "EstimateConfig",
+    "AttitudeGuess",
+    "AttitudeEstimate",
+    "AttitudeEstimator",
+    "estimate_attitude",
+    "estimate_sequence",
+    "synthetic_skyline",
+    "e_skyline",
+]
+
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class EstimateConfig:
+    """Settings of the skyline attitude estimator (defaults: the thesis's grids, 3.4).
+
+    Grids (degrees): ``global_step_deg`` over 0-360; ``coarse_half_deg`` / ``coarse_step_deg``
+    and ``fine_half_deg`` / ``fine_step_deg`` around the best. ``n_seeds``: how many
+    distinct global minima get a coarse stage. ``n_iterations_global`` / ``_local``: roll and
+    pitch updates per grid yaw (the thesis used 1). ``clip_px``: residual clip of the
+    search's cost (None: 2% of the image height, >= 5 px). ``min_points``: fewest matched
+    synthetic points for a candidate to count. ``robust_scale_px``: soft-L1 scale of the
+    refinement. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
+    test. ``min_confidence``: detected columns below it are ignored. ``max_gap_px``: gaps
+    in the detected skyline wider than this are not bridged (None: 3 x its median column
+    spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
+    is searched globally again (None: clip_px / 2).
+    """
+
+    global_step_deg: float = 1.0
+    coarse_half_deg: float = 3.0
+    coarse_step_deg: float = 0.1
+    fine_half_deg: float = 0.2
+    fine_step_deg: float = 0.005
+    n_seeds: int = 3
+    n_iterations_global: int = 3
+    n_iterations_local: int = 2
+    clip_px: float | None = None
+    min_points: int = 10
+    robust_scale_px: float = 1.5
+    refine: bool = True
+    uniqueness_exclusion_deg: float = 3.0
+    min_yaw_uniqueness: float = 0.3
+    min_confidence: float = 0.0
+    max_gap_px: float | None = None
+    retrack_residual_px: float | None = None
+
+    def __post_init__(self):
+        for name in ("global_step_deg", "coarse_step_deg", "fine_step_deg"):
+            in_range(name, getattr(self, name), 1e-4, 30.0)
+        for name in ("coarse_half_deg", "fine_half_deg", "uniqueness_exclusion_deg"):
+            in_range(name, getattr(self, name), 0.0, 180.0)
+        in_range("min_yaw_uniqueness", self.min_yaw_uniqueness, 0.0, 1.0)
+        in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
+        for name in ("n_seeds", "min_points"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
+                raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
+        for name in ("n_iterations_global", "n_iterations_local"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
+                raise BadInputError(name, f"must be an integer >= 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class AttitudeGuess:
+    """Where the search starts: roll and pitch (e.g. from an IMU), and a yaw if known.
+
+    ``yaw_deg=None``: global yaw search. A yaw with ``yaw_known=False``: tracking, i.e. the
+    local stages around it (a sequence's previous estimate). ``yaw_known=True``: yaw held.
+    """
+
+    roll_deg: float = 0.0
+    pitch_deg: float = 0.0
+    yaw_deg: float | None = None
+    yaw_known: bool = False
+
+    def __post_init__(self):
+        finite("roll_deg", self.roll_deg)
+        in_range("pitch_deg", self.pitch_deg, -90.0, 90.0)
+        if self.yaw_deg is not None:
+            finite("yaw_deg", self.yaw_deg)
+        elif self.yaw_known:
+            raise BadInputError("yaw_deg", "must be given when yaw_known is True")
+
+    @classmethod
+    def from_estimate(cls, estimate: "AttitudeEstimate") -> "AttitudeGuess":
+        """Start the next frame of a sequence from this one (global again if yaw was lost)."""
+        yaw = estimate.yaw_deg if estimate.yaw_observable else None
+        return cls(estimate.roll_deg, estimate.pitch_deg, yaw)
+
+
+@dataclass(frozen=True)
+class AttitudeEstimate:
+    """One image's camera attitude (degrees, seacam's camera-attitude convention).
+
+    ``yaw_deg`` is NaN when ``yaw_observable`` is False. ``residual_px``: mean distance of
+    the synthetic to the detected skyline at the solution (e_skyline); ``n_points``: the
+    synthetic points used; ``yaw_uniqueness``: 1 - e_best / e_alt (0 flat .. 1 unique; NaN
+    when yaw was given); ``search_yaw_deg``: the yaw the search ended at, reported even when
+    it is not trusted (for plots); ``mode``: "global", "tracking" or "known-yaw";
+    ``seconds``: wall time of the estimate (skyline extraction excluded).
+    """
+
+    roll_deg: float
+    pitch_deg: float
+    yaw_deg: float
+    residual_px: float
+    n_points: int
+    yaw_observable: bool
+    yaw_uniqueness: float
+    seconds: float
+    search_yaw_deg: float
+    mode: str
+
+    @property
+    def ned_from_camera(self) -> Rotation:
+        """The estimated attitude as a rotation (with ``search_yaw_deg`` for the yaw)."""
+        return camera_attitude(self.search_yaw_deg, self.pitch_deg, self.roll_deg)
+
+    def as_row(self) -> dict:
+        """A flat record for CSV/JSON: unobservable yaw is None (an empty field), not NaN."""
+        return {
+            "roll_deg": round(self.roll_deg, 6),
+            "pitch_deg": round(self.pitch_deg, 6),
+            "yaw_deg": round(self.yaw_deg, 6) if self.yaw_observable else None,
+            "residual_px": round(self.residual_px, 4),
+            "n_points": int(self.n_points),
+            "yaw_observable": bool(self.yaw_observable),
+            "yaw_uniqueness": None if not math.isfinite(self.yaw_uniqueness) else round(self.yaw_uniqueness, 4),
+            "seconds": round(self.seconds, 5),
+        }
+
+
+def _skyline_arrays(skyline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(columns, rows, confidence) of a DetectedSkyline-like object or a (columns, rows[,
+    confidence]) tuple / (M, 2) array."""
+    if hasattr(skyline, "columns") and hasattr(skyline, "rows"):
+        columns, rows = skyline.columns, skyline.rows
+        confidence = getattr(skyline, "confidence", None)
+    elif isinstance(skyline, np.ndarray) and skyline.ndim == 2 and skyline.shape[1] == 2:
+        columns, rows, confidence = skyline[:, 0], skyline[:, 1], None
+    else:
+        try:
+            parts = tuple(skyline)
+        except TypeError:
+            raise BadInputError("skyline", f"must be a DetectedSkyline or (columns, rows), got {type(skyline).__name__}") from None
+        if len(parts) not in (2, 3):
+            raise BadInputError("skyline", f"must be (columns, rows[, confidence]), got {len(parts)} arrays")
+        columns, rows = parts[0], parts[1]
+        confidence = parts[2] if len(parts) == 3 else None
+    columns = np.asarray(columns, dtype=np.float64).ravel()
+    rows = np.asarray(rows, dtype=np.float64).ravel()
+    if columns.shape != rows.shape:
+        raise BadInputError("skyline", f"columns and rows differ in length: {columns.size} vs {rows.size}")
+    confidence = (np.ones_like(columns) if confidence is None
+                  else np.asarray(confidence, dtype=np.float64).ravel())
+    if confidence.shape != columns.shape:
+        raise BadInputError("skyline", f"confidence has {confidence.size} values for {columns.size} columns")
+    return columns, rows, confidence
+
+
+def synthetic_skyline(elements, camera) -> np.ndarray:
+    """The synthetic skyline (3.2.3): skyline elements projected with ``camera`` (its
+    attitude, intrinsics and distortion), points outside the image dropped.
+
+    Returns (M, 2) pixels (u, v), sorted by column.
+    """
+    pixels = camera.project_directions(elements.directions_ned())
+    pixels = pixels[np.isfinite(pixels).all(axis=1) & camera.intrinsics.contains(pixels)]
+    return pixels[np.argsort(pixels[:, 0], kind="stable")]
+
+
+def e_skyline(skyline, synthetic_pixels: np.ndarray, width: int, max_gap_px: float = 4.0) -> tuple[float, int]:
+    """e_skyline (3.2.4): mean vertical distance, px, from each synthetic point (M, 2) to the
+    detected skyline interpolated at its column; and the number of points compared."""
+    columns, rows, confidence = _skyline_arrays(skyline)
+    table = SkylineTable(columns, rows, confidence, width, max_gap_px)
+    pixels = np.asarray(synthetic_pixels, dtype=np.float64).reshape(-1, 2)
+    detected, _, _ = table.lookup(pixels[:, 0])
+    good = np.isfinite(detected)
+    if not good.any():
+        return float("nan"), 0
+    return float(np.mean(np.abs(detected[good] - pixels[good, 1]))), int(good.sum())
+
+
+def _grid(center_rad: float, half_deg: float, step_deg: float) -> np.ndarray:
+    n = int(round(half_deg / step_deg))
+    return center_rad + np.radians(step_deg) * np.arange(-n, n + 1)
+
+
+def _angle_gap(a: np.ndarray, b: float) -> np.ndarray:
+    """Absolute circular difference of angles (radians)."""
+    return np.abs((np.asarray(a) - b + math.pi) % _TWO_PI - math.pi)
+
+
+class AttitudeEstimator:
+    """The estimator for one camera at one position: elements prepared once, many images.
+
+    Parameters
+    ----------
+    elements : SkylineElements
+        The DSM's skyline elements seen from the camera's position.
+    camera : Camera
+        Intrinsics and lens distortion used for the synthetic skyline (its attitude is
+        ignored).
+    config : EstimateConfig
+    """
+
+    def __init__(self, elements, camera, config: EstimateConfig = EstimateConfig()):
+        self.prepared = PreparedElements.from_elements(elements)
+        if self.prepared.n == 0:
+            raise BadInputError("elements", "no skyline elements")
+        self.intrinsics = camera.intrinsics
+        self.distortion = camera.distortion
+        self.config = config
+        height = self.intrinsics.height
+        self.clip_px = float(config.clip_px) if config.clip_px is not None else max(5.0, 0.02 * height)
+        self.retrack_px = (config.retrack_residual_px if config.retrack_residual_px is not None
+                           else 0.5 * self.clip_px)
+        self._border = self._border_rays()
+
+    # -------------------------------------------------------------- preparation
+    def _border_rays(self) -> np.ndarray:
+        """Unit camera-frame rays (N, 3) through the image border."""
+        w, h = self.intrinsics.width, self.intrinsics.height
+        s = np.linspace(0.0, 1.0, 64)
+        u = np.concatenate([s * (w - 1), s * (w - 1), np.zeros(64), np.full(64, w - 1.0)])
+        v = np.concatenate([np.zeros(64), np.full(64, h - 1.0), s * (h - 1), s * (h - 1)])
+        normalized = self.distortion.undistort(np.column_stack([u, v]), self.intrinsics)
+        rays = np.column_stack([normalized, np.ones(len(u))])
+        return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+
+    def half_window_rad(self, pitch_rad: float, roll_rad: float, slack_rad: float) -> float:
+        """Half-width in azimuth of the elements any candidate near (pitch, roll) can see."""
+        pitches = np.clip(pitch_rad + np.array([-slack_rad, 0.0, slack_rad]), -math.pi / 2, math.pi / 2)
+        worst = 0.0
+        for pitch in pitches:
+            for roll in (roll_rad - slack_rad, roll_rad, roll_rad + slack_rad):
+                ned = camera_attitude(0.0, math.degrees(pitch), math.degrees(roll)).apply(self._border)
+                horizontal = np.hypot(ned[:, 0], ned[:, 1])
+                if np.any(horizontal < 0.17):  # within ~80 deg of zenith or nadir: all around
+                    return math.pi
+                worst = max(worst, float(np.max(np.abs(np.arctan2(ned[:, 1], ned[:, 0])))))
+        return min(math.pi, worst + math.radians(2.0))
+
+    def table(self, skyline) -> SkylineTable:
+        """The detected skyline as a lookup table; BadInputError if it has too few points."""
+        columns, rows, confidence = _skyline_arrays(skyline)
+        confidence = np.where(confidence >= self.config.min_confidence, confidence, 0.0)
+        good = np.isfinite(columns) & np.isfinite(rows) & (confidence > 0)
+        if good.sum() < self.config.min_points:
+            raise BadInputError("skyline", f"no skyline found: {int(good.sum())} usable columns, "
+                                f"need at least {self.config.min_points}")
+        gap = self.config.max_gap_px
+        if gap is None:
+            spacing = np.diff(np.sort(columns[good]))
+            gap = max(4.0, 3.0 * float(np.median(spacing))) if spacing.size else 4.0
+        return SkylineTable(columns[good], rows[good], confidence[good], self.intrinsics.width, gap)
+
+    # ------------------------------------------------------------------- stages
+    def _stage(self, table, yaw, pitch, roll, n_iterations, half_window) -> Candidates:
+        idx, mask = self.prepared.windows(yaw, half_window)
+        w_window = self.prepared.w[idx]
+        cand = Candidates(np.asarray(yaw, float), np.broadcast_to(pitch, np.shape(yaw)).astype(float),
+                          np.broadcast_to(roll, np.shape(yaw)).astype(float))
+        return evaluate(w_window, mask, cand, table, self.intrinsics, self.distortion,
+                        self.clip_px, self.config.min_points, n_iterations)
+
+    def _local(self, table, seeds: Candidates, half_window, probes_rad=()) -> tuple[Candidates, Candidates]:
+        """Coarse then fine stage around the seeds; returns (coarse, fine) evaluations."""
+        c = self.config
+        offsets = np.concatenate([_grid(0.0, c.coarse_half_deg, c.coarse_step_deg), np.asarray(probes_rad, float)])
+        yaw = (seeds.yaw[:, None] + offsets[None, :]).ravel()
+        pitch = np.repeat(seeds.pitch, offsets.size)
+        roll = np.repeat(seeds.roll, offsets.size)
+        coarse = self._stage(table, yaw, pitch, roll, c.n_iterations_local, half_window)
+        k = int(np.argmin(coarse.cost))
+        fine_yaw = _grid(coarse.yaw[k], c.fine_half_deg, c.fine_step_deg)
+        fine = self._stage(table, fine_yaw, coarse.pitch[k], coarse.roll[k], c.n_iterations_local, half_window)
+        return coarse, fine
+
+    def _global(self, table, pitch0, roll0, half_window) -> tuple[Candidates, list[Candidates]]:
+        c = self.config
+        yaw = np.radians(np.arange(0.0, 360.0, c.global_step_deg))
+        everything = self._stage(table, yaw, pitch0, roll0, c.n_iterations_global, half_window)
+        order = np.argsort(everything.cost, kind="stable")
+        exclusion = math.radians(c.uniqueness_exclusion_deg)
+        chosen: list[int] = []
+        for i in order:
+            if not np.isfinite(everything.cost[i]) or len(chosen) >= c.n_seeds:
+                break
+            if all(_angle_gap(everything.yaw[i], everything.yaw[j]) > exclusion for j in chosen):
+                chosen.append(int(i))
+        if not chosen:
+            raise BadInputError("skyline", "no yaw makes the synthetic skyline meet the detected one "
+                                "(is the skyline in the image, the position and camera right?)")
+        seeds = Candidates(everything.yaw[chosen], everything.pitch[chosen], everything.roll[chosen])
+        return everything, [seeds]
+
+    # --------------------------------------------------------------- refinement
+    def _selection(self, table, x):
+        yaw, pitch, roll = x
+        idx, mask = self.prepared.windows(np.array([yaw]), self.half_window_rad(pitch, roll, 0.0))
+        w = self.prepared.w[idx[0][mask[0]]][None]
+        u, v, front = project_w(w, [yaw], [pitch], [roll], self.intrinsics, self.distortion)
+        rows, weights, _ = table.lookup(np.where(front, u, np.nan))
+        keep = (front & np.isfinite(rows) & (weights > 0) & (v >= -0.5) & (v <= self.intrinsics.height - 0.5))[0]
+        return w[:, keep]
+
+    def _residuals(self, table, w, x):
+        u, v, front = project_w(w, [x[0]], [x[1]], [x[2]], self.intrinsics, self.distortion)
+        rows, weights, slopes = table.lookup(np.where(front, u, np.nan))
+        return u[0], v[0], rows[0], weights[0], slopes[0]
+
+    def refine(self, table, yaw, pitch, roll, fix_yaw: bool):
+        """Joint least squares of (yaw, pitch, roll) (or (pitch, roll)) on the residuals.
+
+        Returns ((yaw, pitch, roll) radians, mean |residual| px, number of points).
+        """
+        x = np.array([yaw, pitch, roll], dtype=np.float64)
+        free = np.array([not fix_yaw, True, True])
+        h = 1e-7
+        for _ in range(3):
+            w = self._selection(table, x)
+            if w.shape[1] < self.config.min_points:
+                break
+            _, _, _, weights, _ = self._residuals(table, w, x)
+            sqrt_w = np.sqrt(np.maximum(weights, 0.0))
+
+            def fun(p, w=w, sqrt_w=sqrt_w):
+                full = x.copy()
+                full[free] = p
+                _, v, rows, _, _ = self._residuals(table, w, full)
+                r = np.where(np.isfinite(rows), rows - v, self.clip_px)
+                return sqrt_w * r
+
+            def jac(p, w=w, sqrt_w=sqrt_w):
+                full = x.copy()
+                full[free] = p
+                steps = np.vstack([full, full + h * np.eye(3)[free]])
+                u, v, front = project_w(w[0][None].repeat(len(steps), 0), steps[:, 0], steps[:, 1],
+                                        steps[:, 2], self.intrinsics, self.distortion)
+                _, _, slopes = table.lookup(np.where(front[0], u[0], np.nan))
+                du = (u[1:] - u[0]) / h
+                dv = (v[1:] - v[0]) / h
+                j = (np.nan_to_num(slopes)[None] * du - dv).T
+                return np.nan_to_num(sqrt_w[:, None] * j)
+
+            solution = least_squares(fun, x[free], jac=jac, loss="soft_l1",
+                                     f_scale=self.config.robust_scale_px, method="trf",
+                                     x_scale=1e-3, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=50)
+            moved = np.max(np.abs(solution.x - x[free]))
+            x[free] = solution.x
+            if moved < 1e-6:  # the selection of points cannot have changed
+                break
+        w = self._selection(table, x)
+        _, v, rows, _, _ = self._residuals(table, w, x)
+        good = np.isfinite(rows)
+        residual = float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan")
+        return x, residual, int(good.sum())
+
+    def cost(self, table, yaw, pitch, roll) -> float:
+        """The search's clipped cost of one attitude (no roll/pitch updates)."""
+        return float(self._stage(table, np.array([yaw]), pitch, roll, 0,
+                                 self.half_window_rad(pitch, roll, 0.0)).cost[0])
+
+    # ------------------------------------------------------------------- public
+    def estimate(self, skyline, init: AttitudeGuess | None = None) -> AttitudeEstimate:
+        """Estimate the camera attitude from one image's detected skyline.
+
+        Parameters
+        ----------
+        skyline : DetectedSkyline or (columns, rows[, confidence])
+            The skyline found in the image, pixels.
+        init : AttitudeGuess, optional
+            Start (default: roll = pitch = 0, global yaw search).
+        """
+        start = time.perf_counter()
+        init = init or AttitudeGuess()
+        c = self.config
+        table = self.table(skyline)
+        pitch0, roll0 = math.radians(init.pitch_deg), math.radians(init.roll_deg)
+        exclusion = math.radians(c.uniqueness_exclusion_deg)
+        if init.yaw_known:
+            yaw = math.radians(init.yaw_deg)
+            seed = self._stage(table, np.array([yaw]), pitch0, roll0, 3 * c.n_iterations_global + 3,
+                               self.half_window_rad(pitch0, roll0, math.radians(20)))
+            x, residual, n = self._finish(table, seed.yaw[0], seed.pitch[0], seed.roll[0], True)
+            return self._result(x, residual, n, True, float("nan"), "known-yaw", start)
+        mode = "tracking" if init.yaw_deg is not None else "global"
+        if mode == "tracking":
+            half = self.half_window_rad(pitch0, roll0, math.radians(5))
+            ring = np.radians(np.arange(c.uniqueness_exclusion_deg + 1.0, c.uniqueness_exclusion_deg + 8.0))
+            seeds = Candidates(np.array([math.radians(init.yaw_deg)]), np.array([pitch0]), np.array([roll0]))
+            coarse, fine = self._local(table, seeds, half, np.concatenate([ring, -ring]))
+            evaluated = [coarse, fine]
+            k = int(np.argmin(fine.cost))
+            if np.isfinite(fine.cost[k]):
+                x, residual, n = self._finish(table, fine.yaw[k], fine.pitch[k], fine.roll[k], False)
+                if residual <= self.retrack_px:
+                    return self._decide(table, x, residual, n, evaluated, exclusion, mode, start)
+            mode = "global"  # lost track: search from scratch
+        half = self.half_window_rad(pitch0, roll0, math.radians(20))
+        everything, (seeds,) = self._global(table, pitch0, roll0, half)
+        # A few more roll/pitch updates settle each seed before its local search.
+        seeds = self._stage(table, seeds.yaw, seeds.pitch, seeds.roll, 2 * c.n_iterations_global, half)
+        coarse, fine = self._local(table, seeds, half)
+        k = int(np.argmin(fine.cost))
+        x, residual, n = self._finish(table, fine.yaw[k], fine.pitch[k], fine.roll[k], False)
+        return self._decide(table, x, residual, n, [everything, seeds, coarse, fine], exclusion, mode, start)
+
+    def _finish(self, table, yaw, pitch, roll, fix_yaw):
+        if self.config.refine:
+            return self.refine(table, yaw, pitch, roll, fix_yaw)
+        x = np.array([yaw, pitch, roll])
+        w = self._selection(table, x)
+        _, v, rows, _, _ = self._residuals(table, w, x)
+        good = np.isfinite(rows)
+        return x, float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan"), int(good.sum())
+
+    def _decide(self, table, x, residual, n, evaluated, exclusion, mode, start) -> AttitudeEstimate:
+        """Yaw uniqueness; an unobservable yaw is dropped and roll/pitch refitted without it."""
+        best = self.cost(table, *x)
+        alternatives = [cand.cost[_angle_gap(cand.yaw, x[0]) > exclusion] for cand in evaluated]
+        alt = np.concatenate(alternatives) if alternatives else np.array([])
+        alt = alt[np.isfinite(alt)]
+        if alt.size == 0:
+            uniqueness = 1.0
+        else:
+            e_alt = float(alt.min())
+            uniqueness = float(np.clip(1.0 - best / e_alt, 0.0, 1.0)) if e_alt > 0 else 0.0
+        observable = uniqueness >= self.config.min_yaw_uniqueness
+        if not observable:
+            x, residual, n = self._finish(table, x[0], x[1], x[2], True)
+        return self._result(x, residual, n, observable, uniqueness, mode, start)
+
+    def _result(self, x, residual, n, observable, uniqueness, mode, start) -> AttitudeEstimate:
+        yaw_deg, pitch_deg, roll_deg = camera_attitude_deg(
+            camera_attitude(math.degrees(x[0]), float(np.clip(math.degrees(x[1]), -90, 90)), math.degrees(x[2])))
+        return AttitudeEstimate(
+            roll_deg=roll_deg, pitch_deg=pitch_deg, yaw_deg=yaw_deg if observable else float("nan"),
+            residual_px=residual, n_points=n, yaw_observable=bool(observable),
+            yaw_uniqueness=uniqueness, seconds=time.perf_counter() - start,
+            search_yaw_deg=yaw_deg, mode=mode)
+
+
+def estimate_attitude(skyline, elements, camera, config: EstimateConfig = EstimateConfig(),
+                      init: AttitudeGuess | None = None) -> AttitudeEstimate:
+    """Camera attitude from a detected skyline and the DSM's skyline elements (3.2.4).
+
+    Parameters
+    ----------
+    skyline : DetectedSkyline or (columns, rows[, confidence])
+        The skyline found in the image (pixels; rows need not cover every column).
+    elements : SkylineElements
+        Skyline elements from the camera's position (3.2.1).
+    camera : Camera
+        The camera model (intrinsics, distortion); its attitude is not used.
+    config : EstimateConfig
+    init : AttitudeGuess, optional
+        Starting roll/pitch, and a yaw to track from (or hold, ``yaw_known``).
+
+    Returns
+    -------
+    AttitudeEstimate
+    """
+    return AttitudeEstimator(elements, camera, config).estimate(skyline, init)
+
+
+def estimate_sequence(skylines, elements, camera, config: EstimateConfig = EstimateConfig(),
+                      init: AttitudeGuess | None = None) -> list[AttitudeEstimate]:
+    """Estimate a sequence of images from one position: the first frame searches globally
+    (unless ``init`` has a yaw), each next one tracks from the previous estimate."""
+    estimator = AttitudeEstimator(elements, camera, config)
+    results = []
+    guess = init
+    for skyline in skylines:
+        result = estimator.estimate(skyline, guess)
+        results.append(result)
+        guess = AttitudeGuess.from_estimate(result)
+    return results
