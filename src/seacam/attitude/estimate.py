@@ -264,30 +264,53 @@ class AttitudeEstimator:
         self.retrack_px = (config.retrack_residual_px if config.retrack_residual_px is not None
                            else 0.5 * self.clip_px)
         self._border = self._border_rays()
+        self._half_windows: dict = {}
+        margin = math.radians(1.0)
+        self._band = (float(self.prepared.elevation_rad.min()) - margin,
+                      float(self.prepared.elevation_rad.max()) + margin)
+        # The 1-degree global stage needs no more than ~64 points per view.
+        in_view = self.prepared.n * self.half_window_rad(0.0, 0.0, 0.0) / math.pi
+        self.global_prepared = self.prepared.every(max(1, int(in_view // 64)))
 
     # -------------------------------------------------------------- preparation
     def _border_rays(self) -> np.ndarray:
         """Unit camera-frame rays (N, 3) through the image border."""
         w, h = self.intrinsics.width, self.intrinsics.height
-        s = np.linspace(0.0, 1.0, 64)
-        u = np.concatenate([s * (w - 1), s * (w - 1), np.zeros(64), np.full(64, w - 1.0)])
-        v = np.concatenate([np.zeros(64), np.full(64, h - 1.0), s * (h - 1), s * (h - 1)])
+        n = 256
+        s = np.linspace(0.0, 1.0, n)
+        u = np.concatenate([s * (w - 1), s * (w - 1), np.zeros(n), np.full(n, w - 1.0)])
+        v = np.concatenate([np.zeros(n), np.full(n, h - 1.0), s * (h - 1), s * (h - 1)])
         normalized = self.distortion.undistort(np.column_stack([u, v]), self.intrinsics)
         rays = np.column_stack([normalized, np.ones(len(u))])
         return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 
     def half_window_rad(self, pitch_rad: float, roll_rad: float, slack_rad: float) -> float:
-        """Half-width in azimuth of the elements any candidate near (pitch, roll) can see."""
-        pitches = np.clip(pitch_rad + np.array([-slack_rad, 0.0, slack_rad]), -math.pi / 2, math.pi / 2)
-        worst = 0.0
-        for pitch in pitches:
-            for roll in (roll_rad - slack_rad, roll_rad, roll_rad + slack_rad):
-                ned = camera_attitude(0.0, math.degrees(pitch), math.degrees(roll)).apply(self._border)
-                horizontal = np.hypot(ned[:, 0], ned[:, 1])
-                if np.any(horizontal < 0.17):  # within ~80 deg of zenith or nadir: all around
-                    return math.pi
-                worst = max(worst, float(np.max(np.abs(np.arctan2(ned[:, 1], ned[:, 0])))))
-        return min(math.pi, worst + math.radians(2.0))
+        """Half-width in azimuth of the elements any candidate within ``slack_rad`` of
+        (pitch, roll) can see: the widest azimuth of the image border's rays, + 2 deg."""
+        key = (round(pitch_rad, 3), round(roll_rad, 3), round(slack_rad, 3))
+        if key in self._half_windows:
+            return self._half_windows[key]
+        offsets = np.array([-slack_rad, 0.0, slack_rad])
+        pitch = np.clip(pitch_rad + offsets, -math.pi / 2, math.pi / 2)[:, None, None]
+        roll = (roll_rad + offsets)[None, :, None]
+        x, y, z = (self._border[:, i] for i in range(3))
+        # w = Rx(pitch) Rz(roll) ray (thesis frame: east, down, north), yaw 0
+        cr, sr = np.cos(roll), np.sin(roll)
+        bx, by = cr * x - sr * y, sr * x + cr * y
+        cp, sp = np.cos(pitch), np.sin(pitch)
+        wy, wz = cp * by - sp * z, sp * by + cp * z
+        horizontal = np.hypot(bx, wz)
+        # Only border rays at the elements' elevations bound the window.
+        elevation = np.arctan2(-wy, horizontal)
+        band = (elevation >= self._band[0]) & (elevation <= self._band[1])
+        if np.any(horizontal < 0.17):  # within ~80 deg of zenith or nadir: all around
+            value = math.pi
+        else:
+            azimuth = np.abs(np.arctan2(bx, wz))
+            widest = azimuth[band] if band.any() else azimuth
+            value = min(math.pi, float(np.max(widest)) + math.radians(2.0))
+        self._half_windows[key] = value
+        return value
 
     def table(self, skyline) -> SkylineTable:
         """The detected skyline as a lookup table; BadInputError if it has too few points."""
@@ -304,12 +327,11 @@ class AttitudeEstimator:
         return SkylineTable(columns[good], rows[good], confidence[good], self.intrinsics.width, gap)
 
     # ------------------------------------------------------------------- stages
-    def _stage(self, table, yaw, pitch, roll, n_iterations, half_window) -> Candidates:
-        idx, mask = self.prepared.windows(yaw, half_window)
-        w_window = self.prepared.w[idx]
-        cand = Candidates(np.asarray(yaw, float), np.broadcast_to(pitch, np.shape(yaw)).astype(float),
-                          np.broadcast_to(roll, np.shape(yaw)).astype(float))
-        return evaluate(w_window, mask, cand, table, self.intrinsics, self.distortion,
+    def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None) -> Candidates:
+        yaw = np.atleast_1d(np.asarray(yaw, float))
+        cand = Candidates(yaw, np.broadcast_to(pitch, yaw.shape).astype(float),
+                          np.broadcast_to(roll, yaw.shape).astype(float))
+        return evaluate(prepared or self.prepared, cand, half_window, table, self.intrinsics, self.distortion,
                         self.clip_px, self.config.min_points, n_iterations)
 
     def _local(self, table, seeds: Candidates, half_window, probes_rad=()) -> tuple[Candidates, Candidates]:
@@ -328,7 +350,8 @@ class AttitudeEstimator:
     def _global(self, table, pitch0, roll0, half_window) -> tuple[Candidates, list[Candidates]]:
         c = self.config
         yaw = np.radians(np.arange(0.0, 360.0, c.global_step_deg))
-        everything = self._stage(table, yaw, pitch0, roll0, c.n_iterations_global, half_window)
+        everything = self._stage(table, yaw, pitch0, roll0, c.n_iterations_global, half_window,
+                                 self.global_prepared)
         order = np.argsort(everything.cost, kind="stable")
         exclusion = math.radians(c.uniqueness_exclusion_deg)
         chosen: list[int] = []

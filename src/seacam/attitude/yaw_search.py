@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from seacam.geometry.intrinsics import Distortion, Intrinsics
 
@@ -113,11 +114,31 @@ class PreparedElements:
         order = np.argsort(azimuth, kind="stable")
         elevation = -np.arcsin(np.clip(directions[:, 2], -1.0, 1.0))
         sea = np.asarray(getattr(elements, "is_sea_horizon", np.zeros(len(azimuth), bool)), bool)
-        return cls(w_from_ned(directions[order]), azimuth[order], elevation[order], sea[order])
+        return cls(np.ascontiguousarray(w_from_ned(directions[order])), azimuth[order], elevation[order], sea[order])
+
+    def every(self, stride: int) -> "PreparedElements":
+        """Every ``stride``-th element (a sparser skyline for the 1-degree global stage)."""
+        if stride <= 1:
+            return self
+        return PreparedElements(np.ascontiguousarray(self.w[::stride]), self.azimuth_rad[::stride],
+                                self.elevation_rad[::stride], self.is_sea_horizon[::stride])
 
     @property
     def n(self) -> int:
         return int(self.azimuth_rad.size)
+
+    def window_spans(self, yaw_rad: np.ndarray, half_width_rad: float) -> tuple[np.ndarray, np.ndarray]:
+        """First index and count (K,) of the circular run of elements within
+        ``half_width_rad`` of each candidate yaw."""
+        yaw = np.mod(np.asarray(yaw_rad, dtype=np.float64), 2 * math.pi)
+        n = self.n
+        if half_width_rad >= math.pi:
+            return np.zeros(yaw.size, np.int64), np.full(yaw.size, n, np.int64)
+        az2 = np.concatenate([self.azimuth_rad, self.azimuth_rad + 2 * math.pi])
+        low = np.mod(yaw - half_width_rad, 2 * math.pi)
+        start = np.searchsorted(az2, low, side="left")
+        stop = np.searchsorted(az2, low + 2 * half_width_rad, side="right")
+        return (start % max(n, 1)).astype(np.int64), np.minimum(stop - start, n).astype(np.int64)
 
     def windows(self, yaw_rad: np.ndarray, half_width_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """Indices (K, W) of the elements within ``half_width_rad`` of each candidate yaw,
@@ -211,10 +232,121 @@ class Candidates:
     n_points: np.ndarray | None = None
 
 
+@njit(cache=True, inline="always")
+def _project_one(wx, wy, wz, cyaw, syaw, cp, sp, cr, sr, fx, fy, cx, cy, skew, dist, has_dist, r2_max):
+    ax = cyaw * wx - syaw * wz
+    az = syaw * wx + cyaw * wz
+    by = cp * wy + sp * az
+    bz = cp * az - sp * wy
+    if bz <= 1e-6:
+        return np.nan, np.nan
+    xb = ax / bz
+    yb = by / bz
+    x = cr * xb + sr * yb
+    y = cr * yb - sr * xb
+    if has_dist:
+        r2 = x * x + y * y
+        if r2 >= r2_max:
+            return np.nan, np.nan
+        radial = 1.0 + r2 * (dist[0] + r2 * (dist[1] + r2 * dist[4]))
+        xd = x * radial + 2.0 * dist[2] * x * y + dist[3] * (r2 + 2.0 * x * x)
+        y = y * radial + dist[2] * (r2 + 2.0 * y * y) + 2.0 * dist[3] * x * y
+        x = xd
+    return fx * x + skew * y + cx, fy * y + cy
+
+
+@njit(cache=True, inline="always")
+def _lookup_one(table, u):
+    width = table.size
+    if not (u >= 0.0 and u <= width - 1):
+        return np.nan
+    i = min(int(u), width - 2)
+    t = u - i
+    return table[i] + t * (table[i + 1] - table[i])
+
+
+@njit(cache=True)
+def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, skew, width, height,
+                     dist, has_dist, r2_max, clip, min_points, n_iterations,
+                     out_pitch, out_roll, out_cost, out_n):
+    n_el = w.shape[0]
+    k_max = yaw.size
+    wmax = 1
+    for k in range(k_max):
+        wmax = max(wmax, count[k])
+    us = np.empty(wmax)
+    vs = np.empty(wmax)
+    ds = np.empty(wmax)
+    scratch = np.empty(wmax)
+    scratch2 = np.empty(wmax)
+    for k in range(k_max):
+        cyaw, syaw = math.cos(yaw[k]), math.sin(yaw[k])
+        p, r = pitch[k], roll[k]
+        m = 0
+        counted = 0
+        total = 0.0
+        for it in range(n_iterations + 1):
+            cp, sp, cr, sr = math.cos(p), math.sin(p), math.cos(r), math.sin(r)
+            m = 0
+            counted = 0
+            total = 0.0
+            for j in range(count[k]):
+                e = (start[k] + j) % n_el
+                u, v = _project_one(w[e, 0], w[e, 1], w[e, 2], cyaw, syaw, cp, sp, cr, sr,
+                                    fx, fy, cx, cy, skew, dist, has_dist, r2_max)
+                if not (u >= 0.0 and u <= width - 1):
+                    continue
+                d = _lookup_one(table, u)
+                syn_in = v >= -0.5 and v <= height - 0.5
+                if d == d:
+                    us[m] = u
+                    vs[m] = v
+                    ds[m] = d
+                    m += 1
+                    counted += 1
+                    total += min(abs(d - v), clip)
+                elif syn_in:
+                    counted += 1
+                    total += clip
+            if it == n_iterations or m < 3:
+                break
+            # pitch, eq. 3.10 (median residual instead of the mean: detection outliers)
+            for j in range(m):
+                scratch[j] = ds[j] - vs[j]
+            shift = np.median(scratch[:m])
+            # roll, eq. 3.11: median angle of each skyline's points about its mean point
+            mu_u = 0.0
+            mu_d = 0.0
+            mu_s = 0.0
+            for j in range(m):
+                mu_u += us[j]
+                mu_d += ds[j]
+                mu_s += vs[j]
+            mu_u /= m
+            mu_d /= m
+            mu_s /= m
+            for j in range(m):
+                du = us[j] - mu_u
+                if abs(du) < 1e-9:
+                    du = 1e-9
+                scratch[j] = math.atan((vs[j] - mu_s) / du)
+                scratch2[j] = math.atan((ds[j] - mu_d) / du)
+            turn = np.median(scratch[:m]) - np.median(scratch2[:m])
+            p = p + math.atan(shift / fy)
+            r = r + turn
+        out_pitch[k] = p
+        out_roll[k] = r
+        out_n[k] = m
+        if m >= min_points and counted > 0:
+            out_cost[k] = total / counted
+        else:
+            out_cost[k] = np.inf
+
+
 def evaluate(
-    w_window: np.ndarray,
-    mask: np.ndarray,
+    prepared: "PreparedElements",
     cand: Candidates,
+    half_width_rad: float,
     table: SkylineTable,
     intrinsics: Intrinsics,
     distortion: Distortion,
@@ -234,36 +366,16 @@ def evaluate(
     image but the detector found no skyline in that column: a candidate cannot look good
     by matching only a few columns. Fewer than ``min_points`` matches cost ``inf``.
     """
-    pitch, roll = cand.pitch.copy(), cand.roll.copy()
-    pixel_y = 1.0 / intrinsics.fy
-    for iteration in range(n_iterations + 1):
-        u, v, front = project_w(w_window, cand.yaw, pitch, roll, intrinsics, distortion)
-        cols = front & mask & (u >= 0.0) & (u <= intrinsics.width - 1)
-        v_det, _, _ = table.lookup(np.where(cols, u, np.nan))
-        have = cols & np.isfinite(v_det)
-        residual = np.where(have, v_det - v, 0.0)
-        n = have.sum(axis=1)
-        if iteration == n_iterations:
-            break
-        update = n >= 3
-        shift = masked_median(residual, have)
-        pitch = np.where(update, pitch + np.arctan(np.nan_to_num(shift) * pixel_y), pitch)
-        # Roll: angles of each point about its skyline's mean point (u-bar, v-bar).
-        safe_n = np.maximum(n, 1)
-        mu_u = np.where(have, u, 0.0).sum(axis=1) / safe_n
-        mu_d = np.where(have, v_det, 0.0).sum(axis=1) / safe_n
-        mu_s = np.where(have, v, 0.0).sum(axis=1) / safe_n
-        du = np.where(have, u - mu_u[:, None], 1.0)
-        du = np.where(np.abs(du) < 1e-9, 1e-9, du)
-        a_det = np.arctan(np.where(have, v_det - mu_d[:, None], 0.0) / du)
-        a_syn = np.arctan(np.where(have, v - mu_s[:, None], 0.0) / du)
-        turn = masked_median(a_syn, have) - masked_median(a_det, have)
-        roll = np.where(update, roll + np.nan_to_num(turn), roll)
-    syn_in = cols & (v >= -0.5) & (v <= intrinsics.height - 0.5)
-    per_point = np.where(have, np.minimum(np.abs(residual), clip_px), np.where(syn_in, clip_px, 0.0))
-    counted = have | syn_in
-    n_counted = counted.sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cost = per_point.sum(axis=1) / n_counted
-    cost = np.where((n >= min_points) & (n_counted > 0), cost, np.inf)
-    return Candidates(cand.yaw.copy(), pitch, roll, cost, n)
+    yaw = np.ascontiguousarray(cand.yaw, dtype=np.float64)
+    start, count = prepared.window_spans(yaw, half_width_rad)
+    k = yaw.size
+    out_pitch, out_roll, out_cost = np.empty(k), np.empty(k), np.empty(k)
+    out_n = np.empty(k, dtype=np.int64)
+    _evaluate_kernel(prepared.w, start, count, yaw,
+                     np.ascontiguousarray(cand.pitch, dtype=np.float64),
+                     np.ascontiguousarray(cand.roll, dtype=np.float64), table.rows,
+                     intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
+                     float(intrinsics.width), float(intrinsics.height), distortion.coefficients,
+                     not distortion.is_zero, 4.0 * _field_r2(intrinsics), float(clip_px),
+                     int(min_points), int(n_iterations), out_pitch, out_roll, out_cost, out_n)
+    return Candidates(yaw.copy(), out_pitch, out_roll, out_cost, out_n)

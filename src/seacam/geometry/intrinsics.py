@@ -147,10 +147,22 @@ class Distortion:
     p2: float = 0.0
     k3: float = 0.0
     coefficients: np.ndarray = field(init=False, repr=False, compare=False)
+    max_radius: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         values = [finite(name, getattr(self, name)) for name in ("k1", "k2", "p1", "p2", "k3")]
         object.__setattr__(self, "coefficients", np.array(values))
+        object.__setattr__(self, "max_radius", self._monotonic_radius())
+
+    def _monotonic_radius(self) -> float:
+        """Normalised radius up to which the radial model r (1 + k1 r^2 + k2 r^4 + k3 r^6)
+        still grows. Beyond it the polynomial folds back, so rays far outside the field of
+        view would land inside the image: they are treated as not imaged (NaN)."""
+        r = np.linspace(0.0, 20.0, 200001)
+        r2 = r * r
+        derivative = 1 + 3 * self.k1 * r2 + 5 * self.k2 * r2**2 + 7 * self.k3 * r2**3
+        bad = np.nonzero(derivative <= 0)[0]
+        return float(r[bad[0]]) if len(bad) else math.inf
 
     @property
     def is_zero(self) -> bool:
@@ -162,6 +174,7 @@ class Distortion:
         if self.is_zero:
             return intrinsics.normalized_to_pixels(normalized)
         good = np.isfinite(normalized).all(axis=1)
+        good[good] = np.hypot(normalized[good, 0], normalized[good, 1]) < self.max_radius
         out = np.full_like(normalized, np.nan)
         if good.any():
             points = np.column_stack([normalized[good], np.ones(good.sum())])
@@ -172,7 +185,11 @@ class Distortion:
         return out
 
     def undistort(self, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-10."""
+        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-10.
+
+        A pixel no ray of the lens model reaches (beyond the fold of a strong barrel
+        distortion) gives NaN: the result is checked by distorting it back.
+        """
         pixels = points_array("pixels", pixels, 2)
         if self.is_zero:
             return intrinsics.pixels_to_normalized(pixels)
@@ -186,4 +203,8 @@ class Distortion:
                 criteria=_UNDISTORT_CRITERIA,
             )
             out[good] = ideal.reshape(-1, 2)
+            check = self.distort(out, intrinsics)
+            with np.errstate(invalid="ignore"):
+                wrong = ~(np.linalg.norm(check - pixels, axis=1) < 1e-3)
+            out[wrong] = np.nan
         return out

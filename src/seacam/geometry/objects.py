@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from seacam.errors import BadInputError
 from seacam.geometry.camera import Camera
@@ -67,18 +68,27 @@ def object_points_ned(obj: SeaObject, centre_ned: np.ndarray, heading_deg: float
 
 
 def convex_widths(points_2d: np.ndarray) -> tuple[float, float]:
-    """(minimum width, extent perpendicular to it) of a 2-D point set's convex hull."""
+    """(minimum width, extent perpendicular to it) of a 2-D point set's convex hull.
+
+    The minimum width of a convex polygon is attained perpendicular to one of its edges
+    (rotating calipers), so checking every hull edge is exact.
+    """
     points = points_array("points_2d", points_2d, 2)
-    centred = points - points.mean(axis=0)
-    # the minimum width is attained perpendicular to one hull edge; 3600 directions over
-    # a half turn bound the error of a plain scan at 1 - cos(0.025 deg) ~ 1e-7
-    angles = np.linspace(0.0, math.pi, 3600, endpoint=False)
-    directions = np.column_stack([np.cos(angles), np.sin(angles)])
-    projections = centred @ directions.T
-    widths = projections.max(axis=0) - projections.min(axis=0)
+    try:
+        hull = points[ConvexHull(points).vertices]
+    except QhullError:  # collinear or coincident points: no area, zero width
+        return 0.0, float(np.ptp(points @ _principal_direction(points)))
+    edges = np.roll(hull, -1, axis=0) - hull
+    along = edges / np.linalg.norm(edges, axis=1, keepdims=True)
+    normals = np.column_stack([-along[:, 1], along[:, 0]])
+    widths = np.ptp(hull @ normals.T, axis=0)
     best = int(np.argmin(widths))
-    across = projections[:, (best + 1800) % 3600]
-    return float(widths[best]), float(across.max() - across.min())
+    return float(widths[best]), float(np.ptp(hull @ along[best]))
+
+
+def _principal_direction(points: np.ndarray) -> np.ndarray:
+    centred = points - points.mean(axis=0)
+    return np.linalg.svd(centred, full_matrices=False)[2][0]
 
 
 def apparent_size_px(

@@ -53,7 +53,7 @@ def camera_attitude_deg(ned_from_camera: Rotation) -> tuple[float, float, float]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # gimbal lock at nadir is expected
         yaw, pitch, roll = relative.as_euler("YXZ", degrees=True)
-    return float(yaw % 360.0), float(pitch), float(roll)
+    return _heading_deg(yaw), float(pitch), float(roll)
 
 
 def body_attitude(roll_deg: float, pitch_deg: float, yaw_deg: float) -> Rotation:
@@ -69,7 +69,13 @@ def body_attitude_deg(ned_from_body: Rotation) -> tuple[float, float, float]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         yaw, pitch, roll = ned_from_body.as_euler("ZYX", degrees=True)
-    return float(roll), float(pitch), float(yaw % 360.0)
+    return float(roll), float(pitch), _heading_deg(yaw)
+
+
+def _heading_deg(angle_deg: float) -> float:
+    """An angle in [0, 360): a tiny negative angle wraps to 0, not to 360.0."""
+    heading = float(angle_deg) % 360.0
+    return 0.0 if heading >= 360.0 - 1e-9 else heading
 
 
 @dataclass(frozen=True)

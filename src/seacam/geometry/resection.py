@@ -32,7 +32,8 @@ class ResectionResult:
     """The fitted camera and how well it explains the points.
 
     ``residuals_px`` (N, 2) is observed minus projected pixel; ``inlier`` (N,) marks points
-    whose residual is within 3 robust scales (the rest were down-weighted by the loss).
+    whose residual after the robust fit was within 3 robust scales; the final fit uses
+    the inliers only.
     """
 
     camera: Camera
@@ -125,6 +126,12 @@ def resect(
     if "k1" in fit:
         x0[-1] = base_d.k1
     solution = least_squares(residuals, x0, loss="soft_l1", f_scale=robust_scale_px, x_scale="jac")
+    error = pixels - unpack(solution.x).project_directions(directions)
+    inlier = np.linalg.norm(error, axis=1) <= 3.0 * robust_scale_px
+    if not inlier.all() and inlier.sum() >= minimum:
+        # the robust loss still lets outliers pull a little: refit on the inliers alone
+        keep = np.repeat(inlier, 2)
+        solution = least_squares(lambda p: residuals(p)[keep], solution.x, x_scale="jac")
     fitted_camera = unpack(solution.x)
     error = pixels - fitted_camera.project_directions(directions)
     norm = np.linalg.norm(error, axis=1)
@@ -138,7 +145,7 @@ def resect(
         camera=fitted_camera,
         residuals_px=error,
         rmse_px=float(np.sqrt(np.mean(norm**2))),
-        inlier=norm <= 3.0 * robust_scale_px,
+        inlier=inlier,
         fitted=fitted,
         converged=bool(solution.success),
     )

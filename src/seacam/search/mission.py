@@ -1,0 +1,403 @@
+"""Cooperative multi-UAV search missions, simulated (thesis A.5, A.8).
+
+Each cycle (every ``replan_s``, default T_s = 1 s) the UAVs plan in turn: UAV i measures
+its state, predicts it ``delay_s`` ahead along the plan it is flying (the solve and
+message delay of A.5), and solves the MPC problem from there, knowing what every UAV has
+visited and the latest plans of the others (their planned cells are y_0 of A.17, their
+planned positions the separation constraint A.9). Planning in turn within a cycle means
+every pair of final plans has been checked against each other. The new plan takes over
+at ``t + delay_s``. The "truth" integrates the same coordinated-turn model (A.1-A.3) in
+``sim_dt_s`` sub-steps with the commanded controls held, and collects a cell's reward the
+first time any UAV covers it (POD = 1, so POS = sum of collected rewards). Mission time
+starts when the first reward is collected (A.8).
+
+Baselines (expanding square, sector, parallel track) are flown by the same model with an
+L1 waypoint-following law at a constant airspeed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from seacam.errors import BadInputError
+from seacam.search.area import SearchGrid
+from seacam.search.cost import (N_PARAMS, P_CELL, P_E0, P_INV, P_M, P_N, P_N0, P_RE, P_REACH,
+                                CostContext, CostWeights, cover_reach_cells, covered_cells,
+                                plan_states)
+from seacam.search.pso import PSOConfig, shift_warm_start, solve
+from seacam.search.vehicle import GRAVITY, VehicleLimits, Wind, step_nb
+
+__all__ = ["PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints",
+           "start_states", "time_to_pos_min", "pos_at_min", "effective_sweep_width_m"]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """MPC settings (thesis A.7.4): horizon ``steps`` of ``ts_s``, sensor radius R_e,
+    separation r_c, weights, PSO and control limits."""
+
+    steps: int = 20
+    ts_s: float = 1.0
+    sensor_radius_m: float = 200.0
+    separation_m: float = 100.0
+    weights: CostWeights = field(default_factory=CostWeights)
+    pso: PSOConfig = field(default_factory=PSOConfig)
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
+
+    def __post_init__(self):
+        if int(self.steps) < 1:
+            raise BadInputError("steps", f"must be >= 1, got {self.steps}")
+        if not self.ts_s > 0:
+            raise BadInputError("ts_s", f"must be > 0, got {self.ts_s}")
+        if not self.sensor_radius_m > 0:
+            raise BadInputError("sensor_radius_m", f"must be > 0, got {self.sensor_radius_m}")
+        if self.separation_m < 0:
+            raise BadInputError("separation_m", f"must be >= 0, got {self.separation_m}")
+
+    @property
+    def bounds(self):
+        lim = self.limits
+        return ((lim.airspeed_min_mps, lim.airspeed_max_mps), (-lim.roll_max_rad, lim.roll_max_rad))
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """A simulated mission: ``n_uavs`` flying ``minutes`` of mission time in ``wind``."""
+
+    n_uavs: int = 3
+    minutes: float = 20.0
+    wind: Wind = field(default_factory=lambda: Wind(9.9, math.radians(45.0)))
+    delay_s: float = 0.4
+    sim_dt_s: float = 0.1
+    max_approach_s: float = 900.0
+    stop_at_pos: float | None = None
+    record_plans_every: int = 10
+
+    def __post_init__(self):
+        if not 1 <= int(self.n_uavs) <= 16:
+            raise BadInputError("uavs", f"must be 1..16, got {self.n_uavs}")
+        if not self.minutes > 0:
+            raise BadInputError("minutes", f"must be > 0, got {self.minutes}")
+        if not 0 <= self.delay_s < 10:
+            raise BadInputError("delay_s", f"must be in [0, 10), got {self.delay_s}")
+        if not self.sim_dt_s > 0:
+            raise BadInputError("sim_dt_s", f"must be > 0, got {self.sim_dt_s}")
+
+
+@dataclass
+class MissionResult:
+    """What a mission did.
+
+    times_s : (T,) simulation time; pos : (T,) POS collected by then; t_first_s : time of
+    the first reward (mission start); tracks : (I, T, 5) north_m, east_m, course_rad,
+    airspeed_mps, roll_rad per UAV; plans : list of (t0_s, uav, (K+1, 2) planned ne);
+    visited : (M, N) bool; min_separation_m; solve_ms : (S,) wall time of each solve;
+    infeasible_plans : count of solves whose best plan broke r_c.
+    """
+
+    times_s: np.ndarray
+    pos: np.ndarray
+    t_first_s: float
+    tracks: np.ndarray
+    plans: list
+    visited: np.ndarray
+    min_separation_m: float
+    solve_ms: np.ndarray
+    infeasible_plans: int = 0
+    label: str = ""
+
+    @property
+    def mission_min(self) -> np.ndarray:
+        """(T,) mission time in minutes (negative before the first reward)."""
+        return (self.times_s - self.t_first_s) / 60.0
+
+    @property
+    def mean_airspeed_mps(self) -> float:
+        start = np.searchsorted(self.times_s, self.t_first_s)
+        return float(self.tracks[:, start:, 3].mean())
+
+
+def effective_sweep_width_m(sensor_radius_m: float, cell_m: float) -> float:
+    """Width of the band of cells a straight track covers under the four-corner rule
+    (A.16): cell centres within sqrt(R_e^2 - r_e^2/4) - r_e/2 of the track, twice that."""
+    return 2.0 * cover_reach_cells(sensor_radius_m, cell_m) * cell_m
+
+
+def start_states(n_uavs: int, grid: SearchGrid, spacing_m: float = 200.0,
+                 offset_m: float = 400.0) -> np.ndarray:
+    """(I, 3) loiter exits south-east of the area (A.8), heading for the datum, side by
+    side ``spacing_m`` apart, ``offset_m`` outside the south-east corner."""
+    corner = np.array([grid.origin_ne[0], grid.origin_ne[1] + grid.size_m[1]])
+    centre = corner + offset_m / math.sqrt(2.0) * np.array([-1.0, 1.0])
+    course = math.atan2(-centre[1], -centre[0])
+    across = np.array([-math.sin(course), math.cos(course)])
+    states = []
+    for i in range(n_uavs):
+        ne = centre + (i - (n_uavs - 1) / 2.0) * spacing_m * across
+        states.append([ne[0], ne[1], course])
+    return np.array(states)
+
+
+def _grid_params(grid: SearchGrid, sensor_radius_m: float) -> np.ndarray:
+    params = np.zeros(N_PARAMS)
+    params[[P_N0, P_E0, P_CELL, P_RE]] = [grid.origin_ne[0], grid.origin_ne[1], grid.cell_m,
+                                          sensor_radius_m]
+    params[[P_M, P_N]] = grid.shape
+    params[[P_REACH, P_INV]] = [cover_reach_cells(sensor_radius_m, grid.cell_m), 1.0 / grid.cell_m]
+    return params
+
+
+class _Plan:
+    """A plan in flight: controls (K, 2) from time t0; states (K+1, 3) predicted."""
+
+    def __init__(self, t0, controls, state0, ts, wind):
+        self.t0 = t0
+        self.controls = np.asarray(controls, float)
+        self.ts = ts
+        self.states = plan_states(state0, self.controls, ts, wind.speed_mps, wind.to_rad)
+
+    def control_at(self, t):
+        k = int(math.floor((t - self.t0) / self.ts + 1e-9))
+        return self.controls[min(max(k, 0), len(self.controls) - 1)]
+
+    def positions_at(self, t_first, steps, wind):
+        """(steps, 2) planned positions at t_first + k ts, k = 0..steps-1 (extrapolated
+        with the last control beyond the plan)."""
+        offset = int(round((t_first - self.t0) / self.ts))
+        out = np.empty((steps, 2))
+        states = self.states
+        last = states[-1].copy()
+        for k in range(steps):
+            m = offset + k
+            if m < len(states):
+                out[k] = states[max(m, 0), :2]
+            else:
+                u = self.controls[-1]
+                n, e, c, _ = step_nb(last[0], last[1], last[2], u[0], u[1], wind.speed_mps,
+                                     wind.to_rad, self.ts)
+                last[:] = (n, e, c)
+                out[k] = last[:2]
+        return out
+
+
+def _advance(state, control, duration, dt, wind):
+    """Integrate the truth from ``state`` for ``duration`` s in steps <= dt; returns the
+    list of states after each sub-step."""
+    out = []
+    n, e, c = state
+    left = duration
+    while left > 1e-9:
+        h = min(dt, left)
+        n, e, c, _ = step_nb(n, e, c, control[0], control[1], wind.speed_mps, wind.to_rad, h)
+        out.append((n, e, c))
+        left -= h
+    return out
+
+
+def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerConfig,
+                     rng: np.random.Generator, start: np.ndarray | None = None,
+                     progress=None) -> MissionResult:
+    """Fly ``config.n_uavs`` MPC-planned UAVs over ``grid`` (module docstring).
+
+    ``start`` (I, 3) overrides :func:`start_states`; ``progress(done_s, total_s)`` is
+    called once per cycle (total_s is an estimate until the first reward).
+    """
+    n_uavs = int(config.n_uavs)
+    planner.limits.check_wind(config.wind)
+    wind, ts, dt = config.wind, planner.ts_s, config.sim_dt_s
+    if abs(ts / dt - round(ts / dt)) > 1e-9:
+        raise BadInputError("sim_dt_s", f"must divide the plan step {ts} s, got {dt}")
+    states = start_states(n_uavs, grid) if start is None else np.asarray(start, float).reshape(-1, 3)
+    if states.shape[0] != n_uavs:
+        raise BadInputError("start", f"needs {n_uavs} states, got {states.shape[0]}")
+    cruise = np.array([0.5 * sum(planner.bounds[0]), 0.0])
+    plans = [_Plan(0.0, np.tile(cruise, (planner.steps, 1)), s, ts, wind) for s in states]
+    params = _grid_params(grid, planner.sensor_radius_m)
+    visited = np.zeros(grid.size, dtype=np.uint8)
+    times, pos, tracks = [0.0], [0.0], [[(*s, *cruise) for s in states]]
+    collected, t_first, solve_ms, recorded, infeasible = 0.0, None, [], [], 0
+    min_sep = _min_separation(states)
+    t, cycle = 0.0, 0
+    mission_s = config.minutes * 60.0
+    while True:
+        # plan in turn, each from its state predicted delay_s ahead
+        t0 = t + config.delay_s
+        for i in range(n_uavs):
+            predicted = states[i].copy()
+            for (a, b) in _control_pieces(plans[i], t, t0):
+                sub = _advance(predicted, plans[i].control_at(a), b - a, dt, wind)
+                if sub:
+                    predicted = np.array(sub[-1])
+            others = [plans[j] for j in range(n_uavs) if j != i]
+            y0 = visited.copy()
+            for p in others:
+                ahead = p.positions_at(t0, planner.steps + 1, wind)
+                covered_cells(ahead, params, grid.rewards.ravel(), y0)
+            others_ne = (np.stack([p.positions_at(t0 + ts, planner.steps, wind) for p in others])
+                         if others else np.zeros((0, planner.steps, 2)))
+            context = CostContext(grid, y0, predicted, plans[i].control_at(t0), others_ne,
+                                  planner.steps, ts, wind, planner.sensor_radius_m,
+                                  planner.separation_m, planner.weights,
+                                  planner.limits.airspeed_max_mps)
+            warm = shift_warm_start(plans[i].controls, int(round((t0 - plans[i].t0) / ts)))
+            result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm)
+            solve_ms.append(result.elapsed_s * 1000.0)
+            infeasible += not result.feasible
+            new_plan = _Plan(t0, result.controls, predicted, ts, wind)
+            if cycle % max(config.record_plans_every, 1) == 0:
+                recorded.append((t0, i, new_plan.states[:, :2].copy()))
+            plans[i] = _PendingPlan(plans[i], new_plan)
+        # fly one plan step; the new plans take over at t0
+        n_sub = int(round(ts / dt))
+        for s in range(n_sub):
+            now = t + s * dt
+            row = []
+            points = []
+            for i in range(n_uavs):
+                u = plans[i].control_at(now)
+                n, e, c, _ = step_nb(*states[i], u[0], u[1], wind.speed_mps, wind.to_rad, dt)
+                states[i] = (n, e, c)
+                row.append((n, e, c, u[0], u[1]))
+                points.append((n, e))
+            gained = covered_cells(np.array(points), params, grid.rewards.ravel(), visited)
+            collected += float(gained.sum())
+            if t_first is None and collected > 0:
+                t_first = now + dt
+            times.append(now + dt)
+            pos.append(collected)
+            tracks.append(row)
+            min_sep = min(min_sep, _min_separation(states))
+        plans = [p.settle() if isinstance(p, _PendingPlan) else p for p in plans]
+        t += ts
+        cycle += 1
+        if progress is not None:
+            total = mission_s + (t_first if t_first is not None else config.max_approach_s)
+            progress(min(t, total), total)
+        if t_first is None and t > config.max_approach_s:
+            raise BadInputError("start", f"no reward collected within {config.max_approach_s:g} s")
+        if t_first is not None and (t - t_first >= mission_s or
+                                    (config.stop_at_pos is not None and collected >= config.stop_at_pos)):
+            break
+    return MissionResult(np.array(times), np.array(pos), float(t_first), np.array(tracks).transpose(1, 0, 2),
+                         recorded, visited.reshape(grid.shape).astype(bool), float(min_sep),
+                         np.array(solve_ms), infeasible, label=f"MPC x{n_uavs}")
+
+
+class _PendingPlan:
+    """The old plan until the new one's start time, then the new one."""
+
+    def __init__(self, old: _Plan, new: _Plan):
+        self.old, self.new = old, new
+        self.t0 = new.t0
+        self.controls = new.controls
+
+    def control_at(self, t):
+        return self.old.control_at(t) if t < self.new.t0 - 1e-9 else self.new.control_at(t)
+
+    def positions_at(self, t_first, steps, wind):
+        return self.new.positions_at(t_first, steps, wind)
+
+    def settle(self):
+        return self
+
+
+def _control_pieces(plan, t_from, t_to):
+    """Split [t_from, t_to) where the plan's control changes (step boundaries)."""
+    pieces = []
+    a = t_from
+    while a < t_to - 1e-9:
+        k = math.floor((a - plan.t0) / plan.ts + 1e-9)
+        b = min(t_to, plan.t0 + (k + 1) * plan.ts)
+        pieces.append((a, b))
+        a = b
+    return pieces
+
+
+def _min_separation(states) -> float:
+    if len(states) < 2:
+        return math.inf
+    ne = np.asarray(states)[:, :2]
+    d = np.linalg.norm(ne[:, None] - ne[None], axis=-1)
+    return float(d[np.triu_indices(len(ne), 1)].min())
+
+
+def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: float, wind: Wind,
+                  limits: VehicleLimits, start: np.ndarray, sensor_radius_m: float,
+                  minutes: float, sim_dt_s: float = 0.1, lookahead_m: float = 150.0,
+                  max_approach_s: float = 900.0, label: str = "pattern",
+                  stop_at_pos: float | None = None) -> MissionResult:
+    """Fly waypoints with an L1 guidance law (a = 2 v_g^2 sin(eta) / L1, roll =
+    atan(a / g), limited) at constant airspeed, the same model and coverage as the MPC.
+
+    ``start`` (3,) north_m, east_m, course_rad; ``waypoints_ne`` (W, 2) metres from the
+    datum. After the last waypoint the UAV holds its course.
+    """
+    limits.check_wind(wind)
+    if not limits.airspeed_min_mps <= airspeed_mps <= limits.airspeed_max_mps:
+        raise BadInputError("airspeed_mps", f"must be within the limits, got {airspeed_mps:g}")
+    waypoints = np.asarray(waypoints_ne, float).reshape(-1, 2)
+    params = _grid_params(grid, sensor_radius_m)
+    visited = np.zeros(grid.size, dtype=np.uint8)
+    state = np.asarray(start, float).copy()
+    prev = state[:2].copy()
+    target = 0
+    roll_max = limits.roll_max_rad
+    wind_ne = wind.velocity_ne
+    times, pos, track = [0.0], [0.0], [(*state, airspeed_mps, 0.0)]
+    collected, t_first, t = 0.0, None, 0.0
+    points = []
+    while True:
+        roll = 0.0
+        if target < len(waypoints):
+            a, b = (prev if target == 0 else waypoints[target - 1]), waypoints[target]
+            leg = b - a
+            length = max(np.linalg.norm(leg), 1e-9)
+            unit = leg / length
+            along = float((state[:2] - a) @ unit)
+            if along >= length or np.linalg.norm(b - state[:2]) < 0.25 * lookahead_m:
+                target += 1
+                continue
+            aim = a + unit * min(along + lookahead_m, length + lookahead_m)
+            psi = state[2] - math.asin(wind.speed_mps / airspeed_mps *
+                                       math.sin(wind.to_rad - state[2]))
+            velocity = airspeed_mps * np.array([math.cos(psi), math.sin(psi)]) + wind_ne
+            to_aim = aim - state[:2]
+            eta = math.atan2(velocity[0] * to_aim[1] - velocity[1] * to_aim[0], velocity @ to_aim)
+            v_g2 = float(velocity @ velocity)
+            accel = 2.0 * v_g2 * math.sin(eta) / max(np.linalg.norm(to_aim), 1.0)
+            roll = float(np.clip(math.atan(accel / GRAVITY), -roll_max, roll_max))
+        n, e, c, _ = step_nb(*state, airspeed_mps, roll, wind.speed_mps, wind.to_rad, sim_dt_s)
+        state[:] = (n, e, c)
+        t += sim_dt_s
+        gained = covered_cells(np.array([[n, e]]), params, grid.rewards.ravel(), visited)
+        collected += float(gained[0])
+        if t_first is None and collected > 0:
+            t_first = t
+        times.append(t)
+        pos.append(collected)
+        track.append((n, e, c, airspeed_mps, roll))
+        points.append((n, e))
+        if t_first is None and t > max_approach_s:
+            raise BadInputError("waypoints", f"no reward collected within {max_approach_s:g} s")
+        if t_first is not None and (t - t_first >= minutes * 60.0 or
+                                    (stop_at_pos is not None and collected >= stop_at_pos)):
+            break
+    return MissionResult(np.array(times), np.array(pos), float(t_first), np.array(track)[None],
+                         [(0.0, 0, np.vstack([start[None, :2], waypoints]))],
+                         visited.reshape(grid.shape).astype(bool), math.inf, np.zeros(0),
+                         0, label=label)
+
+
+def time_to_pos_min(result: MissionResult, level: float) -> float:
+    """Mission minutes until POS first reaches ``level`` (NaN if never)."""
+    hit = np.flatnonzero(result.pos >= level)
+    return float(result.mission_min[hit[0]]) if hit.size else float("nan")
+
+
+def pos_at_min(result: MissionResult, minutes: float) -> float:
+    """POS at ``minutes`` of mission time (the last value if the run ended earlier)."""
+    index = np.searchsorted(result.mission_min, minutes, side="right") - 1
+    return float(result.pos[min(max(index, 0), len(result.pos) - 1)])

@@ -1,0 +1,357 @@
+"""Photos of a DSM's skyline from a camera pose: terrain, sky, sea and haze, exact truth.
+
+Method (fast and exact for any roll, pitch and lens distortion):
+
+1. A panorama in (azimuth, elevation) covering the camera's field of view with a margin,
+   at an angular step of ``SkylineScene.panorama_step_px`` times the pixel angle, is
+   rendered "voxel-space" style: along each azimuth the DSM is marched outward on the
+   exact geodesic (the profiles of :mod:`seacam.attitude.skyline_elements`, bilinear, half
+   a cell per step) keeping the running maximum elevation angle; each newly revealed band
+   of elevations takes the radiance of the terrain at that step (shaded, textured, faded
+   towards the haze colour with distance), the sea beyond the DSM's edge comes from the
+   curved sea, and the sky (a gradient in elevation) lies above the final maximum. The
+   sky/terrain boundary is antialiased exactly (coverage of the boundary's row).
+2. Every image pixel's apparent line of sight (through the lens distortion, i.e. rays of
+   the observed, distorted pixel positions) is computed on a coarse grid and interpolated
+   (the map is smooth), turned into panorama coordinates, and the image is resampled
+   from the panorama with ``cv2.remap``.
+3. The true skyline per column is the panorama's own column maxima (= the skyline
+   elements in those azimuths) projected with the true camera, sub-pixel.
+4. The :class:`~seacam.sim.sensor.SensorModel` adds blur, noise and quantisation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+from numba import njit
+
+from seacam.attitude.dsm import Dsm
+from seacam.attitude.skyline_elements import SkylineConfig, SkylineElements, _sample, profile_nodes, \
+    _one_minus_cos_and_sin
+from seacam.errors import BadInputError
+from seacam.geometry import GEOD, crs_to_geodetic, effective_radius_m, horizon_dip_rad
+from seacam.geometry.camera import Camera
+from seacam.sim.sensor import SensorModel
+from seacam.validate import in_range
+
+__all__ = ["SkylineScene", "RenderedPhoto", "SkylineRenderer", "render_skyline_photo"]
+
+
+@dataclass(frozen=True)
+class SkylineScene:
+    """What the world looks like. Brightnesses are scene radiance in [0, 1].
+
+    haze_per_km: extinction coefficient; terrain at distance d keeps exp(-haze d) of its
+        contrast against the haze (the sky's brightness at the horizon).
+    sky_horizon_brightness, sky_zenith_brightness: the sky gradient, which approaches the
+        zenith value with an e-folding elevation of ``sky_scale_deg``.
+    terrain_brightness: mean albedo x light of terrain; ``shading`` the strength of the
+        Lambertian sun shading (sun at ``sun_azimuth_deg``, ``sun_elevation_deg``);
+        ``texture``: relative std of a per-cell texture (seeded by ``texture_seed``).
+    sea_brightness: the sea.
+    panorama_step_px: angular step of the internal panorama, in pixel angles (<= 0.5
+        keeps the resampled skyline within ~0.05 px of the truth).
+    """
+
+    haze_per_km: float = 0.03
+    sky_horizon_brightness: float = 0.82
+    sky_zenith_brightness: float = 0.55
+    sky_scale_deg: float = 15.0
+    terrain_brightness: float = 0.32
+    shading: float = 0.6
+    sun_azimuth_deg: float = 200.0
+    sun_elevation_deg: float = 25.0
+    texture: float = 0.12
+    texture_seed: int = 0
+    sea_brightness: float = 0.2
+    panorama_step_px: float = 0.5
+
+    def __post_init__(self):
+        in_range("haze_per_km", self.haze_per_km, 0.0, 10.0)
+        for name in ("sky_horizon_brightness", "sky_zenith_brightness", "terrain_brightness",
+                     "sea_brightness", "shading"):
+            in_range(name, getattr(self, name), 0.0, 1.0)
+        in_range("sky_scale_deg", self.sky_scale_deg, 0.1, 90.0)
+        in_range("sun_elevation_deg", self.sun_elevation_deg, -90.0, 90.0)
+        in_range("texture", self.texture, 0.0, 1.0)
+        in_range("panorama_step_px", self.panorama_step_px, 0.05, 4.0)
+
+
+@dataclass
+class RenderedPhoto:
+    """A rendered photo and its ground truth.
+
+    image: (H, W) uint8 (or uint16 for bit depths > 8) grey.
+    skyline_rows: (W,) true sub-pixel row of the skyline in each column (observed,
+        distorted pixels; NaN where the skyline is outside the image).
+    camera: the true camera (pose, and the lens distortion used to render).
+    elements: the skyline elements along the panorama's azimuths (true azimuths).
+    seconds: rendering time.
+    """
+
+    image: np.ndarray
+    skyline_rows: np.ndarray
+    camera: Camera
+    elements: SkylineElements
+    seconds: float = 0.0
+    radiance: np.ndarray | None = field(default=None, repr=False)  # noise-free float image
+
+
+# ------------------------------------------------------------------------ kernel
+@njit(cache=True)
+def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
+                     tan_rows, el_rows, el_step, sky_rows, haze_per_m, haze_value, sea_value,
+                     pano, out_ratio, out_dist, out_height, out_row, out_col, out_sea):
+    """Fill ``pano`` (n_az, n_el; el index 0 = top) column by column, marching outward."""
+    rows, cols = heights.shape
+    n, m = node_row.shape
+    n_el = tan_rows.shape[0]
+    rh = radius + h_max
+    g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
+    dip = math.atan(math.sqrt(alt * (2.0 * radius + alt)) / radius)
+    for i in range(n):
+        best = -np.inf
+        best_d = np.nan
+        best_h = np.nan
+        best_r = np.nan
+        best_c = np.nan
+        k = n_el - 1  # lowest row not yet filled
+        stopped_early = False
+        reached_edge = False
+        counter = 0
+        t_start = step
+        last_value = sea_value
+        for j in range(m - 1):
+            r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
+            dr = node_row[i, j + 1] - r_a
+            dc = node_col[i, j + 1] - c_a
+            dd = node_dist[i, j + 1] - d_a
+            seg = math.sqrt(dr * dr + dc * dc)
+            if seg <= 0.0:
+                continue
+            ur, uc, ud = dr / seg, dc / seg, dd / seg
+            t = t_start
+            while t < seg:
+                r = r_a + ur * t
+                c = c_a + uc * t
+                d = d_a + ud * t
+                t += step
+                if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
+                    reached_edge = True
+                    break
+                h = _sample(heights, r, c, False)
+                if h != h:
+                    continue
+                g = d / radius
+                c1, s = _one_minus_cos_and_sin(g)
+                ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
+                if ratio > best:
+                    best = ratio
+                    best_d = d
+                    best_h = h
+                    best_r = r
+                    best_c = c
+                    if k >= 0 and ratio >= tan_rows[k]:
+                        transmit = math.exp(-haze_per_m * d)
+                        value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
+                        while k >= 0 and ratio >= tan_rows[k]:
+                            pano[i, k] = value
+                            k -= 1
+                        last_value = value
+                counter += 1
+                if counter >= 32:
+                    counter = 0
+                    if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
+                        stopped_early = True
+                        break
+            if stopped_early or reached_edge:
+                break
+            t_start = t - seg
+        if not stopped_early:
+            reached_edge = True
+        sea = not (best > math.tan(-dip))
+        boundary = math.atan(best) if not sea else -dip
+        if reached_edge and sea:
+            # the curved sea beyond the DSM, up to its horizon
+            while k >= 0 and el_rows[k] < -dip:
+                psi = 0.5 * math.pi + el_rows[k]  # nadir angle of the line of sight
+                gamma = math.asin(min(1.0, (radius + alt) * math.sin(psi) / radius)) - psi
+                transmit = math.exp(-haze_per_m * radius * gamma)
+                last_value = sea_value * transmit + haze_value * (1.0 - transmit)
+                pano[i, k] = last_value
+                k -= 1
+        top_filled = k + 1
+        while k >= 0:
+            pano[i, k] = sky_rows[k]
+            k -= 1
+        # antialias: the boundary's coverage of the rows on either side of it
+        if top_filled < n_el:
+            lower = el_rows[top_filled] - 0.5 * el_step
+            if boundary < lower + el_step:
+                cov = (boundary - lower) / el_step
+                pano[i, top_filled] = cov * pano[i, top_filled] + (1.0 - cov) * sky_rows[top_filled]
+        if top_filled >= 1:
+            lower = el_rows[top_filled - 1] - 0.5 * el_step
+            if boundary > lower:
+                cov = (boundary - lower) / el_step
+                pano[i, top_filled - 1] = cov * last_value + (1.0 - cov) * sky_rows[top_filled - 1]
+        out_ratio[i] = best
+        out_dist[i] = best_d
+        out_height[i] = best_h
+        out_row[i] = best_r
+        out_col[i] = best_c
+        out_sea[i] = sea
+
+
+# ---------------------------------------------------------------------- renderer
+def _radiance_grid(dsm: Dsm, scene: SkylineScene) -> np.ndarray:
+    """Per-cell terrain radiance before haze: shading x texture; the sea where h == 0."""
+    h = dsm.heights_m
+    cw, ch = dsm.cell_size_xy_m
+    filled = np.where(np.isfinite(h), h, 0.0).astype(np.float32)
+    dz_dx = cv2.Sobel(filled, cv2.CV_32F, 1, 0, ksize=3) / np.float32(8.0 * cw)
+    dz_drow = cv2.Sobel(filled, cv2.CV_32F, 0, 1, ksize=3) / np.float32(8.0 * ch)
+    dz_dy = -dz_drow if dsm.transform.e < 0 else dz_drow  # y north
+    sun_az = math.radians(scene.sun_azimuth_deg)
+    sun_el = math.radians(scene.sun_elevation_deg)
+    sun = np.array([math.cos(sun_el) * math.sin(sun_az), math.cos(sun_el) * math.cos(sun_az),
+                    math.sin(sun_el)], dtype=np.float32)  # east, north, up
+    norm = np.sqrt(dz_dx * dz_dx + dz_dy * dz_dy + 1.0)
+    lambert = np.clip((-dz_dx * sun[0] - dz_dy * sun[1] + sun[2]) / norm, 0.0, 1.0)
+    flat = max(sun[2], 1e-3)
+    light = (1.0 - scene.shading) + scene.shading * np.minimum(lambert / flat, 2.0) * 0.5
+    rng = np.random.default_rng(scene.texture_seed)
+    texture = rng.standard_normal(h.shape, dtype=np.float32)
+    texture = cv2.GaussianBlur(texture, (3, 3), 0.7) * np.float32(scene.texture / 0.45)
+    terrain = np.float32(scene.terrain_brightness) * light * (1.0 + texture)
+    out = np.where(h > 0, terrain, np.float32(scene.sea_brightness)).astype(np.float32)
+    out[~np.isfinite(h)] = np.nan
+    return np.clip(out, 0.0, 1.0, out=out)
+
+
+class SkylineRenderer:
+    """Renders photos of one DSM and scene; holds the per-DSM radiance grid between photos."""
+
+    def __init__(self, dsm: Dsm, scene: SkylineScene = SkylineScene()):
+        self.dsm = dsm
+        self.scene = scene
+        self.radiance = _radiance_grid(dsm, scene)
+        self.h_max = dsm.max_height_m()
+
+    def render(self, camera: Camera, sensor: SensorModel = SensorModel(),
+               rng: np.random.Generator | None = None, keep_radiance: bool = False) -> RenderedPhoto:
+        """Render the photo ``camera`` takes (its pose; ``sensor.distortion`` if given)."""
+        import time
+
+        start = time.perf_counter()
+        rng = np.random.default_rng(0) if rng is None else rng
+        if sensor.distortion is not None:
+            camera = camera.with_spec(replace(camera.spec, distortion=sensor.distortion))
+        scene = self.scene
+        intr = camera.intrinsics
+        width, height = intr.width, intr.height
+        step = scene.panorama_step_px * intr.pixel_angle_rad()
+        lat, lon, alt = camera.frame.lat_deg, camera.frame.lon_deg, camera.altitude_m
+        if abs(camera.position_ned[0]) > 1e-6 or abs(camera.position_ned[1]) > 1e-6:
+            lat_a, lon_a, _ = camera.frame.ned_to_geodetic(camera.position_ned)
+            lat, lon = float(lat_a), float(lon_a)
+        # every pixel's line of sight, on a coarse grid (the map is smooth), then interpolated
+        block = 8 if min(width, height) >= 1500 else 4
+        nx, ny = -(-width // block) + 2, -(-height // block) + 2
+        u = (np.arange(nx) - 1 + 0.5) * block - 0.5
+        v = (np.arange(ny) - 1 + 0.5) * block - 0.5
+        uu, vv = np.meshgrid(u, v)
+        rays = camera.pixel_rays_ned(np.column_stack([uu.ravel(), vv.ravel()]))
+        if not np.isfinite(rays).all():
+            raise BadInputError("distortion", "the lens model does not invert over the whole image")
+        yaw = math.atan2(*camera.ned_from_camera.apply([0.0, 0.0, 1.0])[[1, 0]])
+        az = np.mod(np.arctan2(rays[:, 1], rays[:, 0]) - yaw + math.pi, 2 * math.pi) - math.pi
+        el = np.arctan2(-rays[:, 2], np.hypot(rays[:, 0], rays[:, 1]))
+        if np.abs(el).max() > math.radians(85.0) or np.ptp(az) > math.radians(300.0):
+            raise BadInputError("attitude", "the view reaches the zenith or nadir; the skyline renderer "
+                                "needs the skyline in a view within 85 deg of the horizontal")
+        margin = 3 * step
+        az0 = az.min() - margin
+        el_top = el.max() + margin
+        n_az = int(math.ceil((az.max() + margin - az0) / step)) + 1
+        n_el = int(math.ceil((el_top - (el.min() - margin)) / step)) + 1
+        azimuth = np.mod(yaw + az0 + np.arange(n_az) * step, 2 * math.pi)
+        el_rows = el_top - np.arange(n_el) * step
+        r_eff = effective_radius_m(camera.radius_m, camera.refraction)
+        sky_rows = (scene.sky_horizon_brightness + (scene.sky_zenith_brightness - scene.sky_horizon_brightness)
+                    * (1.0 - np.exp(-np.maximum(el_rows, 0.0) / math.radians(scene.sky_scale_deg))))
+        config = SkylineConfig(n_lines=n_az, refraction=camera.refraction)
+        node_row, node_col, node_dist = profile_nodes(self.dsm, lat, lon, azimuth, config)
+        pano = np.empty((n_az, n_el), dtype=np.float32)
+        ratio, dist, hgt, prow, pcol = (np.empty(n_az) for _ in range(5))
+        sea = np.empty(n_az, dtype=np.bool_)
+        ground = float(self.dsm.sample_bilinear(*self.dsm.position_xy(lat, lon)))
+        if math.isfinite(ground) and alt <= ground:
+            raise BadInputError("alt_m", f"the camera must be above the DSM surface ({ground:.1f} m), got {alt}")
+        _render_panorama(self.dsm.heights_m, self.radiance, np.ascontiguousarray(node_row),
+                         np.ascontiguousarray(node_col), np.ascontiguousarray(node_dist),
+                         config.step_cells, alt, r_eff, self.h_max, np.tan(el_rows), el_rows, step,
+                         sky_rows.astype(np.float64), scene.haze_per_km / 1000.0,
+                         scene.sky_horizon_brightness, scene.sea_brightness, pano, ratio, dist, hgt,
+                         prow, pcol, sea)
+        # panorama coordinates of each pixel: the panorama is stored (azimuth, elevation)
+        map_az = ((az - az0) / step).reshape(ny, nx).astype(np.float32)
+        map_el = ((el_top - el) / step).reshape(ny, nx).astype(np.float32)
+        full = (nx * block, ny * block)
+        map_az = cv2.resize(map_az, full, interpolation=cv2.INTER_LINEAR)[block:block + height, block:block + width]
+        map_el = cv2.resize(map_el, full, interpolation=cv2.INTER_LINEAR)[block:block + height, block:block + width]
+        radiance = cv2.remap(pano, map_el, map_az, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        image = sensor.apply(radiance, rng)
+        elements = _panorama_elements(self.dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt,
+                                      prow, pcol, sea)
+        rows = skyline_rows(camera, elements)
+        return RenderedPhoto(image, rows, camera, elements, time.perf_counter() - start,
+                             radiance if keep_radiance else None)
+
+
+def _panorama_elements(dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt, prow, pcol, sea):
+    dip = horizon_dip_rad(alt, camera.radius_m, camera.refraction)
+    r_eff = effective_radius_m(camera.radius_m, camera.refraction)
+    elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, ratio)))
+    dist = np.where(sea, r_eff * dip, dist)
+    x, y = dsm.xy_of(np.where(sea, 0.0, prow), np.where(sea, 0.0, pcol))
+    e_lat, e_lon = (np.array(a, dtype=np.float64) for a in crs_to_geodetic(x, y, dsm.crs))
+    if sea.any():
+        lon_h, lat_h, _ = GEOD.fwd(np.full(sea.sum(), lon), np.full(sea.sum(), lat),
+                                   np.degrees(azimuth[sea]), dist[sea])
+        e_lat[sea], e_lon[sea] = lat_h, lon_h
+    return SkylineElements(azimuth, elevation, dist, np.where(sea, 0.0, hgt), sea, e_lat, e_lon,
+                           float(lat), float(lon), float(alt), float(camera.refraction),
+                           float(camera.radius_m))
+
+
+def skyline_rows(camera: Camera, elements: SkylineElements) -> np.ndarray:
+    """(W,) sub-pixel row of the projected skyline elements in each image column.
+
+    Observed (distorted) pixels of ``camera``; NaN where the skyline is outside the image.
+    """
+    pixels = camera.project_directions(elements.directions_ned())
+    good = np.isfinite(pixels).all(axis=1)
+    pixels = pixels[good]
+    width, height = camera.intrinsics.width, camera.intrinsics.height
+    out = np.full(width, np.nan)
+    if len(pixels) < 2:
+        return out
+    order = np.argsort(pixels[:, 0])
+    u, v = pixels[order, 0], pixels[order, 1]
+    columns = np.arange(width, dtype=np.float64)
+    inside = (columns >= u[0]) & (columns <= u[-1])
+    out[inside] = np.interp(columns[inside], u, v)
+    out[(out < -0.5) | (out > height - 0.5)] = np.nan
+    return out
+
+
+def render_skyline_photo(dsm: Dsm, camera: Camera, scene: SkylineScene = SkylineScene(),
+                         sensor: SensorModel = SensorModel(),
+                         rng: np.random.Generator | None = None) -> RenderedPhoto:
+    """Render one photo of ``dsm`` seen by ``camera`` (see :class:`SkylineRenderer` for many)."""
+    return SkylineRenderer(dsm, scene).render(camera, sensor, rng)

@@ -1,0 +1,21 @@
+"""Shared test fixtures: the real data beside the checkout, seeded generators."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = ROOT.parent / "shared" / "data"
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """../shared/data; a test that needs it fails (never skips) when it is missing."""
+    assert SHARED_DATA.is_dir(), f"real data folder missing: {SHARED_DATA}"
+    return SHARED_DATA
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)
