@@ -1,0 +1,224 @@
+"""The skyline attitude estimator (thesis 3.2.3-3.2.4) against exact synthetic skylines.
+
+The "detected" skylines here are the truth: the skyline elements of a much denser set of
+profiles (36,000 instead of 2,000) projected with the true camera and interpolated at
+every image column, so the estimator sees the same terrain sampled elsewhere than its
+own elements, as with a real image.
+"""
+
+from __future__ import annotations
+
+import math
+
+import affine
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from seacam.attitude.dsm import Dsm, read_dsm
+from seacam.attitude.estimate import (
+    AttitudeEstimator,
+    AttitudeGuess,
+    EstimateConfig,
+    e_skyline,
+    estimate_attitude,
+    estimate_sequence,
+    synthetic_skyline,
+)
+from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+from seacam.attitude.yaw_search import PreparedElements, project_w
+from seacam.errors import BadInputError
+from seacam.geometry import Distortion, camera_attitude, load_camera
+from seacam.geometry.camera import Camera
+
+ATOL_DEG = 0.005          # exact data: "well under 0.01 deg"
+NOISY_ATOL_DEG = 0.02     # 1 px noise and outliers on a 16 MP image
+ATOL_PX = 1e-6
+# At sea in Balsfjorden south of Tromso, 100 m up, mountains to 1,100 m all around.
+LAT, LON, ALT = 69.5919, 18.8214, 100.0
+
+
+@pytest.fixture(scope="module")
+def tromso(shared_data):
+    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+    elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=2000))
+    dense = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=36000))
+    return dsm, elements, dense
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_camera("lumix-gf6-45mm")
+
+
+def true_skyline(spec, dense, yaw_deg, pitch_deg, roll_deg):
+    """Rows of the true skyline at every column the terrain's skyline crosses the image."""
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw_deg, pitch_deg, roll_deg))
+    pixels = synthetic_skyline(dense, camera)
+    columns = np.arange(spec.intrinsics.width, dtype=float)
+    inside = (columns >= pixels[0, 0]) & (columns <= pixels[-1, 0])
+    return camera, columns[inside], np.interp(columns[inside], pixels[:, 0], pixels[:, 1])
+
+
+def errors_deg(estimate, yaw_deg, pitch_deg, roll_deg):
+    yaw_error = (estimate.yaw_deg - yaw_deg + 180.0) % 360.0 - 180.0
+    return abs(estimate.roll_deg - roll_deg), abs(estimate.pitch_deg - pitch_deg), abs(yaw_error)
+
+
+@pytest.mark.parametrize("attitude", [(200.0, 1.0, 0.5), (40.0, -0.5, -1.0), (123.4, 0.3, 2.0)])
+def test_exact_recovery_global_search_real_dem(tromso, spec, attitude):
+    _, elements, dense = tromso
+    camera, columns, rows = true_skyline(spec, dense, *attitude)
+    estimate = estimate_attitude((columns, rows), elements, camera)
+    assert estimate.mode == "global"
+    assert estimate.yaw_observable and estimate.yaw_uniqueness > 0.9
+    assert max(errors_deg(estimate, *attitude)) < ATOL_DEG
+    assert estimate.residual_px < 0.05
+    assert estimate.n_points > 100  # ~111 of the 2000 profiles in a 20 deg field of view
+
+
+@pytest.mark.parametrize("axis", ["roll", "pitch", "yaw"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_sign_of_every_angle(tromso, spec, axis, sign):
+    """A positive roll / pitch / yaw of the true camera gives a positive estimate."""
+    _, elements, dense = tromso
+    truth = {"yaw": 0.0, "pitch": 0.0, "roll": 0.0}
+    truth[axis] = 1.5 * sign
+    attitude = (truth["yaw"] % 360.0, truth["pitch"], truth["roll"])
+    camera, columns, rows = true_skyline(spec, dense, *attitude)
+    estimate = estimate_attitude((columns, rows), elements, camera)
+    signed = {"roll": estimate.roll_deg, "pitch": estimate.pitch_deg,
+              "yaw": (estimate.yaw_deg + 180.0) % 360.0 - 180.0}
+    assert np.sign(signed[axis]) == sign
+    assert abs(signed[axis] - 1.5 * sign) < ATOL_DEG
+
+
+def test_tracking_starts_from_previous_estimate(tromso, spec):
+    _, elements, dense = tromso
+    poses = [(150.0, 0.5, 0.2), (150.4, 0.7, 0.1), (150.9, 0.6, -0.1), (151.2, 0.4, 0.0)]
+    skylines = [true_skyline(spec, dense, *pose)[1:] for pose in poses]
+    camera = true_skyline(spec, dense, *poses[0])[0]
+    results = estimate_sequence(skylines, elements, camera)
+    assert [r.mode for r in results] == ["global", "tracking", "tracking", "tracking"]
+    for result, pose in zip(results, poses):
+        assert max(errors_deg(result, *pose)) < ATOL_DEG
+    # Tracking skips the 360-candidate global stage.
+    assert np.mean([r.seconds for r in results[1:]]) < results[0].seconds
+
+
+def test_tracking_from_a_wrong_yaw_reacquires_globally(tromso, spec):
+    _, elements, dense = tromso
+    camera, columns, rows = true_skyline(spec, dense, 300.0, 0.0, 0.0)
+    estimate = estimate_attitude((columns, rows), elements, camera, init=AttitudeGuess(0.0, 0.0, 250.0))
+    assert estimate.mode == "global"
+    assert max(errors_deg(estimate, 300.0, 0.0, 0.0)) < ATOL_DEG
+
+
+def test_known_yaw_is_held(tromso, spec):
+    _, elements, dense = tromso
+    camera, columns, rows = true_skyline(spec, dense, 75.0, -0.8, 0.6)
+    estimate = estimate_attitude((columns, rows), elements, camera,
+                                 init=AttitudeGuess(0.0, 0.0, 75.0, yaw_known=True))
+    assert estimate.mode == "known-yaw" and estimate.yaw_deg == pytest.approx(75.0, abs=1e-9)
+    assert max(errors_deg(estimate, 75.0, -0.8, 0.6)) < ATOL_DEG
+
+
+def test_noise_and_outliers(tromso, spec, rng):
+    """1 px noise on every column and 3% gross outliers (e.g. a bird, a mast)."""
+    _, elements, dense = tromso
+    attitude = (222.0, 0.8, -0.7)
+    camera, columns, rows = true_skyline(spec, dense, *attitude)
+    noisy = rows + rng.normal(0.0, 1.0, rows.size)
+    bad = rng.random(rows.size) < 0.03
+    noisy[bad] += rng.uniform(-300.0, 300.0, bad.sum())
+    estimate = estimate_attitude((columns, noisy), elements, camera)
+    assert max(errors_deg(estimate, *attitude)) < NOISY_ATOL_DEG
+
+
+def test_open_sea_yaw_unobservable_roll_pitch_right(spec, rng):
+    """A flat DSM at 0 m: only the sea horizon. Yaw is flagged, roll and pitch still fit."""
+    heights = np.zeros((200, 200), np.float32)
+    transform = affine.Affine(100.0, 0.0, 632000.0, 0.0, -100.0, 7738000.0)
+    dsm = Dsm(heights, transform, "EPSG:25833", "flat sea")
+    lat, lon = 69.63, 18.65  # inside the grid
+    elements = skyline_elements(dsm, lat, lon, 50.0, SkylineConfig(n_lines=2000))
+    assert elements.is_sea_horizon.all()
+    camera = Camera.from_pose(spec, lat, lon, 50.0, camera_attitude(33.0, 0.4, -1.2))
+    horizon = camera.horizon_pixels(36000)
+    columns = np.arange(spec.intrinsics.width, dtype=float)
+    rows = np.interp(columns, horizon[:, 0], horizon[:, 1]) + rng.normal(0.0, 0.5, columns.size)
+    estimate = estimate_attitude((columns, rows), elements, camera)
+    assert not estimate.yaw_observable
+    assert math.isnan(estimate.yaw_deg)
+    assert estimate.yaw_uniqueness < EstimateConfig().min_yaw_uniqueness
+    assert abs(estimate.roll_deg + 1.2) < ATOL_DEG and abs(estimate.pitch_deg - 0.4) < ATOL_DEG
+    assert estimate.as_row()["yaw_deg"] is None
+
+
+def test_no_skyline_is_bad_input(tromso, spec):
+    _, elements, _ = tromso
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(0.0, 0.0, 0.0))
+    with pytest.raises(BadInputError, match="no skyline found"):
+        estimate_attitude((np.arange(5.0), np.full(5, 100.0)), elements, camera)
+    with pytest.raises(BadInputError, match="no skyline found"):
+        estimate_attitude((np.arange(100.0), np.full(100, np.nan)), elements, camera)
+
+
+def test_synthetic_skyline_and_e_skyline(tromso, spec):
+    """Points of the synthetic skyline lie in the image; a skyline shifted down by 3 px is
+    3 px from it (e_skyline is a mean vertical distance)."""
+    _, elements, _ = tromso
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(200.0, 1.0, 0.0))
+    pixels = synthetic_skyline(elements, camera)
+    assert len(pixels) > 100 and spec.intrinsics.contains(pixels).all()
+    assert np.all(np.diff(pixels[:, 0]) >= 0)
+    # A straight detected skyline, one row per column: e_skyline is the mean vertical gap.
+    columns = np.arange(spec.intrinsics.width, dtype=float)
+    line = 1500.0 + 0.01 * (columns - 1000.0)
+    error, n = e_skyline((columns, line), pixels, spec.intrinsics.width)
+    expected = np.mean(np.abs(1500.0 + 0.01 * (pixels[:, 0] - 1000.0) - pixels[:, 1]))
+    assert error == pytest.approx(expected, abs=1e-9) and n == len(pixels)
+    error, _ = e_skyline((columns, line), np.column_stack([pixels[:, 0], 1500.0 + 0.01 * (pixels[:, 0] - 1000.0) - 3.0]),
+                         spec.intrinsics.width)
+    assert error == pytest.approx(3.0, abs=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(yaw=st.floats(0.0, 360.0), pitch=st.floats(-20.0, 20.0), roll=st.floats(-30.0, 30.0),
+       k1=st.floats(-0.2, 0.2))
+def test_batch_projection_matches_camera(yaw, pitch, roll, k1):
+    """The search's vectorised projection is the Camera model's (eqs. 3.2, 3.7)."""
+    spec = load_camera("flir-cm3-kowa-8.5mm")
+    from dataclasses import replace
+
+    spec = replace(spec, distortion=Distortion(k1=k1, k2=0.01, p1=1e-4, p2=-2e-4))
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw, pitch, roll))
+    rng = np.random.default_rng(1)
+    directions = camera.pixel_rays_ned(rng.uniform(0, 1, (200, 2)) * [spec.intrinsics.width, spec.intrinsics.height])
+
+    class Elements:
+        def directions_ned(self):
+            return directions
+
+    prepared = PreparedElements.from_elements(Elements())
+    u, v, front = project_w(prepared.w[None], [math.radians(yaw)], [math.radians(pitch)],
+                            [math.radians(roll)], spec.intrinsics, spec.distortion)
+    expected = camera.project_directions(prepared_directions_ned(prepared))
+    assert front.all()
+    np.testing.assert_allclose(np.column_stack([u[0], v[0]]), expected, atol=ATOL_PX * 1e3, rtol=0)
+
+
+def prepared_directions_ned(prepared):
+    w = prepared.w
+    return np.column_stack([w[:, 2], w[:, 0], w[:, 1]])
+
+
+def test_estimator_reused_over_images(tromso, spec):
+    """One estimator (elements prepared once) gives the same as the one-shot function."""
+    _, elements, dense = tromso
+    camera, columns, rows = true_skyline(spec, dense, 10.0, 0.2, 0.3)
+    estimator = AttitudeEstimator(elements, camera)
+    first = estimator.estimate((columns, rows))
+    again = estimate_attitude((columns, rows), elements, camera)
+    assert first.yaw_deg == pytest.approx(again.yaw_deg, abs=1e-9)
