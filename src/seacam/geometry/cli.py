@@ -264,19 +264,21 @@ def _emit(records: list[dict], out: Optional[Path], json_out: bool) -> None:
         return
     if out is None:
         header = list(records[0])
-        typer.echo("  ".join(f"{h:>14}" for h in header))
+        widths = [max(len(h), 13) for h in header]
+        typer.echo("  ".join(f"{h:>{w}}" for h, w in zip(header, widths)))
         for r in records:
-            typer.echo("  ".join(_cell(r[h]) for h in header))
+            typer.echo("  ".join(_cell(h, r[h], w) for h, w in zip(header, widths)))
     else:
         typer.echo(f"wrote {len(records)} rows to {out}")
 
 
-def _cell(value) -> str:
+def _cell(key: str, value, width: int) -> str:
     if isinstance(value, str):
-        return f"{value:>14}"
+        return f"{value:>{width}}"
     if not math.isfinite(value):
-        return f"{'-':>14}"
-    return f"{value:>14.6f}" if abs(value) < 1000 else f"{value:>14.2f}"
+        return f"{'-':>{width}}"
+    decimals = 7 if key in ("lat_deg", "lon_deg") else (3 if key.endswith("_deg") else 2)
+    return f"{value:>{width}.{decimals}f}"
 
 
 @app.command("resect")
