@@ -1,25 +1,137 @@
-"""``seacam demo``: a tour of what seacam does, on built-in data, written to a report folder."""
+"""``seacam demo``: every part of seacam on simulated (and, where present, bundled real)
+data, with no arguments; writes a report a person can open (report.html)."""
 
 from __future__ import annotations
 
+import html
+import importlib
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import typer
 
-from seacam.geometry import camera_names, load_camera
+from seacam.cli_common import atomic_write_text, dumps_json
+from seacam.geometry import Camera, camera_attitude, load_camera
+from seacam.geometry.cli import footprint_report
+
+# the real data beside a checkout (../shared/data); absent in an installed copy
+SHARED_DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
+
+
+@dataclass
+class Section:
+    """One part's results: a title, lines of text, pictures (paths relative to the report)."""
+
+    title: str
+    lines: list[str] = field(default_factory=list)
+    pictures: list[str] = field(default_factory=list)
+    figures: dict = field(default_factory=dict)
+
+
+def geometry_section(out: Path) -> Section:
+    from seacam.geometry.plots import annotate_photo, plot_footprint
+
+    section = Section("Camera geometry")
+    tau2 = load_camera("flir-tau2-19mm")
+    report = footprint_report(tau2, 240.0, -90.0, 0.0, 63.0)
+    section.lines.append(
+        f"FLIR Tau2 19 mm at 240 m, nadir: a pixel covers {report['centre_pixel_across_m'] * 100:.1f} cm; "
+        + ", ".join(f"{t['name']} {t['largest_px']:.1f} x {t['smallest_px']:.1f} px" for t in report["targets_at_centre"].values())
+    )
+    fc350 = load_camera("dji-fc350")
+    slant = Camera.from_pose(fc350, 63.44, 10.34, 65.0, camera_attitude(0.0, -50.0, 0.0))
+    section.pictures.append(plot_footprint(slant, out / "footprint_fc350.png").name)
+    section.lines.append("DJI FC350 at 65 m, pitch -50 deg: its footprint on the sea (footprint_fc350.png).")
+    section.figures["tau2_pixel_at_240m_m"] = report["centre_pixel_across_m"]
+    photos = sorted((SHARED_DATA / "holmenkollen").glob("*.txt"))
+    if photos:
+        import cv2
+
+        from seacam.geometry.navfile import read_tek5030_camera
+
+        nav = photos[len(photos) // 2]
+        camera = read_tek5030_camera(nav, 1404, 936)
+        pixel = camera.project_geodetic([59.963516], [10.667307], [321.0])
+        image = cv2.imread(str(nav.with_suffix(".jpg")))
+        section.pictures.append(annotate_photo(image, pixel, ["surveyed light pole"], out / "holmenkollen_pole.jpg").name)
+        section.lines.append(
+            f"Real photo {nav.stem} (Holmenkollen, tek5030 data): the surveyed light pole projected through the "
+            f"helicopter's navigation data lands at pixel ({pixel[0, 0]:.0f}, {pixel[0, 1]:.0f})."
+        )
+    return section
+
+
+def _optional_section(module_name: str, function_name: str, title: str, out: Path) -> Section | None:
+    from seacam.cli import module_exists
+
+    if not module_exists(module_name):
+        return None
+    function = getattr(importlib.import_module(module_name), function_name, None)
+    if function is None:
+        return None
+    folder = out / title.lower().replace(" ", "_")
+    folder.mkdir(parents=True, exist_ok=True)
+    result = function(folder)
+    section = Section(title, figures={k: v for k, v in result.items() if not isinstance(v, (str, Path, list))})
+    for key, value in result.items():
+        if isinstance(value, (str, Path)) and str(value).lower().endswith((".png", ".jpg", ".gif")):
+            section.pictures.append(str(Path(value).relative_to(out)) if Path(value).is_absolute() else f"{folder.name}/{Path(value).name}")
+    for key, value in section.figures.items():
+        section.lines.append(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
+    return section
+
+
+def write_report(sections: list[Section], out: Path) -> Path:
+    body = ["<h1>seacam demo</h1>"]
+    markdown = ["# seacam demo", ""]
+    for section in sections:
+        body.append(f"<h2>{html.escape(section.title)}</h2><ul>")
+        markdown += [f"## {section.title}", ""]
+        for line in section.lines:
+            body.append(f"<li>{html.escape(line)}</li>")
+            markdown.append(f"- {line}")
+        body.append("</ul>")
+        for picture in section.pictures:
+            body.append(f'<p><img src="{html.escape(picture)}" style="max-width:100%"></p>')
+            markdown.append(f"![{picture}]({picture})")
+        markdown.append("")
+    page = "<!doctype html><meta charset='utf-8'><title>seacam demo</title><body style='font-family:sans-serif;max-width:60em'>"
+    atomic_write_text(out / "report.html", page + "\n".join(body) + "</body>")
+    atomic_write_text(out / "report.md", "\n".join(markdown) + "\n")
+    return out / "report.html"
 
 
 def demo(
     out: Path = typer.Option(Path("demo-report"), "--out", help="Folder for the report."),
+    json_out: bool = typer.Option(False, "--json", help="Headline figures as JSON on stdout."),
 ) -> None:
     """Run every part of seacam on simulated and bundled data; write a report to --out."""
     out.mkdir(parents=True, exist_ok=True)
-    lines = ["# seacam demo", "", "## Cameras", ""]
-    for name in camera_names():
-        spec = load_camera(name)
-        h, v = spec.intrinsics.fov_deg
-        lines.append(f"- {name}: {spec.name}, {spec.intrinsics.width} x {spec.intrinsics.height} px, "
-                     f"field of view {h:.1f} x {v:.1f} deg")
-    (out / "report.md").write_text("\n".join(lines) + "\n")
-    typer.echo("\n".join(lines))
-    typer.echo(f"\nreport: {out / 'report.md'}")
+    sections = []
+    parts = [
+        (None, None, "Camera geometry"),
+        ("seacam.attitude.demo", "demo_attitude", "Attitude from the skyline"),
+        ("seacam.search", "demo_mission", "Search planning"),
+    ]
+    for module_name, function_name, title in parts:
+        start = time.perf_counter()
+        typer.echo(f"[{title}] ...", err=True)
+        section = geometry_section(out) if module_name is None else _optional_section(module_name, function_name, title, out)
+        if section is None:
+            continue
+        section.lines.append(f"({time.perf_counter() - start:.1f} s)")
+        sections.append(section)
+    page = write_report(sections, out)
+    if json_out:
+        typer.echo(dumps_json({s.title: s.figures for s in sections}))
+        return
+    for section in sections:
+        typer.echo(f"\n## {section.title}")
+        for line in section.lines:
+            typer.echo(f"  {line}")
+        for picture in section.pictures:
+            typer.echo(f"  picture: {out / picture}")
+    typer.echo(f"\nreport: {page}")
+
+

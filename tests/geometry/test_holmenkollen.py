@@ -10,22 +10,14 @@ import pytest
 from scipy.ndimage import map_coordinates
 from scipy.spatial.transform import Rotation
 
-from seacam.geometry import Camera, Distortion, Intrinsics, Mount
-from seacam.geometry.cameras import CameraSpec
+from seacam.geometry import Camera, Mount
+from seacam.geometry.navfile import read_tek5030_camera
 
 POLE_LAT, POLE_LON, POLE_HEIGHT_M = 59.963516, 10.667307, 321.0
 
 
-def read_frame(txt: Path):
-    v = [float(x) for x in txt.read_text().split()]
-    fu, fv, s, cu, cv, k1, k2, k3 = v[:8]
-    lever_arm, mount_rpy, (lat, lon, h), body_rpy = v[8:11], v[11:14], v[14:17], v[17:20]
-    spec = CameraSpec("holmenkollen", Intrinsics(fu, fv, cu, cv, 1404, 936, s), Distortion(k1, k2, 0, 0, k3), str(txt))
-    # the file's camera->body rotation is Rz(yaw) Ry(pitch) Rx(roll) of the optical frame:
-    # that is body_from_camera directly, not seacam's mount angles
-    mount = Mount(Rotation.from_euler("ZYX", mount_rpy[::-1]), np.array(lever_arm))
-    ned_from_body = Rotation.from_euler("ZYX", body_rpy[::-1])
-    return Camera.from_body_pose(spec, lat, lon, h, ned_from_body, mount, refraction=0.0)
+def read_frame(txt: Path) -> Camera:
+    return read_tek5030_camera(txt, 1404, 936)
 
 
 def frames(shared_data):

@@ -148,11 +148,20 @@ def footprint(
     pitch_deg: float = typer.Option(-90.0, "--pitch-deg", help="Optical axis elevation (nadir -90)."),
     roll_deg: float = typer.Option(0.0, "--roll-deg", help="Roll about the optical axis."),
     lat_deg: float = typer.Option(60.0, "--lat-deg", help="Latitude (sets the earth's local radius)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a map of the footprint (PNG)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite --plot."),
     json_out: bool = _JSON,
 ) -> None:
     """Ground resolution, footprint on the sea, and pixels on a buoy, head, pallet and boat."""
     spec = load_camera(camera)
     report = footprint_report(spec, altitude, pitch_deg, roll_deg, lat_deg)
+    if plot is not None:
+        from seacam.geometry.plots import plot_footprint
+
+        check_writable(plot, force, "--plot")
+        posed = Camera.from_pose(spec, lat_deg, 0.0, altitude, camera_attitude(0.0, pitch_deg, roll_deg))
+        plot_footprint(posed, plot)
+        report["plot"] = str(plot)
     if json_out:
         typer.echo(dumps_json(report))
         return
