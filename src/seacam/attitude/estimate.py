@@ -315,8 +315,10 @@ class AttitudeEstimator:
     def table(self, skyline) -> SkylineTable:
         """The detected skyline as a lookup table; BadInputError if it has too few points."""
         columns, rows, confidence = _skyline_arrays(skyline)
-        confidence = np.where(confidence >= self.config.min_confidence, confidence, 0.0)
-        good = np.isfinite(columns) & np.isfinite(rows) & (confidence > 0)
+        good = np.isfinite(columns) & np.isfinite(rows) & np.isfinite(confidence)
+        good &= confidence >= self.config.min_confidence
+        if not np.any(confidence[good] > 0):
+            confidence = np.ones_like(confidence)  # no confidences at all: weigh all alike
         if good.sum() < self.config.min_points:
             raise BadInputError("skyline", f"no skyline found: {int(good.sum())} usable columns, "
                                 f"need at least {self.config.min_points}")
@@ -373,7 +375,9 @@ class AttitudeEstimator:
         w = self.prepared.w[idx[0][mask[0]]][None]
         u, v, front = project_w(w, [yaw], [pitch], [roll], self.intrinsics, self.distortion)
         rows, weights, _ = table.lookup(np.where(front, u, np.nan))
-        keep = (front & np.isfinite(rows) & (weights > 0) & (v >= -0.5) & (v <= self.intrinsics.height - 0.5))[0]
+        keep = (front & np.isfinite(rows) & (v >= -0.5) & (v <= self.intrinsics.height - 0.5))[0]
+        if np.count_nonzero(keep & (weights[0] > 0)) >= self.config.min_points:
+            keep &= weights[0] > 0
         return w[:, keep]
 
     def _residuals(self, table, w, x):
@@ -395,6 +399,8 @@ class AttitudeEstimator:
                 break
             _, _, _, weights, _ = self._residuals(table, w, x)
             sqrt_w = np.sqrt(np.maximum(weights, 0.0))
+            if not np.any(sqrt_w > 0):
+                sqrt_w = np.ones_like(sqrt_w)
 
             def fun(p, w=w, sqrt_w=sqrt_w):
                 full = x.copy()

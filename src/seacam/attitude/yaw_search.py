@@ -38,7 +38,8 @@ class SkylineTable:
     columns, rows : (M,) float
         Skyline points in pixels (column u, row v); need not be sorted or dense.
     weights : (M,) float
-        Confidence per point (>= 0); points with weight 0 are ignored.
+        Confidence per point (>= 0). Weight-0 points (rows a detector filled in by
+        interpolation) shape the search but carry no weight in the refinement.
     width : int
         Image width in pixels; the table covers columns 0 .. width-1.
     max_gap_px : float
@@ -50,7 +51,7 @@ class SkylineTable:
         columns = np.asarray(columns, dtype=np.float64)
         rows = np.asarray(rows, dtype=np.float64)
         weights = np.asarray(weights, dtype=np.float64)
-        good = np.isfinite(columns) & np.isfinite(rows) & np.isfinite(weights) & (weights > 0)
+        good = np.isfinite(columns) & np.isfinite(rows) & np.isfinite(weights) & (weights >= 0)
         order = np.argsort(columns[good], kind="stable")
         cu, cv, cw = columns[good][order], rows[good][order], weights[good][order]
         grid = np.arange(int(width), dtype=np.float64)

@@ -1,0 +1,145 @@
+"""``seacam attitude estimate`` end to end on rendered photos of the real Tromso DEM."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import affine
+import cv2
+import numpy as np
+import pytest
+import rasterio
+
+from seacam.attitude.dsm import read_dsm
+from seacam.cli import main
+from seacam.geometry import camera_attitude, parse_camera
+from seacam.geometry.camera import Camera
+from seacam.sim.sensor import SensorModel
+from seacam.sim.skyline import SkylineRenderer, SkylineScene
+
+ATOL_DEG = 0.02  # 1200 x 800 px, 0.02 deg pixels, noise 2 grey levels, blur 0.8 px
+LAT, LON, ALT = 69.5919, 18.8214, 100.0
+POSITION = f"{LAT},{LON},{ALT}"
+CAMERA_TOML = ('name = "test 1200x800 10 mm"\nwidth_px = 1200\nheight_px = 800\n'
+               'pixel_pitch_um = 3.45\nfocal_length_mm = 10.0\n')
+POSES = [(200.0, 1.0, 0.5), (200.5, 1.2, 0.4), (201.0, 0.9, 0.6)]  # yaw, pitch, roll
+
+
+@pytest.fixture(scope="module")
+def scene(shared_data, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("estimate")
+    camera_file = folder / "camera.toml"
+    camera_file.write_text(CAMERA_TOML)
+    spec = parse_camera(CAMERA_TOML)
+    hgt = shared_data / "dem" / "N69E018.hgt"
+    renderer = SkylineRenderer(read_dsm(hgt), SkylineScene())
+    images = []
+    for i, (yaw, pitch, roll) in enumerate(POSES):
+        camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw, pitch, roll))
+        photo = renderer.render(camera, SensorModel(), np.random.default_rng(i))
+        path = folder / f"photo{i}.png"
+        cv2.imwrite(str(path), photo.image)
+        images.append(path)
+    blank = folder / "blank.png"
+    cv2.imwrite(str(blank), np.full((800, 1200), 128, np.uint8))
+    return {"folder": folder, "camera": str(camera_file), "dsm": str(hgt), "images": images, "blank": blank}
+
+
+def base_args(scene, out):
+    return ["attitude", "estimate", "--dsm", scene["dsm"], "--camera", scene["camera"],
+            "--position", POSITION, "--out", str(out), "--method", "threshold"]
+
+
+def read_rows(path):
+    with open(path, newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_estimate_sequence_end_to_end(scene, capsys):
+    out = scene["folder"] / "sequence.csv"
+    plots = scene["folder"] / "plots"
+    code = main(base_args(scene, out) + [str(p) for p in scene["images"]] + ["--json", "--plot", str(plots)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    summary = json.loads(captured.out)
+    assert [row["mode"] for row in summary["rows"]] == ["global", "tracking", "tracking"]
+    rows = read_rows(out)
+    assert [r["file"] for r in rows] == [str(p) for p in scene["images"]]
+    for row, (yaw, pitch, roll) in zip(rows, POSES):
+        assert abs(float(row["yaw_deg"]) - yaw) < ATOL_DEG
+        assert abs(float(row["pitch_deg"]) - pitch) < ATOL_DEG
+        assert abs(float(row["roll_deg"]) - roll) < ATOL_DEG
+        assert row["yaw_observable"] == "true" and int(row["n_points"]) > 50
+        assert "nan" not in ",".join(row.values()).lower()
+    assert sorted(p.name for p in plots.iterdir()) == [f"photo{i}_skyline.png" for i in range(3)]
+    assert (out.parent / (out.name + ".manifest.json")).is_file()
+
+    # A rerun resumes: nothing left to do, the table is unchanged.
+    before = out.read_text()
+    assert main(base_args(scene, out) + [str(p) for p in scene["images"]]) == 0
+    assert out.read_text() == before
+
+
+def test_known_yaw_and_skyline_csv(scene, capsys):
+    """--yaw-deg holds the yaw; --skyline replaces the detector by a CSV of (column, row)."""
+    spec = parse_camera(CAMERA_TOML)
+    yaw, pitch, roll = POSES[0]
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw, pitch, roll))
+    from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+    from seacam.attitude.estimate import synthetic_skyline
+
+    dense = skyline_elements(read_dsm(scene["dsm"]), LAT, LON, ALT, SkylineConfig(n_lines=20000))
+    pixels = synthetic_skyline(dense, camera)
+    columns = np.arange(int(np.ceil(pixels[0, 0])), int(pixels[-1, 0]))
+    skyline = scene["folder"] / "skyline.csv"
+    skyline.write_text("column,row\n" + "".join(
+        f"{c},{r:.4f}\n" for c, r in zip(columns, np.interp(columns, pixels[:, 0], pixels[:, 1]))))
+    out = scene["folder"] / "known.csv"
+    code = main(base_args(scene, out) + [str(scene["images"][0]), "--skyline", str(skyline),
+                                         "--yaw-deg", str(yaw), "--json"])
+    assert code == 0, capsys.readouterr().err
+    row = read_rows(out)[0]
+    assert row["mode"] == "known-yaw" and float(row["yaw_deg"]) == pytest.approx(yaw)
+    assert row["yaw_uniqueness"] == ""  # not measured when yaw is given: empty, not "nan"
+    assert abs(float(row["pitch_deg"]) - pitch) < 0.002 and abs(float(row["roll_deg"]) - roll) < 0.002
+
+
+def test_image_without_skyline_is_skipped_and_reported(scene, capsys):
+    out = scene["folder"] / "with_blank.csv"
+    images = [str(scene["images"][0]), str(scene["blank"]), str(scene["images"][1])]
+    code = main(base_args(scene, out) + images)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "blank.png" in err and "no skyline found" in err
+    assert [r["file"] for r in read_rows(out)] == [images[0], images[2]]
+
+
+def test_camera_outside_the_dsm(scene, capsys):
+    args = base_args(scene, scene["folder"] / "outside.csv") + [str(scene["images"][0])]
+    args[args.index(POSITION)] = "60.0,5.0,100"
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "outside the DSM" in err and err.count("\n") == 1
+
+
+def test_dsm_without_crs(scene, capsys):
+    path = scene["folder"] / "no_crs.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=50, height=50, count=1, dtype="float32",
+                       transform=affine.Affine(10, 0, 0, 0, -10, 500)) as dst:
+        dst.write(np.zeros((1, 50, 50), np.float32))
+    args = base_args(scene, scene["folder"] / "nocrs.csv") + [str(scene["images"][0])]
+    args[args.index(scene["dsm"])] = str(path)
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "coordinate reference system" in err and err.count("\n") == 1
+
+
+def test_bad_position_and_missing_image(scene, capsys):
+    args = base_args(scene, scene["folder"] / "bad.csv") + [str(scene["images"][0])]
+    args[args.index(POSITION)] = "69.5,18.8"
+    assert main(args) == 2
+    assert "--position" in capsys.readouterr().err
+    out = scene["folder"] / "missing.csv"
+    assert main(base_args(scene, out) + [str(scene["folder"] / "nope.png")]) == 2
+    assert "file not found" in capsys.readouterr().err
