@@ -96,3 +96,13 @@ def test_distortion_matches_the_brown_conrady_formula():
     xd = x * radial + 2 * 0.001 * x * y + (-0.002) * (r2 + 2 * x * x)
     yd = y * radial + 0.001 * (r2 + 2 * y * y) + 2 * (-0.002) * x * y
     assert np.allclose(d.distort([[x, y]], k), [[1000 * xd + 500, 1000 * yd + 400]], atol=1e-9)
+
+
+def test_closed_form_distortion_equals_opencv_project_points(rng):
+    import cv2
+
+    k = Intrinsics(1100.0, 1098.0, 702.0, 468.0, 1404, 936)  # OpenCV ignores skew
+    d = Distortion(-0.12, 0.03, 0.0007, -0.0004, 0.002)
+    normalized = rng.uniform(-0.6, 0.6, (1000, 2))
+    expected, _ = cv2.projectPoints(np.column_stack([normalized, np.ones(1000)]), np.zeros(3), np.zeros(3), k.matrix, d.coefficients)
+    assert np.allclose(d.distort(normalized, k), expected.reshape(-1, 2), atol=1e-9)

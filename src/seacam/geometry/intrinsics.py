@@ -169,20 +169,25 @@ class Distortion:
         return not np.any(self.coefficients)
 
     def distort(self, normalized: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-        """Ideal normalised coordinates (N, 2) -> observed (distorted) pixels (N, 2)."""
+        """Ideal normalised coordinates (N, 2) -> observed (distorted) pixels (N, 2).
+
+        OpenCV's model evaluated in closed form with numpy: cv2.projectPoints computes the
+        same polynomial (pinned to 1e-9 px by a test) but is ~15x slower on many points.
+        Rays beyond the fold of the radial polynomial give NaN.
+        """
         normalized = points_array("normalized", normalized, 2)
         if self.is_zero:
             return intrinsics.normalized_to_pixels(normalized)
-        good = np.isfinite(normalized).all(axis=1)
-        good[good] = np.hypot(normalized[good, 0], normalized[good, 1]) < self.max_radius
-        out = np.full_like(normalized, np.nan)
-        if good.any():
-            points = np.column_stack([normalized[good], np.ones(good.sum())])
-            projected, _ = cv2.projectPoints(
-                points, np.zeros(3), np.zeros(3), intrinsics.matrix, self.coefficients
-            )
-            out[good] = projected.reshape(-1, 2)
-        return out
+        x, y = normalized[:, 0], normalized[:, 1]
+        r2 = x * x + y * y
+        with np.errstate(invalid="ignore"):
+            radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+            xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
+            yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
+            beyond = ~(r2 < self.max_radius**2)
+        distorted = np.column_stack([xd, yd])
+        distorted[beyond] = np.nan
+        return intrinsics.normalized_to_pixels(distorted)
 
     def undistort(self, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
         """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-10.
@@ -196,11 +201,10 @@ class Distortion:
         good = np.isfinite(pixels).all(axis=1)
         out = np.full_like(pixels, np.nan)
         if good.any():
+            # K applied by hand (OpenCV's point functions ignore the skew K[0, 1])
+            distorted = intrinsics.pixels_to_normalized(pixels[good])
             ideal = cv2.undistortPoints(
-                pixels[good].reshape(-1, 1, 2),
-                intrinsics.matrix,
-                self.coefficients,
-                criteria=_UNDISTORT_CRITERIA,
+                distorted.reshape(-1, 1, 2), np.eye(3), self.coefficients, criteria=_UNDISTORT_CRITERIA
             )
             out[good] = ideal.reshape(-1, 2)
             check = self.distort(out, intrinsics)
