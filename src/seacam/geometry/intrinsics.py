@@ -19,7 +19,7 @@ __all__ = ["Intrinsics", "Distortion"]
 
 # Iterating to convergence: OpenCV's default of 5 fixed iterations leaves pixel-level
 # errors towards the corners of a strongly distorted lens.
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-13)  # normalised units
 
 
 @dataclass(frozen=True)
@@ -190,7 +190,7 @@ class Distortion:
         return intrinsics.normalized_to_pixels(distorted)
 
     def undistort(self, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-10.
+        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-13.
 
         A pixel no ray of the lens model reaches (beyond the fold of a strong barrel
         distortion) gives NaN: the result is checked by distorting it back.
