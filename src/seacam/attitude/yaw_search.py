@@ -192,7 +192,7 @@ def project_w(
         k1, k2, p1, p2, k3 = distortion.coefficients
         r2 = x * x + y * y
         # A polynomial lens model folds back far outside the field it was fitted on.
-        front &= r2 < 4.0 * _field_r2(intrinsics)
+        front &= r2 < valid_r2(intrinsics, distortion)
         radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
         x, y = (x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
                 y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)
@@ -206,6 +206,18 @@ def _field_r2(intrinsics: Intrinsics) -> float:
     x = max(intrinsics.cx + 0.5, intrinsics.width - 0.5 - intrinsics.cx) / intrinsics.fx
     y = max(intrinsics.cy + 0.5, intrinsics.height - 0.5 - intrinsics.cy) / intrinsics.fy
     return x * x + y * y
+
+
+def valid_r2(intrinsics: Intrinsics, distortion: Distortion) -> float:
+    """Largest squared normalised radius the lens model is trusted at: twice the corner's
+    radius, and never past where the radial polynomial r (1 + k1 r^2 + k2 r^4 + k3 r^6)
+    stops growing (beyond it far-off directions would fold back into the image)."""
+    limit = 4.0 * _field_r2(intrinsics)
+    k1, k2, _, _, k3 = distortion.coefficients
+    r2 = np.linspace(0.0, limit, 2001)
+    slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2**2 + 7.0 * k3 * r2**3
+    bad = np.nonzero(slope <= 0.0)[0]
+    return float(r2[bad[0]]) if bad.size else limit
 
 
 def masked_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -377,6 +389,6 @@ def evaluate(
                      np.ascontiguousarray(cand.roll, dtype=np.float64), table.rows,
                      intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
                      float(intrinsics.width), float(intrinsics.height), distortion.coefficients,
-                     not distortion.is_zero, 4.0 * _field_r2(intrinsics), float(clip_px),
+                     not distortion.is_zero, valid_r2(intrinsics, distortion), float(clip_px),
                      int(min_points), int(n_iterations), out_pitch, out_roll, out_cost, out_n)
     return Candidates(yaw.copy(), out_pitch, out_roll, out_cost, out_n)
