@@ -53,9 +53,10 @@ def generate_dsm(
     *,
     max_height_m: float = 1000.0,
     land_fraction: float = 0.55,
-    fjord_width: float = 0.06,
+    fjord_width: float = 0.1,
     open_sea: bool = False,
     sea_radius_m: float | None = None,
+    feature_m: float = 3000.0,
     center_lat_deg: float = 69.0,
     center_lon_deg: float = 16.0,
     crs: str = "EPSG:25833",
@@ -80,6 +81,8 @@ def generate_dsm(
         Flat sea at 0 m everywhere (no skyline but the sea horizon).
     sea_radius_m : float, optional
         Force open sea within this distance of the grid's centre (land only beyond).
+    feature_m : float
+        Horizontal size of the massifs, metres (sets the slopes).
     center_lat_deg, center_lon_deg : float
         Where the grid's centre lies (WGS84), placed in ``crs``.
     crs : str
@@ -103,26 +106,27 @@ def generate_dsm(
         return Dsm(np.zeros(shape, np.float32), transform, target, source)
 
     rng = np.random.default_rng(seed)
-    extent = max(shape)
-    # land/sea: smooth, features of a fifth of the grid; the quantile sets the land share
-    base = fractal_field(shape, 3.4, rng, cutoff_cells=extent / 2.5)
+    # horizontal scale of the massifs in cells: a few km, whatever the cell size, so that
+    # slopes stay mountain-like (median ~25 deg) at any resolution
+    scale = max(8.0, min(float(max(shape)), feature_m / cell))
+    base = fractal_field(shape, 3.4, rng, cutoff_cells=3.0 * scale)
     threshold = np.quantile(base, 1.0 - land_fraction) if land_fraction > 0 else np.inf
     land = base - np.float32(threshold)
-    # fjords: narrow channels along the zero lines of a winding field, cut below sea level
+    # fjords: channels along the zero lines of a winding field, cut below sea level
     if fjord_width > 0:
-        winding = fractal_field(shape, 3.0, rng, cutoff_cells=extent / 2.0)
-        land -= np.float32(2.5) * np.exp(-(winding / np.float32(fjord_width)) ** 2)
-    rough = fractal_field(shape, 3.0, rng, cutoff_cells=extent / 6.0)
-    detail = fractal_field(shape, 2.4, rng)
+        winding = fractal_field(shape, 3.6, rng, cutoff_cells=2.0 * scale)
+        land -= np.float32(2.0) * np.exp(-(winding / np.float32(fjord_width)) ** 2)
+    rough = fractal_field(shape, 3.8, rng, cutoff_cells=scale)
+    detail = fractal_field(shape, 3.0, rng, cutoff_cells=scale / 4.0)
     # islands and a ragged coast: the rough field perturbs the coastline a little
-    land += np.float32(0.15) * rough + np.float32(0.03) * detail
+    land += np.float32(0.25) * rough + np.float32(0.02) * detail
     if sea_radius_m is not None:
         yy, xx = np.mgrid[0:rows, 0:cols].astype(np.float32)
         r = np.hypot(yy - rows / 2, xx - cols / 2) * np.float32(cell)
-        land -= np.float32(3.0) * (r < np.float32(sea_radius_m))
-    # heights rise from the shore and are modulated by the rough field: steep, Alpine
-    massif = 1.0 - np.exp(-np.maximum(land, 0.0) * np.float32(3.0))
-    heights = massif * (0.6 + 0.4 * np.tanh(rough + np.float32(0.15) * detail))
+        land -= np.float32(5.0) * (r < np.float32(sea_radius_m))
+    # heights rise from the shore over the massif's scale, peaks set by the rough field
+    massif = np.tanh(np.maximum(land, 0.0) * np.float32(1.2))
+    heights = massif * np.exp(np.float32(0.45) * rough + np.float32(0.04) * detail)
     heights = np.where(land > 0, heights, np.float32(0.0)).astype(np.float32)
     peak = float(heights.max())
     if peak > 0:

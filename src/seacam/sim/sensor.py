@@ -64,17 +64,21 @@ class SensorModel:
         image = np.asarray(image_float)
         if image.ndim not in (2, 3):
             raise BadInputError("image_float", f"must be (H, W) or (H, W, C), got {image.shape}")
-        work = image.astype(np.float32, copy=True)
+        work = image.astype(np.float32, copy=False)
         if self.blur_sigma_px > 0:
             # kernel out to 3.5 sigma; BORDER_REFLECT keeps the edges unbiased
             size = 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
             work = cv2.GaussianBlur(work, (size, size), self.blur_sigma_px,
                                     borderType=cv2.BORDER_REFLECT)
+        else:
+            work = work.copy()
         scale = np.float32(self.full_scale)
         work *= scale
         if self.noise_std > 0:
             noise = rng.standard_normal(work.shape, dtype=np.float32)
             noise *= np.float32(self.noise_std * self.full_scale / 255.0)
             work += noise
+        # round half up (values are >= 0 after the clip), in one pass to the integer type
+        work += np.float32(0.5)
         np.clip(work, 0.0, scale, out=work)
-        return np.rint(work, out=work).astype(self.dtype)
+        return work.astype(self.dtype)

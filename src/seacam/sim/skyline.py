@@ -104,7 +104,7 @@ class RenderedPhoto:
 # ------------------------------------------------------------------------ kernel
 @njit(cache=True)
 def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
-                     tan_rows, el_rows, el_step, sky_rows, haze_per_m, haze_value, sea_value,
+                     tan_rows, el_rows, el_step, sky_rows, sea_rows, haze_per_m, haze_value, sea_value,
                      pano, out_ratio, out_dist, out_height, out_row, out_col, out_sea):
     """Fill ``pano`` (n_az, n_el; el index 0 = top) column by column, marching outward."""
     rows, cols = heights.shape
@@ -135,6 +135,9 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                 continue
             ur, uc, ud = dr / seg, dc / seg, dd / seg
             t = t_start
+            # haze transmittance exp(-beta d), updated by one factor per step
+            transmit_step = math.exp(-haze_per_m * ud * step)
+            transmit = math.exp(-haze_per_m * (d_a + ud * t)) / transmit_step
             while t < seg:
                 r = r_a + ur * t
                 c = c_a + uc * t
@@ -143,6 +146,7 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                 if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
                     reached_edge = True
                     break
+                transmit *= transmit_step
                 h = _sample(heights, r, c, False)
                 if h != h:
                     continue
@@ -156,7 +160,6 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                     best_r = r
                     best_c = c
                     if k >= 0 and ratio >= tan_rows[k]:
-                        transmit = math.exp(-haze_per_m * d)
                         value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
                         while k >= 0 and ratio >= tan_rows[k]:
                             pano[i, k] = value
@@ -178,16 +181,12 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
         if reached_edge and sea:
             # the curved sea beyond the DSM, up to its horizon
             while k >= 0 and el_rows[k] < -dip:
-                psi = 0.5 * math.pi + el_rows[k]  # nadir angle of the line of sight
-                gamma = math.asin(min(1.0, (radius + alt) * math.sin(psi) / radius)) - psi
-                transmit = math.exp(-haze_per_m * radius * gamma)
-                last_value = sea_value * transmit + haze_value * (1.0 - transmit)
+                last_value = sea_rows[k]
                 pano[i, k] = last_value
                 k -= 1
         top_filled = k + 1
-        while k >= 0:
-            pano[i, k] = sky_rows[k]
-            k -= 1
+        for kk in range(top_filled):
+            pano[i, kk] = sky_rows[kk]
         # antialias: the boundary's coverage of the rows on either side of it
         if top_filled < n_el:
             lower = el_rows[top_filled] - 0.5 * el_step
@@ -205,6 +204,43 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
         out_row[i] = best_r
         out_col[i] = best_c
         out_sea[i] = sea
+
+
+@njit(cache=True)
+def _resample(pano, coarse_az, coarse_el, block, out):
+    """out[y, x] = pano bilinear at the panorama coordinates of pixel (x, y).
+
+    ``coarse_az``/``coarse_el`` (ny, nx) hold panorama coordinates at pixels
+    u = (j - 0.5) block - 0.5 (same for v); they are interpolated bilinearly.
+    """
+    height, width = out.shape
+    n_az, n_el = pano.shape
+    nx = coarse_az.shape[1]
+    inv = 1.0 / block
+    row_az = np.empty(nx)
+    row_el = np.empty(nx)
+    for y in range(height):
+        gy = (y + 0.5) * inv + 0.5
+        j0 = int(gy)
+        fy = gy - j0
+        for i in range(nx):
+            row_az[i] = coarse_az[j0, i] * (1.0 - fy) + coarse_az[j0 + 1, i] * fy
+            row_el[i] = coarse_el[j0, i] * (1.0 - fy) + coarse_el[j0 + 1, i] * fy
+        for x in range(width):
+            gx = (x + 0.5) * inv + 0.5
+            i0 = int(gx)
+            fx = gx - i0
+            a = row_az[i0] + (row_az[i0 + 1] - row_az[i0]) * fx
+            e = row_el[i0] + (row_el[i0 + 1] - row_el[i0]) * fx
+            a = min(max(a, 0.0), n_az - 1.000001)
+            e = min(max(e, 0.0), n_el - 1.000001)
+            ia = int(a)
+            ie = int(e)
+            fa = a - ia
+            fe = e - ie
+            top = pano[ia, ie] + (pano[ia, ie + 1] - pano[ia, ie]) * fe
+            bottom = pano[ia + 1, ie] + (pano[ia + 1, ie + 1] - pano[ia + 1, ie]) * fe
+            out[y, x] = top + (bottom - top) * fa
 
 
 # ---------------------------------------------------------------------- renderer
@@ -233,6 +269,20 @@ def _radiance_grid(dsm: Dsm, scene: SkylineScene) -> np.ndarray:
     return np.clip(out, 0.0, 1.0, out=out)
 
 
+def _sea_radiance(el_rows: np.ndarray, alt: float, radius: float, scene: SkylineScene) -> np.ndarray:
+    """Radiance of the curved sea along lines of sight at elevations ``el_rows`` (below the
+    horizon), hazed over the slant distance; the haze colour at and above the horizon."""
+    depression = -np.asarray(el_rows, dtype=np.float64)
+    b = (radius + alt) * np.sin(depression)
+    c = alt * (2.0 * radius + alt)
+    disc = b * b - c
+    hit = (depression > 0) & (disc >= 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slant = np.where(hit, c / (b + np.sqrt(np.where(hit, disc, 0.0))), np.inf)
+    transmit = np.exp(-scene.haze_per_km / 1000.0 * slant)
+    return scene.sea_brightness * transmit + scene.sky_horizon_brightness * (1.0 - transmit)
+
+
 class SkylineRenderer:
     """Renders photos of one DSM and scene; holds the per-DSM radiance grid between photos."""
 
@@ -241,6 +291,16 @@ class SkylineRenderer:
         self.scene = scene
         self.radiance = _radiance_grid(dsm, scene)
         self.h_max = dsm.max_height_m()
+        self._buffers: dict[str, np.ndarray] = {}
+
+    def _buffer(self, name: str, shape: tuple[int, int]) -> np.ndarray:
+        # Reused between photos: first touching a few hundred MB costs more than rendering.
+        flat = self._buffers.get(name)
+        size = shape[0] * shape[1]
+        if flat is None or flat.size < size:
+            flat = np.empty(size, dtype=np.float32)
+            self._buffers[name] = flat
+        return flat[:size].reshape(shape)
 
     def render(self, camera: Camera, sensor: SensorModel = SensorModel(),
                rng: np.random.Generator | None = None, keep_radiance: bool = False) -> RenderedPhoto:
@@ -284,9 +344,10 @@ class SkylineRenderer:
         r_eff = effective_radius_m(camera.radius_m, camera.refraction)
         sky_rows = (scene.sky_horizon_brightness + (scene.sky_zenith_brightness - scene.sky_horizon_brightness)
                     * (1.0 - np.exp(-np.maximum(el_rows, 0.0) / math.radians(scene.sky_scale_deg))))
+        sea_rows = _sea_radiance(el_rows, alt, r_eff, scene)
         config = SkylineConfig(n_lines=n_az, refraction=camera.refraction)
         node_row, node_col, node_dist = profile_nodes(self.dsm, lat, lon, azimuth, config)
-        pano = np.empty((n_az, n_el), dtype=np.float32)
+        pano = self._buffer("panorama", (n_az, n_el))
         ratio, dist, hgt, prow, pcol = (np.empty(n_az) for _ in range(5))
         sea = np.empty(n_az, dtype=np.bool_)
         ground = float(self.dsm.sample_bilinear(*self.dsm.position_xy(lat, lon)))
@@ -295,22 +356,20 @@ class SkylineRenderer:
         _render_panorama(self.dsm.heights_m, self.radiance, np.ascontiguousarray(node_row),
                          np.ascontiguousarray(node_col), np.ascontiguousarray(node_dist),
                          config.step_cells, alt, r_eff, self.h_max, np.tan(el_rows), el_rows, step,
-                         sky_rows.astype(np.float64), scene.haze_per_km / 1000.0,
+                         sky_rows.astype(np.float64), sea_rows, scene.haze_per_km / 1000.0,
                          scene.sky_horizon_brightness, scene.sea_brightness, pano, ratio, dist, hgt,
                          prow, pcol, sea)
         # panorama coordinates of each pixel: the panorama is stored (azimuth, elevation)
-        map_az = ((az - az0) / step).reshape(ny, nx).astype(np.float32)
-        map_el = ((el_top - el) / step).reshape(ny, nx).astype(np.float32)
-        full = (nx * block, ny * block)
-        map_az = cv2.resize(map_az, full, interpolation=cv2.INTER_LINEAR)[block:block + height, block:block + width]
-        map_el = cv2.resize(map_el, full, interpolation=cv2.INTER_LINEAR)[block:block + height, block:block + width]
-        radiance = cv2.remap(pano, map_el, map_az, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        map_az = ((az - az0) / step).reshape(ny, nx)
+        map_el = ((el_top - el) / step).reshape(ny, nx)
+        radiance = self._buffer("image", (height, width))
+        _resample(pano, map_az.astype(np.float64), map_el.astype(np.float64), block, radiance)
         image = sensor.apply(radiance, rng)
         elements = _panorama_elements(self.dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt,
                                       prow, pcol, sea)
         rows = skyline_rows(camera, elements)
         return RenderedPhoto(image, rows, camera, elements, time.perf_counter() - start,
-                             radiance if keep_radiance else None)
+                             radiance.copy() if keep_radiance else None)
 
 
 def _panorama_elements(dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt, prow, pcol, sea):
