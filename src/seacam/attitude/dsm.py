@@ -21,7 +21,6 @@ import numpy as np
 import pyproj
 import rasterio
 from numba import njit
-from rasterio.warp import Resampling, calculate_default_transform, reproject
 
 from seacam.errors import BadInputError
 from seacam.geometry import geodetic_to_crs, utm_crs_for
@@ -89,8 +88,8 @@ class Dsm:
     def bounds(self) -> tuple[float, float, float, float]:
         """(left, bottom, right, top) of the grid's outer cell edges in ``crs``."""
         rows, cols = self.shape
-        x0, y0 = self.transform * (0, 0)
-        x1, y1 = self.transform * (cols, rows)
+        x0, y0 = _corner(self.transform, 0, 0)
+        x1, y1 = _corner(self.transform, cols, rows)
         return min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)
 
     def xy_of(self, row, col) -> tuple[np.ndarray, np.ndarray]:
@@ -141,6 +140,11 @@ class Dsm:
         return float(max(0.0, finite_heights.max())) if finite_heights.size else 0.0
 
 
+def _corner(transform: affine.Affine, col: float, row: float) -> tuple[float, float]:
+    """(x, y) of a (col, row) position in cell-edge coordinates of a north-up transform."""
+    return transform.c + col * transform.a + row * transform.b, transform.f + col * transform.d + row * transform.e
+
+
 @njit(cache=True)
 def _bilinear_many(grid, row, col):
     out = np.empty(row.shape[0], dtype=np.float64)
@@ -188,8 +192,8 @@ def read_dsm(path: str | os.PathLike, target_crs=None) -> Dsm:
         except rasterio.errors.RasterioIOError as error:
             raise BadInputError("dsm", f"cannot read {str(path)!r}: {error}") from None
     if target_crs is None and not crs.is_projected:
-        left, top = transform * (0, 0)
-        right, bottom = transform * (heights.shape[1], heights.shape[0])
+        left, top = _corner(transform, 0, 0)
+        right, bottom = _corner(transform, heights.shape[1], heights.shape[0])
         target_crs = utm_crs_for((top + bottom) / 2.0, (left + right) / 2.0)
     if target_crs is not None and pyproj.CRS.from_user_input(target_crs) != crs:
         return reproject_dsm(heights, transform, crs, target_crs, source=str(path))
@@ -227,22 +231,37 @@ def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
     target = pyproj.CRS.from_user_input(target_crs)
     rows, cols = heights.shape
     if cell_m is None:
-        cx, cy = transform * (cols / 2, rows / 2)
+        cx, cy = _corner(transform, cols / 2, rows / 2)
         to_target = pyproj.Transformer.from_crs(crs, target, always_xy=True)
         x0, y0 = to_target.transform(cx, cy)
         xa, ya = to_target.transform(cx + transform.a, cy)
         xb, yb = to_target.transform(cx, cy + transform.e)
         cell_m = min(math.hypot(xa - x0, ya - y0), math.hypot(xb - x0, yb - y0))
-    left, top = transform * (0, 0)
-    right, bottom = transform * (cols, rows)
-    dst_transform, width, height = calculate_default_transform(
-        crs.to_wkt(), target.to_wkt(), cols, rows,
-        left=min(left, right), bottom=min(top, bottom), right=max(left, right), top=max(top, bottom),
-        resolution=cell_m)
-    out = np.full((height, width), np.nan, dtype=np.float32)
-    reproject(np.asarray(heights, dtype=np.float32), out, src_transform=transform, src_crs=crs.to_wkt(),
-              dst_transform=dst_transform, dst_crs=target.to_wkt(), resampling=Resampling.bilinear,
-              src_nodata=np.nan, dst_nodata=np.nan)
+    # output grid: the source's outline (densified) in the target CRS, snapped to cell_m
+    edge = np.linspace(0.0, 1.0, 101)
+    outline_c = np.concatenate([edge * cols, np.full(101, cols), edge * cols, np.zeros(101)])
+    outline_r = np.concatenate([np.zeros(101), edge * rows, np.full(101, rows), edge * rows])
+    ox, oy = _corner(transform, outline_c, outline_r)
+    tx, ty = pyproj.Transformer.from_crs(crs, target, always_xy=True).transform(ox, oy)
+    x_min = math.floor(np.min(tx) / cell_m) * cell_m
+    y_max = math.ceil(np.max(ty) / cell_m) * cell_m
+    width = int(math.ceil((np.max(tx) - x_min) / cell_m))
+    height = int(math.ceil((y_max - np.min(ty)) / cell_m))
+    dst_transform = affine.Affine(cell_m, 0.0, x_min, 0.0, -cell_m, y_max)
+    # Bilinear in the source grid at each output cell centre (exactly; GDAL's warper widens
+    # its kernel where the grids are rotated against each other, which smooths the terrain).
+    cols_out = dst_transform.c + (np.arange(width) + 0.5) * dst_transform.a
+    rows_out = dst_transform.f + (np.arange(height) + 0.5) * dst_transform.e
+    to_source = pyproj.Transformer.from_crs(target, crs, always_xy=True)
+    out = np.empty((height, width), dtype=np.float32)
+    src = np.ascontiguousarray(heights, dtype=np.float32)
+    for start in range(0, height, 512):  # in bands: bounded memory for large grids
+        ys = rows_out[start:start + 512]
+        xx, yy = np.meshgrid(cols_out, ys)
+        sx, sy = to_source.transform(xx.ravel(), yy.ravel())
+        col = (np.asarray(sx) - transform.c) / transform.a - 0.5
+        row = (np.asarray(sy) - transform.f) / transform.e - 0.5
+        out[start:start + len(ys)] = _bilinear_many(src, row, col).reshape(len(ys), width)
     return Dsm(out, dst_transform, target, source)
 
 

@@ -321,7 +321,8 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
                     dsm.max_height_m(), max_dist, config.sampling == "nearest",
                     ratio, dist, height, row, col)
     dip = horizon_dip_rad(alt, radius, config.refraction)
-    sea = ~(ratio > math.tan(-dip))
+    # a sea-level sample never rises above the sea horizon (it can only touch it)
+    sea = ~(ratio > math.tan(-dip)) | ~(height > 0.0)
     elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, ratio)))
     horizon_distance = r_eff * dip
     dist = np.where(sea, horizon_distance, dist)

@@ -176,7 +176,7 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
             t_start = t - seg
         if not stopped_early:
             reached_edge = True
-        sea = not (best > math.tan(-dip))
+        sea = not (best > math.tan(-dip)) or not (best_h > 0.0)
         boundary = math.atan(best) if not sea else -dip
         if reached_edge and sea:
             # the curved sea beyond the DSM, up to its horizon

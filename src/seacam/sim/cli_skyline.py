@@ -1,0 +1,107 @@
+"""``seacam sim skyline``: render a photo of a DSM from a pose, with its true skyline."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from seacam.cli_common import atomic_write_bytes, atomic_write_text, check_writable, dumps_json, \
+    parse_numbers
+from seacam.errors import BadInputError
+from seacam.geometry import DEFAULT_REFRACTION
+from seacam.validate import in_range, positive
+
+__all__ = ["register", "photo_sidecar"]
+
+
+def photo_sidecar(photo, image_name: str, scene, sensor, dsm_path: str) -> dict:
+    """The JSON ground truth written beside a rendered photo."""
+    camera = photo.camera
+    yaw, pitch, roll = camera.attitude_deg
+    k = camera.intrinsics
+    d = camera.distortion
+    lat, lon, _ = camera.frame.ned_to_geodetic(camera.position_ned)
+    return {
+        "image": image_name,
+        "dsm": dsm_path,
+        "camera": {"name": camera.spec.name, "source": camera.spec.source, "fx_px": k.fx, "fy_px": k.fy,
+                   "cx_px": k.cx, "cy_px": k.cy, "skew": k.skew, "width_px": k.width, "height_px": k.height,
+                   "k1": d.k1, "k2": d.k2, "p1": d.p1, "p2": d.p2, "k3": d.k3},
+        "lat_deg": float(lat), "lon_deg": float(lon), "alt_m": camera.altitude_m,
+        "yaw_deg": yaw, "pitch_deg": pitch, "roll_deg": roll,
+        "refraction": camera.refraction,
+        "scene": asdict(scene),
+        "sensor": {"noise_std": sensor.noise_std, "blur_sigma_px": sensor.blur_sigma_px,
+                   "bit_depth": sensor.bit_depth},
+        "render_seconds": photo.seconds,
+        "skyline_rows": photo.skyline_rows,  # NaN (outside the image) -> null
+    }
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("skyline")
+    def skyline_command(
+        dsm: Path = typer.Option(..., "--dsm", help="DSM: GeoTIFF (any CRS) or SRTM .hgt tile."),
+        camera: str = typer.Option(..., "--camera", help="Camera name or TOML file."),
+        position: str = typer.Option(..., "--position", help="LAT,LON,ALT (deg, deg, m above the sea)."),
+        attitude_deg: str = typer.Option(..., "--attitude-deg", help="YAW,PITCH,ROLL of the camera, deg."),
+        out: Path = typer.Option(..., "--out", help="PNG to write (a JSON sidecar goes beside it)."),
+        noise_std: float = typer.Option(2.0, "--noise-std", help="Read noise, grey levels of 255."),
+        blur_sigma_px: float = typer.Option(0.8, "--blur-sigma-px", help="Gaussian blur, px."),
+        haze_per_km: float = typer.Option(0.03, "--haze-per-km", help="Haze extinction, 1/km."),
+        k1: float = typer.Option(0.0, "--k1", help="Radial lens distortion k1 applied in rendering."),
+        refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
+        seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
+        force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+        json_out: bool = typer.Option(False, "--json", help="Print the sidecar summary as JSON."),
+    ) -> None:
+        """Render a skyline photo of a DSM (terrain, sky, sea, haze) with its ground truth."""
+        import cv2
+        import numpy as np
+
+        from seacam.attitude.dsm import read_dsm
+        from seacam.geometry import Distortion, camera_attitude, load_camera
+        from seacam.geometry.camera import Camera
+        from seacam.sim.sensor import SensorModel
+        from seacam.sim.skyline import SkylineRenderer, SkylineScene
+
+        lat, lon, alt = parse_numbers("--position", position, 3)
+        in_range("--position latitude", lat, -90.0, 90.0)
+        positive("--position altitude", alt)
+        yaw, pitch, roll = parse_numbers("--attitude-deg", attitude_deg, 3)
+        in_range("--attitude-deg pitch", pitch, -90.0, 90.0)
+        if out.suffix.lower() != ".png":
+            raise BadInputError("--out", f"must be a .png file, got {str(out)!r}")
+        sidecar_path = out.with_suffix(".json")
+        check_writable(out, force)
+        check_writable(sidecar_path, force, "--out (sidecar)")
+        spec = load_camera(camera)
+        scene = SkylineScene(haze_per_km=haze_per_km)
+        sensor = SensorModel(noise_std=noise_std, blur_sigma_px=blur_sigma_px,
+                             distortion=Distortion(k1=k1) if k1 else None)
+        grid = read_dsm(dsm)
+        pose = Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
+        photo = SkylineRenderer(grid, scene).render(pose, sensor, np.random.default_rng(seed))
+        ok, encoded = cv2.imencode(".png", photo.image)
+        if not ok:
+            raise BadInputError("--out", f"could not encode {str(out)!r} as PNG")
+        atomic_write_bytes(out, encoded.tobytes())
+        sidecar = photo_sidecar(photo, out.name, scene, sensor, str(dsm))
+        atomic_write_text(sidecar_path, dumps_json(sidecar))
+        visible = np.isfinite(photo.skyline_rows)
+        summary = {"out": str(out), "sidecar": str(sidecar_path), "width_px": spec.intrinsics.width,
+                   "height_px": spec.intrinsics.height, "yaw_deg": yaw, "pitch_deg": pitch, "roll_deg": roll,
+                   "skyline_columns": int(visible.sum()),
+                   "skyline_row_min": float(np.nanmin(photo.skyline_rows)) if visible.any() else None,
+                   "skyline_row_max": float(np.nanmax(photo.skyline_rows)) if visible.any() else None,
+                   "sea_horizon_fraction": float(photo.elements.is_sea_horizon.mean()),
+                   "render_seconds": photo.seconds}
+        if json_out:
+            typer.echo(dumps_json(summary))
+        else:
+            typer.echo(f"{out} ({spec.intrinsics.width} x {spec.intrinsics.height}); skyline in "
+                       f"{summary['skyline_columns']} columns; truth in {sidecar_path}; "
+                       f"{photo.seconds:.2f} s")
