@@ -15,7 +15,7 @@ The estimate (3.2.4):
    sequence starts each frame from the previous estimate and skips the global stage.
    Every stage is one vectorised pass over all grid yaws (:mod:`.yaw_search`).
 2. a joint least-squares refinement of the three angles on the skyline residuals
-   (scipy ``least_squares``, soft-L1 loss) for precision below the grid.
+   (scipy ``least_squares``, Cauchy loss) for precision below the grid.
 3. a yaw-uniqueness figure ``1 - e_best / e_alt``: the best cost against the best cost
    more than ``uniqueness_exclusion_deg`` away. Flat or ambiguous skylines (open sea, a
    repeating ridge) score near 0 and yaw is then reported unobservable (NaN, never a
@@ -29,6 +29,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import median_filter
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
@@ -66,12 +67,14 @@ class EstimateConfig:
     distinct global minima get a coarse stage. ``n_iterations_global`` / ``_local``: roll and
     pitch updates per grid yaw (the thesis used 1). ``clip_px``: residual clip of the
     search's cost (None: 2% of the image height, >= 5 px). ``min_points``: fewest matched
-    synthetic points for a candidate to count. ``robust_scale_px``: soft-L1 scale of the
-    refinement. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
+    synthetic points for a candidate to count. ``robust_scale_px``: Cauchy-loss scale of
+    the refinement. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
     test. ``min_confidence``: detected columns below it are ignored. ``max_gap_px``: gaps
     in the detected skyline wider than this are not bridged (None: 3 x its median column
     spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
-    is searched globally again (None: clip_px / 2).
+    is searched globally again (None: clip_px / 2). ``despike_columns`` / ``despike_px``:
+    detected rows further than max(despike_px, 5 sigma) from the running median of this
+    many columns are dropped (1: keep all).
     """
 
     global_step_deg: float = 1.0
@@ -91,6 +94,8 @@ class EstimateConfig:
     min_confidence: float = 0.0
     max_gap_px: float | None = None
     retrack_residual_px: float | None = None
+    despike_columns: int = 9
+    despike_px: float = 3.0
 
     def __post_init__(self):
         for name in ("global_step_deg", "coarse_step_deg", "fine_step_deg"):
@@ -99,7 +104,8 @@ class EstimateConfig:
             in_range(name, getattr(self, name), 0.0, 180.0)
         in_range("min_yaw_uniqueness", self.min_yaw_uniqueness, 0.0, 1.0)
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
-        for name in ("n_seeds", "min_points"):
+        in_range("despike_px", self.despike_px, 0.0, 1e6)
+        for name in ("n_seeds", "min_points", "despike_columns"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
         for name in ("n_iterations_global", "n_iterations_local"):
@@ -322,11 +328,21 @@ class AttitudeEstimator:
         if good.sum() < self.config.min_points:
             raise BadInputError("skyline", f"no skyline found: {int(good.sum())} usable columns, "
                                 f"need at least {self.config.min_points}")
+        columns, rows, confidence = columns[good], rows[good], confidence[good]
+        order = np.argsort(columns, kind="stable")
+        columns, rows, confidence = columns[order], rows[order], confidence[order]
+        if self.config.despike_columns > 1 and columns.size > self.config.despike_columns:
+            # Spikes (a bird, a mast, a detector slip) a few columns wide would pull the fit.
+            smooth = median_filter(rows, size=self.config.despike_columns, mode="nearest")
+            deviation = np.abs(rows - smooth)
+            limit = max(self.config.despike_px, 5.0 * 1.4826 * float(np.median(deviation)))
+            keep = deviation <= limit
+            columns, rows, confidence = columns[keep], rows[keep], confidence[keep]
         gap = self.config.max_gap_px
         if gap is None:
-            spacing = np.diff(np.sort(columns[good]))
+            spacing = np.diff(columns)
             gap = max(4.0, 3.0 * float(np.median(spacing))) if spacing.size else 4.0
-        return SkylineTable(columns[good], rows[good], confidence[good], self.intrinsics.width, gap)
+        return SkylineTable(columns, rows, confidence, self.intrinsics.width, gap)
 
     # ------------------------------------------------------------------- stages
     def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None) -> Candidates:
@@ -421,7 +437,7 @@ class AttitudeEstimator:
                 j = (np.nan_to_num(slopes)[None] * du - dv).T
                 return np.nan_to_num(sqrt_w[:, None] * j)
 
-            solution = least_squares(fun, x[free], jac=jac, loss="soft_l1",
+            solution = least_squares(fun, x[free], jac=jac, loss="cauchy",
                                      f_scale=self.config.robust_scale_px, method="trf",
                                      x_scale=1e-3, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=50)
             moved = np.max(np.abs(solution.x - x[free]))
@@ -510,6 +526,10 @@ class AttitudeEstimator:
         return self._result(x, residual, n, observable, uniqueness, mode, start)
 
     def _result(self, x, residual, n, observable, uniqueness, mode, start) -> AttitudeEstimate:
+        if n < self.config.min_points or not math.isfinite(residual):
+            raise BadInputError("skyline", f"the synthetic skyline meets the detected one in only {n} "
+                                f"points at the best attitude (need {self.config.min_points}): is the "
+                                "skyline in the image, and the position and camera right?")
         yaw_deg, pitch_deg, roll_deg = camera_attitude_deg(
             camera_attitude(math.degrees(x[0]), float(np.clip(math.degrees(x[1]), -90, 90)), math.degrees(x[2])))
         return AttitudeEstimate(

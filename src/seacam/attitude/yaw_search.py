@@ -27,6 +27,9 @@ from numba import njit
 
 from seacam.geometry.intrinsics import Distortion, Intrinsics
 
+# Largest roll or pitch change of one update (eqs. 3.10-3.11), radians.
+_MAX_STEP_RAD = math.radians(5.0)
+
 __all__ = ["SkylineTable", "PreparedElements", "Candidates", "project_w", "evaluate"]
 
 
@@ -280,7 +283,7 @@ def _lookup_one(table, u):
 
 @njit(cache=True)
 def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, skew, width, height,
-                     dist, has_dist, r2_max, clip, min_points, n_iterations,
+                     dist, has_dist, r2_max, clip, min_points, n_iterations, max_step,
                      out_pitch, out_roll, out_cost, out_n):
     n_el = w.shape[0]
     k_max = yaw.size
@@ -345,8 +348,9 @@ def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, s
                 scratch[j] = math.atan((vs[j] - mu_s) / du)
                 scratch2[j] = math.atan((ds[j] - mu_d) / du)
             turn = np.median(scratch[:m]) - np.median(scratch2[:m])
-            p = p + math.atan(shift / fy)
-            r = r + turn
+            # Bounded steps: a skyline matched to the wrong terrain must not spin the camera.
+            p = min(max(p + max(-max_step, min(max_step, math.atan(shift / fy))), -1.5), 1.5)
+            r = r + max(-max_step, min(max_step, turn))
         out_pitch[k] = p
         out_roll[k] = r
         out_n[k] = m
@@ -390,5 +394,5 @@ def evaluate(
                      intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
                      float(intrinsics.width), float(intrinsics.height), distortion.coefficients,
                      not distortion.is_zero, valid_r2(intrinsics, distortion), float(clip_px),
-                     int(min_points), int(n_iterations), out_pitch, out_roll, out_cost, out_n)
+                     int(min_points), int(n_iterations), _MAX_STEP_RAD, out_pitch, out_roll, out_cost, out_n)
     return Candidates(yaw.copy(), out_pitch, out_roll, out_cost, out_n)
