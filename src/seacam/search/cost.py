@@ -35,20 +35,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from seacam.search.vehicle import step_nb
+from seacam.errors import BadInputError
+from seacam.search._kernels import (N_PARAMS, P_A, P_B, P_C, P_CELL, P_E0, P_INV, P_K, P_M,
+                                    P_N, P_N0, P_PEN, P_RC, P_RE, P_REACH, P_TMODE, P_TS,
+                                    P_UPHI1, P_UV1, P_WF, P_WS, P_WTO, P_X0C, P_X0E, P_X0N,
+                                    _evaluate_many, _plan_states, covered_cells)
 
 __all__ = ["CostWeights", "SEPARATION_PENALTY", "CostContext", "covered_cells",
            "evaluate_plans", "plan_states", "terminal_candidates"]
 
 SEPARATION_PENALTY = 1e15
-
-# indices into the float64 parameter vector passed to the kernels
-P_K, P_TS, P_WS, P_WTO, P_RE, P_RC, P_A, P_B, P_C, P_WF, P_PEN = range(11)
-P_N0, P_E0, P_CELL, P_X0N, P_X0E, P_X0C, P_UV1, P_UPHI1, P_M, P_N = range(11, 21)
-P_REACH, P_INV = 21, 22
-N_PARAMS = 23
+TERMINAL_MODES = ("max-reward", "a18")
 
 
 @dataclass(frozen=True)
@@ -60,63 +58,11 @@ class CostWeights:
     b: float = 0.0
     c: float = 0.0
     terminal: float = 1.0
+    terminal_mode: str = "max-reward"
 
-
-@njit(cache=True, fastmath=True)
-def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
-    """Reward of the cells newly covered at (north, east), marking them in ``stamp``."""
-    cell = params[P_CELL]
-    r_e = params[P_RE]
-    rows = int(params[P_M])
-    cols = int(params[P_N])
-    reach = params[P_REACH]  # cell centres farther than this along an axis cannot be covered
-    if reach <= 0.0:
-        return 0.0
-    u = (north - params[P_N0]) * params[P_INV] - 0.5
-    v = (east - params[P_E0]) * params[P_INV] - 0.5
-    i_lo = max(int(math.ceil(u - reach)), 0)
-    i_hi = min(int(math.floor(u + reach)), rows - 1)
-    j_lo = max(int(math.ceil(v - reach)), 0)
-    j_hi = min(int(math.floor(v + reach)), cols - 1)
-    r2 = r_e * r_e
-    gained = 0.0
-    for i in range(i_lo, i_hi + 1):
-        lo_n = params[P_N0] + i * cell
-        far_n = max(abs(north - lo_n), abs(north - lo_n - cell))
-        for j in range(j_lo, j_hi + 1):
-            idx = i * cols + j
-            if visited0[idx] or stamp[idx] == eval_id:
-                continue
-            lo_e = params[P_E0] + j * cell
-            far_e = max(abs(east - lo_e), abs(east - lo_e - cell))
-            if far_n * far_n + far_e * far_e < r2:  # all four corners within R_e
-                stamp[idx] = eval_id
-                gained += rewards[idx]
-    return gained
-
-
-@njit(cache=True, fastmath=True)
-def _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx):
-    """A.18: min over unvisited cells of distance / reward (0 if none is left).
-
-    ``cand_*`` are the candidate cells of this solve (see :func:`terminal_candidates`),
-    sorted by a lower bound of their value so the scan stops early; squared values
-    avoid square roots.
-    """
-    best2 = np.inf
-    for c in range(cand_idx.shape[0]):
-        if cand_lb2[c] >= best2:
-            break
-        if stamp[cand_idx[c]] == eval_id:
-            continue
-        dn = north - cand_ne[c, 0]
-        de = east - cand_ne[c, 1]
-        value2 = (dn * dn + de * de) * cand_inv2[c]
-        if value2 < best2:
-            best2 = value2
-    if best2 == np.inf:
-        return 0.0
-    return math.sqrt(best2)
+    def __post_init__(self):
+        if self.terminal_mode not in TERMINAL_MODES:
+            raise BadInputError("terminal_mode", f"must be one of {TERMINAL_MODES}, got {self.terminal_mode!r}")
 
 
 def cover_reach_cells(sensor_radius_m: float, cell_m: float) -> float:
@@ -124,6 +70,17 @@ def cover_reach_cells(sensor_radius_m: float, cell_m: float) -> float:
     nearest corners are then r_e / 2 off across, so sqrt(R_e^2 - r_e^2/4) - r_e / 2."""
     half = 0.5 * cell_m
     return (math.sqrt(max(sensor_radius_m**2 - half**2, 0.0)) - half) / cell_m
+
+
+def max_reward_candidates(grid, visited0):
+    """Unvisited cells sorted by reward, highest first: (centres (C, 2), phi (C,), phi (C,),
+    flat index (C,)) (phi twice to share the kernel signature of the A.18 candidates)."""
+    rewards = grid.rewards.ravel()
+    centres = grid.cell_centres_ne().reshape(-1, 2)
+    keep = np.flatnonzero((np.asarray(visited0).ravel() == 0) & (rewards > 0))
+    order = keep[np.argsort(-rewards[keep], kind="stable")]
+    phi = rewards[order]
+    return np.ascontiguousarray(centres[order]), phi, phi.copy(), order.astype(np.int64)
 
 
 def terminal_candidates(grid, visited0, state0, reach_m, sensor_radius_m):
@@ -154,69 +111,6 @@ def terminal_candidates(grid, visited0, state0, reach_m, sensor_radius_m):
             index[order].astype(np.int64))
 
 
-@njit(cache=True, fastmath=True)
-def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
-                  cand_ne, cand_inv2, cand_lb2, cand_idx):
-    """Cost of one control vector ``controls`` = (u_v0, u_phi0, u_v1, ...) (module doc)."""
-    steps = int(params[P_K])
-    ts = params[P_TS]
-    north = params[P_X0N]
-    east = params[P_X0E]
-    course = params[P_X0C]
-    prev_v = params[P_UV1]
-    prev_phi = params[P_UPHI1]
-    r_c2 = params[P_RC] * params[P_RC]
-    collected = 0.0
-    summed = 0.0
-    smooth = 0.0
-    penalty = 0.0
-    n_others = others.shape[0]
-    for k in range(steps):
-        u_v = controls[2 * k]
-        u_phi = controls[2 * k + 1]
-        smooth += params[P_B] * (u_v - prev_v) ** 2 + params[P_C] * (u_phi - prev_phi) ** 2
-        prev_v = u_v
-        prev_phi = u_phi
-        north, east, course, _ = step_nb(north, east, course, u_v, u_phi,
-                                         params[P_WS], params[P_WTO], ts)
-        collected += _cover_step(north, east, params, rewards, visited0, stamp, eval_id)
-        summed += collected
-        for j in range(n_others):
-            dn = north - others[j, k, 0]
-            de = east - others[j, k, 1]
-            d2 = dn * dn + de * de
-            if d2 < r_c2:
-                penalty += 1.0 + (params[P_RC] - math.sqrt(d2)) / params[P_RC]
-    terminal = _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx)
-    return (params[P_WF] * terminal - params[P_A] * summed + smooth
-            + params[P_PEN] * penalty)
-
-
-@njit(cache=True)
-def _evaluate_many(positions, costs, params, rewards, visited0, stamp, counter, others,
-                   cand_ne, cand_inv2, cand_lb2, cand_idx):
-    """Costs of every row of ``positions`` (P, 2K) into ``costs`` (P,)."""
-    for p in range(positions.shape[0]):
-        counter[0] += 1
-        costs[p] = _rollout_cost(positions[p], params, rewards, visited0, stamp, counter[0],
-                                 others, cand_ne, cand_inv2, cand_lb2, cand_idx)
-
-
-@njit(cache=True)
-def covered_cells(points_ne, params, rewards, visited):
-    """Mark in ``visited`` (flat uint8, updated in place) the cells covered from each of
-    ``points_ne`` (T, 2); return the reward newly collected after each point (T,)."""
-    stamp = np.zeros(visited.size, dtype=np.int64)
-    gained = np.zeros(points_ne.shape[0])
-    for t in range(points_ne.shape[0]):
-        gained[t] = _cover_step(points_ne[t, 0], points_ne[t, 1], params, rewards, visited,
-                                stamp, 1)
-    for idx in range(visited.size):
-        if stamp[idx] == 1:
-            visited[idx] = 1
-    return gained
-
-
 class CostContext:
     """Everything one solve needs, packed for the kernels.
 
@@ -238,7 +132,10 @@ class CostContext:
         self.rewards = grid.rewards.ravel()
         self.visited0 = np.ascontiguousarray(np.asarray(visited0, dtype=np.uint8).ravel())
         reach = steps * ts * (airspeed_max_mps + wind.speed_mps) + grid.cell_m
-        self.candidates = terminal_candidates(grid, self.visited0, state0, reach, sensor_radius_m)
+        if weights.terminal_mode == "a18":
+            self.candidates = terminal_candidates(grid, self.visited0, state0, reach, sensor_radius_m)
+        else:
+            self.candidates = max_reward_candidates(grid, self.visited0)
         self.stamp = np.zeros(rows * cols, dtype=np.int64)
         self.counter = np.zeros(1, dtype=np.int64)
         others = np.asarray(others_ne, dtype=np.float64).reshape(-1, steps, 2)
@@ -254,6 +151,7 @@ class CostContext:
         params[[P_M, P_N]] = [rows, cols]
         params[[P_REACH, P_INV]] = [cover_reach_cells(sensor_radius_m, grid.cell_m),
                                     1.0 / grid.cell_m]
+        params[P_TMODE] = TERMINAL_MODES.index(weights.terminal_mode)
         self.params = params
         self.steps = steps
 
@@ -283,20 +181,6 @@ def evaluate_plans(context: CostContext, controls: np.ndarray) -> np.ndarray:
     """Costs of (P, K, 2) or (P, 2K) control sequences (airspeed m/s, roll rad)."""
     controls = np.asarray(controls, dtype=np.float64)
     return context.evaluate(controls.reshape(controls.shape[0], -1))
-
-
-@njit(cache=True)
-def _plan_states(state0, controls, ts, wind_speed, wind_to):
-    steps = controls.shape[0] // 2
-    out = np.empty((steps + 1, 3))
-    out[0] = state0
-    n, e, c = state0[0], state0[1], state0[2]
-    for k in range(steps):
-        n, e, c, _ = step_nb(n, e, c, controls[2 * k], controls[2 * k + 1], wind_speed, wind_to, ts)
-        out[k + 1, 0] = n
-        out[k + 1, 1] = e
-        out[k + 1, 2] = c
-    return out
 
 
 def plan_states(state0, controls, ts, wind_speed, wind_to) -> np.ndarray:

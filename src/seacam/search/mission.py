@@ -24,8 +24,9 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.search.area import SearchGrid
-from seacam.search.cost import (N_PARAMS, P_CELL, P_E0, P_INV, P_M, P_N, P_N0, P_RE, P_REACH,
-                                CostContext, CostWeights, cover_reach_cells, covered_cells,
+from seacam.search._kernels import (N_PARAMS, P_CELL, P_E0, P_INV, P_M, P_N, P_N0, P_RE,
+                                    P_REACH)
+from seacam.search.cost import (CostContext, CostWeights, cover_reach_cells, covered_cells,
                                 plan_states)
 from seacam.search.pso import PSOConfig, shift_warm_start, solve
 from seacam.search.vehicle import GRAVITY, VehicleLimits, Wind, step_nb
@@ -37,12 +38,15 @@ __all__ = ["PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission"
 @dataclass(frozen=True)
 class PlannerConfig:
     """MPC settings (thesis A.7.4): horizon ``steps`` of ``ts_s``, sensor radius R_e,
-    separation r_c, weights, PSO and control limits."""
+    separation r_c, weights, PSO and control limits. Plans keep r_c plus
+    ``separation_margin_m`` at the 1 s plan samples so the flown tracks, which differ from
+    the plan between samples and by the Euler step, keep r_c too."""
 
     steps: int = 20
     ts_s: float = 1.0
     sensor_radius_m: float = 200.0
     separation_m: float = 100.0
+    separation_margin_m: float = 20.0
     weights: CostWeights = field(default_factory=CostWeights)
     pso: PSOConfig = field(default_factory=PSOConfig)
     limits: VehicleLimits = field(default_factory=VehicleLimits)
@@ -56,6 +60,8 @@ class PlannerConfig:
             raise BadInputError("sensor_radius_m", f"must be > 0, got {self.sensor_radius_m}")
         if self.separation_m < 0:
             raise BadInputError("separation_m", f"must be >= 0, got {self.separation_m}")
+        if self.separation_margin_m < 0:
+            raise BadInputError("separation_margin_m", f"must be >= 0, got {self.separation_margin_m}")
 
     @property
     def bounds(self):
@@ -81,8 +87,8 @@ class MissionConfig:
             raise BadInputError("uavs", f"must be 1..16, got {self.n_uavs}")
         if not self.minutes > 0:
             raise BadInputError("minutes", f"must be > 0, got {self.minutes}")
-        if not 0 <= self.delay_s < 10:
-            raise BadInputError("delay_s", f"must be in [0, 10), got {self.delay_s}")
+        if not 0 <= self.delay_s < 1.0:
+            raise BadInputError("delay_s", f"must be in [0, 1) s (below the plan step), got {self.delay_s}")
         if not self.sim_dt_s > 0:
             raise BadInputError("sim_dt_s", f"must be > 0, got {self.sim_dt_s}")
 
@@ -208,6 +214,8 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
     n_uavs = int(config.n_uavs)
     planner.limits.check_wind(config.wind)
     wind, ts, dt = config.wind, planner.ts_s, config.sim_dt_s
+    if config.delay_s >= ts:
+        raise BadInputError("delay_s", f"must be below the plan step {ts} s, got {config.delay_s}")
     if abs(ts / dt - round(ts / dt)) > 1e-9:
         raise BadInputError("sim_dt_s", f"must divide the plan step {ts} s, got {dt}")
     states = start_states(n_uavs, grid) if start is None else np.asarray(start, float).reshape(-1, 3)
@@ -216,7 +224,7 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
     cruise = np.array([0.5 * sum(planner.bounds[0]), 0.0])
     plans = [_Plan(0.0, np.tile(cruise, (planner.steps, 1)), s, ts, wind) for s in states]
     params = _grid_params(grid, planner.sensor_radius_m)
-    visited = np.zeros(grid.size, dtype=np.uint8)
+    visited = np.zeros(grid.rewards.size, dtype=np.uint8)
     times, pos, tracks = [0.0], [0.0], [[(*s, *cruise) for s in states]]
     collected, t_first, solve_ms, recorded, infeasible = 0.0, None, [], [], 0
     min_sep = _min_separation(states)
@@ -240,7 +248,8 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                          if others else np.zeros((0, planner.steps, 2)))
             context = CostContext(grid, y0, predicted, plans[i].control_at(t0), others_ne,
                                   planner.steps, ts, wind, planner.sensor_radius_m,
-                                  planner.separation_m, planner.weights,
+                                  planner.separation_m + planner.separation_margin_m,
+                                  planner.weights,
                                   planner.limits.airspeed_max_mps)
             warm = shift_warm_start(plans[i].controls, int(round((t0 - plans[i].t0) / ts)))
             result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm)
@@ -301,7 +310,7 @@ class _PendingPlan:
         return self.new.positions_at(t_first, steps, wind)
 
     def settle(self):
-        return self
+        return self.new
 
 
 def _control_pieces(plan, t_from, t_to):
@@ -340,7 +349,7 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
         raise BadInputError("airspeed_mps", f"must be within the limits, got {airspeed_mps:g}")
     waypoints = np.asarray(waypoints_ne, float).reshape(-1, 2)
     params = _grid_params(grid, sensor_radius_m)
-    visited = np.zeros(grid.size, dtype=np.uint8)
+    visited = np.zeros(grid.rewards.size, dtype=np.uint8)
     state = np.asarray(start, float).copy()
     prev = state[:2].copy()
     target = 0

@@ -16,10 +16,10 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from seacam.errors import BadInputError
-from seacam.search.cost import CostContext, _rollout_cost
+from seacam.search._kernels import _evaluate_swarm, _init_swarm, _iterate
+from seacam.search.cost import CostContext
 
 __all__ = ["PSOConfig", "PlanResult", "solve", "shift_warm_start"]
 
@@ -56,73 +56,6 @@ class PlanResult:
     iterations: int
     elapsed_s: float
     feasible: bool
-
-
-@njit(cache=True)
-def _uniform(state):
-    """xorshift64* -> float in [0, 1); ``state`` is a (1,) uint64 array."""
-    x = state[0]
-    x ^= x >> np.uint64(12)
-    x ^= x << np.uint64(25)
-    x ^= x >> np.uint64(27)
-    state[0] = x
-    return float((x * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True)
-def _init_swarm(x, v, lo, hi, rng_state):
-    for p in range(x.shape[0]):
-        for d in range(x.shape[1]):
-            span = hi[d] - lo[d]
-            x[p, d] = lo[d] + span * _uniform(rng_state)
-            v[p, d] = span * (2.0 * _uniform(rng_state) - 1.0) * 0.1
-
-
-@njit(cache=True)
-def _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others,
-                    cand_ne, cand_inv2, cand_lb2, cand_idx):
-    for p in range(x.shape[0]):
-        counter[0] += 1
-        costs[p] = _rollout_cost(x[p], params, rewards, visited0, stamp, counter[0], others,
-                                 cand_ne, cand_inv2, cand_lb2, cand_idx)
-
-
-@njit(cache=True)
-def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state, costs,
-             params, rewards, visited0, stamp, counter, others, cand_ne, cand_inv2, cand_lb2,
-             cand_idx):
-    """Run ``n_iter`` PSO iterations in place; ``g_index[0]`` is the best particle."""
-    w, c1, c2 = coeffs[0], coeffs[1], coeffs[2]
-    n_part, dims = x.shape
-    for _ in range(n_iter):
-        g = g_index[0]
-        for p in range(n_part):
-            for d in range(dims):
-                span = hi[d] - lo[d]
-                vel = (w * v[p, d] + c1 * _uniform(rng_state) * (best_x[p, d] - x[p, d])
-                       + c2 * _uniform(rng_state) * (best_x[g, d] - x[p, d]))
-                vel = min(max(vel, -span), span)
-                pos = x[p, d] + vel
-                if pos < lo[d]:
-                    pos = lo[d]
-                    vel = 0.0
-                elif pos > hi[d]:
-                    pos = hi[d]
-                    vel = 0.0
-                x[p, d] = pos
-                v[p, d] = vel
-        _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others, cand_ne,
-                        cand_inv2, cand_lb2, cand_idx)
-        for p in range(n_part):
-            if costs[p] < best_cost[p]:
-                best_cost[p] = costs[p]
-                for d in range(dims):
-                    best_x[p, d] = x[p, d]
-        g = 0
-        for p in range(1, n_part):
-            if best_cost[p] < best_cost[g]:
-                g = p
-        g_index[0] = g
 
 
 def shift_warm_start(controls: np.ndarray, steps: int = 1) -> np.ndarray:

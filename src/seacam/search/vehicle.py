@@ -11,15 +11,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from seacam.errors import BadInputError
+from seacam.search._kernels import GRAVITY, step_nb
 from seacam.validate import finite, positive
 
-__all__ = ["GRAVITY", "Wind", "VehicleLimits", "parse_wind", "step", "heading_rad",
+__all__ = ["GRAVITY", "Wind", "VehicleLimits", "parse_wind", "step", "step_nb", "heading_rad",
            "ground_speed_mps"]
 
-GRAVITY = 9.81  # m/s^2, as in A.2.1
 
 
 @dataclass(frozen=True)
@@ -80,25 +79,6 @@ class VehicleLimits:
             raise BadInputError(
                 "wind", f"speed {wind.speed_mps:g} m/s must be below the minimum airspeed "
                 f"{self.airspeed_min_mps:g} m/s")
-
-
-@njit(cache=True, fastmath=True)
-def step_nb(north, east, course, u_v, u_phi, wind_speed, wind_to, ts):
-    """One forward-Euler step (A.4) of the coordinated turn in wind (A.1-A.3); scalars.
-
-    Returns (north, east, course, ground_speed). The ground speed is the along-course
-    sum of air and wind velocity, equal to A.2 since their cross-course parts cancel.
-    """
-    c = math.cos(course)
-    s = math.sin(course)
-    # sin/cos of (psi_w - chi) by angle addition: one sincos per step
-    sw = math.sin(wind_to) * c - math.cos(wind_to) * s
-    cw = math.cos(wind_to) * c + math.sin(wind_to) * s
-    sin_crab = wind_speed / u_v * sw           # sin(chi - psi), from A.3
-    cos_crab = math.sqrt(1.0 - sin_crab * sin_crab)
-    v_g = u_v * cos_crab + wind_speed * cw     # A.2
-    course_rate = GRAVITY / v_g * math.tan(u_phi) * cos_crab  # A.1, cos(chi - psi)
-    return north + ts * v_g * c, east + ts * v_g * s, course + ts * course_rate, v_g
 
 
 def heading_rad(course_rad, airspeed_mps, wind: Wind):

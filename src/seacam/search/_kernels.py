@@ -1,0 +1,272 @@
+"""All numba kernels of seacam.search, in one module.
+
+numba's on-disk cache (``cache=True``) is invalidated only when the file of the cached
+function changes, not when a kernel it calls changes in another file; keeping every
+kernel here keeps the cache coherent. The public, documented wrappers live in
+``vehicle``, ``cost`` and ``pso``; the cost function itself is documented in ``cost``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+GRAVITY = 9.81  # m/s^2, as in A.2.1
+# fast-math without the no-NaN / no-inf assumptions (sentinels must compare correctly)
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+NONE_LEFT = 1e300  # finite sentinel: no unvisited cell found
+
+# indices into the float64 parameter vector passed to the kernels
+P_K, P_TS, P_WS, P_WTO, P_RE, P_RC, P_A, P_B, P_C, P_WF, P_PEN = range(11)
+P_N0, P_E0, P_CELL, P_X0N, P_X0E, P_X0C, P_UV1, P_UPHI1, P_M, P_N = range(11, 21)
+P_REACH, P_INV, P_TMODE = 21, 22, 23
+N_PARAMS = 24
+
+
+@njit(cache=True, fastmath=FAST)
+def step_nb(north, east, course, u_v, u_phi, wind_speed, wind_to, ts):
+    """One forward-Euler step (A.4) of the coordinated turn in wind (A.1-A.3); scalars.
+
+    Returns (north, east, course, ground_speed). The ground speed is the along-course
+    sum of air and wind velocity, equal to A.2 since their cross-course parts cancel.
+    """
+    c = math.cos(course)
+    s = math.sin(course)
+    # sin/cos of (psi_w - chi) by angle addition: one sincos per step
+    sw = math.sin(wind_to) * c - math.cos(wind_to) * s
+    cw = math.cos(wind_to) * c + math.sin(wind_to) * s
+    sin_crab = wind_speed / u_v * sw           # sin(chi - psi), from A.3
+    cos_crab = math.sqrt(1.0 - sin_crab * sin_crab)
+    v_g = u_v * cos_crab + wind_speed * cw     # A.2
+    course_rate = GRAVITY / v_g * math.tan(u_phi) * cos_crab  # A.1, cos(chi - psi)
+    return north + ts * v_g * c, east + ts * v_g * s, course + ts * course_rate, v_g
+
+
+@njit(cache=True, fastmath=FAST)
+def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
+    """Reward of the cells newly covered at (north, east), marking them in ``stamp``."""
+    cell = params[P_CELL]
+    r_e = params[P_RE]
+    rows = int(params[P_M])
+    cols = int(params[P_N])
+    reach = params[P_REACH]  # cell centres farther than this along an axis cannot be covered
+    if reach <= 0.0:
+        return 0.0
+    u = (north - params[P_N0]) * params[P_INV] - 0.5
+    v = (east - params[P_E0]) * params[P_INV] - 0.5
+    i_lo = max(int(math.ceil(u - reach)), 0)
+    i_hi = min(int(math.floor(u + reach)), rows - 1)
+    j_lo = max(int(math.ceil(v - reach)), 0)
+    j_hi = min(int(math.floor(v + reach)), cols - 1)
+    r2 = r_e * r_e
+    gained = 0.0
+    for i in range(i_lo, i_hi + 1):
+        lo_n = params[P_N0] + i * cell
+        far_n = max(abs(north - lo_n), abs(north - lo_n - cell))
+        for j in range(j_lo, j_hi + 1):
+            idx = i * cols + j
+            if visited0[idx] or stamp[idx] == eval_id:
+                continue
+            lo_e = params[P_E0] + j * cell
+            far_e = max(abs(east - lo_e), abs(east - lo_e - cell))
+            if far_n * far_n + far_e * far_e < r2:  # all four corners within R_e
+                stamp[idx] = eval_id
+                gained += rewards[idx]
+    return gained
+
+
+@njit(cache=True, fastmath=FAST)
+def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_idx):
+    """Section A.2's F: distance to the unvisited cell of highest reward (the nearest of
+    them if several share it); 0 if none is left. ``cand_*`` sorted by reward, highest
+    first."""
+    best2 = NONE_LEFT
+    top = -1.0
+    for c in range(cand_idx.shape[0]):
+        if stamp[cand_idx[c]] == eval_id:
+            continue
+        if top < 0.0:
+            top = cand_phi[c] * (1.0 - 1e-9)
+        elif cand_phi[c] < top:
+            break
+        dn = north - cand_ne[c, 0]
+        de = east - cand_ne[c, 1]
+        d2 = dn * dn + de * de
+        if d2 < best2:
+            best2 = d2
+    if best2 >= NONE_LEFT:
+        return 0.0
+    return math.sqrt(best2)
+
+
+@njit(cache=True, fastmath=FAST)
+def _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx):
+    """A.18: min over unvisited cells of distance / reward (0 if none is left).
+
+    ``cand_*`` are the candidate cells of this solve (see :func:`terminal_candidates`),
+    sorted by a lower bound of their value so the scan stops early; squared values
+    avoid square roots.
+    """
+    best2 = NONE_LEFT
+    for c in range(cand_idx.shape[0]):
+        if cand_lb2[c] >= best2:
+            break
+        if stamp[cand_idx[c]] == eval_id:
+            continue
+        dn = north - cand_ne[c, 0]
+        de = east - cand_ne[c, 1]
+        value2 = (dn * dn + de * de) * cand_inv2[c]
+        if value2 < best2:
+            best2 = value2
+    if best2 >= NONE_LEFT:
+        return 0.0
+    return math.sqrt(best2)
+
+
+@njit(cache=True, fastmath=FAST)
+def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
+                  cand_ne, cand_inv2, cand_lb2, cand_idx):
+    """Cost of one control vector ``controls`` = (u_v0, u_phi0, u_v1, ...) (module doc)."""
+    steps = int(params[P_K])
+    ts = params[P_TS]
+    north = params[P_X0N]
+    east = params[P_X0E]
+    course = params[P_X0C]
+    prev_v = params[P_UV1]
+    prev_phi = params[P_UPHI1]
+    r_c2 = params[P_RC] * params[P_RC]
+    collected = 0.0
+    summed = 0.0
+    smooth = 0.0
+    penalty = 0.0
+    n_others = others.shape[0]
+    for k in range(steps):
+        u_v = controls[2 * k]
+        u_phi = controls[2 * k + 1]
+        smooth += params[P_B] * (u_v - prev_v) ** 2 + params[P_C] * (u_phi - prev_phi) ** 2
+        prev_v = u_v
+        prev_phi = u_phi
+        north, east, course, _ = step_nb(north, east, course, u_v, u_phi,
+                                         params[P_WS], params[P_WTO], ts)
+        collected += _cover_step(north, east, params, rewards, visited0, stamp, eval_id)
+        summed += collected
+        for j in range(n_others):
+            dn = north - others[j, k, 0]
+            de = east - others[j, k, 1]
+            d2 = dn * dn + de * de
+            if d2 < r_c2:
+                penalty += 1.0 + (params[P_RC] - math.sqrt(d2)) / params[P_RC]
+    if params[P_TMODE] == 0.0:
+        terminal = _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_idx)
+    else:
+        terminal = _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx)
+    return (params[P_WF] * terminal - params[P_A] * summed + smooth
+            + params[P_PEN] * penalty)
+
+
+@njit(cache=True)
+def _evaluate_many(positions, costs, params, rewards, visited0, stamp, counter, others,
+                   cand_ne, cand_inv2, cand_lb2, cand_idx):
+    """Costs of every row of ``positions`` (P, 2K) into ``costs`` (P,)."""
+    for p in range(positions.shape[0]):
+        counter[0] += 1
+        costs[p] = _rollout_cost(positions[p], params, rewards, visited0, stamp, counter[0],
+                                 others, cand_ne, cand_inv2, cand_lb2, cand_idx)
+
+
+@njit(cache=True)
+def covered_cells(points_ne, params, rewards, visited):
+    """Mark in ``visited`` (flat uint8, updated in place) the cells covered from each of
+    ``points_ne`` (T, 2); return the reward newly collected after each point (T,)."""
+    stamp = np.zeros(visited.size, dtype=np.int64)
+    gained = np.zeros(points_ne.shape[0])
+    for t in range(points_ne.shape[0]):
+        gained[t] = _cover_step(points_ne[t, 0], points_ne[t, 1], params, rewards, visited,
+                                stamp, 1)
+    for idx in range(visited.size):
+        if stamp[idx] == 1:
+            visited[idx] = 1
+    return gained
+
+
+@njit(cache=True)
+def _plan_states(state0, controls, ts, wind_speed, wind_to):
+    steps = controls.shape[0] // 2
+    out = np.empty((steps + 1, 3))
+    out[0] = state0
+    n, e, c = state0[0], state0[1], state0[2]
+    for k in range(steps):
+        n, e, c, _ = step_nb(n, e, c, controls[2 * k], controls[2 * k + 1], wind_speed, wind_to, ts)
+        out[k + 1, 0] = n
+        out[k + 1, 1] = e
+        out[k + 1, 2] = c
+    return out
+
+
+@njit(cache=True)
+def _uniform(state):
+    """xorshift64* -> float in [0, 1); ``state`` is a (1,) uint64 array."""
+    x = state[0]
+    x ^= x >> np.uint64(12)
+    x ^= x << np.uint64(25)
+    x ^= x >> np.uint64(27)
+    state[0] = x
+    return float((x * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def _init_swarm(x, v, lo, hi, rng_state):
+    for p in range(x.shape[0]):
+        for d in range(x.shape[1]):
+            span = hi[d] - lo[d]
+            x[p, d] = lo[d] + span * _uniform(rng_state)
+            v[p, d] = span * (2.0 * _uniform(rng_state) - 1.0) * 0.1
+
+
+@njit(cache=True)
+def _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others,
+                    cand_ne, cand_inv2, cand_lb2, cand_idx):
+    for p in range(x.shape[0]):
+        counter[0] += 1
+        costs[p] = _rollout_cost(x[p], params, rewards, visited0, stamp, counter[0], others,
+                                 cand_ne, cand_inv2, cand_lb2, cand_idx)
+
+
+@njit(cache=True)
+def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state, costs,
+             params, rewards, visited0, stamp, counter, others, cand_ne, cand_inv2, cand_lb2,
+             cand_idx):
+    """Run ``n_iter`` PSO iterations in place; ``g_index[0]`` is the best particle."""
+    w, c1, c2 = coeffs[0], coeffs[1], coeffs[2]
+    n_part, dims = x.shape
+    for _ in range(n_iter):
+        g = g_index[0]
+        for p in range(n_part):
+            for d in range(dims):
+                span = hi[d] - lo[d]
+                vel = (w * v[p, d] + c1 * _uniform(rng_state) * (best_x[p, d] - x[p, d])
+                       + c2 * _uniform(rng_state) * (best_x[g, d] - x[p, d]))
+                vel = min(max(vel, -span), span)
+                pos = x[p, d] + vel
+                if pos < lo[d]:
+                    pos = lo[d]
+                    vel = 0.0
+                elif pos > hi[d]:
+                    pos = hi[d]
+                    vel = 0.0
+                x[p, d] = pos
+                v[p, d] = vel
+        _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others, cand_ne,
+                        cand_inv2, cand_lb2, cand_idx)
+        for p in range(n_part):
+            if costs[p] < best_cost[p]:
+                best_cost[p] = costs[p]
+                for d in range(dims):
+                    best_x[p, d] = x[p, d]
+        g = 0
+        for p in range(1, n_part):
+            if best_cost[p] < best_cost[g]:
+                g = p
+        g_index[0] = g

@@ -1,0 +1,105 @@
+"""Standard IAMSAR search patterns as waypoint lists (thesis fig. A.14 and beyond).
+
+All waypoints are (north_m, east_m) in the local frame of the datum. Courses are in
+radians clockwise from north; a right turn adds +pi/2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from seacam.errors import BadInputError
+from seacam.validate import positive
+
+__all__ = ["expanding_square", "sector_search", "parallel_track", "PATTERNS"]
+
+
+def _unit(course_rad: float) -> np.ndarray:
+    return np.array([math.cos(course_rad), math.sin(course_rad)])
+
+
+def expanding_square(spacing_m: float, side_m: float, datum_ne=(0.0, 0.0),
+                     first_course_rad: float = 0.0) -> np.ndarray:
+    """Expanding square (IAMSAR SS) from the datum: legs S, S, 2S, 2S, 3S, ... turning
+    right 90 deg, until a leg would exceed ``side_m``; track spacing = S.
+
+    Returns (W, 2) waypoints, the datum first.
+    """
+    spacing = positive("spacing_m", spacing_m)
+    side = positive("side_m", side_m)
+    if spacing > side:
+        raise BadInputError("spacing_m", f"must be <= side_m ({side:g}), got {spacing:g}")
+    points = [np.asarray(datum_ne, float)]
+    course = first_course_rad
+    leg = 1
+    while leg * spacing <= side + 1e-9:
+        for _ in range(2):
+            points.append(points[-1] + leg * spacing * _unit(course))
+            course += math.pi / 2.0
+        leg += 1
+    return np.array(points)
+
+
+def sector_search(radius_m: float, datum_ne=(0.0, 0.0), first_course_rad: float = 0.0,
+                  passes: int = 2) -> np.ndarray:
+    """Sector search (IAMSAR VS): three 120-deg-turn triangles through the datum with
+    legs of ``radius_m``; a second pass is rotated by 30 deg.
+
+    Returns (W, 2) waypoints, starting and passing through the datum.
+    """
+    radius = positive("radius_m", radius_m)
+    if int(passes) < 1:
+        raise BadInputError("passes", f"must be >= 1, got {passes}")
+    datum = np.asarray(datum_ne, float)
+    points = [datum]
+    for p in range(int(passes)):
+        base = first_course_rad + p * math.radians(30.0)
+        for bearing_deg in (0, 60, None, 240, 300, None, 120, 180, None):
+            if bearing_deg is None:
+                points.append(datum)
+            else:
+                points.append(datum + radius * _unit(base + math.radians(bearing_deg)))
+    return np.array(points)
+
+
+def parallel_track(spacing_m: float, origin_ne, size_m, start_corner: str = "se",
+                   along: str = "north") -> np.ndarray:
+    """Parallel track (IAMSAR PS) over the rectangle with south-west corner ``origin_ne``
+    and extent ``size_m`` (north, east): lanes ``spacing_m`` apart, the first S/2 inside
+    the edge, starting at ``start_corner`` (ne, nw, se, sw); ``along`` = lane direction.
+
+    Returns (W, 2) waypoints (two per lane).
+    """
+    spacing = positive("spacing_m", spacing_m)
+    n0, e0 = float(origin_ne[0]), float(origin_ne[1])
+    height, width = positive("size_north_m", size_m[0]), positive("size_east_m", size_m[1])
+    if start_corner not in ("ne", "nw", "se", "sw"):
+        raise BadInputError("start_corner", f"must be ne, nw, se or sw, got {start_corner!r}")
+    if along not in ("north", "east"):
+        raise BadInputError("along", f"must be 'north' or 'east', got {along!r}")
+    across_len = width if along == "north" else height
+    lanes = max(1, int(math.ceil(across_len / spacing - 1e-9)))
+    offsets = (np.arange(lanes) + 0.5) * spacing
+    offsets = np.minimum(offsets, across_len - 0.5 * min(spacing, across_len))
+    from_north = start_corner[0] == "n"
+    from_east = start_corner[1] == "e"
+    points = []
+    for k, off in enumerate(offsets):
+        if along == "north":
+            east = e0 + width - off if from_east else e0 + off
+            ends = [n0 + height, n0] if from_north else [n0, n0 + height]
+            if k % 2:
+                ends = ends[::-1]
+            points += [(ends[0], east), (ends[1], east)]
+        else:
+            north = n0 + height - off if from_north else n0 + off
+            ends = [e0 + width, e0] if from_east else [e0, e0 + width]
+            if k % 2:
+                ends = ends[::-1]
+            points += [(north, ends[0]), (north, ends[1])]
+    return np.array(points, float)
+
+
+PATTERNS = ("expanding-square", "sector", "parallel")
