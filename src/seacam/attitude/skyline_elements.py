@@ -19,7 +19,7 @@ laying the profile on the grid are offered:
 
 ``"geodesic"`` (default)
     the profile follows the geodesic from the camera in the true azimuth: a few nodes
-    (``geodesic_nodes``) are computed exactly with pyproj (Geod.fwd, then the CRS), the
+    (``geodesic_nodes`` segments, refined near the camera) are computed exactly with pyproj (Geod.fwd, then the CRS), the
     profile runs straight on the grid between them, and distances are the geodesic ones.
     Works for any projected CRS; the polyline lies within centimetres of the geodesic.
 ``"grid"``
@@ -67,7 +67,8 @@ class SkylineConfig:
     step_cells: sample spacing along a profile, in cells (0.5: twice per cell).
     sampling: "bilinear" (between cells) or "nearest" (the nearest cell; for comparison).
     path: "geodesic" (exact) or "grid" (straight grid line corrected for convergence/scale).
-    geodesic_nodes: exact nodes per profile for the geodesic path (>= 2).
+    geodesic_nodes: equal segments per profile between exact nodes (>= 2; the first is
+        subdivided towards the camera).
     """
 
     n_lines: int = 2000
@@ -76,7 +77,7 @@ class SkylineConfig:
     step_cells: float = 0.5
     sampling: str = "bilinear"
     path: str = "geodesic"
-    geodesic_nodes: int = 9
+    geodesic_nodes: int = 16
 
     def __post_init__(self):
         if int(self.n_lines) != self.n_lines or self.n_lines < 1:
@@ -140,6 +141,16 @@ def _grid_exit_length(dsm: Dsm, row0: float, col0: float, drow: np.ndarray, dcol
     return np.minimum(tr, tc)
 
 
+def _node_fractions(segments: int) -> np.ndarray:
+    """Node positions along a profile, as fractions of its length: ``segments`` equal parts,
+    the first one halved five times towards the camera. A chord of length L leaves its
+    geodesic's direction by ~kappa L / 2 at its start, so short chords near the camera keep
+    the azimuth of near elements exact too."""
+    outer = np.arange(1, segments + 1) / segments
+    inner = outer[0] * 2.0 ** -np.arange(5, 0, -1)
+    return np.concatenate([[0.0], inner, outer])
+
+
 def profile_nodes(dsm: Dsm, lat_deg: float, lon_deg: float, azimuth_rad: np.ndarray,
                   config: SkylineConfig):
     """Polyline nodes of each profile on the grid.
@@ -162,8 +173,7 @@ def profile_nodes(dsm: Dsm, lat_deg: float, lon_deg: float, azimuth_rad: np.ndar
     length = _grid_exit_length(dsm, row0, col0, drow / norm, dcol / norm)  # index units
     metres_per_index = 1.0 / norm  # metres of grid per index unit along the direction
     grid_length_m = length * metres_per_index
-    m = int(config.geodesic_nodes)
-    fraction = np.linspace(0.0, 1.0, m)
+    fraction = _node_fractions(int(config.geodesic_nodes))
     if config.path == "grid":
         s = grid_length_m[:, None] * fraction  # grid metres along the line
         x = x0 + dx[:, None] * s
@@ -184,7 +194,7 @@ def profile_nodes(dsm: Dsm, lat_deg: float, lon_deg: float, azimuth_rad: np.ndar
         ground = np.minimum(ground, config.max_distance_m * 1.0001 + dsm.cell_size_m)
     dist = ground[:, None] * fraction
     lon, lat, _ = GEOD.fwd(np.full(dist.size, lon_deg), np.full(dist.size, lat_deg),
-                           np.repeat(np.degrees(azimuth), m), dist.ravel())
+                           np.repeat(np.degrees(azimuth), len(fraction)), dist.ravel())
     x, y = transformer("EPSG:4326", dsm.crs.to_wkt()).transform(lon, lat)
     rows_, cols_ = dsm.rowcol_of(np.asarray(x).reshape(dist.shape), np.asarray(y).reshape(dist.shape))
     return rows_, cols_, dist
