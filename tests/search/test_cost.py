@@ -1,0 +1,111 @@
+"""The MPC cost (A.15-A.18): coverage by four corners, rewards, terminal searches."""
+
+import math
+
+import numpy as np
+import pytest
+
+from seacam.search._kernels import _terminal, _terminal_max_reward
+from seacam.search.area import SearchGrid, poc_eq_a19
+from seacam.search.cost import CostContext, CostWeights, covered_cells, plan_states
+from seacam.search.mission import _grid_params
+from seacam.search.vehicle import Wind
+
+RTOL_COST = 1e-9
+
+
+def _grid4():
+    # the 4 x 4 grid of 100 m cells of fig. A.2, uniform rewards
+    return SearchGrid(np.ones((4, 4)), 100.0, (0.0, 0.0))
+
+
+def _covered(grid, point, radius):
+    visited = np.zeros(grid.rewards.size, dtype=np.uint8)
+    covered_cells(np.array([point], float), _grid_params(grid, radius), grid.rewards.ravel(), visited)
+    return visited.reshape(grid.shape).astype(bool)
+
+
+def test_a_cell_needs_all_four_corners_within_the_sensor_radius():
+    grid = _grid4()
+    # UAV at the centre of cell (1, 1): corners of cell (1, 1) at 70.7 m, of (1, 2) at
+    # 70.7 m and 158.1 m: with R_e = 100 m only its own cell is covered
+    visited = _covered(grid, (150.0, 150.0), 100.0)
+    assert visited.sum() == 1 and visited[1, 1]
+    # three corners of cell (1, 2) within 150 m, the fourth (200, 300) at 180.3 m: not covered
+    visited = _covered(grid, (150.0, 150.0), 150.0)
+    assert not visited[1, 2]
+    far = math.hypot(50.0, 150.0)
+    visited = _covered(grid, (150.0, 150.0), far + 1e-6)
+    assert visited[1, 2] and visited[2, 1] and visited[0, 1] and visited[1, 0]
+    assert not visited[2, 2]  # its far corner is sqrt(2) x 150 m away
+
+
+def test_brute_force_coverage_agrees_on_random_points():
+    grid = poc_eq_a19((12, 12), 100.0)
+    rng = np.random.default_rng(7)
+    corners = np.array([[0, 0], [0, 1], [1, 0], [1, 1]]) * 100.0
+    for _ in range(200):
+        point = rng.uniform(-700, 700, 2)
+        radius = rng.uniform(80, 320)
+        got = _covered(grid, point, radius)
+        lows = grid.cell_centres_ne() - 50.0
+        dist = np.linalg.norm(lows[:, :, None, :] + corners - point, axis=-1)
+        np.testing.assert_array_equal(got, np.all(dist < radius, axis=-1))
+
+
+def _context(grid, visited, state, weights, others=None, steps=8):
+    others = np.zeros((0, steps, 2)) if others is None else others
+    return CostContext(grid, visited, state, [16.0, 0.0], others, steps, 1.0,
+                       Wind(9.9, math.radians(45)), 200.0, 100.0, weights)
+
+
+@pytest.mark.parametrize("mode", ["a18", "max-reward"])
+def test_pruned_terminal_equals_brute_force(mode):
+    grid = poc_eq_a19()
+    rng = np.random.default_rng(11)
+    visited = rng.random(grid.shape) < 0.6
+    for _ in range(30):
+        state = np.array([*rng.uniform(-2600, 2600, 2), rng.uniform(-3, 3)])
+        context = _context(grid, visited, state, CostWeights(terminal_mode=mode))
+        controls = np.column_stack([rng.uniform(12, 22, 8), rng.uniform(-0.78, 0.78, 8)]).ravel()
+        states = plan_states(state, controls, 1.0, 9.9, math.radians(45))
+        cells = visited.ravel().astype(np.uint8).copy()
+        gains = covered_cells(np.ascontiguousarray(states[1:, :2]), context.params,
+                              grid.rewards.ravel(), cells)
+        free = (cells == 0) & (grid.rewards.ravel() > 0)
+        centres = grid.cell_centres_ne().reshape(-1, 2)[free]
+        phi = grid.rewards.ravel()[free]
+        dist = np.linalg.norm(centres - states[-1, :2], axis=1)
+        if mode == "a18":
+            terminal = np.min(dist / phi)
+        else:
+            terminal = dist[phi >= phi.max() * (1 - 1e-9)].min()
+        expected = terminal - 1e4 * np.cumsum(gains).sum()
+        got = context.evaluate(controls[None])[0]
+        assert got == pytest.approx(expected, rel=RTOL_COST, abs=1e-6)
+
+
+def test_reward_counts_once_and_never_for_cells_already_visited_or_planned():
+    grid = poc_eq_a19()
+    state = np.array([0.0, 0.0, 0.0])
+    controls = np.tile([16.0, 0.0], 8)
+    free = _context(grid, np.zeros(grid.shape, bool), state, CostWeights(terminal=0.0))
+    taken = _context(grid, np.ones(grid.shape, bool), state, CostWeights(terminal=0.0))
+    assert free.evaluate(controls[None])[0] < 0
+    assert taken.evaluate(controls[None])[0] == 0.0
+    # flying the same plan twice in a row gives the same cost: no state leaks between
+    # evaluations (the per-evaluation stamp)
+    assert free.evaluate(np.stack([controls, controls])).tolist() == [free.evaluate(controls[None])[0]] * 2
+
+
+def test_separation_penalty_dominates():
+    grid = poc_eq_a19()
+    state = np.array([0.0, 0.0, 0.0])
+    controls = np.tile([16.0, 0.0], 8)
+    path = plan_states(state, controls, 1.0, 9.9, math.radians(45))[1:, :2]
+    clash = _context(grid, np.zeros(grid.shape, bool), state, CostWeights(), path[None] + 30.0)
+    clear = _context(grid, np.zeros(grid.shape, bool), state, CostWeights(), path[None] + 3000.0)
+    assert clash.evaluate(controls[None])[0] > 1e14
+    assert clear.evaluate(controls[None])[0] < 1e10
+    assert not clash.separation_ok(controls) and clear.separation_ok(controls)
+    assert _terminal is not None and _terminal_max_reward is not None

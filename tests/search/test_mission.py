@@ -1,0 +1,82 @@
+"""Cooperative missions: delay compensation, POS bookkeeping, separation in flight."""
+
+import math
+
+import numpy as np
+import pytest
+
+from seacam.search.area import poc_eq_a19
+from seacam.search.experiment import Scenario, run_pattern, summarise
+from seacam.search.mission import (MissionConfig, PlannerConfig, effective_sweep_width_m,
+                                   simulate_mission, start_states, time_to_pos_min)
+from seacam.search.pso import PSOConfig
+
+ATOL_M = 1e-6
+SMALL = PlannerConfig(steps=10, pso=PSOConfig(particles=48, iterations=6))
+
+
+@pytest.fixture(scope="module")
+def mission():
+    grid = poc_eq_a19((20, 20), 100.0)
+    config = MissionConfig(n_uavs=3, minutes=1.5, record_plans_every=1)
+    return grid, config, simulate_mission(grid, config, SMALL, np.random.default_rng(0))
+
+
+def test_pos_is_the_reward_of_the_visited_cells(mission):
+    grid, _, result = mission
+    assert np.all(np.diff(result.pos) >= 0)
+    assert result.pos[-1] == pytest.approx(grid.rewards[result.visited].sum(), rel=1e-12)
+    assert 0 < result.pos[-1] <= 1
+    # mission time starts at the first reward
+    first = np.flatnonzero(result.pos > 0)[0]
+    assert result.times_s[first] == pytest.approx(result.t_first_s)
+    assert result.mission_min[-1] == pytest.approx(1.5, abs=1 / 60)
+
+
+def test_plans_start_from_the_state_the_uav_reaches_after_the_delay(mission):
+    _, config, result = mission
+    dt = config.sim_dt_s
+    for t0, uav, path in result.plans[:30]:
+        index = int(round(t0 / dt))
+        np.testing.assert_allclose(path[0], result.tracks[uav, index, :2], atol=ATOL_M)
+
+
+def test_flown_tracks_keep_the_separation(mission):
+    _, _, result = mission
+    assert result.min_separation_m >= 100.0
+    assert result.infeasible_plans == 0
+    tracks = result.tracks[:, :, :2]
+    gaps = [np.linalg.norm(tracks[i] - tracks[j], axis=1).min()
+            for i in range(3) for j in range(i + 1, 3)]
+    assert min(gaps) == pytest.approx(result.min_separation_m)
+
+
+def test_same_seed_same_mission():
+    grid = poc_eq_a19((16, 16), 100.0)
+    config = MissionConfig(n_uavs=1, minutes=0.5)
+    a = simulate_mission(grid, config, SMALL, np.random.default_rng(4))
+    b = simulate_mission(grid, config, SMALL, np.random.default_rng(4))
+    np.testing.assert_array_equal(a.tracks, b.tracks)
+
+
+def test_starts_south_east_heading_for_the_datum():
+    grid = poc_eq_a19()
+    states = start_states(3, grid)
+    assert np.all(states[:, 0] < grid.origin_ne[0]) and np.all(states[:, 1] > 2400.0)
+    assert np.allclose(states[:, 2], math.radians(-45.0))
+    assert np.linalg.norm(states[0, :2] - states[1, :2]) == pytest.approx(200.0)
+
+
+def test_expanding_square_baseline_and_summary():
+    grid = poc_eq_a19((20, 20), 100.0)
+    scenario = Scenario(grid, SMALL, MissionConfig(minutes=6.0), sweep_width_m=287.0)
+    result = run_pattern(scenario, "expanding-square", 16.0)
+    # the flown track passes close to every waypoint of the first legs
+    waypoints = result.plans[0][2][1:6]
+    track = result.tracks[0, :, :2]
+    for w in waypoints:
+        assert np.linalg.norm(track - w, axis=1).min() < 60.0
+    summary = summarise([result], 0.5, 6.0)
+    assert summary["pos_at_6min"] == pytest.approx(result.pos[-1])
+    assert time_to_pos_min(result, 0.5) == summary["minutes_to_50pct"]
+    assert effective_sweep_width_m(200.0, 100.0) == pytest.approx(2 * (math.sqrt(200**2 - 50**2) - 50))

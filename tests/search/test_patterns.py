@@ -1,0 +1,62 @@
+"""IAMSAR patterns: geometry of the waypoints."""
+
+import math
+
+import numpy as np
+import pytest
+
+from seacam.errors import BadInputError
+from seacam.search.patterns import expanding_square, parallel_track, sector_search
+
+ATOL_M = 1e-9
+
+
+def test_expanding_square_track_spacing_is_the_sweep_width():
+    spacing = 400.0
+    points = expanding_square(spacing, 4800.0)
+    legs = np.diff(points, axis=0)
+    lengths = np.linalg.norm(legs, axis=1)
+    expected = np.repeat(np.arange(1, len(lengths) // 2 + 1), 2) * spacing
+    np.testing.assert_allclose(lengths, expected, atol=ATOL_M)
+    assert lengths.max() <= 4800.0
+    np.testing.assert_allclose(points[0], [0.0, 0.0])
+    # successive parallel legs in the same direction are one spacing further out
+    for k in range(len(legs) - 4):
+        a, b = points[k], points[k + 4]
+        if np.allclose(legs[k] / lengths[k], legs[k + 4] / lengths[k + 4]):
+            across = np.array([-legs[k][1], legs[k][0]]) / lengths[k]
+            assert abs((b - a) @ across) == pytest.approx(spacing, abs=ATOL_M)
+    # right turns of 90 deg: cross product of successive legs is positive (N then E)
+    cross = legs[:-1, 0] * legs[1:, 1] - legs[:-1, 1] * legs[1:, 0]
+    assert np.all(cross > 0)
+
+
+def test_sector_search_passes_the_datum_with_legs_of_the_radius():
+    radius = 1500.0
+    points = sector_search(radius, datum_ne=(100.0, -50.0))
+    offsets = points - np.array([100.0, -50.0])
+    distances = np.linalg.norm(offsets, axis=1)
+    assert np.all(np.isclose(distances, 0.0) | np.isclose(distances, radius))
+    assert np.sum(np.isclose(distances, 0.0)) == 1 + 3 * 2  # start and three per pass
+    legs = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    assert np.all(np.isclose(legs, radius))  # outward, cross and inward legs all = R
+    # second pass is rotated by 30 deg
+    first_out = math.atan2(offsets[1, 1], offsets[1, 0])
+    second_out = math.atan2(offsets[10, 1], offsets[10, 0])
+    assert math.degrees(second_out - first_out) == pytest.approx(30.0)
+
+
+def test_parallel_track_lanes_cover_the_rectangle():
+    points = parallel_track(400.0, (-2400.0, -2400.0), (4800.0, 4800.0), start_corner="se")
+    east = points[0::2, 1]
+    assert points[0, 0] == -2400.0 and points[0, 1] == pytest.approx(2200.0)
+    np.testing.assert_allclose(np.diff(east), -400.0)
+    assert len(east) == 12
+    np.testing.assert_allclose(points[1::2, 1], east)
+
+
+def test_bad_pattern_input():
+    with pytest.raises(BadInputError, match="spacing_m"):
+        expanding_square(0.0, 1000.0)
+    with pytest.raises(BadInputError, match="start_corner"):
+        parallel_track(100.0, (0, 0), (1000, 1000), start_corner="x")
