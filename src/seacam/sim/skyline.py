@@ -278,8 +278,8 @@ def _sea_radiance(el_rows: np.ndarray, alt: float, radius: float, scene: Skyline
     disc = b * b - c
     hit = (depression > 0) & (disc >= 0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        slant = np.where(hit, c / (b + np.sqrt(np.where(hit, disc, 0.0))), np.inf)
-    transmit = np.exp(-scene.haze_per_km / 1000.0 * slant)
+        slant = np.where(hit, c / (b + np.sqrt(np.where(hit, disc, 0.0))), 0.0)
+    transmit = np.where(hit, np.exp(-scene.haze_per_km / 1000.0 * slant), 0.0)
     return scene.sea_brightness * transmit + scene.sky_horizon_brightness * (1.0 - transmit)
 
 
