@@ -1,0 +1,536 @@
+"""The skyline or sea horizon in a camera image (thesis 3.2.2, and beyond it for the sea).
+
+Three methods, chosen by :attr:`SkylineDetectConfig.method`:
+
+``"threshold"``
+    The thesis's method (3.2.2): grey, Gaussian blur, per column the first vertical
+    intensity step from the top larger than a threshold (Otsu on the column steps unless
+    given), outliers removed and filled by linear interpolation. Made fast on 16 MP by
+    locating the step on a downscaled copy and refining it in a narrow band at full
+    resolution, sub-pixel by a parabola through the gradient peak.
+``"sea"``
+    A straight-line sea horizon found by ranking candidate lines with a small learned
+    model (:mod:`seacam.attitude.horizon_sea`), refined per column at full resolution.
+``"auto"``
+    Both, and the one that fits the geometry (a skyline never lies below the sea
+    horizon; see :func:`detect_skyline`).
+
+Pixel coordinates follow OpenCV: the centre of pixel (column c, row r) is at (c, r), so a
+sharp step between rows r and r + 1 lies at row r + 0.5.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from seacam.errors import BadInputError
+
+__all__ = [
+    "DetectedSkyline",
+    "SkylineDetectConfig",
+    "detect_skyline",
+    "threshold_skyline",
+    "to_grey",
+    "read_skyline_csv",
+    "no_skyline",
+    "METHODS",
+]
+
+METHODS = ("auto", "threshold", "sea")
+AUTO_AGREE_PX = 3.0
+
+
+@dataclass(frozen=True)
+class DetectedSkyline:
+    """A skyline or horizon found in (or read for) one image.
+
+    Attributes
+    ----------
+    columns : (M,) float64
+        Image columns, pixels (usually every column 0 .. width - 1).
+    rows : (M,) float64
+        Sub-pixel row of the skyline in each column, pixels (0 = centre of the top row).
+    confidence : (M,) float64 in [0, 1]
+        0 where a row was filled by interpolation, up to 1 for a clear edge.
+    method : str
+        ``"threshold"``, ``"sea"`` or ``"csv"``.
+    quality : float in [0, 1]
+        Whole-image trust: the sea ranker's probability, or the thesis method's fraction of
+        columns with a clean edge.
+    """
+
+    columns: np.ndarray
+    rows: np.ndarray
+    confidence: np.ndarray
+    method: str
+    quality: float = 1.0
+
+    def __len__(self) -> int:
+        return int(self.columns.size)
+
+
+@dataclass(frozen=True)
+class SkylineDetectConfig:
+    """Settings of :func:`detect_skyline`.
+
+    Attributes
+    ----------
+    method : {"auto", "threshold", "sea"}
+    threshold : float or None
+        Manual step threshold of the thesis method, grey levels per pixel on a 0-1 intensity
+        scale after blurring (None: Otsu on the column steps).
+    blur_sigma_px : float
+        Gaussian blur of the downscaled working copy, working pixels.
+    work_width_px : int
+        The thesis method locates the step on a copy downscaled by an integer factor to
+        about this width, then refines it at full resolution.
+    refine_sigma_px : float
+        Gaussian smoothing of the full-resolution refinement band, full-resolution pixels.
+    outlier_px : float
+        A column further than this from the running median of its neighbours is an
+        outlier (working pixels), removed and filled by interpolation.
+    min_valid_fraction : float
+        Fewer columns with an edge than this fraction means "no skyline found".
+    max_roll_deg : float
+        The sea method searches horizon slopes within +-this angle.
+    auto_sea_probability : float
+        ``auto`` keeps the sea result when its ranker probability reaches this.
+    noise_floor : float
+        The automatic threshold is at least this many standard deviations of the steps that
+        noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
+    sea_min_significance : float
+        A sea-horizon line's kink must exceed this many times the kink that pixel noise alone
+        gives a full-width profile (real IR horizons: 32 and up; noise images: below 5).
+    """
+
+    method: str = "auto"
+    threshold: float | None = None
+    blur_sigma_px: float = 1.5
+    work_width_px: int = 1152
+    refine_sigma_px: float = 1.0
+    outlier_px: float = 3.0
+    min_valid_fraction: float = 0.25
+    max_roll_deg: float = 15.0
+    auto_sea_probability: float = 0.2
+    noise_floor: float = 5.0
+    sea_min_significance: float = 8.0
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise BadInputError("method", f"must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.threshold is not None and not (math.isfinite(self.threshold) and self.threshold > 0):
+            raise BadInputError("threshold", f"must be > 0, got {self.threshold!r}")
+        for name in ("blur_sigma_px", "refine_sigma_px", "outlier_px"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise BadInputError(name, f"must be > 0, got {value!r}")
+        if not 0 < self.max_roll_deg <= 45:
+            raise BadInputError("max_roll_deg", f"must be in (0, 45], got {self.max_roll_deg!r}")
+
+
+# ----------------------------------------------------------------------------- images
+def to_grey(image: np.ndarray, where: str | None = None) -> np.ndarray:
+    """Grey float32 (H, W) on a 0-1 scale from (H, W), (H, W, 3) BGR or (H, W, 4) BGRA.
+
+    uint8 is divided by 255, uint16 by 65535; floats are taken as they are.
+    """
+    image = np.asarray(image)
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        code = cv2.COLOR_BGR2GRAY if image.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+        if image.dtype not in (np.uint8, np.uint16, np.float32):
+            image = image.astype(np.float32)
+        image = cv2.cvtColor(np.ascontiguousarray(image), code)
+    if image.ndim != 2:
+        raise BadInputError("image", f"must be (H, W) or (H, W, 3|4), got shape {image.shape}", where)
+    if image.shape[0] < 16 or image.shape[1] < 16:
+        raise BadInputError("image", f"must be at least 16 x 16 pixels, got {image.shape}", where)
+    if image.dtype == np.uint8:
+        return image.astype(np.float32) * np.float32(1 / 255)
+    if image.dtype == np.uint16:
+        return image.astype(np.float32) * np.float32(1 / 65535)
+    if np.issubdtype(image.dtype, np.floating) or np.issubdtype(image.dtype, np.integer):
+        grey = image.astype(np.float32)
+        if not np.isfinite(grey).all():
+            raise BadInputError("image", "contains NaN or infinite values", where)
+        return grey
+    raise BadInputError("image", f"unsupported dtype {image.dtype}", where)
+
+
+def _grey_small(image: np.ndarray, factor: int, where: str | None) -> np.ndarray:
+    """Grey 0-1 float32 copy downscaled by an integer factor (area average)."""
+    image = np.asarray(image)
+    if factor > 1:
+        h, w = image.shape[0] // factor, image.shape[1] // factor
+        cropped = np.ascontiguousarray(image[: h * factor, : w * factor])
+        if cropped.dtype not in (np.uint8, np.uint16, np.float32):
+            cropped = cropped.astype(np.float32)
+        image = cv2.resize(cropped, (w, h), interpolation=cv2.INTER_AREA)
+    return to_grey(image, where)
+
+
+def work_factor(width: int, target_width: int) -> int:
+    """Integer downscale factor bringing ``width`` to about ``target_width``."""
+    return max(1, int(round(width / max(16, target_width))))
+
+
+def small_to_full(coord_small: np.ndarray, factor: int) -> np.ndarray:
+    """A pixel coordinate of the factor-downscaled copy in full-resolution pixels."""
+    return (np.asarray(coord_small, dtype=np.float64) + 0.5) * factor - 0.5
+
+
+def parabolic_peak(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Sub-pixel offset (-0.5..0.5) of the peak of ``values`` (N, K) at ``index`` (N,)."""
+    k = values.shape[1]
+    i = np.clip(index, 1, k - 2)
+    n = np.arange(values.shape[0])
+    a, b, c = values[n, i - 1], values[n, i], values[n, i + 1]
+    den = a - 2.0 * b + c
+    safe = np.where(np.abs(den) > 1e-12, den, -1.0)
+    offset = np.where(np.abs(den) > 1e-12, 0.5 * (a - c) / safe, 0.0)
+    return i + np.clip(offset, -0.5, 0.5)
+
+
+def refine_rows_full(image: np.ndarray, rows_full: np.ndarray, half_px: int, sigma_px: float,
+                     polarity: np.ndarray | float, smooth_columns_px: float = 1.0,
+                     first_peak_fraction: float | None = None):
+    """Refine a coarse skyline in a narrow band at full resolution.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, C) array, full resolution.
+    rows_full : (W,) coarse rows, full-resolution pixels.
+    half_px : int, the band reaches +-half_px rows around the coarse rows.
+    sigma_px : float, vertical Gaussian smoothing in the band.
+    polarity : (W,) or scalar, +1 where intensity rises going down across the edge, -1 where
+        it falls.
+    smooth_columns_px : float, Gaussian smoothing along the band (across columns).
+    first_peak_fraction : float, optional; take the first local peak from the top at least
+        this fraction of the band's strongest instead of the strongest.
+
+    Returns
+    -------
+    rows : (W,) sub-pixel rows (gradient peak by parabola); strength : (W,) the signed
+    step at the peak, grey levels per pixel (0-1 scale).
+    """
+    image = np.asarray(image)
+    height, width = image.shape[:2]
+    pad = int(math.ceil(3 * sigma_px)) + 1
+    offsets = np.arange(-half_px - pad, half_px + pad + 1)
+    # the band follows the coarse rows sub-pixel (linear interpolation), so smoothing along
+    # it mixes columns that are aligned with each other
+    base = np.asarray(rows_full, dtype=np.float64)
+    band_rows = np.clip(base[None, :] + offsets[:, None], 0.0, height - 1.0)
+    low = np.minimum(np.floor(band_rows).astype(np.int64), height - 2)
+    fraction = (band_rows - low).astype(np.float32)
+    cols = np.arange(width)[None, :]
+    upper, lower = _band_grey(image[low, cols]), _band_grey(image[low + 1, cols])
+    band = upper + fraction * (lower - upper)
+    band = cv2.GaussianBlur(np.ascontiguousarray(band), (0, 0), sigmaX=max(smooth_columns_px, 1e-3),
+                            sigmaY=sigma_px, borderType=cv2.BORDER_REPLICATE)
+    step = 0.5 * (band[2:] - band[:-2]) * np.asarray(polarity, dtype=np.float32)
+    inner = step[pad - 1: pad - 1 + 2 * half_px + 1].T  # (W, 2h+1), offsets -h..h
+    if first_peak_fraction is None:
+        peak = np.argmax(inner, axis=1)
+    else:
+        # the thesis's "first step from the top": the first local peak at least this
+        # fraction of the band's strongest (texture just below a skyline can be stronger)
+        padded = np.pad(inner, ((0, 0), (1, 1)), mode="constant", constant_values=-np.inf)
+        local = (inner >= padded[:, :-2]) & (inner >= padded[:, 2:])
+        strong = inner >= first_peak_fraction * inner.max(axis=1, keepdims=True)
+        candidates = local & strong
+        peak = np.where(candidates.any(axis=1), np.argmax(candidates, axis=1), np.argmax(inner, axis=1))
+    position = parabolic_peak(inner, peak)
+    strength = inner[np.arange(width), np.clip(peak, 0, inner.shape[1] - 1)]
+    return base + position - half_px, strength
+
+
+def _band_grey(band: np.ndarray) -> np.ndarray:
+    """A small (K, W[, C]) cut of an image as grey 0-1 float32 (K, W)."""
+    if band.ndim == 3:
+        code = cv2.COLOR_BGR2GRAY if band.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+        if band.dtype not in (np.uint8, np.uint16, np.float32):
+            band = band.astype(np.float32)
+        band = cv2.cvtColor(np.ascontiguousarray(band), code)
+    if band.dtype == np.uint8:
+        return band.astype(np.float32) * np.float32(1 / 255)
+    if band.dtype == np.uint16:
+        return band.astype(np.float32) * np.float32(1 / 65535)
+    return band.astype(np.float32)
+
+
+def no_skyline(where: str | None) -> BadInputError:
+    """The error for an image without a skyline: "image: no skyline found in <file>"."""
+    return BadInputError("image", f"no skyline found in {where or 'the image'}")
+
+
+# ------------------------------------------------------------------ thesis method 3.2.2
+def otsu_threshold(values: np.ndarray, bins: int = 256) -> float:
+    """Otsu's threshold of non-negative ``values`` (maximises the between-class variance)."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    top = float(values.max())
+    if top <= 0:
+        return math.inf
+    hist, edges = np.histogram(values, bins=bins, range=(0.0, top))
+    p = hist / hist.sum()
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(p)
+    m0 = np.cumsum(p * centres)
+    mean = m0[-1]
+    w1 = 1.0 - w0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (mean * w0 - m0) ** 2 / (w0 * w1)
+    between[~np.isfinite(between)] = -1.0
+    return float(edges[int(np.argmax(between)) + 1])
+
+
+def _running_median(values: np.ndarray, window: int) -> np.ndarray:
+    """Running median of ``values`` over ``window`` (odd) samples, edges padded."""
+    half = window // 2
+    padded = np.pad(values, half, mode="edge")
+    windows = np.lib.stride_tricks.sliding_window_view(padded, window)
+    return np.median(windows, axis=1)
+
+
+def threshold_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectConfig(),
+                      where: str | None = None) -> DetectedSkyline:
+    """The thesis's skyline detector (3.2.2), sub-pixel and fast at 16 MP.
+
+    Grey, downscale by an integer factor to about ``work_width_px``, Gaussian blur, per
+    column the first vertical step |I(r+1) - I(r)| from the top above the threshold
+    (Otsu's on all column steps unless ``config.threshold``), moved down to that step's
+    peak; columns far from the running median of their neighbours are outliers, removed
+    with the columns that had no step and filled by linear interpolation (confidence 0).
+    Each column is then refined in a band of a few pixels at full resolution.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3|4) uint8, uint16 or float array
+    config : SkylineDetectConfig
+    where : str, optional, the file name used in error messages
+
+    Returns
+    -------
+    DetectedSkyline with one row per full-resolution column.
+
+    Raises
+    ------
+    BadInputError
+        "no skyline found" when too few columns have a step above the threshold.
+    """
+    image = np.asarray(image)
+    if image.ndim not in (2, 3):
+        raise BadInputError("image", f"must be (H, W) or (H, W, 3|4), got shape {image.shape}", where)
+    height, width = image.shape[:2]
+    factor = work_factor(width, config.work_width_px)
+    small = _grey_small(image, factor, where)
+    blurred = cv2.GaussianBlur(small, (0, 0), config.blur_sigma_px)
+    signed = blurred[1:] - blurred[:-1]            # step between rows r and r + 1
+    steps = np.abs(signed)
+    margin = max(2, int(math.ceil(2 * config.blur_sigma_px)))  # blur border effects
+    steps[:margin] = 0.0
+    steps[-margin:] = 0.0
+    if config.threshold is not None:
+        threshold = config.threshold
+    else:
+        # steps across columns have the noise statistics of steps down them, and a
+        # horizontal skyline hardly shows there
+        noise = 1.4826 * float(np.median(np.abs(blurred[:, 1:] - blurred[:, :-1])))
+        threshold = max(otsu_threshold(steps), config.noise_floor * noise)
+    above = steps > threshold
+    found = above.any(axis=0)
+    first = np.argmax(above, axis=0)
+    n_small = steps.shape[1]
+    # walk down from the first crossing to the peak of that step (the blur spreads it)
+    reach = int(math.ceil(3 * config.blur_sigma_px)) + 1
+    window_rows = np.clip(first[None, :] + np.arange(reach)[:, None], 0, steps.shape[0] - 1)
+    window = steps[window_rows, np.arange(n_small)[None, :]]
+    rising = np.cumprod(np.diff(window, axis=0, prepend=window[:1]) >= 0, axis=0)
+    peak = first + np.maximum(rising.sum(axis=0) - 1, 0)
+    peak_value = steps[peak, np.arange(n_small)]
+    rows_small = peak + 0.5
+
+    valid = found.copy()
+    if valid.sum() >= 3:
+        window_len = 2 * max(5, n_small // 100) + 1
+        filled = np.interp(np.arange(n_small), np.flatnonzero(valid), rows_small[valid])
+        median = _running_median(filled, window_len)
+        valid &= np.abs(rows_small - median) <= config.outlier_px
+    if valid.sum() < max(2, config.min_valid_fraction * n_small):
+        raise no_skyline(where)
+    good = np.flatnonzero(valid)
+    rows_small = np.interp(np.arange(n_small), good, rows_small[good])
+    polarity_small = np.sign(signed[np.clip(np.round(rows_small - 0.5).astype(int), 0,
+                                            signed.shape[0] - 1), np.arange(n_small)])
+    polarity_small[polarity_small == 0] = 1.0
+
+    columns = np.arange(width, dtype=np.float64)
+    col_small = small_to_full(np.arange(n_small), factor)
+    coarse = np.interp(columns, col_small, small_to_full(rows_small, factor))
+    polarity = np.interp(columns, col_small, polarity_small)
+    polarity = np.where(polarity >= 0, 1.0, -1.0)
+    if factor > 1:
+        rows, strength = refine_rows_full(image, coarse, half_px=factor + 2,
+                                          sigma_px=config.refine_sigma_px, polarity=polarity,
+                                          first_peak_fraction=0.5)
+        # a refinement that lands on the band's edge found another edge: keep the coarse row
+        rows = np.where(np.abs(rows - coarse) < factor + 1.5, rows, coarse)
+    else:
+        rows, strength = refine_rows_full(image, coarse, half_px=2, sigma_px=config.refine_sigma_px,
+                                          polarity=polarity, first_peak_fraction=0.5)
+        rows = np.where(np.abs(rows - coarse) < 2.0, rows, coarse)
+    conf_small = np.where(valid, np.clip(peak_value / (2.0 * threshold), 0.0, 1.0), 0.0)
+    nearest = np.clip(np.round((columns + 0.5) / factor - 0.5).astype(int), 0, n_small - 1)
+    confidence = conf_small[nearest]
+    rows = np.clip(rows, 0.0, height - 1.0)
+    return DetectedSkyline(columns, rows, confidence, "threshold", float(valid.mean()))
+
+
+# ----------------------------------------------------------------------------- dispatch
+def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectConfig(),
+                   where: str | None = None) -> DetectedSkyline:
+    """The skyline (terrain) or sea horizon in an image, one sub-pixel row per column.
+
+    ``method="auto"`` runs both detectors and picks by geometry: a skyline is the upper
+    envelope of the terrain and the sea horizon, so it never lies below the sea horizon.
+    When the sea detector finds a line with ranker probability at least
+    ``config.auto_sea_probability``:
+
+    - if the thesis detector's skyline lies more than 3 px *below* that line in at least
+      half the columns, it has missed a weak horizon and locked onto surf or waves: "sea";
+    - if it agrees with the line (within 3 px) in at least 90 % of the columns, the image is
+      a bare sea horizon and the line's robust fit is kept: "sea";
+    - otherwise (terrain rising above the horizon) the thesis skyline: "threshold".
+
+    Without such a line, the thesis skyline; if neither finds one, "no skyline found".
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3|4) array, uint8, uint16 or float (0-1)
+    config : SkylineDetectConfig
+    where : str, optional, the file name used in error messages
+
+    Raises
+    ------
+    BadInputError
+        "no skyline found in <where>" when neither method finds one.
+    """
+    from seacam.attitude.horizon_sea import sea_horizon
+
+    if config.method == "threshold":
+        return threshold_skyline(image, config, where)
+    if config.method == "sea":
+        return sea_horizon(image, config, where)
+    try:
+        sea = sea_horizon(image, config, where)
+    except BadInputError:
+        sea = None
+    try:
+        thesis = threshold_skyline(image, config, where)
+    except BadInputError:
+        thesis = None
+    if sea is None and thesis is None:
+        raise no_skyline(where)
+    if thesis is None:
+        return sea
+    if sea is None or sea.quality < config.auto_sea_probability:
+        return thesis
+    sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
+    below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
+    agree = np.mean(np.abs(thesis.rows - sea_rows) <= AUTO_AGREE_PX)
+    return sea if below >= 0.5 or agree >= 0.9 else thesis
+
+
+# --------------------------------------------------------------------------------- CSV
+def read_skyline_csv(path: str | Path, image_size: tuple[int, int] | None = None) -> DetectedSkyline:
+    """A skyline given as a CSV of (column, row[, confidence]) pixels.
+
+    A header line is optional (``column,row[,confidence]``); extra columns such as the
+    ``file`` of ``seacam attitude horizon`` output are accepted when the header names them
+    (then only one file may be present).
+
+    Parameters
+    ----------
+    path : the CSV file
+    image_size : (width, height), optional; columns outside [0, width) or rows outside
+        [0, height) are errors.
+
+    Raises
+    ------
+    BadInputError
+        Naming the file and line: non-numeric or non-finite values, a column outside the
+        image, fewer than 2 points, repeated columns, or more than one file.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise BadInputError("skyline", f"cannot read: {error.strerror or error}", str(path)) from None
+    reader = list(csv.reader(text.splitlines()))
+    header = None
+    names = ("column", "row", "confidence")
+    data_start = 0
+    for number, record in enumerate(reader):
+        if not record or not "".join(record).strip() or record[0].lstrip().startswith("#"):
+            continue
+        fields = [value.strip().lower() for value in record]
+        if "column" in fields and "row" in fields:
+            header = fields
+            data_start = number + 1
+        else:
+            data_start = number
+        break
+    columns, rows, confidence, files = [], [], [], set()
+    for number in range(data_start, len(reader)):
+        record = reader[number]
+        line = f"{path}:{number + 1}"
+        if not record or not "".join(record).strip() or record[0].lstrip().startswith("#"):
+            continue
+        if header is not None:
+            if len(record) != len(header):
+                raise BadInputError("skyline", f"expected {len(header)} fields, got {len(record)}", line)
+            values = dict(zip(header, (value.strip() for value in record)))
+            if "file" in values:
+                files.add(values["file"])
+            fields = [values[name] for name in names if name in values]
+        else:
+            fields = [value.strip() for value in record]
+            if len(fields) not in (2, 3):
+                raise BadInputError("skyline", f"expected column,row[,confidence], got {len(fields)} fields", line)
+        parsed = []
+        for name, value in zip(names, fields):
+            try:
+                number_value = float(value)
+            except ValueError:
+                raise BadInputError(name, f"must be a number, got {value!r}", line) from None
+            if not math.isfinite(number_value):
+                raise BadInputError(name, f"must be finite, got {value!r}", line)
+            parsed.append(number_value)
+        column, row = parsed[0], parsed[1]
+        if image_size is not None:
+            width, height = image_size
+            if not 0 <= column <= width - 1:
+                raise BadInputError("column", f"outside the image (0..{width - 1}), got {column:g}", line)
+            if not 0 <= row <= height - 1:
+                raise BadInputError("row", f"outside the image (0..{height - 1}), got {row:g}", line)
+        if len(parsed) == 3 and not 0 <= parsed[2] <= 1:
+            raise BadInputError("confidence", f"must be in [0, 1], got {parsed[2]:g}", line)
+        columns.append(column)
+        rows.append(row)
+        confidence.append(parsed[2] if len(parsed) == 3 else 1.0)
+    if len(files) > 1:
+        raise BadInputError("skyline", f"holds {len(files)} files; give one file's rows", str(path))
+    if len(columns) < 2:
+        raise BadInputError("skyline", f"needs at least 2 points, got {len(columns)}", str(path))
+    columns_array = np.asarray(columns)
+    order = np.argsort(columns_array, kind="stable")
+    columns_array = columns_array[order]
+    if np.any(np.diff(columns_array) == 0):
+        repeated = columns_array[np.flatnonzero(np.diff(columns_array) == 0)[0]]
+        raise BadInputError("column", f"repeated column {repeated:g}", str(path))
+    return DetectedSkyline(columns_array, np.asarray(rows)[order], np.asarray(confidence)[order], "csv")

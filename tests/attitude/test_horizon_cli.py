@@ -1,0 +1,145 @@
+"""``seacam attitude horizon`` end to end: tables, --json, resume, --force, --plot, roll
+and pitch with --camera/--altitude, and exit code 2 for bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from seacam.attitude.cli_horizon import ATTITUDE_HEADER, CSV_HEADER, attitude_path
+from seacam.attitude.horizon_attitude import predicted_horizon_rows
+from seacam.cli import app, main
+from seacam.geometry import Camera, camera_attitude, load_camera
+
+ROLL_DEG, PITCH_DEG, ALTITUDE_M = 1.5, -2.0, 25.0
+ROLL_ATOL_DEG = 0.15       # wave texture right below the edge tilts the fit by up to ~1 px
+PITCH_ATOL_DEG = 0.07      # half a 2.27 mrad pixel
+
+
+def sea_image(width, height, curve, rng):
+    """Sky brightening down to ``curve(x)``, a brighter wavy sea below (uint8)."""
+    x = np.arange(width)
+    r = np.arange(height)[:, None]
+    boundary = curve(x)
+    sky_fraction = np.clip(boundary[None, :] - (r - 0.5), 0.0, 1.0)
+    sky = 0.35 + 0.2 * np.clip(r / boundary[None, :], 0, 1) ** 2
+    waves = cv2.resize(rng.normal(0, 1, (height // 4 + 2, width // 32 + 2)).astype(np.float32),
+                       (width, height), interpolation=cv2.INTER_CUBIC)
+    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves)
+    image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 0.8) + rng.normal(0, 0.01, image.shape)
+    return np.clip(np.round(image * 255), 0, 255).astype(np.uint8)
+
+
+@pytest.fixture(scope="module")
+def images(tmp_path_factory, shared_data):
+    folder = tmp_path_factory.mktemp("horizon_images")
+    ir = sorted((shared_data / "ir-horizon" / "images").glob("*.png"))[:2]
+    paths = []
+    for source in ir:
+        paths.append(folder / source.name)
+        shutil.copy(source, paths[-1])
+    bad = folder / "broken.png"
+    bad.write_text("not an image")
+    blank = folder / "blank.png"
+    cv2.imwrite(str(blank), np.full((288, 384), 120, np.uint8))
+    # a sea horizon of a known camera attitude
+    spec = load_camera("ir-640x480-7.5mm")
+    truth = Camera.from_pose(spec, 60.0, 0.0, ALTITUDE_M, camera_attitude(0.0, PITCH_DEG, ROLL_DEG))
+    columns = np.arange(spec.intrinsics.width, dtype=float)
+    rows = predicted_horizon_rows(truth, columns)
+    sea = folder / "sea.png"
+    cv2.imwrite(str(sea), sea_image(spec.intrinsics.width, spec.intrinsics.height,
+                                    lambda x: np.interp(x, columns, rows), np.random.default_rng(5)))
+    return {"ir": paths, "bad": bad, "blank": blank, "sea": sea}
+
+
+def read_table(path):
+    with open(path, newline="") as stream:
+        return list(csv.reader(stream))
+
+
+def run(args):
+    return CliRunner().invoke(app, args, catch_exceptions=False)
+
+
+def test_json_and_table(images, tmp_path):
+    out = tmp_path / "h.csv"
+    result = run(["attitude", "horizon", *map(str, images["ir"]), "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert [item["file"] for item in summary["images"]] == [str(p) for p in images["ir"]]
+    assert all(item["method"] == "sea" and item["n_columns"] == 384 for item in summary["images"])
+    assert summary["failed"] == [] and summary["resumed"] == 0 and summary["attitude_out"] is None
+    table = read_table(out)
+    assert table[0] == CSV_HEADER and len(table) == 1 + 2 * 384
+    rows = np.array([[float(v) for v in r[1:]] for r in table[1:]])
+    assert np.all((rows[:, 1] > 50) & (rows[:, 1] < 250)) and np.all((rows[:, 2] >= 0) & (rows[:, 2] <= 1))
+    assert (tmp_path / "h.csv.manifest.json").is_file()
+
+
+def test_bad_image_is_skipped_then_resume_and_force(images, tmp_path):
+    out = tmp_path / "h.csv"
+    args = ["attitude", "horizon", str(images["ir"][0]), str(images["bad"]), str(images["ir"][1]),
+            "--out", str(out), "--json"]
+    assert main(args) == 2                        # the batch went on, then reports the failure
+    assert len(read_table(out)) == 1 + 2 * 384
+    before = out.read_text()
+    result = run(args[:-1][:3] + args[4:])          # the two good images again: resumed
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["resumed"] == 2 and summary["images"] == []
+    assert out.read_text() == before
+    result = run(args[:3] + args[4:] + ["--force"])
+    assert json.loads(result.stdout)["resumed"] == 0
+    assert len(json.loads(result.stdout)["images"]) == 2
+
+
+def test_no_skyline_exit_code_2(images, tmp_path, capsys):
+    code = main(["attitude", "horizon", str(images["blank"]), "--out", str(tmp_path / "h.csv")])
+    assert code == 2
+    assert f"no skyline found in {images['blank']}" in capsys.readouterr().err
+
+
+def test_roll_pitch_table_and_plot(images, tmp_path):
+    out, plots = tmp_path / "h.csv", tmp_path / "plots"
+    result = run(["attitude", "horizon", str(images["sea"]), "--out", str(out), "--method", "sea",
+                  "--camera", "ir-640x480-7.5mm", "--altitude", str(ALTITUDE_M), "--lat-deg", "60",
+                  "--plot", str(plots), "--json"])
+    assert result.exit_code == 0, result.output
+    item = json.loads(result.stdout)["images"][0]
+    assert abs(item["roll_deg"] - ROLL_DEG) < ROLL_ATOL_DEG
+    assert abs(item["pitch_deg"] - PITCH_DEG) < PITCH_ATOL_DEG
+    table = read_table(attitude_path(out))
+    assert table[0] == ATTITUDE_HEADER and len(table) == 2
+    assert float(table[1][1]) == pytest.approx(item["roll_deg"])
+    picture = cv2.imread(str(plots / "sea_horizon.png"))
+    assert picture is not None and picture.shape[:2] == (480, 640)
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--method", "magic"], "method"),
+    (["--camera", "ir-640x480-7.5mm"], "give both"),
+    (["--camera", "ir-640x480-7.5mm", "--altitude", "-3"], "--altitude"),
+    (["--threshold", "-1"], "threshold"),
+])
+def test_bad_options_exit_code_2(images, tmp_path, capsys, extra, message):
+    code = main(["attitude", "horizon", str(images["sea"]), "--out", str(tmp_path / "h.csv"), *extra])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_camera_size_mismatch_and_foreign_output(images, tmp_path, capsys):
+    out = tmp_path / "h.csv"
+    code = main(["attitude", "horizon", str(images["ir"][0]), "--out", str(out),
+                 "--camera", "ir-640x480-7.5mm", "--altitude", "10"])
+    assert code == 2 and "is 384 x 288 px, the camera is 640 x 480 px" in capsys.readouterr().err
+    foreign = tmp_path / "other.csv"
+    foreign.write_text("a,b\n1,2\n")
+    code = main(["attitude", "horizon", str(images["ir"][0]), "--out", str(foreign)])
+    assert code == 2 and "not a horizon table" in capsys.readouterr().err
