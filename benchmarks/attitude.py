@@ -68,7 +68,7 @@ SETTINGS = {
     "dsm_size": 5000, "cell_m": 10.0, "dsm_seed": 3, "max_height_m": 1200.0, "alt_m": 100.0,
     "camera": "lumix-gf6-45mm", "haze_per_km": 0.03, "noise_std": 3.0, "blur_sigma_px": 1.2,
     "k1": -0.01, "mount_pitch_deg": -0.27, "mount_roll_deg": 0.23, "detector": "threshold",
-    "refraction": 0.13, "version": 3,
+    "refraction": 0.13, "min_skyline_km": 5.0, "version": 4,
 }
 YAW_SUCCESS_DEG = 0.1
 
@@ -111,7 +111,9 @@ def choose_view(dsm, hfov_deg: float, alt_m: float):
             for start in range(0, 360, 5):
                 sector = (azimuth - start) % 360.0 < span
                 e = elevation[sector]
-                if np.ptp(e) > 5.0 or e.max() > 7.0 or np.mean(elements.is_sea_horizon[sector]) > 0.2:
+                near = np.percentile(elements.ground_distance_m[sector], 5)
+                if (np.ptp(e) > 5.0 or e.max() > 7.0 or near < SETTINGS["min_skyline_km"] * 1e3
+                        or np.mean(elements.is_sea_horizon[sector]) > 0.2):
                     continue
                 score = float(np.std(e) + np.mean(np.abs(np.diff(e))) * 5.0)
                 if best is None or score > best[0]:

@@ -76,10 +76,11 @@ def detect(image: np.ndarray, method: str, where: str):
 
 def write_skyline_plot(path: Path, image: np.ndarray, detected, synthetic_pixels: np.ndarray,
                        title: str = "", max_width_px: int = 1600) -> Path:
-    """The image with its detected skyline (line) and synthetic skyline (red dots), fig. 3.9.
+    """The image with its detected skyline (line) and synthetic skyline (red dots), fig. 3.9,
+    and below it a full-resolution close-up of the middle of the skyline.
 
     ``synthetic_pixels`` (M, 2) and the detected skyline are in full-image pixels; the
-    picture is scaled to at most ``max_width_px`` wide. Written atomically as PNG.
+    overview is scaled to at most ``max_width_px`` wide. Written atomically as PNG.
     """
     import io
 
@@ -92,20 +93,41 @@ def write_skyline_plot(path: Path, image: np.ndarray, detected, synthetic_pixels
     height, width = grey.shape
     step = max(1, int(math.ceil(width / max_width_px)))
     small = grey[::step, ::step]
-    figure, axes = plt.subplots(figsize=(small.shape[1] / 100, small.shape[0] / 100 + 0.4), dpi=100)
-    axes.imshow(small, cmap="gray", extent=(-0.5, width - 0.5, height - 0.5, -0.5), interpolation="bilinear")
-    if detected is not None:
-        axes.plot(detected.columns, detected.rows, color="#00d0ff", linewidth=1.0, label="detected skyline")
-    if len(synthetic_pixels):
-        axes.plot(synthetic_pixels[:, 0], synthetic_pixels[:, 1], "o", color="red", markersize=2.2,
-                  label="synthetic skyline (DSM)")
-    axes.set_xlim(-0.5, width - 0.5)
-    axes.set_ylim(height - 0.5, -0.5)
-    axes.set_axis_off()
-    axes.legend(loc="lower right", fontsize=8, framealpha=0.8)
+    inch_w = small.shape[1] / 100
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(inch_w, small.shape[0] / 100 + inch_w / 3 + 0.6), dpi=100,
+                                         gridspec_kw={"height_ratios": [small.shape[0] / small.shape[1], 1 / 3]})
+
+    def draw(axes, extent, marker_size, line_width):
+        if detected is not None:
+            axes.plot(detected.columns, detected.rows, color="#00e5ff", linewidth=line_width, label="detected skyline")
+        if len(synthetic_pixels):
+            axes.plot(synthetic_pixels[:, 0], synthetic_pixels[:, 1], "o", color="red", markersize=marker_size,
+                      label="synthetic skyline (DSM elements)")
+        axes.set_xlim(extent[0], extent[1])
+        axes.set_ylim(extent[3], extent[2])
+        axes.set_axis_off()
+
+    top.imshow(small, cmap="gray", extent=(-0.5, width - 0.5, height - 0.5, -0.5), interpolation="bilinear")
+    draw(top, (-0.5, width - 0.5, -0.5, height - 0.5), 1.6, 0.8)
+    top.legend(loc="lower right", fontsize=8, framealpha=0.8)
     if title:
-        axes.set_title(title, fontsize=9)
-    figure.tight_layout(pad=0.2)
+        top.set_title(title, fontsize=9)
+    # Close-up: a sixth of the width around the middle column, at full resolution.
+    half_w = max(20, width // 12)
+    centre = width // 2
+    row = np.nan
+    if detected is not None and len(detected.columns):
+        row = float(np.interp(centre, detected.columns, detected.rows))
+    if not math.isfinite(row):
+        row = height / 2.0
+    half_h = half_w / 3.0
+    c0, c1 = max(0, centre - half_w), min(width, centre + half_w)
+    r0, r1 = int(max(0, row - half_h)), int(min(height, row + half_h))
+    bottom.imshow(grey[r0:r1, c0:c1], cmap="gray", extent=(c0 - 0.5, c1 - 0.5, r1 - 0.5, r0 - 0.5),
+                  interpolation="nearest")
+    draw(bottom, (c0 - 0.5, c1 - 0.5, r0 - 0.5, r1 - 0.5), 4.0, 1.5)
+    bottom.set_title(f"close-up, full resolution: columns {c0}-{c1}, rows {r0}-{r1}", fontsize=8)
+    figure.tight_layout(pad=0.3)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
     plt.close(figure)

@@ -15,7 +15,8 @@ The estimate (3.2.4):
    sequence starts each frame from the previous estimate and skips the global stage.
    Every stage is one vectorised pass over all grid yaws (:mod:`.yaw_search`).
 2. a joint least-squares refinement of the three angles on the skyline residuals
-   (scipy ``least_squares``, Cauchy loss) for precision below the grid.
+   (robust Cauchy loss, iteratively reweighted Gauss-Newton with a Levenberg safeguard,
+   Jacobian from the projection) for precision below the grid.
 3. a yaw-uniqueness figure ``1 - e_best / e_alt``: the best cost against the best cost
    more than ``uniqueness_exclusion_deg`` away. Flat or ambiguous skylines (open sea, a
    repeating ridge) score near 0 and yaw is then reported unobservable (NaN, never a
@@ -30,7 +31,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import median_filter
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from seacam.attitude.yaw_search import (
@@ -39,6 +39,8 @@ from seacam.attitude.yaw_search import (
     SkylineTable,
     evaluate,
     project_w,
+    residual_jacobian,
+    valid_r2,
 )
 from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude, camera_attitude_deg
@@ -84,7 +86,7 @@ class EstimateConfig:
     fine_step_deg: float = 0.005
     n_seeds: int = 3
     n_iterations_global: int = 3
-    n_iterations_local: int = 2
+    n_iterations_local: int = 1
     clip_px: float | None = None
     min_points: int = 10
     robust_scale_px: float = 1.5
@@ -105,6 +107,7 @@ class EstimateConfig:
         in_range("min_yaw_uniqueness", self.min_yaw_uniqueness, 0.0, 1.0)
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
+
         for name in ("n_seeds", "min_points", "despike_columns"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
@@ -401,6 +404,48 @@ class AttitudeEstimator:
         rows, weights, slopes = table.lookup(np.where(front, u, np.nan))
         return u[0], v[0], rows[0], weights[0], slopes[0]
 
+    def _irls(self, table, w, weights, x, free, max_iterations: int = 30) -> np.ndarray:
+        """Minimise sum_i weight_i c^2 log(1 + (r_i / c)^2) over the free angles (the Cauchy
+        loss, c = ``robust_scale_px``) by iteratively reweighted Gauss-Newton with a
+        Levenberg safeguard; r_i = v_detected(u_i) - v_i. Returns the free angles."""
+        c2 = self.config.robust_scale_px ** 2
+        p = x.copy()
+        points = np.ascontiguousarray(w[0])
+        r2_max = valid_r2(self.intrinsics, self.distortion)
+
+        def evaluate(point):
+            r, jac, good = residual_jacobian(points, point, free, table, self.intrinsics, self.distortion,
+                                             r2_max=r2_max)
+            loss = float(np.sum(weights * good * c2 * np.log1p(r * r / c2)))
+            return r, jac, good, loss
+
+        r, jac, good, loss = evaluate(p)
+        damping = 1e-6
+        for _ in range(max_iterations):
+            weight = weights * good / (1.0 + r * r / c2)
+            jw = jac * weight[:, None]
+            normal = jac.T @ jw
+            gradient = jw.T @ r
+            scale = np.maximum(np.diag(normal), 1e-12)
+            while True:
+                try:
+                    delta = np.linalg.solve(normal + damping * np.diag(scale), -gradient)
+                except np.linalg.LinAlgError:
+                    delta = np.zeros(len(gradient))
+                trial = p.copy()
+                trial[free] += delta
+                r_t, jac_t, good_t, loss_t = evaluate(trial)
+                if loss_t <= loss or damping > 1e6:
+                    break
+                damping *= 10.0
+            if loss_t > loss:
+                break
+            p, r, jac, good, loss = trial, r_t, jac_t, good_t, loss_t
+            damping = max(damping / 10.0, 1e-9)
+            if np.max(np.abs(delta)) < 1e-8:  # 1e-4 px on a 45 mm lens
+                break
+        return p[free]
+
     def refine(self, table, yaw, pitch, roll, fix_yaw: bool):
         """Joint least squares of (yaw, pitch, roll) (or (pitch, roll)) on the residuals.
 
@@ -408,43 +453,21 @@ class AttitudeEstimator:
         """
         x = np.array([yaw, pitch, roll], dtype=np.float64)
         free = np.array([not fix_yaw, True, True])
-        h = 1e-7
+        w = self._selection(table, x)
         for _ in range(3):
-            w = self._selection(table, x)
             if w.shape[1] < self.config.min_points:
                 break
             _, _, _, weights, _ = self._residuals(table, w, x)
-            sqrt_w = np.sqrt(np.maximum(weights, 0.0))
-            if not np.any(sqrt_w > 0):
-                sqrt_w = np.ones_like(sqrt_w)
+            weights = np.maximum(weights, 0.0)
+            if not np.any(weights > 0):
+                weights = np.ones_like(weights)
 
-            def fun(p, w=w, sqrt_w=sqrt_w):
-                full = x.copy()
-                full[free] = p
-                _, v, rows, _, _ = self._residuals(table, w, full)
-                r = np.where(np.isfinite(rows), rows - v, self.clip_px)
-                return sqrt_w * r
-
-            def jac(p, w=w, sqrt_w=sqrt_w):
-                full = x.copy()
-                full[free] = p
-                steps = np.vstack([full, full + h * np.eye(3)[free]])
-                u, v, front = project_w(w[0][None].repeat(len(steps), 0), steps[:, 0], steps[:, 1],
-                                        steps[:, 2], self.intrinsics, self.distortion)
-                _, _, slopes = table.lookup(np.where(front[0], u[0], np.nan))
-                du = (u[1:] - u[0]) / h
-                dv = (v[1:] - v[0]) / h
-                j = (np.nan_to_num(slopes)[None] * du - dv).T
-                return np.nan_to_num(sqrt_w[:, None] * j)
-
-            solution = least_squares(fun, x[free], jac=jac, loss="cauchy",
-                                     f_scale=self.config.robust_scale_px, method="trf",
-                                     x_scale=1e-3, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=50)
-            moved = np.max(np.abs(solution.x - x[free]))
-            x[free] = solution.x
-            if moved < 1e-6:  # the selection of points cannot have changed
+            x[free] = self._irls(table, w, weights, x, free)
+            again = self._selection(table, x)
+            same = again.shape == w.shape and np.array_equal(again, w)
+            w = again
+            if same:  # the points in the image did not change: done
                 break
-        w = self._selection(table, x)
         _, v, rows, _, _ = self._residuals(table, w, x)
         good = np.isfinite(rows)
         residual = float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan")

@@ -30,7 +30,7 @@ from seacam.geometry.intrinsics import Distortion, Intrinsics
 # Largest roll or pitch change of one update (eqs. 3.10-3.11), radians.
 _MAX_STEP_RAD = math.radians(5.0)
 
-__all__ = ["SkylineTable", "PreparedElements", "Candidates", "project_w", "evaluate"]
+__all__ = ["SkylineTable", "PreparedElements", "Candidates", "project_w", "evaluate", "residual_jacobian"]
 
 
 class SkylineTable:
@@ -110,6 +110,7 @@ class PreparedElements:
     azimuth_rad: np.ndarray
     elevation_rad: np.ndarray
     is_sea_horizon: np.ndarray
+    ground_distance_m: np.ndarray
 
     @classmethod
     def from_elements(cls, elements) -> "PreparedElements":
@@ -117,15 +118,19 @@ class PreparedElements:
         azimuth = np.mod(np.arctan2(directions[:, 1], directions[:, 0]), 2 * math.pi)
         order = np.argsort(azimuth, kind="stable")
         elevation = -np.arcsin(np.clip(directions[:, 2], -1.0, 1.0))
-        sea = np.asarray(getattr(elements, "is_sea_horizon", np.zeros(len(azimuth), bool)), bool)
-        return cls(np.ascontiguousarray(w_from_ned(directions[order])), azimuth[order], elevation[order], sea[order])
+        n = len(azimuth)
+        sea = np.asarray(getattr(elements, "is_sea_horizon", np.zeros(n, bool)), bool)
+        distance = np.asarray(getattr(elements, "ground_distance_m", np.full(n, np.inf)), np.float64)
+        return cls(np.ascontiguousarray(w_from_ned(directions[order])), azimuth[order], elevation[order],
+                   sea[order], distance[order])
 
     def every(self, stride: int) -> "PreparedElements":
         """Every ``stride``-th element (a sparser skyline for the 1-degree global stage)."""
         if stride <= 1:
             return self
         return PreparedElements(np.ascontiguousarray(self.w[::stride]), self.azimuth_rad[::stride],
-                                self.elevation_rad[::stride], self.is_sea_horizon[::stride])
+                                self.elevation_rad[::stride], self.is_sea_horizon[::stride],
+                                self.ground_distance_m[::stride])
 
     @property
     def n(self) -> int:
@@ -358,6 +363,76 @@ def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, s
             out_cost[k] = total / counted
         else:
             out_cost[k] = np.inf
+
+
+@njit(cache=True)
+def _residual_jacobian_kernel(w, angles, free, table, fx, fy, cx, cy, skew, dist, has_dist, r2_max, h,
+                              out_r, out_j, out_good):
+    m = w.shape[0]
+    n_free = 0
+    for a in range(3):
+        if free[a]:
+            n_free += 1
+    base_y, base_p, base_r = angles[0], angles[1], angles[2]
+    trig = np.empty((1 + n_free, 8))
+    col = 0
+    for k in range(1 + n_free):
+        y, p, r = base_y, base_p, base_r
+        if k > 0:
+            while not free[col]:
+                col += 1
+            if col == 0:
+                y += h
+            elif col == 1:
+                p += h
+            else:
+                r += h
+            col += 1
+        trig[k, 0], trig[k, 1] = math.cos(y), math.sin(y)
+        trig[k, 2], trig[k, 3] = math.cos(p), math.sin(p)
+        trig[k, 4], trig[k, 5] = math.cos(r), math.sin(r)
+    width = table.size
+    for i in range(m):
+        u0, v0 = _project_one(w[i, 0], w[i, 1], w[i, 2], trig[0, 0], trig[0, 1], trig[0, 2], trig[0, 3],
+                              trig[0, 4], trig[0, 5], fx, fy, cx, cy, skew, dist, has_dist, r2_max)
+        d = _lookup_one(table, u0)
+        if not (d == d) or not (u0 >= 0.0 and u0 <= width - 1):
+            out_good[i] = False
+            out_r[i] = 0.0
+            for k in range(n_free):
+                out_j[i, k] = 0.0
+            continue
+        j0 = min(int(u0), width - 2)
+        slope = table[j0 + 1] - table[j0]
+        if not (slope == slope):
+            slope = 0.0
+        out_good[i] = True
+        out_r[i] = d - v0
+        for k in range(n_free):
+            u1, v1 = _project_one(w[i, 0], w[i, 1], w[i, 2], trig[k + 1, 0], trig[k + 1, 1], trig[k + 1, 2],
+                                  trig[k + 1, 3], trig[k + 1, 4], trig[k + 1, 5], fx, fy, cx, cy, skew, dist,
+                                  has_dist, r2_max)
+            if u1 == u1:
+                out_j[i, k] = (slope * (u1 - u0) - (v1 - v0)) / h
+            else:
+                out_j[i, k] = 0.0
+
+
+def residual_jacobian(w: np.ndarray, angles: np.ndarray, free: np.ndarray, table: SkylineTable,
+                      intrinsics: Intrinsics, distortion: Distortion, h: float = 1e-7,
+                      r2_max: float | None = None):
+    """Residuals r (M,) = v_detected(u) - v of directions ``w`` (M, 3) at ``angles`` (yaw,
+    pitch, roll; radians), their Jacobian (M, n_free) by forward differences of the
+    projection (the detected skyline's slope taken per segment), and which are valid."""
+    m = w.shape[0]
+    n_free = int(np.count_nonzero(free))
+    r, j, good = np.empty(m), np.empty((m, n_free)), np.empty(m, dtype=np.bool_)
+    _residual_jacobian_kernel(np.ascontiguousarray(w), np.asarray(angles, np.float64),
+                              np.asarray(free, np.bool_), table.rows, intrinsics.fx, intrinsics.fy,
+                              intrinsics.cx, intrinsics.cy, intrinsics.skew, distortion.coefficients,
+                              not distortion.is_zero,
+                              valid_r2(intrinsics, distortion) if r2_max is None else r2_max, h, r, j, good)
+    return r, j, good
 
 
 def evaluate(
