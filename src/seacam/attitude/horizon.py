@@ -21,7 +21,6 @@ sharp step between rows r and r + 1 lies at row r + 0.5.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +38,7 @@ __all__ = [
     "to_grey",
     "read_skyline_csv",
     "no_skyline",
+    "evaluate_ir_horizon",
     "METHODS",
 ]
 
@@ -393,7 +393,7 @@ def threshold_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDe
 
 # ----------------------------------------------------------------------------- dispatch
 def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectConfig(),
-                   where: str | None = None) -> DetectedSkyline:
+                   where: str | None = None, model=None) -> DetectedSkyline:
     """The skyline (terrain) or sea horizon in an image, one sub-pixel row per column.
 
     ``method="auto"`` runs both detectors and picks by geometry: a skyline is the upper
@@ -401,11 +401,16 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     When the sea detector finds a line with ranker probability at least
     ``config.auto_sea_probability``:
 
-    - if the thesis detector's skyline lies more than 3 px *below* that line in at least
-      half the columns, it has missed a weak horizon and locked onto surf or waves: "sea";
-    - if it agrees with the line (within 3 px) in at least 90 % of the columns, the image is
-      a bare sea horizon and the line's robust fit is kept: "sea";
-    - otherwise (terrain rising above the horizon) the thesis skyline: "threshold".
+    - if the thesis detector's skyline agrees with that line (within 3 px) in at least
+      90 % of the columns, the image is a bare sea horizon and the line's robust fit is
+      kept: "sea";
+    - if it rises more than 3 px above the line in at most a tenth of the columns, lies
+      below it elsewhere, and the image between the two is rougher than the sky above the
+      line (median |I - Gaussian 3 px| over 1.5 times), it has missed a weak horizon and
+      locked onto surf or waves: "sea" (sky between the two would mean the line runs
+      along terrain tops instead);
+    - otherwise (terrain, or clouds, rising above the line) the thesis skyline:
+      "threshold".
 
     Without such a line, the thesis skyline; if neither finds one, "no skyline found".
 
@@ -414,6 +419,7 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     image : (H, W) or (H, W, 3|4) array, uint8, uint16 or float (0-1)
     config : SkylineDetectConfig
     where : str, optional, the file name used in error messages
+    model : HorizonRanker, optional, the sea ranker (default: the shipped one)
 
     Raises
     ------
@@ -425,9 +431,9 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     if config.method == "threshold":
         return threshold_skyline(image, config, where)
     if config.method == "sea":
-        return sea_horizon(image, config, where)
+        return sea_horizon(image, config, where, model)
     try:
-        sea = sea_horizon(image, config, where)
+        sea = sea_horizon(image, config, where, model)
     except BadInputError:
         sea = None
     try:
@@ -442,95 +448,47 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
         return thesis
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
-    agree = np.mean(np.abs(thesis.rows - sea_rows) <= AUTO_AGREE_PX)
-    return sea if below >= 0.5 or agree >= 0.9 else thesis
+    above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
+    agree = 1.0 - below - above
+    if agree >= 0.9:
+        return sea
+    if above <= 0.1 and below >= 0.05 and _rougher_between(image, sea_rows, thesis.rows):
+        return sea
+    return thesis
+
+
+def _rougher_between(image: np.ndarray, upper_rows: np.ndarray, lower_rows: np.ndarray) -> bool:
+    """Is the image between two boundaries (full-resolution rows per column) rougher than
+    just above the upper one? Water below a sea horizon is; sky above terrain is not."""
+    height, width = image.shape[:2]
+    factor = work_factor(width, 384)
+    small = _grey_small(image, factor, None)
+    rough = np.abs(small - cv2.GaussianBlur(small, (0, 0), 3.0))
+    n = small.shape[1]
+    centres = small_to_full(np.arange(n), factor)
+    upper = (np.interp(centres, np.arange(width), upper_rows) + 0.5) / factor - 0.5
+    lower = (np.interp(centres, np.arange(width), lower_rows) + 0.5) / factor - 0.5
+    rows = np.arange(small.shape[0])[:, None]
+    sky = (rows >= upper - 12) & (rows <= upper - 2)
+    between = (rows >= upper + 2) & (rows <= lower - 2)
+    if sky.sum() < 50 or between.sum() < 50:
+        return False
+    return float(np.median(rough[between])) > 1.5 * float(np.median(rough[sky]))
 
 
 # --------------------------------------------------------------------------------- CSV
 def read_skyline_csv(path: str | Path, image_size: tuple[int, int] | None = None) -> DetectedSkyline:
-    """A skyline given as a CSV of (column, row[, confidence]) pixels.
+    """A skyline given as a CSV of (column, row[, confidence]) pixels; see
+    :func:`seacam.attitude.horizon_csv.read_skyline_csv`."""
+    from seacam.attitude.horizon_csv import read_skyline_csv as read
 
-    A header line is optional (``column,row[,confidence]``); extra columns such as the
-    ``file`` of ``seacam attitude horizon`` output are accepted when the header names them
-    (then only one file may be present).
+    return read(path, image_size)
 
-    Parameters
-    ----------
-    path : the CSV file
-    image_size : (width, height), optional; columns outside [0, width) or rows outside
-        [0, height) are errors.
 
-    Raises
-    ------
-    BadInputError
-        Naming the file and line: non-numeric or non-finite values, a column outside the
-        image, fewer than 2 points, repeated columns, or more than one file.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise BadInputError("skyline", f"cannot read: {error.strerror or error}", str(path)) from None
-    reader = list(csv.reader(text.splitlines()))
-    header = None
-    names = ("column", "row", "confidence")
-    data_start = 0
-    for number, record in enumerate(reader):
-        if not record or not "".join(record).strip() or record[0].lstrip().startswith("#"):
-            continue
-        fields = [value.strip().lower() for value in record]
-        if "column" in fields and "row" in fields:
-            header = fields
-            data_start = number + 1
-        else:
-            data_start = number
-        break
-    columns, rows, confidence, files = [], [], [], set()
-    for number in range(data_start, len(reader)):
-        record = reader[number]
-        line = f"{path}:{number + 1}"
-        if not record or not "".join(record).strip() or record[0].lstrip().startswith("#"):
-            continue
-        if header is not None:
-            if len(record) != len(header):
-                raise BadInputError("skyline", f"expected {len(header)} fields, got {len(record)}", line)
-            values = dict(zip(header, (value.strip() for value in record)))
-            if "file" in values:
-                files.add(values["file"])
-            fields = [values[name] for name in names if name in values]
-        else:
-            fields = [value.strip() for value in record]
-            if len(fields) not in (2, 3):
-                raise BadInputError("skyline", f"expected column,row[,confidence], got {len(fields)} fields", line)
-        parsed = []
-        for name, value in zip(names, fields):
-            try:
-                number_value = float(value)
-            except ValueError:
-                raise BadInputError(name, f"must be a number, got {value!r}", line) from None
-            if not math.isfinite(number_value):
-                raise BadInputError(name, f"must be finite, got {value!r}", line)
-            parsed.append(number_value)
-        column, row = parsed[0], parsed[1]
-        if image_size is not None:
-            width, height = image_size
-            if not 0 <= column <= width - 1:
-                raise BadInputError("column", f"outside the image (0..{width - 1}), got {column:g}", line)
-            if not 0 <= row <= height - 1:
-                raise BadInputError("row", f"outside the image (0..{height - 1}), got {row:g}", line)
-        if len(parsed) == 3 and not 0 <= parsed[2] <= 1:
-            raise BadInputError("confidence", f"must be in [0, 1], got {parsed[2]:g}", line)
-        columns.append(column)
-        rows.append(row)
-        confidence.append(parsed[2] if len(parsed) == 3 else 1.0)
-    if len(files) > 1:
-        raise BadInputError("skyline", f"holds {len(files)} files; give one file's rows", str(path))
-    if len(columns) < 2:
-        raise BadInputError("skyline", f"needs at least 2 points, got {len(columns)}", str(path))
-    columns_array = np.asarray(columns)
-    order = np.argsort(columns_array, kind="stable")
-    columns_array = columns_array[order]
-    if np.any(np.diff(columns_array) == 0):
-        repeated = columns_array[np.flatnonzero(np.diff(columns_array) == 0)[0]]
-        raise BadInputError("column", f"repeated column {repeated:g}", str(path))
-    return DetectedSkyline(columns_array, np.asarray(rows)[order], np.asarray(confidence)[order], "csv")
+def evaluate_ir_horizon(data_dir: str | Path, config: SkylineDetectConfig = SkylineDetectConfig(),
+                        folds: int = 5) -> dict:
+    """Score the sea method (cross-validated) and the thesis method on the real infrared
+    horizons in ``data_dir``; see :func:`seacam.attitude.horizon_eval.evaluate_ir_horizon`."""
+    from seacam.attitude.horizon_eval import evaluate_ir_horizon as evaluate
+
+    return evaluate(data_dir, config, folds)

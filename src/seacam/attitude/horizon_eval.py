@@ -22,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, threshold_skyline
+from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline, threshold_skyline
 from seacam.attitude.horizon_model import HorizonRanker, fit_ranker
 from seacam.attitude.horizon_sea import (
     SEA_WORK_WIDTH_PX,
@@ -108,6 +108,11 @@ def _score(errors: list[float]) -> dict:
             "within_3px_rate": round(float(np.mean(e <= WITHIN_PX)), 4)}
 
 
+def _remember(skyline: DetectedSkyline, chosen: list) -> DetectedSkyline:
+    chosen.append(skyline.method)
+    return skyline
+
+
 def _detect_error(item: IrHorizon, detector) -> float:
     try:
         skyline: DetectedSkyline = detector(item.image)
@@ -125,7 +130,8 @@ def evaluate_ir_horizon(data_dir: str | Path, config: SkylineDetectConfig = Skyl
     dict with ``ir_horizon_mean_abs_err_px``, ``ir_horizon_within_3px_rate``,
     ``ir_horizon_median_abs_err_px`` (sea method, each image scored by a ranker not trained
     on it), the same three with the prefix ``ir_horizon_baseline_`` for the thesis method
-    with an Otsu threshold, ``ir_horizon_n_images``, ``ir_horizon_folds``,
+    with an Otsu threshold and ``ir_horizon_auto_`` for ``method="auto"`` (with the fold's
+    ranker; ``ir_horizon_auto_sea_fraction`` how often it chose the sea line), ``ir_horizon_n_images``, ``ir_horizon_folds``,
     ``ir_horizon_ms_per_image`` (sea method, 384 x 288) and ``ir_horizon_per_image``
     (list of {file, sea_err_px, baseline_err_px}).
     """
@@ -133,6 +139,9 @@ def evaluate_ir_horizon(data_dir: str | Path, config: SkylineDetectConfig = Skyl
     features, errors = candidate_training_data(items, config.max_roll_deg)
     fold_of = np.arange(len(items)) % folds
     sea_errors = np.zeros(len(items))
+    auto_errors = np.zeros(len(items))
+    auto_sea = np.zeros(len(items), bool)
+    auto = SkylineDetectConfig(method="auto", threshold=config.threshold, max_roll_deg=config.max_roll_deg)
     seconds = 0.0
     for k in range(folds):
         train = np.flatnonzero(fold_of != k)
@@ -141,17 +150,24 @@ def evaluate_ir_horizon(data_dir: str | Path, config: SkylineDetectConfig = Skyl
             start = time.perf_counter()
             sea_errors[i] = _detect_error(items[i], lambda im: sea_horizon(im, config, model=ranker))
             seconds += time.perf_counter() - start
+            chosen = []
+            auto_errors[i] = _detect_error(items[i], lambda im: _remember(
+                detect_skyline(im, auto, model=ranker), chosen))
+            auto_sea[i] = bool(chosen) and chosen[0] == "sea"
     thesis = SkylineDetectConfig(method="threshold", threshold=config.threshold)
     base_errors = [_detect_error(item, lambda im: threshold_skyline(im, thesis)) for item in items]
     sea, base = _score(sea_errors), _score(base_errors)
     result = {f"ir_horizon_{key}": value for key, value in sea.items()}
     result.update({f"ir_horizon_baseline_{key}": value for key, value in base.items()})
+    result.update({f"ir_horizon_auto_{key}": value for key, value in _score(auto_errors).items()})
+    result["ir_horizon_auto_sea_fraction"] = round(float(auto_sea.mean()), 4)
     result.update({
         "ir_horizon_n_images": len(items),
         "ir_horizon_folds": folds,
         "ir_horizon_ms_per_image": round(1000.0 * seconds / len(items), 2),
         "ir_horizon_per_image": [
-            {"file": item.path.name, "sea_err_px": round(float(s), 3), "baseline_err_px": round(float(b), 3)}
-            for item, s, b in zip(items, sea_errors, base_errors)],
+            {"file": item.path.name, "sea_err_px": round(float(s), 3), "baseline_err_px": round(float(b), 3),
+             "auto_err_px": round(float(a), 3)}
+            for item, s, b, a in zip(items, sea_errors, base_errors, auto_errors)],
     })
     return result

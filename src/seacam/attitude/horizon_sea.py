@@ -54,7 +54,8 @@ SLOPE_STEP_DEG = 0.25
 MAX_CANDIDATES = 120
 KINK_HALF_PX = 2
 N_BANDS = 12
-STRIP_HALF_PX = 40
+STRIP_ABOVE_PX = 32   # the features look at most 30 rows above the line
+STRIP_BELOW_PX = 24   # and 20 below
 N_FEATURES = 14
 
 
@@ -70,7 +71,7 @@ def _box(values: np.ndarray, start: int, stop: int) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _sample_kernel(image, slopes, offsets, rows, out):
     height, width = image.shape
     xc = (width - 1) / 2.0
@@ -89,7 +90,7 @@ def _sample_kernel(image, slopes, offsets, rows, out):
                     out[k, j, x] = (1.0 - f) * image[i, x] + f * image[i + 1, x]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _strip_stats_kernel(image, rough, slopes, offsets, rows, mean, spread, dx, rough_mean):
     height, width = image.shape
     xc = (width - 1) / 2.0
@@ -126,7 +127,7 @@ def _strip_stats_kernel(image, rough, slopes, offsets, rows, mean, spread, dx, r
             rough_mean[k, j] = sr / width
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _profiles_kernel(blocks, shifts, out):
     n_slopes, n_blocks = shifts.shape
     height = blocks.shape[1]
@@ -308,7 +309,7 @@ def candidate_features(c: SeaCandidates) -> np.ndarray:
     13 the sky ramp just above. Intensities in units of the image's standard deviation.
     """
     image, height = c.image, c.image.shape[0]
-    rows = np.arange(-STRIP_HALF_PX, STRIP_HALF_PX + 1, dtype=np.float64)
+    rows = np.arange(-STRIP_ABOVE_PX, STRIP_BELOW_PX + 1, dtype=np.float64)
     shape = (c.slopes.size, rows.size)
     mean, spread, dx_rows, rough_rows = (np.empty(shape) for _ in range(4))
     _strip_stats_kernel(np.ascontiguousarray(image, dtype=np.float32),
@@ -317,7 +318,7 @@ def candidate_features(c: SeaCandidates) -> np.ndarray:
                         np.ascontiguousarray(c.offsets, dtype=np.float64), rows,
                         mean, spread, dx_rows, rough_rows)
     gradient = np.gradient(mean, axis=1)
-    centre = STRIP_HALF_PX
+    centre = STRIP_ABOVE_PX
 
     def seg(values, start, stop):
         return values[:, centre + start: centre + stop].mean(1)

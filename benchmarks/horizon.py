@@ -1,0 +1,184 @@
+"""Skyline / sea-horizon detection: accuracy on real infrared horizons, speed at 16 MP.
+
+    python benchmarks/horizon.py [--quick]
+
+1. Real thermal sea horizons (../shared/data/ir-horizon, 94 images 384 x 288): the sea
+   method and the thesis method (3.2.2, Otsu threshold) measured in the same run. Per image
+   the mean over its columns of |detected - true row|; the figures are the mean of that and
+   the fraction of images within 3 px. The sea ranker is learned from these images, so it
+   is scored only on images it was not trained on: 5-fold cross-validation (the ranker
+   refitted per fold); ``--quick``: the stored ``even`` ranker on the 47 odd images.
+2. Speed and sub-pixel accuracy on a synthetic 4608 x 3464 photo (the table 3.1 sensor) of a
+   known skyline (terrain under a sky gradient, noise 2 grey levels, blur 0.8 px), grey and
+   BGR: the thesis method (the extraction the attitude estimator uses), the sea method and
+   "auto". Milliseconds per image, median of several runs, one core.
+3. Roll and pitch from bare sea horizons drawn for the ir-640x480-7.5mm camera at 30 m
+   (detected by the sea method, fitted by ``sea_horizon_attitude``): errors in degrees.
+
+Last stdout line: one JSON object of the figures.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+cv2.setNumThreads(1)
+
+from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline, threshold_skyline  # noqa: E402
+from seacam.attitude.horizon_attitude import predicted_horizon_rows, sea_horizon_attitude  # noqa: E402
+from seacam.attitude.horizon_eval import evaluate_ir_horizon, load_ir_horizons, skyline_error_px  # noqa: E402
+from seacam.attitude.horizon_model import load_rankers  # noqa: E402
+from seacam.attitude.horizon_sea import sea_horizon  # noqa: E402
+from seacam.geometry import Camera, camera_attitude, load_camera  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+IR_DATA = ROOT.parent / "shared" / "data" / "ir-horizon"
+
+
+def log(text: str) -> None:
+    print(text, flush=True)
+
+
+def terrain_photo(width, height, rng):
+    """A known wavy skyline: sky gradient above, textured terrain below (uint8)."""
+    x = np.arange(width)
+    curve = (height * 0.4 + height * 0.06 * np.sin(2 * np.pi * x / width * 1.5)
+             + height * 0.02 * np.sin(2 * np.pi * x / width * 5.3))
+    r = np.arange(height, dtype=np.float32)[:, None]
+    sky_fraction = np.clip(curve[None, :].astype(np.float32) - (r - 0.5), 0.0, 1.0)
+    texture = cv2.resize(rng.normal(0, 1, (height // 8 + 2, width // 8 + 2)).astype(np.float32),
+                         (width, height), interpolation=cv2.INTER_CUBIC)
+    image = sky_fraction * (170.0 + 40.0 * r / height) + (1.0 - sky_fraction) * (60.0 + 12.0 * texture)
+    image = cv2.GaussianBlur(image, (0, 0), 0.8) + rng.normal(0, 2.0, image.shape).astype(np.float32)
+    return np.clip(np.round(image), 0, 255).astype(np.uint8), curve
+
+
+def sea_photo(width, height, curve, rng):
+    """A thermal-looking sea horizon along ``curve`` (rows per column)."""
+    r = np.arange(height)[:, None]
+    sky_fraction = np.clip(curve[None, :] - (r - 0.5), 0.0, 1.0)
+    sky = 0.35 + 0.2 * np.clip(r / curve[None, :], 0, 1) ** 2
+    waves = cv2.resize(rng.normal(0, 1, (height // 4 + 2, width // 32 + 2)).astype(np.float32),
+                       (width, height), interpolation=cv2.INTER_CUBIC)
+    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves)
+    image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 0.8) + rng.normal(0, 0.01, image.shape)
+    return np.clip(np.round(image * 255), 0, 255).astype(np.uint8)
+
+
+def timed(function, image, repeats):
+    function(image)  # warm (numba, caches)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = function(image)
+        times.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(times)), result
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="held-out half instead of 5-fold CV; fewer runs")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(20261213)
+    t_start = time.perf_counter()
+
+    # 1. real infrared horizons
+    t = time.perf_counter()
+    if args.quick:
+        items = load_ir_horizons(IR_DATA)[1::2]
+        ranker = load_rankers()["even"]
+        sea_err, base_err, sea_ms = [], [], []
+        for item in items:
+            start = time.perf_counter()
+            s = sea_horizon(item.image, model=ranker)
+            sea_ms.append(1e3 * (time.perf_counter() - start))
+            sea_err.append(skyline_error_px(s.columns, s.rows, item.truth_x, item.truth_y))
+            b = threshold_skyline(item.image)
+            base_err.append(skyline_error_px(b.columns, b.rows, item.truth_x, item.truth_y))
+        sea_err, base_err = np.asarray(sea_err), np.asarray(base_err)
+        ir = {"ir_horizon_mean_abs_err_px": round(float(sea_err.mean()), 3),
+              "ir_horizon_median_abs_err_px": round(float(np.median(sea_err)), 3),
+              "ir_horizon_within_3px_rate": round(float(np.mean(sea_err <= 3)), 4),
+              "ir_horizon_baseline_mean_abs_err_px": round(float(base_err.mean()), 3),
+              "ir_horizon_baseline_median_abs_err_px": round(float(np.median(base_err)), 3),
+              "ir_horizon_baseline_within_3px_rate": round(float(np.mean(base_err <= 3)), 4),
+              "ir_horizon_n_images": len(items), "ir_horizon_ms_per_image": round(float(np.mean(sea_ms)), 2)}
+        scheme = "stored 'even' ranker on the 47 held-out odd images"
+    else:
+        ir = evaluate_ir_horizon(IR_DATA)
+        ir.pop("ir_horizon_per_image")
+        scheme = f"{ir.pop('ir_horizon_folds')}-fold cross-validation, ranker refitted per fold"
+    log(f"real IR sea horizons ({ir['ir_horizon_n_images']} images, {scheme}; {time.perf_counter() - t:.0f} s):")
+    log(f"  sea method    mean |err| {ir['ir_horizon_mean_abs_err_px']:6.2f} px, median "
+        f"{ir['ir_horizon_median_abs_err_px']:.2f} px, within 3 px {ir['ir_horizon_within_3px_rate']:.3f} "
+        f"({ir['ir_horizon_ms_per_image']:.0f} ms per 384 x 288 image)")
+    log(f"  thesis 3.2.2  mean |err| {ir['ir_horizon_baseline_mean_abs_err_px']:6.2f} px, median "
+        f"{ir['ir_horizon_baseline_median_abs_err_px']:.2f} px, within 3 px "
+        f"{ir['ir_horizon_baseline_within_3px_rate']:.3f}")
+
+    # 2. 16 MP speed and sub-pixel accuracy
+    repeats = 3 if args.quick else 10
+    image, curve = terrain_photo(4608, 3464, rng)
+    colour = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    ms_grey, skyline = timed(threshold_skyline, image, repeats)
+    ms_colour, _ = timed(threshold_skyline, colour, repeats)
+    ms_sea, _ = timed(lambda im: sea_horizon(im), image, repeats)
+    ms_auto, auto = timed(lambda im: detect_skyline(im, SkylineDetectConfig(method="auto")), image, repeats)
+    error = skyline.rows - curve
+    log(f"16 MP (4608 x 3464) synthetic skyline, median of {repeats} runs, one core:")
+    log(f"  thesis method {ms_grey:.1f} ms grey, {ms_colour:.1f} ms BGR; |err| mean {np.abs(error).mean():.3f} px, "
+        f"bias {error.mean():+.3f} px, 99th percentile {np.percentile(np.abs(error), 99):.2f} px")
+    log(f"  sea method {ms_sea:.1f} ms; auto {ms_auto:.1f} ms (chose {auto.method})")
+
+    # 3. roll and pitch from bare sea horizons
+    spec = load_camera("ir-640x480-7.5mm")
+    level = Camera.from_pose(spec, 60.0, 5.0, 30.0, camera_attitude(0.0, 0.0, 0.0))
+    n_sea = 5 if args.quick else 20
+    roll_err, pitch_err = [], []
+    columns = np.arange(spec.intrinsics.width, dtype=float)
+    for _ in range(n_sea):
+        roll, pitch = rng.uniform(-5, 5), rng.uniform(-4, 1)
+        truth = level.with_attitude(camera_attitude(0.0, pitch, roll))
+        rows = predicted_horizon_rows(truth, columns)
+        if not np.all(np.isfinite(rows)):
+            continue
+        photo = sea_photo(spec.intrinsics.width, spec.intrinsics.height, rows, rng)
+        fit_roll, fit_pitch, _ = sea_horizon_attitude(sea_horizon(photo), level)
+        roll_err.append(fit_roll - roll)
+        pitch_err.append(fit_pitch - pitch)
+    roll_err, pitch_err = np.asarray(roll_err), np.asarray(pitch_err)
+    pixel_deg = float(np.degrees(spec.intrinsics.pixel_angle_rad()))
+    log(f"roll/pitch from {roll_err.size} drawn sea horizons (640 x 480, {pixel_deg:.3f} deg/px): "
+        f"roll RMS {np.sqrt(np.mean(roll_err ** 2)):.4f} deg, pitch RMS {np.sqrt(np.mean(pitch_err ** 2)):.4f} deg")
+    log(f"total {time.perf_counter() - t_start:.0f} s")
+
+    summary = {
+        **{k: v for k, v in ir.items()},
+        "ir_horizon_evaluation": "held_out_odd_half" if args.quick else "5_fold_cv",
+        "ms_per_image_extraction": round(ms_grey, 2),
+        "ms_per_image_extraction_bgr": round(ms_colour, 2),
+        "ms_per_image_sea_16mp": round(ms_sea, 2),
+        "ms_per_image_auto_16mp": round(ms_auto, 2),
+        "extraction_mean_abs_err_px": round(float(np.abs(error).mean()), 4),
+        "extraction_bias_px": round(float(error.mean()), 4),
+        "sea_attitude_roll_rms_deg": round(float(np.sqrt(np.mean(roll_err ** 2))), 5),
+        "sea_attitude_pitch_rms_deg": round(float(np.sqrt(np.mean(pitch_err ** 2))), 5),
+    }
+    print(json.dumps(summary), flush=True)
+    return summary
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
