@@ -134,6 +134,23 @@ class Dsm:
                 f"of {self.crs.to_string()})", self.source)
         return x, y
 
+    def block_max_m(self) -> np.ndarray:
+        """(ceil(rows / 8), ceil(cols / 8)) float32: the highest height within the 3 x 3
+        blocks of 8 x 8 cells around each block (-inf where there are no data), so any point
+        within 7 cells of a block bounds its surroundings. Cached on the object."""
+        cached = self.__dict__.get("_block_max")
+        if cached is None:
+            from scipy.ndimage import maximum_filter
+
+            rows, cols = self.shape
+            nbr, nbc = -(-rows // 8), -(-cols // 8)
+            padded = np.full((nbr * 8, nbc * 8), -np.inf, dtype=np.float32)
+            padded[:rows, :cols] = np.where(np.isfinite(self.heights_m), self.heights_m, -np.inf)
+            blocks = padded.reshape(nbr, 8, nbc, 8).max(axis=(1, 3))
+            cached = maximum_filter(blocks, size=3, mode="constant", cval=-np.inf)
+            object.__setattr__(self, "_block_max", cached)
+        return cached
+
     def max_height_m(self) -> float:
         """Highest surface in the grid (0 for an all-sea or all-nodata grid)."""
         finite_heights = self.heights_m[np.isfinite(self.heights_m)]

@@ -226,12 +226,13 @@ def _sample(grid, r, c, nearest):
 
 
 @njit(cache=True)
-def _skyline_kernel(grid, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
+def _skyline_kernel(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
                     nearest, out_ratio, out_dist, out_height, out_row, out_col):
     """Per profile, the sample with the greatest tan(elevation); -inf where none."""
     rows, cols = grid.shape
     n, m = node_row.shape
     rh = radius + h_max
+    skip_n = max(1, int(7.0 / step))
     # beyond the central angle g0 the best conceivable element (height h_max) only sinks
     g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     for i in range(n):
@@ -242,6 +243,7 @@ def _skyline_kernel(grid, node_row, node_col, node_dist, step, alt, radius, h_ma
         best_c = np.nan
         done = False
         counter = 0
+        skip_left = 0
         t_start = step  # skip the camera's own cell
         for j in range(m - 1):
             r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
@@ -254,6 +256,23 @@ def _skyline_kernel(grid, node_row, node_col, node_dist, step, alt, radius, h_ma
             ur, uc, ud = dr / seg, dc / seg, dd / seg
             t = t_start
             while t < seg:
+                if skip_left == 0:
+                    # empty-space skipping: if nothing within the next 7 cells can beat the
+                    # best so far (heights bounded by the blocks' max), jump over them
+                    skip_left = skip_n
+                    r = r_a + ur * t
+                    c = c_a + uc * t
+                    if r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1:
+                        hb = block_max[int(r) >> 3, int(c) >> 3]
+                        d_ref = d_a + ud * t
+                        if hb < alt:
+                            d_ref += ud * step * skip_n
+                        s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
+                        if s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best:
+                            t += step * skip_n
+                            skip_left = 0
+                            continue
+                skip_left -= 1
                 r = r_a + ur * t
                 c = c_a + uc * t
                 d = d_a + ud * t
@@ -326,7 +345,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     n = len(azimuth)
     ratio, dist, height, row, col = (np.empty(n) for _ in range(5))
     max_dist = np.inf if config.max_distance_m is None else float(config.max_distance_m)
-    _skyline_kernel(dsm.heights_m, np.ascontiguousarray(node_row), np.ascontiguousarray(node_col),
+    _skyline_kernel(dsm.heights_m, dsm.block_max_m(), np.ascontiguousarray(node_row), np.ascontiguousarray(node_col),
                     np.ascontiguousarray(node_dist), float(config.step_cells), alt, r_eff,
                     dsm.max_height_m(), max_dist, config.sampling == "nearest",
                     ratio, dist, height, row, col)

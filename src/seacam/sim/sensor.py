@@ -11,12 +11,28 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion
 from seacam.validate import in_range
 
 __all__ = ["SensorModel"]
+
+
+@njit(cache=True)
+def _quantise(signal, noise, full_scale, noise_scale, out):
+    """out = round(clip(signal * full_scale + noise * noise_scale, 0, full_scale)), one pass."""
+    with_noise = noise.shape[0] == signal.shape[0]
+    for i in range(signal.shape[0]):
+        value = signal[i] * full_scale + 0.5
+        if with_noise:
+            value += noise[i] * noise_scale
+        if value < 0.0:
+            value = 0.0
+        elif value > full_scale:
+            value = full_scale
+        out[i] = int(value)  # value >= 0: truncation of value + 0.5 rounds half up
 
 
 @dataclass(frozen=True)
@@ -72,13 +88,11 @@ class SensorModel:
                                     borderType=cv2.BORDER_REFLECT)
         else:
             work = work.copy()
-        scale = np.float32(self.full_scale)
-        work *= scale
+        out = np.empty(work.shape, dtype=self.dtype)
+        noise_scale = self.noise_std * self.full_scale / 255.0
         if self.noise_std > 0:
-            noise = rng.standard_normal(work.shape, dtype=np.float32)
-            noise *= np.float32(self.noise_std * self.full_scale / 255.0)
-            work += noise
-        # round half up (values are >= 0 after the clip), in one pass to the integer type
-        work += np.float32(0.5)
-        np.clip(work, 0.0, scale, out=work)
-        return work.astype(self.dtype)
+            noise = rng.standard_normal(work.size, dtype=np.float32)
+        else:
+            noise = np.zeros(1, dtype=np.float32)
+        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, out.reshape(-1))
+        return out

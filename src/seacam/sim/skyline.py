@@ -103,17 +103,21 @@ class RenderedPhoto:
 
 # ------------------------------------------------------------------------ kernel
 @njit(cache=True)
-def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
+def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
                      tan_rows, el_rows, el_step, sky_rows, sea_rows, haze_per_m, haze_value, sea_value,
                      pano, out_ratio, out_dist, out_height, out_row, out_col, out_sea):
-    """Fill ``pano`` (n_az, n_el; el index 0 = top) column by column, marching outward."""
+    """Fill ``pano`` (n_el, n_az; el index 0 = top) column by column, marching outward."""
     rows, cols = heights.shape
     n, m = node_row.shape
     n_el = tan_rows.shape[0]
     rh = radius + h_max
+    skip_n = max(1, int(7.0 / step))
     g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     dip = math.atan(math.sqrt(alt * (2.0 * radius + alt)) / radius)
+    group = 16  # columns rendered into a small buffer, then written to pano as a block
+    col = np.empty((group, n_el), dtype=np.float32)
     for i in range(n):
+        q = i % group
         best = -np.inf
         best_d = np.nan
         best_h = np.nan
@@ -123,6 +127,7 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
         stopped_early = False
         reached_edge = False
         counter = 0
+        skip_left = 0
         t_start = step
         last_value = sea_value
         for j in range(m - 1):
@@ -135,10 +140,24 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                 continue
             ur, uc, ud = dr / seg, dc / seg, dd / seg
             t = t_start
-            # haze transmittance exp(-beta d), updated by one factor per step
-            transmit_step = math.exp(-haze_per_m * ud * step)
-            transmit = math.exp(-haze_per_m * (d_a + ud * t)) / transmit_step
             while t < seg:
+                if skip_left == 0:
+                    # empty-space skipping: if nothing within the next 7 cells can beat the
+                    # best so far (heights bounded by the blocks' max), jump over them
+                    skip_left = skip_n
+                    r = r_a + ur * t
+                    c = c_a + uc * t
+                    if r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1:
+                        hb = block_max[int(r) >> 3, int(c) >> 3]
+                        d_ref = d_a + ud * t
+                        if hb < alt:
+                            d_ref += ud * step * skip_n
+                        s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
+                        if s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best:
+                            t += step * skip_n
+                            skip_left = 0
+                            continue
+                skip_left -= 1
                 r = r_a + ur * t
                 c = c_a + uc * t
                 d = d_a + ud * t
@@ -146,7 +165,6 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                 if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
                     reached_edge = True
                     break
-                transmit *= transmit_step
                 h = _sample(heights, r, c, False)
                 if h != h:
                     continue
@@ -160,9 +178,10 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
                     best_r = r
                     best_c = c
                     if k >= 0 and ratio >= tan_rows[k]:
+                        transmit = math.exp(-haze_per_m * d)
                         value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
                         while k >= 0 and ratio >= tan_rows[k]:
-                            pano[i, k] = value
+                            col[q, k] = value
                             k -= 1
                         last_value = value
                 counter += 1
@@ -182,28 +201,33 @@ def _render_panorama(heights, radiance, node_row, node_col, node_dist, step, alt
             # the curved sea beyond the DSM, up to its horizon
             while k >= 0 and el_rows[k] < -dip:
                 last_value = sea_rows[k]
-                pano[i, k] = last_value
+                col[q, k] = last_value
                 k -= 1
         top_filled = k + 1
         for kk in range(top_filled):
-            pano[i, kk] = sky_rows[kk]
+            col[q, kk] = sky_rows[kk]
         # antialias: the boundary's coverage of the rows on either side of it
         if top_filled < n_el:
             lower = el_rows[top_filled] - 0.5 * el_step
             if boundary < lower + el_step:
                 cov = (boundary - lower) / el_step
-                pano[i, top_filled] = cov * pano[i, top_filled] + (1.0 - cov) * sky_rows[top_filled]
+                col[q, top_filled] = cov * col[q, top_filled] + (1.0 - cov) * sky_rows[top_filled]
         if top_filled >= 1:
             lower = el_rows[top_filled - 1] - 0.5 * el_step
             if boundary > lower:
                 cov = (boundary - lower) / el_step
-                pano[i, top_filled - 1] = cov * last_value + (1.0 - cov) * sky_rows[top_filled - 1]
+                col[q, top_filled - 1] = cov * last_value + (1.0 - cov) * sky_rows[top_filled - 1]
         out_ratio[i] = best
         out_dist[i] = best_d
         out_height[i] = best_h
         out_row[i] = best_r
         out_col[i] = best_c
         out_sea[i] = sea
+        if q == group - 1 or i == n - 1:
+            first = i - q
+            for kk in range(n_el):
+                for qq in range(q + 1):
+                    pano[kk, first + qq] = col[qq, kk]
 
 
 @njit(cache=True)
@@ -214,7 +238,7 @@ def _resample(pano, coarse_az, coarse_el, block, out):
     u = (j - 0.5) block - 0.5 (same for v); they are interpolated bilinearly.
     """
     height, width = out.shape
-    n_az, n_el = pano.shape
+    n_el, n_az = pano.shape
     nx = coarse_az.shape[1]
     inv = 1.0 / block
     row_az = np.empty(nx)
@@ -238,9 +262,9 @@ def _resample(pano, coarse_az, coarse_el, block, out):
             ie = int(e)
             fa = a - ia
             fe = e - ie
-            top = pano[ia, ie] + (pano[ia, ie + 1] - pano[ia, ie]) * fe
-            bottom = pano[ia + 1, ie] + (pano[ia + 1, ie + 1] - pano[ia + 1, ie]) * fe
-            out[y, x] = top + (bottom - top) * fa
+            left = pano[ie, ia] + (pano[ie + 1, ia] - pano[ie, ia]) * fe
+            right = pano[ie, ia + 1] + (pano[ie + 1, ia + 1] - pano[ie, ia + 1]) * fe
+            out[y, x] = left + (right - left) * fa
 
 
 # ---------------------------------------------------------------------- renderer
@@ -320,7 +344,7 @@ class SkylineRenderer:
             lat_a, lon_a, _ = camera.frame.ned_to_geodetic(camera.position_ned)
             lat, lon = float(lat_a), float(lon_a)
         # every pixel's line of sight, on a coarse grid (the map is smooth), then interpolated
-        block = 8 if min(width, height) >= 1500 else 4
+        block = 16 if min(width, height) >= 1500 else 4
         nx, ny = -(-width // block) + 2, -(-height // block) + 2
         u = (np.arange(nx) - 1 + 0.5) * block - 0.5
         v = (np.arange(ny) - 1 + 0.5) * block - 0.5
@@ -347,19 +371,19 @@ class SkylineRenderer:
         sea_rows = _sea_radiance(el_rows, alt, r_eff, scene)
         config = SkylineConfig(n_lines=n_az, refraction=camera.refraction)
         node_row, node_col, node_dist = profile_nodes(self.dsm, lat, lon, azimuth, config)
-        pano = self._buffer("panorama", (n_az, n_el))
+        pano = self._buffer("panorama", (n_el, n_az))
         ratio, dist, hgt, prow, pcol = (np.empty(n_az) for _ in range(5))
         sea = np.empty(n_az, dtype=np.bool_)
         ground = float(self.dsm.sample_bilinear(*self.dsm.position_xy(lat, lon)))
         if math.isfinite(ground) and alt <= ground:
             raise BadInputError("alt_m", f"the camera must be above the DSM surface ({ground:.1f} m), got {alt}")
-        _render_panorama(self.dsm.heights_m, self.radiance, np.ascontiguousarray(node_row),
+        _render_panorama(self.dsm.heights_m, self.dsm.block_max_m(), self.radiance, np.ascontiguousarray(node_row),
                          np.ascontiguousarray(node_col), np.ascontiguousarray(node_dist),
                          config.step_cells, alt, r_eff, self.h_max, np.tan(el_rows), el_rows, step,
                          sky_rows.astype(np.float64), sea_rows, scene.haze_per_km / 1000.0,
                          scene.sky_horizon_brightness, scene.sea_brightness, pano, ratio, dist, hgt,
                          prow, pcol, sea)
-        # panorama coordinates of each pixel: the panorama is stored (azimuth, elevation)
+        # panorama coordinates of each pixel: the panorama is stored (elevation, azimuth)
         map_az = ((az - az0) / step).reshape(ny, nx)
         map_el = ((el_top - el) / step).reshape(ny, nx)
         radiance = self._buffer("image", (height, width))
