@@ -55,10 +55,16 @@ def map_figure(grid, result=None, title: str = "", planned: bool = True):
 
 
 def pos_figure(curves: dict[str, list], minutes: float, title: str = ""):
-    """Mean POS versus mission time per label (thin lines: single runs)."""
-    from seacam.search.mission import pos_at_min
-
+    """Mean POS versus mission time per label (thin lines: single runs); a run that
+    stopped early is drawn up to where it stopped."""
     times = np.linspace(0.0, minutes, 241)
+
+    def pos_at_min(result, t):
+        if t > result.mission_min[-1] + 1e-9:
+            return np.nan
+        index = np.searchsorted(result.mission_min, t, side="right") - 1
+        return float(result.pos[max(index, 0)])
+
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=100)
     for k, (label, results) in enumerate(curves.items()):
         colour = f"C{k}"

@@ -1,0 +1,188 @@
+"""Benchmark of seacam.search against thesis appendix A (A.7-A.8).
+
+Thesis parameters: 48 x 48 cells of 100 m with the eq. A.19 rewards, R_e = 200 m,
+r_c = 100 m, 12-22 m/s, +-45 deg, 20 steps of 1 s, 384 particles x 35 iterations,
+a = 10000, wind 9.9 m/s towards 45 deg, UAVs leaving a loiter south-east of the area,
+mission time from the first reward. Runs 5 seeded missions per UAV count (2 with
+--quick): one and two UAVs fly until 50% POS, three UAVs fly 20 minutes. The expanding
+square is flown once (it is deterministic) by the same model at the single-UAV MPC's mean
+airspeed, with track spacing equal to the sweep width the four-corner coverage rule
+actually sweeps (287 m, gap-free); the IAMSAR W = 400 m spacing is reported as an extra.
+Everything runs on one core (numba threads 1, process pinned to one CPU).
+
+Usage: python benchmarks/search.py [--quick] [--figures DIR]
+Last stdout line: one JSON object of named figures.
+"""
+
+import os
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+THESIS = {"speedup_3_vs_1_at_50pct": 2.25, "speedup_2_vs_1_at_50pct": 1.75,
+          "minutes_to_50pct_1uav": 11.0, "minutes_to_50pct_expanding_square": 13.0,
+          "pos_at_20min_3uav": 0.9, "ms_per_solve_gpu": 400.0}
+
+
+def _pin_one_core():
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+        return cpus[-1]
+    except (AttributeError, OSError):
+        return None
+
+
+def _mean(values):
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(values)) if values else float("nan")
+
+
+def _fixed_context_ms(grid, planner, repeats):
+    """Solve time on one mid-mission context (3 UAVs, half the core visited)."""
+    from seacam.search.cost import CostContext
+    from seacam.search.pso import solve
+    from seacam.search.vehicle import Wind
+
+    wind = Wind(9.9, math.radians(45.0))
+    centres = grid.cell_centres_ne()
+    visited = (np.hypot(centres[..., 0], centres[..., 1]) < 900.0) & (centres[..., 1] < 300.0)
+    others = np.zeros((2, planner.steps, 2))
+    others[0, :, 0] = np.linspace(300.0, 600.0, planner.steps)
+    others[1, :, 1] = np.linspace(-900.0, -500.0, planner.steps)
+    state = np.array([200.0, 400.0, 2.0])
+    times = []
+    rng = np.random.default_rng(0)
+    for _ in range(repeats):
+        context = CostContext(grid, visited, state, [16.0, 0.0], others, planner.steps,
+                              planner.ts_s, wind, planner.sensor_radius_m,
+                              planner.separation_m, planner.weights,
+                              planner.limits.airspeed_max_mps)
+        result = solve(context, planner.bounds, planner.pso, rng)
+        times.append(result.elapsed_s * 1000.0)
+    return float(np.min(times)), float(np.median(times))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="2 runs instead of 5")
+    parser.add_argument("--figures", type=Path, default=None, help="write search_*.png here")
+    args = parser.parse_args(argv)
+    cpu = _pin_one_core()
+    import numba
+
+    numba.set_num_threads(1)
+    from seacam.search.area import poc_eq_a19
+    from seacam.search.experiment import Scenario, run_mpc, run_pattern, summarise
+    from seacam.search.mission import (MissionConfig, PlannerConfig, effective_sweep_width_m,
+                                       pos_at_min, time_to_pos_min)
+
+    runs = 2 if args.quick else 5
+    grid = poc_eq_a19()
+    planner = PlannerConfig()
+    scenario = Scenario(grid, planner, MissionConfig(minutes=20.0), sweep_width_m=400.0)
+    started = time.perf_counter()
+    _fixed_context_ms(grid, planner, 2)  # compile
+    fixed_min, fixed_median = _fixed_context_ms(grid, planner, 30)
+
+    results = {}
+    for n, stop in ((1, 0.5), (2, 0.5), (3, None)):
+        t0 = time.perf_counter()
+        results[n] = run_mpc(scenario, n, runs, seed=0, stop_at_pos=stop)
+        print(f"MPC x{n}: {runs} runs in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+
+    t50 = {n: [time_to_pos_min(r, 0.5) for r in rs] for n, rs in results.items()}
+    mean_t50 = {n: _mean(v) for n, v in t50.items()}
+    airspeed_1 = summarise(results[1])["mean_airspeed_mps"]
+    gap_free = effective_sweep_width_m(planner.sensor_radius_m, grid.cell_m)
+    square = run_pattern(scenario, "expanding-square", airspeed_1, spacing_m=gap_free)
+    square_w = run_pattern(scenario, "expanding-square", airspeed_1, spacing_m=400.0)
+    square_16 = run_pattern(scenario, "expanding-square", 16.0, spacing_m=gap_free)
+    parallel = run_pattern(scenario, "parallel", airspeed_1, spacing_m=gap_free)
+    sector = run_pattern(scenario, "sector", airspeed_1)
+    solve_ms = np.concatenate([r.solve_ms for r in results[3]])
+    pos20 = [pos_at_min(r, 20.0) for r in results[3]]
+    per_run_3 = [a / b for a, b in zip(t50[1], t50[3])]
+    per_run_2 = [a / b for a, b in zip(t50[1], t50[2])]
+    figures = {
+        "ms_per_solve": float(np.median(solve_ms)),
+        "speedup_3_vs_1_at_50pct": mean_t50[1] / mean_t50[3],
+        "speedup_2_vs_1_at_50pct": mean_t50[1] / mean_t50[2],
+        "minutes_to_50pct_1uav": mean_t50[1],
+        "minutes_to_50pct_expanding_square": time_to_pos_min(square, 0.5),
+        "pos_at_20min_3uav": float(np.mean(pos20)),
+        # extras
+        "runs": runs,
+        "ms_per_solve_p95": float(np.percentile(solve_ms, 95)),
+        "ms_per_solve_fixed_context_min": fixed_min,
+        "ms_per_solve_fixed_context_median": fixed_median,
+        "minutes_to_50pct_2uav": mean_t50[2],
+        "minutes_to_50pct_3uav": mean_t50[3],
+        "minutes_to_50pct_runs": {f"{n}uav": [round(t, 3) for t in v] for n, v in t50.items()},
+        "speedup_3_vs_1_mean_of_runs": _mean(per_run_3),
+        "speedup_2_vs_1_mean_of_runs": _mean(per_run_2),
+        "pos_at_20min_3uav_runs": [round(p, 4) for p in pos20],
+        "pos_at_20min_expanding_square": pos_at_min(square, 20.0),
+        "minutes_to_50pct_expanding_square_400m": time_to_pos_min(square_w, 0.5),
+        "minutes_to_50pct_expanding_square_16mps": time_to_pos_min(square_16, 0.5),
+        "minutes_to_50pct_parallel_track": time_to_pos_min(parallel, 0.5),
+        "minutes_to_50pct_sector": time_to_pos_min(sector, 0.5),
+        "expanding_square_spacing_m": gap_free,
+        "pattern_airspeed_mps": airspeed_1,
+        "mean_airspeed_1uav_mps": airspeed_1,
+        "min_separation_flown_m": float(min(r.min_separation_m for n in (2, 3) for r in results[n])),
+        "infeasible_plans": int(sum(r.infeasible_plans for rs in results.values() for r in rs)),
+        "cpu": cpu,
+        "wall_s": time.perf_counter() - started,
+    }
+    figures = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in figures.items()}
+
+    def fmt(v, spec=".2f"):
+        return "n/a" if v is None else format(v, spec)
+
+    print(f"seacam.search benchmark ({runs} seeded runs per UAV count, one core, cpu {cpu})")
+    print(f"  solve time, thesis parameters   median {fmt(figures['ms_per_solve'], '.1f')} ms in missions "
+          f"(p95 {fmt(figures['ms_per_solve_p95'], '.1f')}), fixed context min {fixed_min:.1f} ms; "
+          f"thesis GPU 400 ms, target <= 40 ms")
+    for n in (1, 2, 3):
+        print(f"  MPC x{n}: minutes to 50% POS     {fmt(figures[f'minutes_to_50pct_{n}uav'])}  "
+              f"runs {figures['minutes_to_50pct_runs'][f'{n}uav']}")
+    print(f"  speed-up 3 vs 1 at 50% POS      {fmt(figures['speedup_3_vs_1_at_50pct'])} (thesis 2.25)")
+    print(f"  speed-up 2 vs 1 at 50% POS      {fmt(figures['speedup_2_vs_1_at_50pct'])} (thesis 1.75)")
+    print(f"  POS at 20 min, 3 UAVs           {fmt(figures['pos_at_20min_3uav'], '.3f')} (thesis ~0.9)")
+    print(f"  expanding square (S = {gap_free:.0f} m, {airspeed_1:.1f} m/s): 50% POS at "
+          f"{fmt(figures['minutes_to_50pct_expanding_square'])} min (thesis ~13; 1 UAV MPC "
+          f"{fmt(figures['minutes_to_50pct_1uav'])}; thesis < 11)")
+    print(f"  expanding square S = 400 m: {fmt(figures['minutes_to_50pct_expanding_square_400m'])} min; "
+          f"at 16 m/s: {fmt(figures['minutes_to_50pct_expanding_square_16mps'])} min; parallel track: "
+          f"{fmt(figures['minutes_to_50pct_parallel_track'])} min; sector: "
+          f"{fmt(figures['minutes_to_50pct_sector'])} min")
+    print(f"  flown separation min {fmt(figures['min_separation_flown_m'], '.1f')} m (r_c 100 m), "
+          f"infeasible plans {figures['infeasible_plans']}, wall {figures['wall_s']:.0f} s")
+
+    if args.figures is not None:
+        from seacam.search.plots import map_figure, pos_figure, save_figure
+
+        curves = {f"MPC x{n}": results[n] for n in (1, 2, 3)}
+        curves[f"expanding square S={gap_free:.0f} m"] = [square]
+        save_figure(pos_figure(curves, 20.0, "POS versus time (x1, x2 stop at 50%)"),
+                    args.figures / "search_pos.png", force=True)
+        save_figure(map_figure(grid, results[3][0], "3 UAVs, 20 min, seed 0"),
+                    args.figures / "search_map_3uav.png", force=True)
+        save_figure(map_figure(grid, square, f"expanding square S={gap_free:.0f} m, 20 min"),
+                    args.figures / "search_map_square.png", force=True)
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
