@@ -90,7 +90,10 @@ def timed(function, image, repeats):
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="held-out half instead of 5-fold CV; fewer runs")
+    parser.add_argument("--figures", action="store_true", help="write docs/figures/horizon_*.png and exit")
     args = parser.parse_args(argv)
+    if args.figures:
+        return figures()
     rng = np.random.default_rng(20261213)
     t_start = time.perf_counter()
 
@@ -127,6 +130,11 @@ def main(argv=None) -> dict:
     log(f"  thesis 3.2.2  mean |err| {ir['ir_horizon_baseline_mean_abs_err_px']:6.2f} px, median "
         f"{ir['ir_horizon_baseline_median_abs_err_px']:.2f} px, within 3 px "
         f"{ir['ir_horizon_baseline_within_3px_rate']:.3f}")
+    if "ir_horizon_auto_within_3px_rate" in ir:
+        log(f"  auto          mean |err| {ir['ir_horizon_auto_mean_abs_err_px']:6.2f} px, median "
+            f"{ir['ir_horizon_auto_median_abs_err_px']:.2f} px, within 3 px "
+            f"{ir['ir_horizon_auto_within_3px_rate']:.3f} (chose the sea line in "
+            f"{ir['ir_horizon_auto_sea_fraction']:.0%})")
 
     # 2. 16 MP speed and sub-pixel accuracy
     repeats = 3 if args.quick else 10
@@ -178,6 +186,69 @@ def main(argv=None) -> dict:
     }
     print(json.dumps(summary), flush=True)
     return summary
+
+
+def figures() -> dict:
+    """docs/figures/horizon_ir.png (held-out IR images: truth, sea method, thesis method)
+    and docs/figures/horizon_terrain.png (a rendered photo of the Tromso mountains)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = ROOT / "docs" / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    items = load_ir_horizons(IR_DATA)
+    ranker = load_rankers()["even"]
+    chosen = [5, 23, 61, 79, 89, 45]   # odd = held out from the "even" ranker; 45 is a failure
+    figure, axes = plt.subplots(2, 3, figsize=(12, 6.4), dpi=70)
+    for ax, index in zip(axes.ravel(), chosen):
+        item = items[index]
+        sea = sea_horizon(item.image, model=ranker)
+        thesis = threshold_skyline(item.image)
+        ax.imshow(item.image, cmap="gray")
+        ax.plot(item.truth_x, item.truth_y, "o", color="lime", markersize=3, label="truth")
+        ax.plot(sea.columns, sea.rows, color="red", linewidth=1.0, label="sea method")
+        ax.plot(thesis.columns, thesis.rows, color="gold", linewidth=0.8, label="thesis 3.2.2")
+        err = skyline_error_px(sea.columns, sea.rows, item.truth_x, item.truth_y)
+        base = skyline_error_px(thesis.columns, thesis.rows, item.truth_x, item.truth_y)
+        ax.set_title(f"{item.path.name}: sea {err:.1f} px, thesis {base:.1f} px", fontsize=8)
+        ax.set_axis_off()
+    axes[0, 0].legend(loc="lower left", fontsize=7, framealpha=0.8)
+    figure.suptitle("Real LWIR sea horizons (InfML-HDD, MIT), images held out from the ranker's training", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(out / "horizon_ir.png")
+    plt.close(figure)
+
+    from seacam.attitude.dsm import read_dsm
+    from seacam.sim.skyline import render_skyline_photo
+
+    dsm = read_dsm(ROOT.parent / "shared" / "data" / "dem" / "N69E018.hgt")
+    camera = Camera.from_pose(load_camera("flir-cm3-kowa-8.5mm"), 69.5919, 18.8214, 100.0,
+                              camera_attitude(200.0, 1.0, 0.5))
+    photo = render_skyline_photo(dsm, camera, rng=np.random.default_rng(0))
+    skyline = detect_skyline(photo.image)
+    figure, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 4.2), dpi=80, gridspec_kw={"width_ratios": [1.6, 1]})
+    whole.imshow(photo.image, cmap="gray")
+    whole.plot(skyline.columns, skyline.rows, color="red", linewidth=0.8)
+    whole.set_title(f"seacam.sim photo, Tromso DEM (2048 x 1536): detected skyline ({skyline.method})", fontsize=9)
+    whole.set_axis_off()
+    centre = int(np.argmin(skyline.rows))
+    lo, hi = max(0, centre - 40), min(photo.image.shape[1], centre + 40)
+    row = int(skyline.rows[centre])
+    zoom.imshow(photo.image[max(0, row - 25): row + 25, lo:hi], cmap="gray", interpolation="nearest",
+                extent=(lo - 0.5, hi - 0.5, row + 25 - 0.5, max(0, row - 25) - 0.5))
+    zoom.plot(skyline.columns[lo:hi], skyline.rows[lo:hi], color="red", linewidth=1.0, label="detected")
+    zoom.plot(np.arange(lo, hi), photo.skyline_rows[lo:hi], "--", color="cyan", linewidth=1.0, label="true")
+    error = skyline.rows - photo.skyline_rows
+    zoom.set_title(f"close-up; |error| mean {np.nanmean(np.abs(error)):.2f} px over the image", fontsize=9)
+    zoom.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "horizon_terrain.png")
+    plt.close(figure)
+    for name in ("horizon_ir.png", "horizon_terrain.png"):
+        log(f"wrote docs/figures/{name} ({(out / name).stat().st_size // 1024} kB)")
+    return {}
 
 
 if __name__ == "__main__":

@@ -30,6 +30,8 @@ SUBPIXEL_BIAS_PX = 0.06
 SEA_MAE_PX = 0.5           # wave texture right below the edge pulls the fit: 0.07-0.43 px measured
 ATT_EXACT_DEG = 1e-6
 ATT_NOISY_DEG = 0.01
+RENDERED_SEA_MAE_PX = 0.5  # hazy sea brightening up to the horizon pulls the edge ~0.4 px down
+RENDERED_SEA_ATOL_DEG = 0.015  # 0.4 px of 0.023 deg, the thesis's pitch precision
 DETECTED_ROLL_DEG = 0.05   # 0.3 px over the 640 px width is 0.03 deg
 
 
@@ -310,3 +312,25 @@ def test_sea_horizon_attitude_bad_input(lumix):
     camera = Camera.from_pose(lumix, 63.5, 9.5, 100.0, camera_attitude(0, 0, 0))
     with pytest.raises(BadInputError, match="at least 2 points"):
         sea_horizon_attitude(DetectedSkyline(np.array([1.0]), np.array([2.0]), np.ones(1), "x"), camera)
+
+
+def test_rendered_open_sea_photo_to_roll_and_pitch():
+    """seacam.sim's photo of open sea (haze, noise, blur): auto picks the sea line and the
+    fitted roll and pitch match the rendering camera's."""
+    from seacam.attitude.dsm_generate import generate_dsm
+    from seacam.geometry import crs_to_geodetic
+    from seacam.sim.skyline import render_skyline_photo
+
+    dsm = generate_dsm(200, 50.0, open_sea=True)
+    lat, lon = (float(v) for v in crs_to_geodetic(*dsm.xy_of(100, 100), dsm.crs))
+    spec = load_camera("flir-cm3-kowa-8.5mm")
+    truth = Camera.from_pose(spec, lat, lon, 150.0, camera_attitude(40.0, -0.8, -1.5))
+    photo = render_skyline_photo(dsm, truth, rng=np.random.default_rng(3))
+    skyline = detect_skyline(photo.image)
+    assert skyline.method == "sea"
+    inside = np.isfinite(photo.skyline_rows)
+    error = np.interp(np.flatnonzero(inside), skyline.columns, skyline.rows) - photo.skyline_rows[inside]
+    assert np.abs(error).mean() < RENDERED_SEA_MAE_PX
+    roll, pitch, residual = sea_horizon_attitude(skyline, truth.with_attitude(camera_attitude(0, 0, 0)))
+    assert abs(roll + 1.5) < RENDERED_SEA_ATOL_DEG and abs(pitch + 0.8) < RENDERED_SEA_ATOL_DEG
+    assert residual < 0.1

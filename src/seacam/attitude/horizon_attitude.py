@@ -26,11 +26,21 @@ _HORIZON_POINTS = 7200  # 0.05 deg apart in azimuth: chords sag < 1e-3 px on a 4
 
 def predicted_horizon_rows(camera: Camera, columns: np.ndarray, n_points: int = _HORIZON_POINTS) -> np.ndarray:
     """Rows (M,) of the camera's apparent sea horizon at ``columns`` (M,); NaN where the
-    horizon is not in the image at that column."""
-    pixels = camera.horizon_pixels(n_points)
+    horizon does not cross that column.
+
+    The horizon's lines of sight (:meth:`Camera.horizon_directions_ned`) are projected
+    through the lens, kept a little beyond the image's sides too (so columns at the very
+    edge are bracketed), and interpolated linearly between neighbours.
+    """
     columns = np.asarray(columns, dtype=np.float64)
+    pixels = camera.project_directions(camera.horizon_directions_ned(n_points))
+    width = camera.intrinsics.width
+    margin = 0.05 * width
+    keep = np.isfinite(pixels).all(axis=1) & (pixels[:, 0] > -margin) & (pixels[:, 0] < width - 1 + margin)
+    pixels = pixels[keep]
     if pixels.shape[0] < 2:
         return np.full(columns.shape, np.nan)
+    pixels = pixels[np.argsort(pixels[:, 0], kind="stable")]
     rows = np.interp(columns, pixels[:, 0], pixels[:, 1])
     outside = (columns < pixels[0, 0]) | (columns > pixels[-1, 0])
     return np.where(outside, np.nan, rows)
