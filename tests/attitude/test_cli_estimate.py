@@ -135,6 +135,12 @@ def test_dsm_without_crs(scene, capsys):
     assert "coordinate reference system" in err and err.count("\n") == 1
 
 
+def test_single_image_without_skyline(scene, capsys):
+    code = main(base_args(scene, scene["folder"] / "blank.csv") + [str(scene["blank"])])
+    err = capsys.readouterr().err
+    assert code == 2 and "no skyline found" in err and err.count("\n") == 1
+
+
 def test_bad_position_and_missing_image(scene, capsys):
     args = base_args(scene, scene["folder"] / "bad.csv") + [str(scene["images"][0])]
     args[args.index(POSITION)] = "69.5,18.8"

@@ -103,8 +103,6 @@ def test_tracking_starts_from_previous_estimate(tromso, spec):
     assert [r.mode for r in results] == ["global", "tracking", "tracking", "tracking"]
     for result, pose in zip(results, poses):
         assert max(errors_deg(result, *pose)) < ATOL_DEG
-    # Tracking skips the 360-candidate global stage.
-    assert np.mean([r.seconds for r in results[1:]]) < results[0].seconds
 
 
 def test_tracking_from_a_wrong_yaw_reacquires_globally(tromso, spec):

@@ -9,7 +9,6 @@ stopped; a bad image is reported and skipped (the run then ends with exit code 2
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from pathlib import Path
@@ -244,7 +243,8 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
                                        f"yaw {yaw_text} deg; residual {result.residual_px:.2f} px")
             except SeacamError as error:
                 failed.append({"file": str(path), "error": str(error)})
-                console.print(f"seacam: skipped {path}: {error}", markup=False, highlight=False)
+                if len(images) > 1:  # a single image's failure is the final error line
+                    console.print(f"seacam: skipped {path}: {error}", markup=False, highlight=False)
             bar.advance(task)
     if not rows and not failed:
         atomic_write_text(out, csv_text(CSV_HEADER, []))
@@ -294,4 +294,6 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"wrote {summary['out']}")
         if summary["failed"]:
             first = summary["failed"][0]
+            if len(images) == 1:
+                raise BadInputError("IMAGES", first["error"])
             raise BadInputError("IMAGES", f"{len(summary['failed'])} of {len(images)} images failed; first: {first['error']}")

@@ -27,20 +27,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import median_filter
 from scipy.spatial.transform import Rotation
 
+from seacam.attitude.estimate_refine import RefinementMixin
 from seacam.attitude.yaw_search import (
     Candidates,
     PreparedElements,
     SkylineTable,
     evaluate,
-    project_w,
-    residual_jacobian,
-    valid_r2,
 )
 from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude, camera_attitude_deg
@@ -248,7 +246,7 @@ def _angle_gap(a: np.ndarray, b: float) -> np.ndarray:
     return np.abs((np.asarray(a) - b + math.pi) % _TWO_PI - math.pi)
 
 
-class AttitudeEstimator:
+class AttitudeEstimator(RefinementMixin):
     """The estimator for one camera at one position: elements prepared once, many images.
 
     Parameters
@@ -386,92 +384,6 @@ class AttitudeEstimator:
                                 "(is the skyline in the image, the position and camera right?)")
         seeds = Candidates(everything.yaw[chosen], everything.pitch[chosen], everything.roll[chosen])
         return everything, [seeds]
-
-    # --------------------------------------------------------------- refinement
-    def _selection(self, table, x):
-        yaw, pitch, roll = x
-        idx, mask = self.prepared.windows(np.array([yaw]), self.half_window_rad(pitch, roll, 0.0))
-        w = self.prepared.w[idx[0][mask[0]]][None]
-        u, v, front = project_w(w, [yaw], [pitch], [roll], self.intrinsics, self.distortion)
-        rows, weights, _ = table.lookup(np.where(front, u, np.nan))
-        keep = (front & np.isfinite(rows) & (v >= -0.5) & (v <= self.intrinsics.height - 0.5))[0]
-        if np.count_nonzero(keep & (weights[0] > 0)) >= self.config.min_points:
-            keep &= weights[0] > 0
-        return w[:, keep]
-
-    def _residuals(self, table, w, x):
-        u, v, front = project_w(w, [x[0]], [x[1]], [x[2]], self.intrinsics, self.distortion)
-        rows, weights, slopes = table.lookup(np.where(front, u, np.nan))
-        return u[0], v[0], rows[0], weights[0], slopes[0]
-
-    def _irls(self, table, w, weights, x, free, max_iterations: int = 30) -> np.ndarray:
-        """Minimise sum_i weight_i c^2 log(1 + (r_i / c)^2) over the free angles (the Cauchy
-        loss, c = ``robust_scale_px``) by iteratively reweighted Gauss-Newton with a
-        Levenberg safeguard; r_i = v_detected(u_i) - v_i. Returns the free angles."""
-        c2 = self.config.robust_scale_px ** 2
-        p = x.copy()
-        points = np.ascontiguousarray(w[0])
-        r2_max = valid_r2(self.intrinsics, self.distortion)
-
-        def evaluate(point):
-            r, jac, good = residual_jacobian(points, point, free, table, self.intrinsics, self.distortion,
-                                             r2_max=r2_max)
-            loss = float(np.sum(weights * good * c2 * np.log1p(r * r / c2)))
-            return r, jac, good, loss
-
-        r, jac, good, loss = evaluate(p)
-        damping = 1e-6
-        for _ in range(max_iterations):
-            weight = weights * good / (1.0 + r * r / c2)
-            jw = jac * weight[:, None]
-            normal = jac.T @ jw
-            gradient = jw.T @ r
-            scale = np.maximum(np.diag(normal), 1e-12)
-            while True:
-                try:
-                    delta = np.linalg.solve(normal + damping * np.diag(scale), -gradient)
-                except np.linalg.LinAlgError:
-                    delta = np.zeros(len(gradient))
-                trial = p.copy()
-                trial[free] += delta
-                r_t, jac_t, good_t, loss_t = evaluate(trial)
-                if loss_t <= loss or damping > 1e6:
-                    break
-                damping *= 10.0
-            if loss_t > loss:
-                break
-            p, r, jac, good, loss = trial, r_t, jac_t, good_t, loss_t
-            damping = max(damping / 10.0, 1e-9)
-            if np.max(np.abs(delta)) < 1e-8:  # 1e-4 px on a 45 mm lens
-                break
-        return p[free]
-
-    def refine(self, table, yaw, pitch, roll, fix_yaw: bool):
-        """Joint least squares of (yaw, pitch, roll) (or (pitch, roll)) on the residuals.
-
-        Returns ((yaw, pitch, roll) radians, mean |residual| px, number of points).
-        """
-        x = np.array([yaw, pitch, roll], dtype=np.float64)
-        free = np.array([not fix_yaw, True, True])
-        w = self._selection(table, x)
-        for _ in range(3):
-            if w.shape[1] < self.config.min_points:
-                break
-            _, _, _, weights, _ = self._residuals(table, w, x)
-            weights = np.maximum(weights, 0.0)
-            if not np.any(weights > 0):
-                weights = np.ones_like(weights)
-
-            x[free] = self._irls(table, w, weights, x, free)
-            again = self._selection(table, x)
-            same = again.shape == w.shape and np.array_equal(again, w)
-            w = again
-            if same:  # the points in the image did not change: done
-                break
-        _, v, rows, _, _ = self._residuals(table, w, x)
-        good = np.isfinite(rows)
-        residual = float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan")
-        return x, residual, int(good.sum())
 
     def cost(self, table, yaw, pitch, roll) -> float:
         """The search's clipped cost of one attitude (no roll/pitch updates)."""
