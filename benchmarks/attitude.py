@@ -27,7 +27,9 @@ global, then tracking, as the thesis ran it); the global yaw search from scratch
 image, right when within 0.1 deg; milliseconds per image for both (one core, numba's
 single-threaded kernel, skyline extraction excluded), the extraction alone; the skyline
 elements of 2000 profiles over the 5000 x 5000 DSM; the IR horizon figures of
-``seacam.attitude.horizon.evaluate_ir_horizon``. The rendered skylines (not the 16 MP
+``seacam.attitude.horizon.evaluate_ir_horizon``; and, in the summary only, the tracked
+sequence again with the full-resolution DSM (what the half resolution costs). The
+rendered skylines (not the 16 MP
 images) are cached in a temporary folder keyed by every setting; without the cache
 everything is regenerated.
 """
@@ -241,19 +243,22 @@ def main(argv=None) -> dict:
     usable = [i for i in indices if i in skylines]
     estimator.estimate(skylines[usable[0]])  # compile the kernel before timing
 
-    tracked, track_ms, guess = [], [], None
-    for i in usable:
-        try:
-            result = estimator.estimate(skylines[i], guess)
-        except BadInputError as error:
-            log(f"  image {i}: {error}")
-            tracked.append(np.full(3, np.nan))
-            continue
-        tracked.append(angle_errors(result, truths[i]))
-        if result.mode == "tracking":
-            track_ms.append(1e3 * result.seconds)
-        guess = AttitudeGuess.from_estimate(result)
-    tracked = np.array(tracked)
+    def track(chosen_estimator):
+        errors, milliseconds, guess = [], [], None
+        for i in usable:
+            try:
+                result = chosen_estimator.estimate(skylines[i], guess)
+            except BadInputError as error:
+                log(f"  image {i}: {error}")
+                errors.append(np.full(3, np.nan))
+                continue
+            errors.append(angle_errors(result, truths[i]))
+            if result.mode == "tracking":
+                milliseconds.append(1e3 * result.seconds)
+            guess = AttitudeGuess.from_estimate(result)
+        return np.array(errors), milliseconds
+
+    tracked, track_ms = track(estimator)
     global_errors, global_ms = [], []
     for i in usable:
         try:
@@ -279,9 +284,17 @@ def main(argv=None) -> dict:
     log(f"global yaw search from scratch: right (< {YAW_SUCCESS_DEG} deg) in {np.sum(yaw_ok)} of "
         f"{len(indices)} images; {np.mean(global_ms):.1f} ms per image (thesis: 63 ms, Matlab)")
     log(f"tracking: {np.mean(track_ms):.2f} ms per image; extraction (16 MP, thesis detector): "
-        f"{1e3 * np.mean(extraction):.0f} ms per image")
+        f"{1e3 * np.mean(extraction):.0f} ms per image; load average while timing "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if failures:
         log(f"no skyline detected in {len(failures)} images: {failures[:10]}")
+    # The same sequence with the full-resolution DSM: what the half-resolution one costs.
+    full_estimator = AttitudeEstimator(elements_full, camera, EstimateConfig())
+    full_errors, _ = track(full_estimator)
+    full_ok = np.isfinite(full_errors).all(axis=1)
+    log("with the full-resolution (10 m) DSM instead: sigma roll/pitch/yaw "
+        + " / ".join(f"{v:.4f}" for v in np.std(full_errors[full_ok], axis=0, ddof=1))
+        + " deg, bias " + " / ".join(f"{v:+.4f}" for v in np.mean(full_errors[full_ok], axis=0)) + " deg")
 
     # Calibration on every tenth usable image, from the data sheet: what the sweep tells.
     subset = usable[::10] if len(usable) > 30 else usable
