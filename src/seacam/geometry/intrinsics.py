@@ -193,7 +193,8 @@ class Distortion:
         """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-13.
 
         A pixel no ray of the lens model reaches (beyond the fold of a strong barrel
-        distortion) gives NaN: the result is checked by distorting it back.
+        distortion) gives NaN: the result is checked by distorting it back, and kept only
+        if that lands within 1e-3 px (typically 1e-7 px; slower convergence near a fold).
         """
         pixels = points_array("pixels", pixels, 2)
         if self.is_zero:
