@@ -73,13 +73,29 @@ def _optional_section(module_name: str, function_name: str, title: str, out: Pat
     folder = out / title.lower().replace(" ", "_")
     folder.mkdir(parents=True, exist_ok=True)
     result = function(folder)
-    section = Section(title, figures={k: v for k, v in result.items() if not isinstance(v, (str, Path, list))})
-    for key, value in result.items():
-        if isinstance(value, (str, Path)) and str(value).lower().endswith((".png", ".jpg", ".gif")):
-            section.pictures.append(str(Path(value).relative_to(out)) if Path(value).is_absolute() else f"{folder.name}/{Path(value).name}")
-    for key, value in section.figures.items():
-        section.lines.append(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
+    section = Section(title)
+    for key, value in _flatten(result):
+        if isinstance(value, (str, Path)):
+            path = Path(value)
+            relative = path.relative_to(out) if path.is_absolute() and path.is_relative_to(out) else path
+            if path.suffix.lower() in (".png", ".jpg", ".gif"):
+                section.pictures.append(str(relative))
+            else:
+                section.lines.append(f"{key}: {relative}")
+        else:
+            section.figures[key] = value
+            section.lines.append(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
     return section
+
+
+def _flatten(mapping: dict, prefix: str = ""):
+    """(dotted key, value) pairs of a nested dict."""
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            yield from _flatten(value, name + ".")
+        else:
+            yield name, value
 
 
 def write_report(sections: list[Section], out: Path) -> Path:
