@@ -42,15 +42,20 @@ from seacam.geometry import Distortion  # noqa: E402
 SHARED = ROOT.parent / "shared" / "data"
 
 
-def timed(function, repeats: int) -> tuple[float, object]:
-    """Median wall time of ``repeats`` calls after one warm-up call (JIT, caches)."""
+def timed(function, repeats: int) -> tuple[float, float, object]:
+    """Median wall and CPU (this process) time of ``repeats`` calls after a warm-up call.
+
+    Everything here runs on one thread (numba without parallel, OpenCV set to one thread),
+    so CPU time is one core's work; on a shared machine it is steadier than wall time.
+    """
     result = function()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return statistics.median(wall), statistics.median(cpu), result
 
 
 def sea_cell_near_centre(dsm: Dsm) -> tuple[float, float]:
@@ -71,15 +76,18 @@ def speed(quick: bool) -> dict:
     out = {}
     for name, alt, path in (("skyline_elements_s", 50.0, "geodesic"), ("skyline_elements_high_s", 1200.0, "geodesic"),
                             ("skyline_elements_grid_path_s", 50.0, "grid")):
-        seconds, elements = timed(lambda: skyline_elements(dsm, lat, lon, alt, SkylineConfig(path=path)), repeats)
+        seconds, cpu, elements = timed(lambda: skyline_elements(dsm, lat, lon, alt, SkylineConfig(path=path)),
+                                       repeats)
         out[name] = seconds
-        print(f"  {name:32s} {seconds * 1e3:7.1f} ms  (2000 profiles, 5000 x 5000 DSM, camera {alt:g} m, "
+        out[name.replace("_s", "_cpu_s")] = cpu
+        print(f"  {name:32s} {seconds * 1e3:7.1f} ms wall, {cpu * 1e3:7.1f} ms CPU  (2000 profiles, 5000 x 5000 DSM, camera {alt:g} m, "
               f"{path} path; farthest element {elements.ground_distance_m.max() / 1e3:.1f} km)")
     return out
 
 
 def sampling(quick: bool) -> dict:
-    fine = generate_dsm(3000 if quick else 5000, 10.0, seed=2)
+    # open water for 5 km around the camera: skyline elements 5-25 km away, as in the thesis
+    fine = generate_dsm(3000 if quick else 5000, 10.0, seed=2, sea_radius_m=5000.0)
     coarse = downsample(fine, 10)  # a 100 m grid
     lat, lon = sea_cell_near_centre(coarse)
     alt = 50.0
@@ -98,7 +106,9 @@ def sampling(quick: bool) -> dict:
         "nearest_cell_vs_10m_std_deg": std_deg(nearest, truth),
         "bilinear_vs_10m_std_deg": std_deg(reference, truth),
     }
-    print(f"  100 m grid ({coarse.shape[0]} x {coarse.shape[1]}), camera {alt:g} m, {land.sum()} land azimuths:")
+    out["sampling_nearest_element_km"] = float(reference.ground_distance_m[land].min() / 1e3)
+    print(f"  100 m grid ({coarse.shape[0]} x {coarse.shape[1]}), camera {alt:g} m, {land.sum()} land azimuths, "
+          f"elements {out['sampling_nearest_element_km']:.1f}-{reference.ground_distance_m[land].max() / 1e3:.1f} km away:")
     print(f"    nearest cell at cell steps vs bilinear at 0.5 cell: std {out['nearest_cell_vs_bilinear_std_deg']:.4f} deg")
     print(f"    bilinear at 1 cell vs at 0.5 cell:                  std {out['bilinear_cell_step_vs_half_step_std_deg']:.4f} deg")
     print(f"    against the 10 m grid it was averaged from: nearest {out['nearest_cell_vs_10m_std_deg']:.4f}, "
@@ -141,7 +151,6 @@ def true_azimuths() -> dict:
 
 
 def render(quick: bool) -> dict:
-    cv2.setNumThreads(1)
     dsm = generate_dsm(5000, 10.0, seed=1)
     lat, lon = sea_cell_near_centre(dsm)
     spec = load_camera("lumix-gf6-45mm")
@@ -149,24 +158,23 @@ def render(quick: bool) -> dict:
     sensor = SensorModel(noise_std=2.0, blur_sigma_px=0.8, distortion=Distortion(k1=-0.01))
     rng = np.random.default_rng(0)
     yaws = [0.0, 60.0, 150.0, 240.0] if quick else [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0]
-    times = []
     camera = Camera.from_pose(spec, lat, lon, 50.0, camera_attitude(yaws[0], 2.0, 0.5))
     renderer.render(camera, sensor, rng)  # JIT and buffers
+    wall, cpu = [], []
     for yaw in yaws:
         camera = camera.with_attitude(camera_attitude(yaw, 2.0, 0.5))
-        start = time.perf_counter()
-        photo = renderer.render(camera, sensor, rng)
-        times.append(time.perf_counter() - start)
+        w, c, _ = timed(lambda: renderer.render(camera, sensor, rng), 1)
+        wall.append(w)
+        cpu.append(c)
     high = Camera.from_pose(spec, lat, lon, 1200.0, camera_attitude(30.0, -3.0, 0.5))
-    renderer.render(high, sensor, rng)
-    start = time.perf_counter()
-    renderer.render(high, sensor, rng)
-    high_s = time.perf_counter() - start
-    out = {"render_s_per_16mp": statistics.median(times), "render_s_per_16mp_max": max(times),
-           "render_s_per_16mp_high_camera": high_s}
-    print(f"  4608 x 3464 photo (noise, blur, k1), camera 50 m: median {out['render_s_per_16mp']:.2f} s, "
-          f"max {out['render_s_per_16mp_max']:.2f} s over {len(yaws)} headings; 1,200 m above all terrain: "
-          f"{high_s:.2f} s")
+    high_wall, high_cpu, _ = timed(lambda: renderer.render(high, sensor, rng), 2)
+    out = {"render_s_per_16mp": statistics.median(wall), "render_cpu_s_per_16mp": statistics.median(cpu),
+           "render_cpu_s_per_16mp_max": max(cpu), "render_cpu_s_per_16mp_high_camera": high_cpu,
+           "render_s_per_16mp_high_camera": high_wall}
+    print(f"  4608 x 3464 photo (noise, blur, k1), camera 50 m, {len(yaws)} headings: median "
+          f"{out['render_s_per_16mp']:.2f} s wall, {out['render_cpu_s_per_16mp']:.2f} s CPU (max "
+          f"{out['render_cpu_s_per_16mp_max']:.2f} s CPU); camera 1,200 m above all terrain: {high_wall:.2f} s wall, "
+          f"{high_cpu:.2f} s CPU")
     return out
 
 
@@ -174,6 +182,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and a smaller sampling grid")
     args = parser.parse_args()
+    cv2.setNumThreads(1)  # one core, as the targets are stated
     figures = {"quick": args.quick}
     print("skyline elements, one core")
     figures.update(speed(args.quick))

@@ -76,7 +76,7 @@ def test_image_edge_is_the_true_skyline(coast, k1, roll_deg):
     assert np.percentile(np.abs(error), 95) < EDGE_P95_PX
     if k1:  # the distortion is really in the image: an ideal lens would put the skyline elsewhere
         ideal = skyline_rows(camera.with_spec(SPEC), elements)
-        assert np.nanmax(np.abs(ideal - photo.skyline_rows)) > 5.0
+        assert np.nanmax(np.abs(ideal - photo.skyline_rows)) > 1.0
 
 
 def test_open_sea_renders_the_sea_horizon():

@@ -53,6 +53,8 @@ from seacam.geometry import (
 from seacam.geometry.geodesy import transformer
 from seacam.validate import finite, in_range, positive
 
+_MODES = {"exact": 0, "bilinear": 1, "nearest": 2}
+
 __all__ = ["SkylineConfig", "SkylineElements", "skyline_elements", "SkylineElementsCache",
            "profile_nodes"]
 
@@ -64,8 +66,11 @@ class SkylineConfig:
     n_lines: number of profiles (equally spaced true azimuths from 0).
     refraction: coefficient k of the effective earth R / (1 - k); 0 = geometric (thesis).
     max_distance_m: drawing distance (None: to the DSM's edge).
-    step_cells: sample spacing along a profile, in cells (0.5: twice per cell).
-    sampling: "bilinear" (between cells) or "nearest" (the nearest cell; for comparison).
+    sampling: "exact" (the bilinear surface's maximum along the profile, found where the
+        profile crosses rows and columns of cell centres), "bilinear" (bilinear samples
+        every ``step_cells``) or "nearest" (the nearest cell every ``step_cells``, like the
+        thesis's Bresenham walk; for comparison).
+    step_cells: sample spacing of "bilinear" and "nearest", in cells.
     path: "geodesic" (exact) or "grid" (straight grid line corrected for convergence/scale).
     geodesic_nodes: equal segments per profile between exact nodes (>= 2; the first is
         subdivided towards the camera).
@@ -75,7 +80,7 @@ class SkylineConfig:
     refraction: float = DEFAULT_REFRACTION
     max_distance_m: float | None = None
     step_cells: float = 0.5
-    sampling: str = "bilinear"
+    sampling: str = "exact"
     path: str = "geodesic"
     geodesic_nodes: int = 16
 
@@ -86,8 +91,8 @@ class SkylineConfig:
         if self.max_distance_m is not None:
             positive("max_distance_m", self.max_distance_m)
         in_range("step_cells", self.step_cells, 0.01, 4.0)
-        if self.sampling not in ("bilinear", "nearest"):
-            raise BadInputError("sampling", f"must be 'bilinear' or 'nearest', got {self.sampling!r}")
+        if self.sampling not in _MODES:
+            raise BadInputError("sampling", f"must be one of {sorted(_MODES)}, got {self.sampling!r}")
         if self.path not in ("geodesic", "grid"):
             raise BadInputError("path", f"must be 'geodesic' or 'grid', got {self.path!r}")
         if int(self.geodesic_nodes) != self.geodesic_nodes or self.geodesic_nodes < 2:
@@ -225,14 +230,95 @@ def _sample(grid, r, c, nearest):
     return top + (bottom - top) * fr
 
 
+EXACT, BILINEAR, NEAREST = 0, 1, 2  # sampling modes of the kernels
+SKIP_CELLS = 7.0  # empty-space skip length; block_max covers 7 cells plus a neighbour
+
+
+@njit(cache=True, inline="always")
+def _advance(grid, r_a, c_a, ur, uc, t, seg, step, mode):
+    """One step along a straight piece of profile from index-space distance ``t``.
+
+    Returns (t_new, t1, h1, t2, h2): where to continue and up to two samples (NaN t1 when
+    there is none); t_new < 0 when the profile has left the grid.
+
+    EXACT: the bilinear surface along a line is quadratic inside each cell, so its maximum
+    lies where the line crosses a row or column of cell centres, or at the vertex of a
+    concave piece: both are returned (the vertex's elevation differs from the piece's
+    true maximum elevation only to second order in its ~1 % change of distance).
+    BILINEAR / NEAREST: one sample at ``t``, then ``step`` further.
+    """
+    rows, cols = grid.shape
+    if mode != EXACT:
+        r = r_a + ur * t
+        c = c_a + uc * t
+        if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
+            return -1.0, np.nan, np.nan, t, np.nan
+        return t + step, np.nan, np.nan, t, _sample(grid, r, c, mode == NEAREST)
+    probe = t + 1e-7
+    rm = r_a + ur * probe
+    cm = c_a + uc * probe
+    if not (rm >= 0.0 and cm >= 0.0 and rm < rows - 1 and cm < cols - 1):
+        return -1.0, np.nan, np.nan, t, np.nan
+    r0 = int(rm)
+    c0 = int(cm)
+    t_end = seg
+    if ur > 0.0:
+        t_end = min(t_end, (r0 + 1 - r_a) / ur)
+    elif ur < 0.0:
+        t_end = min(t_end, (r0 - r_a) / ur)
+    if uc > 0.0:
+        t_end = min(t_end, (c0 + 1 - c_a) / uc)
+    elif uc < 0.0:
+        t_end = min(t_end, (c0 - c_a) / uc)
+    if t_end <= t:
+        t_end = t + 1e-6
+    h00 = grid[r0, c0]
+    ar = grid[r0 + 1, c0] - h00
+    ac = grid[r0, c0 + 1] - h00
+    q = grid[r0 + 1, c0 + 1] - h00 - ar - ac
+    fr0 = r_a - r0
+    fc0 = c_a - c0
+    fr = fr0 + ur * t_end
+    fc = fc0 + uc * t_end
+    h_end = h00 + ar * fr + ac * fc + q * fr * fc
+    t_v = np.nan
+    h_v = np.nan
+    curvature = q * ur * uc
+    if curvature < 0.0:
+        vertex = -(ar * ur + ac * uc + q * (ur * fc0 + uc * fr0)) / (2.0 * curvature)
+        if t < vertex < t_end:
+            fr = fr0 + ur * vertex
+            fc = fc0 + uc * vertex
+            t_v = vertex
+            h_v = h00 + ar * fr + ac * fc + q * fr * fc
+    return t_end, t_v, h_v, t_end, h_end
+
+
+@njit(cache=True, inline="always")
+def _can_skip(block_max, r, c, d_near, d_far, alt, radius, best):
+    """True if no height within SKIP_CELLS of (r, c) can beat tan(elevation) ``best``.
+
+    Heights are bounded by the dilated block maximum hb; tan(elevation) of a point of
+    height h at distance d is at most (h - alt) / ((R + h) sin(d / R)) (the curvature drop
+    only lowers it), which for hb >= alt is largest at the near end, else at the far end.
+    """
+    rows = block_max.shape[0] * 8
+    cols = block_max.shape[1] * 8
+    if not (r >= 0.0 and c >= 0.0 and r < rows and c < cols):
+        return False
+    hb = block_max[int(r) >> 3, int(c) >> 3]
+    d_ref = d_near if hb >= alt else d_far
+    s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
+    return s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best
+
+
 @njit(cache=True)
 def _skyline_kernel(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
-                    nearest, out_ratio, out_dist, out_height, out_row, out_col):
+                    mode, out_ratio, out_dist, out_height, out_row, out_col):
     """Per profile, the sample with the greatest tan(elevation); -inf where none."""
-    rows, cols = grid.shape
     n, m = node_row.shape
     rh = radius + h_max
-    skip_n = max(1, int(7.0 / step))
+    skip = SKIP_CELLS if mode == EXACT else max(1, int(SKIP_CELLS / step)) * step
     # beyond the central angle g0 the best conceivable element (height h_max) only sinks
     g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     for i in range(n):
@@ -243,8 +329,7 @@ def _skyline_kernel(grid, block_max, node_row, node_col, node_dist, step, alt, r
         best_c = np.nan
         done = False
         counter = 0
-        skip_left = 0
-        t_start = step  # skip the camera's own cell
+        t_start = 0.5  # half a cell out: not the camera's own cell
         for j in range(m - 1):
             r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
             dr = node_row[i, j + 1] - r_a
@@ -255,49 +340,46 @@ def _skyline_kernel(grid, block_max, node_row, node_col, node_dist, step, alt, r
                 continue
             ur, uc, ud = dr / seg, dc / seg, dd / seg
             t = t_start
+            t_check = t
             while t < seg:
-                if skip_left == 0:
-                    # empty-space skipping: if nothing within the next 7 cells can beat the
-                    # best so far (heights bounded by the blocks' max), jump over them
-                    skip_left = skip_n
-                    r = r_a + ur * t
-                    c = c_a + uc * t
-                    if r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1:
-                        hb = block_max[int(r) >> 3, int(c) >> 3]
-                        d_ref = d_a + ud * t
-                        if hb < alt:
-                            d_ref += ud * step * skip_n
-                        s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
-                        if s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best:
-                            t += step * skip_n
-                            skip_left = 0
-                            continue
-                skip_left -= 1
-                r = r_a + ur * t
-                c = c_a + uc * t
-                d = d_a + ud * t
-                t += step
-                if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1) or d > max_dist:
+                if t >= t_check:
+                    if _can_skip(block_max, r_a + ur * t, c_a + uc * t, d_a + ud * t,
+                                 d_a + ud * (t + skip), alt, radius, best):
+                        t += skip
+                        t_check = t
+                        continue
+                    t_check = t + skip
+                t_new, t1, h1, t2, h2 = _advance(grid, r_a, c_a, ur, uc, t, seg, step, mode)
+                if t_new < 0.0:
                     done = True
                     break
-                h = _sample(grid, r, c, nearest)
-                if h != h:  # nodata
-                    continue
-                g = d / radius
-                c1, s = _one_minus_cos_and_sin(g)
-                ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
-                if ratio > best:
-                    best = ratio
-                    best_d = d
-                    best_h = h
-                    best_r = r
-                    best_c = c
-                counter += 1
-                if counter >= 32:
-                    counter = 0
-                    if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
+                for which in range(2):
+                    ts = t1 if which == 0 else t2
+                    h = h1 if which == 0 else h2
+                    if ts != ts or h != h:  # no sample, or nodata
+                        continue
+                    d = d_a + ud * ts
+                    if d > max_dist:
                         done = True
                         break
+                    g = d / radius
+                    c1, s = _one_minus_cos_and_sin(g)
+                    ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
+                    if ratio > best:
+                        best = ratio
+                        best_d = d
+                        best_h = h
+                        best_r = r_a + ur * ts
+                        best_c = c_a + uc * ts
+                    counter += 1
+                    if counter >= 32:
+                        counter = 0
+                        if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
+                            done = True
+                            break
+                if done:
+                    break
+                t = t_new
             if done:
                 break
             t_start = t - seg  # carry the step across the node
@@ -347,7 +429,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     max_dist = np.inf if config.max_distance_m is None else float(config.max_distance_m)
     _skyline_kernel(dsm.heights_m, dsm.block_max_m(), np.ascontiguousarray(node_row), np.ascontiguousarray(node_col),
                     np.ascontiguousarray(node_dist), float(config.step_cells), alt, r_eff,
-                    dsm.max_height_m(), max_dist, config.sampling == "nearest",
+                    dsm.max_height_m(), max_dist, _MODES[config.sampling],
                     ratio, dist, height, row, col)
     dip = horizon_dip_rad(alt, radius, config.refraction)
     # a sea-level sample never rises above the sea horizon (it can only touch it)

@@ -30,8 +30,17 @@ import numpy as np
 from numba import njit
 
 from seacam.attitude.dsm import Dsm
-from seacam.attitude.skyline_elements import SkylineConfig, SkylineElements, _sample, profile_nodes, \
-    _one_minus_cos_and_sin
+from seacam.attitude.skyline_elements import (
+    EXACT,
+    SKIP_CELLS,
+    SkylineConfig,
+    SkylineElements,
+    _advance,
+    _can_skip,
+    _one_minus_cos_and_sin,
+    _sample,
+    profile_nodes,
+)
 from seacam.errors import BadInputError
 from seacam.geometry import GEOD, crs_to_geodetic, effective_radius_m, horizon_dip_rad
 from seacam.geometry.camera import Camera
@@ -111,7 +120,6 @@ def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist
     n, m = node_row.shape
     n_el = tan_rows.shape[0]
     rh = radius + h_max
-    skip_n = max(1, int(7.0 / step))
     g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     dip = math.atan(math.sqrt(alt * (2.0 * radius + alt)) / radius)
     group = 16  # columns rendered into a small buffer, then written to pano as a block
@@ -127,8 +135,7 @@ def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist
         stopped_early = False
         reached_edge = False
         counter = 0
-        skip_left = 0
-        t_start = step
+        t_start = 0.5  # as the skyline elements: not the camera's own cell
         last_value = sea_value
         for j in range(m - 1):
             r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
@@ -140,56 +147,52 @@ def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist
                 continue
             ur, uc, ud = dr / seg, dc / seg, dd / seg
             t = t_start
+            t_check = t
             while t < seg:
-                if skip_left == 0:
-                    # empty-space skipping: if nothing within the next 7 cells can beat the
-                    # best so far (heights bounded by the blocks' max), jump over them
-                    skip_left = skip_n
-                    r = r_a + ur * t
-                    c = c_a + uc * t
-                    if r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1:
-                        hb = block_max[int(r) >> 3, int(c) >> 3]
-                        d_ref = d_a + ud * t
-                        if hb < alt:
-                            d_ref += ud * step * skip_n
-                        s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
-                        if s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best:
-                            t += step * skip_n
-                            skip_left = 0
-                            continue
-                skip_left -= 1
-                r = r_a + ur * t
-                c = c_a + uc * t
-                d = d_a + ud * t
-                t += step
-                if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
+                if t >= t_check:
+                    if _can_skip(block_max, r_a + ur * t, c_a + uc * t, d_a + ud * t,
+                                 d_a + ud * (t + SKIP_CELLS), alt, radius, best):
+                        t += SKIP_CELLS
+                        t_check = t
+                        continue
+                    t_check = t + SKIP_CELLS
+                t_new, t1, h1, t2, h2 = _advance(heights, r_a, c_a, ur, uc, t, seg, 0.5, EXACT)
+                if t_new < 0.0:
                     reached_edge = True
                     break
-                h = _sample(heights, r, c, False)
-                if h != h:
-                    continue
-                g = d / radius
-                c1, s = _one_minus_cos_and_sin(g)
-                ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
-                if ratio > best:
-                    best = ratio
-                    best_d = d
-                    best_h = h
-                    best_r = r
-                    best_c = c
-                    if k >= 0 and ratio >= tan_rows[k]:
-                        transmit = math.exp(-haze_per_m * d)
-                        value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
-                        while k >= 0 and ratio >= tan_rows[k]:
-                            col[q, k] = value
-                            k -= 1
-                        last_value = value
-                counter += 1
-                if counter >= 32:
-                    counter = 0
-                    if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
-                        stopped_early = True
-                        break
+                for which in range(2):
+                    ts = t1 if which == 0 else t2
+                    h = h1 if which == 0 else h2
+                    if ts != ts or h != h:
+                        continue
+                    d = d_a + ud * ts
+                    g = d / radius
+                    c1, s = _one_minus_cos_and_sin(g)
+                    ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
+                    if ratio > best:
+                        r = r_a + ur * ts
+                        c = c_a + uc * ts
+                        best = ratio
+                        best_d = d
+                        best_h = h
+                        best_r = r
+                        best_c = c
+                        if k >= 0 and ratio >= tan_rows[k]:
+                            transmit = math.exp(-haze_per_m * d)
+                            value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
+                            while k >= 0 and ratio >= tan_rows[k]:
+                                col[q, k] = value
+                                k -= 1
+                            last_value = value
+                    counter += 1
+                    if counter >= 32:
+                        counter = 0
+                        if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
+                            stopped_early = True
+                            break
+                if stopped_early:
+                    break
+                t = t_new
             if stopped_early or reached_edge:
                 break
             t_start = t - seg
