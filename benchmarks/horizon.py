@@ -65,6 +65,11 @@ def terrain_photo(width, height, rng):
     return np.clip(np.round(image), 0, 255).astype(np.uint8), curve
 
 
+def _wave_fade(rows, boundary):
+    """Wave contrast grows from 0 at the horizon (far, sub-pixel waves) to full 20 rows below."""
+    return np.clip((rows - boundary[None, :]) / 20.0, 0.0, 1.0)
+
+
 def sea_photo(width, height, curve, rng):
     """A thermal-looking sea horizon along ``curve`` (rows per column)."""
     r = np.arange(height)[:, None]
@@ -72,7 +77,7 @@ def sea_photo(width, height, curve, rng):
     sky = 0.35 + 0.2 * np.clip(r / curve[None, :], 0, 1) ** 2
     waves = cv2.resize(rng.normal(0, 1, (height // 4 + 2, width // 32 + 2)).astype(np.float32),
                        (width, height), interpolation=cv2.INTER_CUBIC)
-    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves)
+    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves * _wave_fade(r, curve))
     image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 0.8) + rng.normal(0, 0.01, image.shape)
     return np.clip(np.round(image * 255), 0, 255).astype(np.uint8)
 

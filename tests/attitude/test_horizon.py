@@ -27,7 +27,7 @@ from seacam.geometry import Camera, camera_attitude, load_camera
 
 SUBPIXEL_MAE_PX = 0.2      # terrain step 0.5 of full scale, 2 grey levels noise
 SUBPIXEL_BIAS_PX = 0.06
-SEA_MAE_PX = 0.5           # wave texture right below the edge pulls the fit: 0.07-0.43 px measured
+SEA_MAE_PX = 0.35          # measured 0.06-0.30 px (the half-level edge is noisier than a peak)
 ATT_EXACT_DEG = 1e-6
 ATT_NOISY_DEG = 0.01
 RENDERED_SEA_MAE_PX = 0.5  # hazy sea brightening up to the horizon pulls the edge ~0.4 px down
@@ -52,6 +52,12 @@ def render_terrain(width, height, curve, rng, noise=2.0, blur=0.8, texture=12.0)
     return np.clip(np.round(image), 0, 255).astype(np.uint8)
 
 
+def _wave_fade(rows, boundary):
+    """Wave contrast grows from 0 at the horizon (waves there are far and sub-pixel) to full
+    20 rows below it."""
+    return np.clip((rows - boundary[None, :]) / 20.0, 0.0, 1.0)
+
+
 def render_sea(width, height, curve, rng, noise=0.01, invert=False):
     """A thermal-looking sea horizon: the sky brightens smoothly down to ``curve(x)``, a
     brighter sea with horizontal wave streaks below (``invert``: a bright daylight sky)."""
@@ -63,7 +69,7 @@ def render_sea(width, height, curve, rng, noise=0.01, invert=False):
     sky = 0.35 + 0.2 * t ** 2
     waves = cv2.resize(rng.normal(0, 1, (height // 4 + 2, width // 32 + 2)).astype(np.float32),
                        (width, height), interpolation=cv2.INTER_CUBIC)
-    image = sky_fraction * sky + (1.0 - sky_fraction) * (0.62 + 0.04 * waves)
+    image = sky_fraction * sky + (1.0 - sky_fraction) * (0.62 + 0.04 * waves * _wave_fade(r, boundary))
     if invert:
         image = 1.0 - image
     image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 0.8) + rng.normal(0, noise, image.shape)

@@ -18,8 +18,14 @@ from seacam.cli import app, main
 from seacam.geometry import Camera, camera_attitude, load_camera
 
 ROLL_DEG, PITCH_DEG, ALTITUDE_M = 1.5, -2.0, 25.0
-ROLL_ATOL_DEG = 0.15       # wave texture right below the edge tilts the fit by up to ~1 px
-PITCH_ATOL_DEG = 0.07      # half a 2.27 mrad pixel
+ROLL_ATOL_DEG = 0.07       # measured up to 0.045 deg over six noise seeds
+PITCH_ATOL_DEG = 0.07      # half a 2.27 mrad pixel (measured up to 0.02 deg)
+
+
+def _wave_fade(rows, boundary):
+    """Wave contrast grows from 0 at the horizon (waves there are far and sub-pixel) to full
+    20 rows below it."""
+    return np.clip((rows - boundary[None, :]) / 20.0, 0.0, 1.0)
 
 
 def sea_image(width, height, curve, rng):
@@ -31,7 +37,7 @@ def sea_image(width, height, curve, rng):
     sky = 0.35 + 0.2 * np.clip(r / boundary[None, :], 0, 1) ** 2
     waves = cv2.resize(rng.normal(0, 1, (height // 4 + 2, width // 32 + 2)).astype(np.float32),
                        (width, height), interpolation=cv2.INTER_CUBIC)
-    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves)
+    image = sky_fraction * sky + (1 - sky_fraction) * (0.62 + 0.04 * waves * _wave_fade(r, boundary))
     image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 0.8) + rng.normal(0, 0.01, image.shape)
     return np.clip(np.round(image * 255), 0, 255).astype(np.uint8)
 

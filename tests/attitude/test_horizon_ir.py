@@ -3,7 +3,7 @@
 The ranker is learned from these images, so the test uses the ranker stored as ``even``
 (trained on the even-numbered images only) and scores it on the odd-numbered ones, which
 it has never seen. Floors are set just under what was measured (44 of 47 images within
-3 px, mean 1.5 px), so a regression fails the test.
+3 px, mean 1.33 px), so a regression fails the test.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from seacam.attitude.horizon_model import default_ranker, load_rankers
 from seacam.attitude.horizon_sea import N_FEATURES, sea_horizon
 
 HELD_OUT_WITHIN_3PX_FLOOR = 0.89   # measured 0.936 (44/47)
-HELD_OUT_MEAN_ERR_CEILING_PX = 2.5  # measured 1.5 px
+HELD_OUT_MEAN_ERR_CEILING_PX = 2.0  # measured 1.33 px
 BASELINE_WITHIN_3PX_CEILING = 0.1   # the thesis method fails here (measured 0 of 47)
 
 

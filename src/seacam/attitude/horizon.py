@@ -198,7 +198,7 @@ def parabolic_peak(values: np.ndarray, index: np.ndarray) -> np.ndarray:
 
 def refine_rows_full(image: np.ndarray, rows_full: np.ndarray, half_px: int, sigma_px: float,
                      polarity: np.ndarray | float, smooth_columns_px: float = 1.0,
-                     first_peak_fraction: float | None = None):
+                     first_peak_fraction: float | None = None, half_level: bool = False):
     """Refine a coarse skyline in a narrow band at full resolution.
 
     Parameters
@@ -212,15 +212,21 @@ def refine_rows_full(image: np.ndarray, rows_full: np.ndarray, half_px: int, sig
     smooth_columns_px : float, Gaussian smoothing along the band (across columns).
     first_peak_fraction : float, optional; take the first local peak from the top at least
         this fraction of the band's strongest instead of the strongest.
+    half_level : bool; locate the edge where the profile crosses halfway between the two
+        sides' levels, each extrapolated linearly to the edge from just beyond the blur,
+        instead of at the gradient peak. A brightness ramp on one side only (a sky
+        brightening to the horizon, hazy sea) shifts a gradient peak towards the ramp;
+        the extrapolated half level follows the ramp and is not shifted.
 
     Returns
     -------
-    rows : (W,) sub-pixel rows (gradient peak by parabola); strength : (W,) the signed
-    step at the peak, grey levels per pixel (0-1 scale).
+    rows : (W,) sub-pixel rows; strength : (W,) the signed step at the peak, grey levels
+    per pixel (0-1 scale).
     """
     image = np.asarray(image)
     height, width = image.shape[:2]
-    pad = int(math.ceil(3 * sigma_px)) + 1
+    side = int(math.ceil(2.5 * math.hypot(sigma_px, 1.0)))  # beyond the blurred edge
+    pad = int(math.ceil(3 * sigma_px)) + 1 + (side + _SIDE_SAMPLES if half_level else 0)
     offsets = np.arange(-half_px - pad, half_px + pad + 1)
     # the band follows the coarse rows sub-pixel (linear interpolation), so smoothing along
     # it mixes columns that are aligned with each other
@@ -247,7 +253,45 @@ def refine_rows_full(image: np.ndarray, rows_full: np.ndarray, half_px: int, sig
         peak = np.where(candidates.any(axis=1), np.argmax(candidates, axis=1), np.argmax(inner, axis=1))
     position = parabolic_peak(inner, peak)
     strength = inner[np.arange(width), np.clip(peak, 0, inner.shape[1] - 1)]
+    if half_level:
+        signed = band * np.asarray(polarity, dtype=np.float32)
+        position = _half_level(signed, position + pad, side) - pad
     return base + position - half_px, strength
+
+
+_SIDE_SAMPLES = 4
+
+
+def _half_level(profile: np.ndarray, peak_rows: np.ndarray, side: int) -> np.ndarray:
+    """Sub-pixel rows (W,) where each column of ``profile`` (R, W), rising across the edge
+    near ``peak_rows`` (W,), crosses the midpoint of its two sides' levels extrapolated
+    linearly to the edge from rows ``side`` .. ``side + 3`` away on each side."""
+    n_rows, width = profile.shape
+    cols = np.arange(width)
+    centre = np.round(peak_rows).astype(np.int64)
+    k = np.arange(_SIDE_SAMPLES)
+    above_rows = np.clip(centre[:, None] - side - k[None, :], 0, n_rows - 1)   # (W, S)
+    below_rows = np.clip(centre[:, None] + side + k[None, :], 0, n_rows - 1)
+    above = profile[above_rows, cols[:, None]]
+    below = profile[below_rows, cols[:, None]]
+
+    def level_at(rows, values):
+        x = rows - rows.mean(axis=1, keepdims=True)
+        slope = (x * (values - values.mean(axis=1, keepdims=True))).sum(1) / np.maximum((x * x).sum(1), 1e-9)
+        return values.mean(axis=1) + slope * (peak_rows - rows.mean(axis=1))
+
+    middle = 0.5 * (level_at(above_rows, above) + level_at(below_rows, below))
+    window = np.clip(centre[:, None] + np.arange(-side, side + 1)[None, :], 0, n_rows - 1)
+    values = profile[window, cols[:, None]] - middle[:, None]               # rising through 0
+    crossing = (values[:, :-1] < 0) & (values[:, 1:] >= 0)
+    # the crossing nearest the gradient peak
+    distance = np.abs(window[:, :-1] + 0.5 - peak_rows[:, None])
+    distance = np.where(crossing, distance, np.inf)
+    j = np.argmin(distance, axis=1)
+    found = np.isfinite(distance[cols, j])
+    v0, v1 = values[cols, j], values[cols, j + 1]
+    row = window[cols, j] - v0 / np.where(v1 - v0 != 0, v1 - v0, 1.0)
+    return np.where(found & (np.abs(row - peak_rows) <= side), row, peak_rows)
 
 
 def _band_grey(band: np.ndarray) -> np.ndarray:

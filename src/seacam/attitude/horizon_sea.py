@@ -20,9 +20,12 @@ Steps, on a copy downscaled to about 384 px wide (:data:`SEA_WORK_WIDTH_PX`):
    fit), then described by 14 features (:func:`candidate_features`) and scored by a
    logistic model (:mod:`seacam.attitude.horizon_model`); the best one wins and its
    probability is the result's ``quality``.
-4. The winning line is refined per column at full resolution in a band of a few pixels,
-   and a robust quadratic (lens distortion bends the line slightly) is fitted through the
-   columns' gradient peaks.
+4. The winning line is refined per column at full resolution in a band of a few pixels:
+   the edge is where the profile crosses halfway between the sky's and the sea's levels,
+   each extrapolated linearly to the edge (:data:`HALF_LEVEL`; a gradient peak would be
+   pulled towards a brightness ramp on one side: the sky brightening down to the horizon,
+   a hazy sea brightening up to it), and a robust quadratic (lens distortion bends the
+   line slightly) is fitted through the columns' edges.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ N_BANDS = 12
 STRIP_ABOVE_PX = 32   # the features look at most 30 rows above the line
 STRIP_BELOW_PX = 24   # and 20 below
 N_FEATURES = 14
+HALF_LEVEL = True  # real IR: bias -0.82 -> -0.30 px, mean error 1.55 -> 1.33 px (held out)
 
 
 def _box(values: np.ndarray, start: int, stop: int) -> np.ndarray:
@@ -399,7 +403,8 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     polarity = -1.0 if c.inverted else 1.0
     half = factor + 2
     rows, strength = refine_rows_full(image, line, half_px=half, sigma_px=config.refine_sigma_px,
-                                      polarity=polarity, smooth_columns_px=4.0 * factor)
+                                      polarity=polarity, smooth_columns_px=4.0 * factor,
+                                      half_level=HALF_LEVEL)
     # equal weights: a wave crest right below the horizon is a strong edge too
     fitted, inlier = _robust_quadratic(columns, rows, (strength > 0).astype(np.float64), width)
     if not np.all(np.isfinite(fitted)) or np.max(np.abs(fitted - line)) > half + 1:
