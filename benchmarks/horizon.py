@@ -83,13 +83,17 @@ def sea_photo(width, height, curve, rng):
 
 
 def timed(function, image, repeats):
+    """Median wall-clock and CPU milliseconds of ``function(image)`` (single-threaded, so
+    the CPU time is what an otherwise idle core would take when the machine is shared)."""
     function(image)  # warm (numba, caches)
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = function(image)
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times)), result
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    timed.cpu_ms = 1e3 * float(np.median(cpu))
+    return 1e3 * float(np.median(wall)), result
 
 
 def main(argv=None) -> dict:
@@ -146,14 +150,21 @@ def main(argv=None) -> dict:
     image, curve = terrain_photo(4608, 3464, rng)
     colour = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     ms_grey, skyline = timed(threshold_skyline, image, repeats)
+    cpu_grey = timed.cpu_ms
     ms_colour, _ = timed(threshold_skyline, colour, repeats)
+    cpu_colour = timed.cpu_ms
     ms_sea, _ = timed(lambda im: sea_horizon(im), image, repeats)
+    cpu_sea = timed.cpu_ms
     ms_auto, auto = timed(lambda im: detect_skyline(im, SkylineDetectConfig(method="auto")), image, repeats)
+    cpu_auto = timed.cpu_ms
     error = skyline.rows - curve
-    log(f"16 MP (4608 x 3464) synthetic skyline, median of {repeats} runs, one core:")
-    log(f"  thesis method {ms_grey:.1f} ms grey, {ms_colour:.1f} ms BGR; |err| mean {np.abs(error).mean():.3f} px, "
-        f"bias {error.mean():+.3f} px, 99th percentile {np.percentile(np.abs(error), 99):.2f} px")
-    log(f"  sea method {ms_sea:.1f} ms; auto {ms_auto:.1f} ms (chose {auto.method})")
+    load = os.getloadavg()[0]
+    log(f"16 MP (4608 x 3464) synthetic skyline, median of {repeats} runs, one thread "
+        f"(load average {load:.1f} on {os.cpu_count()} cores; CPU time in brackets):")
+    log(f"  thesis method {ms_grey:.1f} ({cpu_grey:.1f}) ms grey, {ms_colour:.1f} ({cpu_colour:.1f}) ms BGR; "
+        f"|err| mean {np.abs(error).mean():.3f} px, bias {error.mean():+.3f} px, "
+        f"99th percentile {np.percentile(np.abs(error), 99):.2f} px")
+    log(f"  sea method {ms_sea:.1f} ({cpu_sea:.1f}) ms; auto {ms_auto:.1f} ({cpu_auto:.1f}) ms (chose {auto.method})")
 
     # 3. roll and pitch from bare sea horizons
     spec = load_camera("ir-640x480-7.5mm")
@@ -181,9 +192,14 @@ def main(argv=None) -> dict:
         **{k: v for k, v in ir.items()},
         "ir_horizon_evaluation": "held_out_odd_half" if args.quick else "5_fold_cv",
         "ms_per_image_extraction": round(ms_grey, 2),
+        "ms_per_image_extraction_cpu": round(cpu_grey, 2),
         "ms_per_image_extraction_bgr": round(ms_colour, 2),
+        "ms_per_image_extraction_bgr_cpu": round(cpu_colour, 2),
         "ms_per_image_sea_16mp": round(ms_sea, 2),
+        "ms_per_image_sea_16mp_cpu": round(cpu_sea, 2),
         "ms_per_image_auto_16mp": round(ms_auto, 2),
+        "ms_per_image_auto_16mp_cpu": round(cpu_auto, 2),
+        "load_average": round(load, 2),
         "extraction_mean_abs_err_px": round(float(np.abs(error).mean()), 4),
         "extraction_bias_px": round(float(error.mean()), 4),
         "sea_attitude_roll_rms_deg": round(float(np.sqrt(np.mean(roll_err ** 2))), 5),

@@ -36,6 +36,9 @@ __all__ = [
     "detect_skyline",
     "threshold_skyline",
     "to_grey",
+    "grey_downscaled",
+    "work_factor",
+    "refine_rows_full",
     "read_skyline_csv",
     "no_skyline",
     "evaluate_ir_horizon",
@@ -162,8 +165,9 @@ def to_grey(image: np.ndarray, where: str | None = None) -> np.ndarray:
     raise BadInputError("image", f"unsupported dtype {image.dtype}", where)
 
 
-def _grey_small(image: np.ndarray, factor: int, where: str | None) -> np.ndarray:
-    """Grey 0-1 float32 copy downscaled by an integer factor (area average)."""
+def grey_downscaled(image: np.ndarray, factor: int, where: str | None = None) -> np.ndarray:
+    """Grey 0-1 float32 copy (H // factor, W // factor) downscaled by an integer factor
+    (area average; colour is averaged before the grey conversion, which is the same)."""
     image = np.asarray(image)
     if factor > 1:
         h, w = image.shape[0] // factor, image.shape[1] // factor
@@ -372,7 +376,7 @@ def threshold_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDe
         raise BadInputError("image", f"must be (H, W) or (H, W, 3|4), got shape {image.shape}", where)
     height, width = image.shape[:2]
     factor = work_factor(width, config.work_width_px)
-    small = _grey_small(image, factor, where)
+    small = grey_downscaled(image, factor, where)
     blurred = cv2.GaussianBlur(small, (0, 0), config.blur_sigma_px)
     signed = blurred[1:] - blurred[:-1]            # step between rows r and r + 1
     steps = np.abs(signed)
@@ -506,7 +510,7 @@ def _rougher_between(image: np.ndarray, upper_rows: np.ndarray, lower_rows: np.n
     just above the upper one? Water below a sea horizon is; sky above terrain is not."""
     height, width = image.shape[:2]
     factor = work_factor(width, 384)
-    small = _grey_small(image, factor, None)
+    small = grey_downscaled(image, factor, None)
     rough = np.abs(small - cv2.GaussianBlur(small, (0, 0), 3.0))
     n = small.shape[1]
     centres = small_to_full(np.arange(n), factor)

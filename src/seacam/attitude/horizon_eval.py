@@ -22,7 +22,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline, threshold_skyline
+from seacam.attitude.horizon import (
+    DetectedSkyline,
+    SkylineDetectConfig,
+    detect_skyline,
+    grey_downscaled,
+    threshold_skyline,
+    work_factor,
+)
 from seacam.attitude.horizon_model import HorizonRanker, fit_ranker
 from seacam.attitude.horizon_sea import (
     SEA_WORK_WIDTH_PX,
@@ -30,7 +37,6 @@ from seacam.attitude.horizon_sea import (
     sea_candidates,
     sea_horizon,
 )
-from seacam.attitude.horizon import _grey_small, work_factor
 from seacam.errors import BadInputError
 
 __all__ = ["IrHorizon", "load_ir_horizons", "skyline_error_px", "candidate_training_data",
@@ -94,7 +100,7 @@ def candidate_training_data(items: list[IrHorizon], max_roll_deg: float = 15.0):
     features, errors = [], []
     for item in items:
         factor = work_factor(item.image.shape[1], SEA_WORK_WIDTH_PX)
-        small = _grey_small(item.image, factor, str(item.path))
+        small = grey_downscaled(item.image, factor, str(item.path))
         c = sea_candidates(small, max_roll_deg)
         features.append(candidate_features(c))
         errors.append(_line_error_px(item, c.slopes, c.offsets, factor, small.shape[1]))

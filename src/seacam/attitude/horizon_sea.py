@@ -31,6 +31,7 @@ Steps, on a copy downscaled to about 384 px wide (:data:`SEA_WORK_WIDTH_PX`):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -40,7 +41,7 @@ from scipy.ndimage import maximum_filter
 from seacam.attitude.horizon import (
     DetectedSkyline,
     SkylineDetectConfig,
-    _grey_small,
+    grey_downscaled,
     parabolic_peak,
     refine_rows_full,
     small_to_full,
@@ -177,6 +178,7 @@ def slanted_profiles(image: np.ndarray, slopes: np.ndarray, block_px: int = 2) -
     return out
 
 
+@dataclass(frozen=True)
 class SeaCandidates:
     """Candidate horizon lines of one working image and what is needed to describe them.
 
@@ -193,13 +195,16 @@ class SeaCandidates:
     significance : (N,) each candidate's kink over the kink that pixel noise alone gives
     """
 
-    def __init__(self, image, roughness, slopes_grid, kink_z, slopes, offsets, z, moved_px, inverted,
-                 significance):
-        self.image, self.roughness = image, roughness
-        self.slopes_grid, self.kink_z = slopes_grid, kink_z
-        self.slopes, self.offsets, self.z, self.moved_px = slopes, offsets, z, moved_px
-        self.inverted = inverted
-        self.significance = significance
+    image: np.ndarray
+    roughness: np.ndarray
+    slopes_grid: np.ndarray
+    kink_z: np.ndarray
+    slopes: np.ndarray
+    offsets: np.ndarray
+    z: np.ndarray
+    moved_px: np.ndarray
+    inverted: bool
+    significance: np.ndarray
 
 
 def refine_lines(image: np.ndarray, slopes: np.ndarray, offsets: np.ndarray,
@@ -383,7 +388,7 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
         raise BadInputError("image", f"must be (H, W) or (H, W, 3|4), got shape {image.shape}", where)
     height, width = image.shape[:2]
     factor = work_factor(width, SEA_WORK_WIDTH_PX)
-    small = _grey_small(image, factor, where)
+    small = grey_downscaled(image, factor, where)
     try:
         c = sea_candidates(small, config.max_roll_deg)
     except BadInputError:
