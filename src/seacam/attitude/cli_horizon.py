@@ -149,41 +149,43 @@ def horizon_images(images, out: Path, *, method: str = "auto", threshold: float 
 
     console = Console(stderr=True, soft_wrap=True)
     last_write = time.monotonic()
-    with Progress(TextColumn("horizon"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                  console=console, disable=not progress or len(todo) < 2) as bar:
-        task = bar.add_task("horizon", total=len(todo))
-        for path in todo:
-            try:
-                image = read_image(path, size)
-                start = time.perf_counter()
-                skyline = detect_skyline(image, config, where=str(path))
-                seconds = time.perf_counter() - start
-                result = {"file": str(path), "method": skyline.method, "quality": round(skyline.quality, 4),
-                          "n_columns": len(skyline), "seconds": round(seconds, 5)}
-                if cam is not None:
-                    try:
-                        roll, pitch, residual = sea_horizon_attitude(skyline, cam, yaw_deg)
-                    except SeacamError as error:
-                        raise BadInputError("image", f"no roll and pitch from its horizon: {error}", str(path)) from None
-                    result.update(roll_deg=roll, pitch_deg=pitch, residual_px=residual)
-                    att_groups[str(path)] = [[str(path), repr(roll), repr(pitch), repr(residual),
-                                              skyline.method, repr(float(skyline.quality))]]
-                groups[str(path)] = [[str(path), repr(float(c)), repr(float(r)), repr(float(q))]
-                                     for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)]
-                results.append(result)
-                if plot is not None:
-                    text = f"{path.name}: {skyline.method}"
+    try:
+        with Progress(TextColumn("horizon"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                      console=console, disable=not progress or len(todo) < 2) as bar:
+            task = bar.add_task("horizon", total=len(todo))
+            for path in todo:
+                try:
+                    image = read_image(path, size)
+                    start = time.perf_counter()
+                    skyline = detect_skyline(image, config, where=str(path))
+                    seconds = time.perf_counter() - start
+                    result = {"file": str(path), "method": skyline.method, "quality": round(skyline.quality, 4),
+                              "n_columns": len(skyline), "seconds": round(seconds, 5)}
                     if cam is not None:
-                        text += f", roll {result['roll_deg']:.3f}, pitch {result['pitch_deg']:.3f} deg"
-                    draw_horizon(Path(plot) / f"{path.stem}_horizon.png", image, skyline, text)
-            except SeacamError as error:
-                failed.append({"file": str(path), "error": str(error)})
-                console.print(f"seacam: skipped {path}: {error}", markup=False, highlight=False)
-            if time.monotonic() - last_write >= _WRITE_EVERY_S:
-                flush()
-                last_write = time.monotonic()
-            bar.advance(task)
-    flush()
+                        try:
+                            roll, pitch, residual = sea_horizon_attitude(skyline, cam, yaw_deg)
+                        except SeacamError as error:
+                            raise BadInputError("image", f"no roll and pitch from its horizon: {error}", str(path)) from None
+                        result.update(roll_deg=roll, pitch_deg=pitch, residual_px=residual)
+                        att_groups[str(path)] = [[str(path), repr(roll), repr(pitch), repr(residual),
+                                                  skyline.method, repr(float(skyline.quality))]]
+                    groups[str(path)] = [[str(path), repr(float(c)), repr(float(r)), repr(float(q))]
+                                         for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)]
+                    results.append(result)
+                    if plot is not None:
+                        text = f"{path.name}: {skyline.method}"
+                        if cam is not None:
+                            text += f", roll {result['roll_deg']:.3f}, pitch {result['pitch_deg']:.3f} deg"
+                        draw_horizon(Path(plot) / f"{path.stem}_horizon.png", image, skyline, text)
+                except SeacamError as error:
+                    failed.append({"file": str(path), "error": str(error)})
+                    console.print(f"seacam: skipped {path}: {error}", markup=False, highlight=False)
+                if time.monotonic() - last_write >= _WRITE_EVERY_S:
+                    flush()
+                    last_write = time.monotonic()
+                bar.advance(task)
+    finally:
+        flush()  # also when interrupted: what is done is kept for the rerun
     atomic_write_text(out.with_name(out.name + ".manifest.json"), dumps_json({
         "command": "seacam attitude horizon", "seacam_version": __version__, "method": method,
         "threshold": threshold, "camera": camera, "altitude_m": altitude_m, "lat_deg": lat_deg,
