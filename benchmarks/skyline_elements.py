@@ -6,8 +6,9 @@
    sea near the centre at 50 m and high above all terrain at 1,200 m (no early stop), one
    core; both paths (exact geodesic, corrected grid line).
 2. Sampling: on a 100 m grid, nearest-cell samples at cell steps (the thesis's Bresenham)
-   against bilinear samples at half-cell steps: std over azimuth of the skyline's
-   elevation difference; also both against the 10 m grid the 100 m one was averaged from.
+   and bilinear samples every half cell against the exact maxima of the bilinear surface
+   (the default): std over azimuth of the skyline's elevation difference; also against
+   the 10 m grid the 100 m one was averaged from.
 3. True azimuths: the corrected-grid path against the exact geodesic on the real DEM
    N69E018 in UTM 33 (~150 km off the central meridian): path and element azimuth errors.
 4. Photos: render time of a 4608 x 3464 (16 MP) skyline photo with the table 3.1 camera.
@@ -91,28 +92,31 @@ def sampling(quick: bool) -> dict:
     coarse = downsample(fine, 10)  # a 100 m grid
     lat, lon = sea_cell_near_centre(coarse)
     alt = 50.0
-    reference = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=0.5))
+    exact = skyline_elements(coarse, lat, lon, alt, SkylineConfig())  # the default sampling
     nearest = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=1.0, sampling="nearest"))
-    bilinear_1 = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=1.0))
-    truth = skyline_elements(fine, lat, lon, alt, SkylineConfig(step_cells=0.5))
-    land = ~(reference.is_sea_horizon | nearest.is_sea_horizon)
+    half = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=0.5, sampling="bilinear"))
+    dense = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=0.02, sampling="bilinear"))
+    truth = skyline_elements(fine, lat, lon, alt, SkylineConfig())
+    land = ~(exact.is_sea_horizon | nearest.is_sea_horizon)
 
     def std_deg(a, b):
         return float(np.degrees(np.std((a.elevation_rad - b.elevation_rad)[land])))
 
     out = {
-        "nearest_cell_vs_bilinear_std_deg": std_deg(nearest, reference),
-        "bilinear_cell_step_vs_half_step_std_deg": std_deg(bilinear_1, reference),
+        "nearest_cell_vs_bilinear_std_deg": std_deg(nearest, exact),
+        "bilinear_half_cell_vs_exact_std_deg": std_deg(half, exact),
+        "exact_vs_dense_bilinear_std_deg": std_deg(exact, dense),
         "nearest_cell_vs_10m_std_deg": std_deg(nearest, truth),
-        "bilinear_vs_10m_std_deg": std_deg(reference, truth),
+        "exact_vs_10m_std_deg": std_deg(exact, truth),
+        "sampling_nearest_element_km": float(exact.ground_distance_m[land].min() / 1e3),
     }
-    out["sampling_nearest_element_km"] = float(reference.ground_distance_m[land].min() / 1e3)
     print(f"  100 m grid ({coarse.shape[0]} x {coarse.shape[1]}), camera {alt:g} m, {land.sum()} land azimuths, "
-          f"elements {out['sampling_nearest_element_km']:.1f}-{reference.ground_distance_m[land].max() / 1e3:.1f} km away:")
-    print(f"    nearest cell at cell steps vs bilinear at 0.5 cell: std {out['nearest_cell_vs_bilinear_std_deg']:.4f} deg")
-    print(f"    bilinear at 1 cell vs at 0.5 cell:                  std {out['bilinear_cell_step_vs_half_step_std_deg']:.4f} deg")
+          f"elements {out['sampling_nearest_element_km']:.1f}-{exact.ground_distance_m[land].max() / 1e3:.1f} km away:")
+    print(f"    nearest cell at cell steps vs exact bilinear maxima: std {out['nearest_cell_vs_bilinear_std_deg']:.4f} deg")
+    print(f"    bilinear samples every 0.5 cell vs exact:            std {out['bilinear_half_cell_vs_exact_std_deg']:.4f} deg")
+    print(f"    exact vs bilinear samples every 0.02 cell:            std {out['exact_vs_dense_bilinear_std_deg']:.4f} deg")
     print(f"    against the 10 m grid it was averaged from: nearest {out['nearest_cell_vs_10m_std_deg']:.4f}, "
-          f"bilinear {out['bilinear_vs_10m_std_deg']:.4f} deg")
+          f"exact {out['exact_vs_10m_std_deg']:.4f} deg (the grid's resolution itself)")
     return out
 
 

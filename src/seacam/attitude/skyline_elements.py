@@ -1,9 +1,13 @@
 """Skyline elements (thesis 3.2.1): per true azimuth, the DSM element that hides all others.
 
 From the camera, ``n_lines`` radial elevation profiles run to the edge of the DSM (or a
-drawing distance) in equally spaced TRUE azimuths. Each profile samples the DSM between
-cells (bilinear, at a step finer than a cell) and keeps the sample of greatest apparent
-elevation angle, computed exactly on the (effective, refracting) spherical earth:
+drawing distance) in equally spaced TRUE azimuths. Each profile follows the bilinear
+surface between cell centres and keeps its point of greatest apparent elevation angle.
+By default that maximum is found exactly: along a line the bilinear surface is quadratic
+within each cell, so the profile is evaluated where it crosses each row and column of
+cell centres and at the vertex of each concave piece (an exact equivalent of a Bresenham
+walk, with sub-cell positions); fixed-step bilinear or nearest-cell sampling is kept for
+comparison. The elevation is computed exactly on the (effective, refracting) sphere:
 
     up    = (h - a) - (R_e + h) (1 - cos g)      # = cos(g) * e_relative of eq. 3.1
     horiz = (R_e + h) sin g                      # g = ground distance / R_e
