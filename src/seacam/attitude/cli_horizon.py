@@ -202,8 +202,9 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(..., "--out", help="CSV: file, column, row, confidence (one row per column)."),
         method: str = typer.Option("auto", "--method", help="auto, threshold (thesis 3.2.2, terrain) or sea."),
         threshold: Optional[float] = typer.Option(None, "--threshold",
-                                                  help="Manual step threshold of the thesis method, grey "
-                                                       "levels per pixel on a 0-1 scale (default: Otsu)."),
+                                                  help="Manual step threshold of the thesis method: step "
+                                                       "between adjacent rows of the blurred ~1152 px wide "
+                                                       "copy, 0-1 intensity scale (default: Otsu)."),
         camera: Optional[str] = typer.Option(None, "--camera", help="Camera name or TOML: roll and pitch too."),
         altitude: Optional[float] = typer.Option(None, "--altitude", help="Camera height above the sea, metres."),
         lat_deg: float = typer.Option(60.0, "--lat-deg", help="Latitude for the earth's radius, degrees."),

@@ -86,8 +86,9 @@ class SkylineDetectConfig:
     ----------
     method : {"auto", "threshold", "sea"}
     threshold : float or None
-        Manual step threshold of the thesis method, grey levels per pixel on a 0-1 intensity
-        scale after blurring (None: Otsu on the column steps).
+        Manual step threshold of the thesis method: the step between vertically adjacent
+        pixels of the blurred working copy (downscaled to about ``work_width_px``), on a 0-1
+        intensity scale (None: Otsu on the column steps, with a noise floor).
     blur_sigma_px : float
         Gaussian blur of the downscaled working copy, working pixels.
     work_width_px : int
