@@ -10,6 +10,8 @@ import cv2
 import numpy as np
 import pyproj
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from seacam.attitude.dsm import Dsm, read_dsm
 from seacam.attitude.skyline_elements import (
@@ -76,6 +78,28 @@ def test_tower_on_the_sea_closed_form():
         assert math.degrees(el) == pytest.approx(math.degrees(math.atan2(rel, d)), abs=APPROX_ATOL_DEG)
         # elsewhere only the sea horizon
         assert elements.is_sea_horizon[np.abs(elements.azimuth_rad - math.pi) < 1].all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(rows_north=st.integers(10, 190), tower_m=st.floats(5.0, 1500.0), alt_m=st.floats(1.0, 400.0),
+       refraction=st.sampled_from([0.0, 0.13, 0.25]))
+def test_tower_elevation_property(rows_north, tower_m, alt_m, refraction):
+    """Any tower on the sea: the element in its azimuth is its top, at the exact elevation."""
+    lat, lon = 69.0, 15.0
+    tower_m = float(np.float32(tower_m))  # as the grid stores it
+    heights, transform, crs = grid_around(lat, lon, 200, 50.0)
+    heights[200 - rows_north - 1:200 - rows_north + 1, 199:202] = tower_m
+    elements = skyline_elements(Dsm(heights, transform, crs), lat, lon, alt_m,
+                                SkylineConfig(n_lines=8, refraction=refraction))
+    d = rows_north * 50.0 / K0_UTM
+    el = exact_elevation(d, tower_m, alt_m, lat, refraction)
+    dip = horizon_dip_rad(alt_m, local_radius_m(lat), refraction)
+    if el > -dip:
+        assert not elements.is_sea_horizon[0]
+        assert elements.elevation_rad[0] == pytest.approx(el, abs=ATOL_RAD)
+        assert elements.ground_distance_m[0] == pytest.approx(d, abs=ATOL_M)
+    else:  # a tower sunk below the sea horizon (far, low, seen from high up)
+        assert elements.is_sea_horizon[0] and elements.elevation_rad[0] == -dip
 
 
 def test_open_sea_is_exactly_the_sea_horizon():

@@ -54,11 +54,12 @@ def edge_rows(radiance: np.ndarray, truth: np.ndarray, dark: float, bright: floa
     return found
 
 
-@pytest.mark.parametrize("k1, roll_deg", [(0.0, 0.0), (-0.15, 4.0)])
-def test_image_edge_is_the_true_skyline(coast, k1, roll_deg):
+@pytest.mark.parametrize("k1, roll_deg, yaw_deg", [(0.0, 0.0, 130.0), (-0.15, 4.0, 130.0), (0.0, -2.0, 0.3)])
+def test_image_edge_is_the_true_skyline(coast, k1, roll_deg, yaw_deg):
     dsm, lat, lon = coast
     spec = SPEC if not k1 else CameraSpec(SPEC.name, SPEC.intrinsics, Distortion(k1=k1), "<test>")
-    camera = Camera.from_pose(spec, lat, lon, 30.0, camera_attitude(130.0, 6.0, roll_deg))
+    # yaw 0.3: the view spans true north, where azimuths wrap from 2 pi to 0
+    camera = Camera.from_pose(spec, lat, lon, 30.0, camera_attitude(yaw_deg, 6.0, roll_deg))
     photo = SkylineRenderer(dsm, PLAIN).render(camera, IDEAL, keep_radiance=True)
     assert photo.image.shape == (720, 960) and photo.image.dtype == np.uint8
     visible = np.isfinite(photo.skyline_rows)

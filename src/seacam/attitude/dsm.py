@@ -152,9 +152,13 @@ class Dsm:
         return cached
 
     def max_height_m(self) -> float:
-        """Highest surface in the grid (0 for an all-sea or all-nodata grid)."""
-        finite_heights = self.heights_m[np.isfinite(self.heights_m)]
-        return float(max(0.0, finite_heights.max())) if finite_heights.size else 0.0
+        """Highest surface in the grid (0 for an all-sea or all-nodata grid). Cached."""
+        cached = self.__dict__.get("_max_height")
+        if cached is None:
+            highest = float(np.nanmax(self.block_max_m()))
+            cached = max(0.0, highest) if math.isfinite(highest) else 0.0
+            object.__setattr__(self, "_max_height", cached)
+        return cached
 
 
 def _corner(transform: affine.Affine, col: float, row: float) -> tuple[float, float]:
