@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seacam.attitude.horizon import threshold_skyline
+from seacam.attitude.horizon import detect_skyline, threshold_skyline
 from seacam.attitude.horizon_eval import load_ir_horizons, skyline_error_px
 from seacam.attitude.horizon_model import default_ranker, load_rankers
 from seacam.attitude.horizon_sea import N_FEATURES, sea_horizon
@@ -19,6 +19,7 @@ from seacam.attitude.horizon_sea import N_FEATURES, sea_horizon
 HELD_OUT_WITHIN_3PX_FLOOR = 0.89   # measured 0.936 (44/47)
 HELD_OUT_MEAN_ERR_CEILING_PX = 2.0  # measured 1.33 px
 BASELINE_WITHIN_3PX_CEILING = 0.1   # the thesis method fails here (measured 0 of 47)
+AUTO_WITHIN_3PX_FLOOR = 0.8         # measured 0.872 (41/47), the sea line chosen in 44
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +55,17 @@ def test_thesis_method_fails_on_real_infrared_horizons(held_out):
         skyline = threshold_skyline(item.image)
         errors.append(skyline_error_px(skyline.columns, skyline.rows, item.truth_x, item.truth_y))
     assert np.mean(np.asarray(errors) <= 3.0) <= BASELINE_WITHIN_3PX_CEILING
+
+
+def test_auto_mostly_chooses_the_sea_line_on_real_infrared_horizons(held_out):
+    ranker = load_rankers()["even"]
+    errors, methods = [], []
+    for item in held_out:
+        skyline = detect_skyline(item.image, model=ranker)
+        methods.append(skyline.method)
+        errors.append(skyline_error_px(skyline.columns, skyline.rows, item.truth_x, item.truth_y))
+    assert np.mean(np.asarray(errors) <= 3.0) >= AUTO_WITHIN_3PX_FLOOR
+    assert methods.count("sea") >= 0.85 * len(methods)
 
 
 def test_error_metric_interpolates_the_truth_polyline():

@@ -453,13 +453,13 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     - if the thesis detector's skyline agrees with that line (within 3 px) in at least
       90 % of the columns, the image is a bare sea horizon and the line's robust fit is
       kept: "sea";
-    - if it rises more than 3 px above the line in at most a tenth of the columns, lies
-      below it elsewhere, and the image between the two is rougher than the sky above the
-      line (median |I - Gaussian 3 px| over 1.5 times), it has missed a weak horizon and
-      locked onto surf or waves: "sea" (sky between the two would mean the line runs
-      along terrain tops instead);
-    - otherwise (terrain, or clouds, rising above the line) the thesis skyline:
-      "threshold".
+    - else, if the image between the two curves is rougher than the sky just above the
+      line wherever the thesis skyline lies below the line (water: it went down to surf or
+      waves), and not rougher wherever it lies above (sky: it went up to a cloud edge;
+      terrain there would be rough) — "rougher" meaning a median |I - Gaussian 3 px| over
+      1.5 times the sky's — "sea";
+    - otherwise (terrain above the line, or the line running along terrain tops with sky
+      below it) the thesis skyline: "threshold".
 
     Without such a line, the thesis skyline; if neither finds one, "no skyline found".
 
@@ -498,31 +498,40 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
     above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
-    agree = 1.0 - below - above
-    if agree >= 0.9:
+    if 1.0 - below - above >= 0.9:
         return sea
-    if above <= 0.1 and below >= 0.05 and _rougher_between(image, sea_rows, thesis.rows):
+    if below + above >= 0.05 and _sea_explains_thesis(image, sea_rows, thesis.rows):
         return sea
     return thesis
 
 
-def _rougher_between(image: np.ndarray, upper_rows: np.ndarray, lower_rows: np.ndarray) -> bool:
-    """Is the image between two boundaries (full-resolution rows per column) rougher than
-    just above the upper one? Water below a sea horizon is; sky above terrain is not."""
+def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: np.ndarray) -> bool:
+    """Where the thesis skyline leaves the sea line, is that explained by a sea horizon?
+
+    Compares the roughness (median |I - Gaussian 3 px| on a ~384 px copy) of the image
+    between the two curves with that of the sky just above the line: below the line it must
+    be rougher (water: the thesis method went down to surf or waves), above the line it
+    must not be (sky: it went up to a cloud edge; terrain would be rough), both by 1.5x.
+    """
     height, width = image.shape[:2]
     factor = work_factor(width, 384)
     small = grey_downscaled(image, factor, None)
     rough = np.abs(small - cv2.GaussianBlur(small, (0, 0), 3.0))
-    n = small.shape[1]
-    centres = small_to_full(np.arange(n), factor)
-    upper = (np.interp(centres, np.arange(width), upper_rows) + 0.5) / factor - 0.5
-    lower = (np.interp(centres, np.arange(width), lower_rows) + 0.5) / factor - 0.5
+    centres = small_to_full(np.arange(small.shape[1]), factor)
+    line = (np.interp(centres, np.arange(width), sea_rows) + 0.5) / factor - 0.5
+    other = (np.interp(centres, np.arange(width), thesis_rows) + 0.5) / factor - 0.5
     rows = np.arange(small.shape[0])[:, None]
-    sky = (rows >= upper - 12) & (rows <= upper - 2)
-    between = (rows >= upper + 2) & (rows <= lower - 2)
-    if sky.sum() < 50 or between.sum() < 50:
+    sky = (rows >= line - 12) & (rows <= line - 2) & (rows < other - 2)
+    water = (rows >= line + 2) & (rows <= other - 2)
+    aloft = (rows >= other + 2) & (rows <= line - 2)
+    if sky.sum() < 50:
         return False
-    return float(np.median(rough[between])) > 1.5 * float(np.median(rough[sky]))
+    reference = 1.5 * float(np.median(rough[sky]))
+    if water.sum() >= 50 and not float(np.median(rough[water])) > reference:
+        return False
+    if aloft.sum() >= 50 and not float(np.median(rough[aloft])) <= reference:
+        return False
+    return bool(water.sum() >= 50 or aloft.sum() >= 50)
 
 
 # --------------------------------------------------------------------------------- CSV
