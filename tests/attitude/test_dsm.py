@@ -166,3 +166,16 @@ def test_downsample_is_a_block_mean():
 def test_geographic_dsm_object_is_refused():
     with pytest.raises(BadInputError, match="projected"):
         Dsm(np.zeros((4, 4), np.float32), affine.Affine(0.1, 0, 15, 0, -0.1, 69), pyproj.CRS.from_epsg(4326))
+
+
+def test_downsample_decimate_and_max():
+    dsm = generate_dsm(64, 10.0, seed=5)
+    every = downsample(dsm, 2, "decimate")
+    assert every.cell_size_m == 20.0 and every.shape == (32, 32)
+    # the coarse grid passes through the kept original heights, at the same places
+    x, y = dsm.xy_of(10, 20)
+    assert float(every.sample_bilinear(x, y)) == pytest.approx(float(dsm.heights_m[10, 20]), abs=1e-3)
+    top = downsample(dsm, 2, "max")
+    assert top.heights_m[3, 4] == dsm.heights_m[6:8, 8:10].max()
+    with pytest.raises(BadInputError, match="method"):
+        downsample(dsm, 2, "median")

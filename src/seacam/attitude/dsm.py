@@ -306,26 +306,46 @@ def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:
     return path
 
 
-def downsample(dsm: Dsm, factor: int) -> Dsm:
-    """Coarser DSM by block means of ``factor`` x ``factor`` cells (NaN if a block has none).
+def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
+    """A coarser DSM, ``factor`` x ``factor`` cells per new cell.
 
-    Cells left over at the right/bottom edges are dropped.
+    method:
+      "mean": block means (NaN if a block has none); cells left over at the right/bottom
+          edges are dropped. Lowers sharp summits (a skyline sinks a little).
+      "decimate": every ``factor``-th cell, the new cells centred on kept original cell
+          centres, so the surface passes through the original heights there.
+      "max": block maxima (an upper bound of the surface; a skyline rises a little).
     """
     factor = int(factor)
     if factor < 1:
         raise BadInputError("factor", f"must be a positive integer, got {factor!r}")
+    if method not in ("mean", "decimate", "max"):
+        raise BadInputError("method", f"must be 'mean', 'decimate' or 'max', got {method!r}")
     if factor == 1:
         return dsm
+    t = dsm.transform
+    if method == "decimate":
+        offset = (factor - 1) // 2
+        heights = np.ascontiguousarray(dsm.heights_m[offset::factor, offset::factor])
+        # new cell centres = old centres of (offset + factor * i)
+        x0 = t.c + (offset + 0.5) * t.a - 0.5 * factor * t.a
+        y0 = t.f + (offset + 0.5) * t.e - 0.5 * factor * t.e
+        transform = affine.Affine(t.a * factor, 0.0, x0, 0.0, t.e * factor, y0)
+        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})")
     rows, cols = dsm.shape[0] // factor, dsm.shape[1] // factor
     blocks = dsm.heights_m[: rows * factor, : cols * factor].reshape(rows, factor, cols, factor)
     valid = np.isfinite(blocks)
-    total = np.where(valid, blocks, 0.0).sum(axis=(1, 3), dtype=np.float64)
-    count = valid.sum(axis=(1, 3))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
-    t = dsm.transform
+    if method == "max":
+        with np.errstate(invalid="ignore"):
+            heights = np.where(valid.any(axis=(1, 3)), np.where(valid, blocks, -np.inf).max(axis=(1, 3)),
+                               np.nan).astype(np.float32)
+    else:
+        total = np.where(valid, blocks, 0.0).sum(axis=(1, 3), dtype=np.float64)
+        count = valid.sum(axis=(1, 3))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
     transform = affine.Affine(t.a * factor, 0.0, t.c, 0.0, t.e * factor, t.f)
-    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor})")
+    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor} {method})")
 
 
 def generate_dsm(*args, **kwargs) -> Dsm:
