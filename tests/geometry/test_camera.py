@@ -155,3 +155,10 @@ def test_slant_view_shrinks_a_flat_pallet_along_the_line_of_sight():
     pixel_across, pixel_along = camera.pixel_size_m(centre(FC350))
     assert large == pytest.approx(1.2 / pixel_across[0], rel=0.02)
     assert small == pytest.approx(0.8 / pixel_along[0], rel=0.02)
+
+
+def test_horizon_pixels_with_a_margin_reach_past_the_edge_columns():
+    camera = Camera.from_pose(TAU2, 63.0, 9.0, 120.0, camera_attitude(0.0, 0.0, 2.0))
+    inside = camera.horizon_pixels(3600)
+    wider = camera.horizon_pixels(3600, margin_px=20.0)
+    assert inside[:, 0].min() >= -0.5 and wider[:, 0].min() < -10 and wider[:, 0].max() > 639 + 10

@@ -242,10 +242,14 @@ class Camera:
             [np.cos(dip) * np.cos(azimuth), np.cos(dip) * np.sin(azimuth), np.full_like(azimuth, np.sin(dip))]
         )
 
-    def horizon_pixels(self, n_points: int = 3600) -> np.ndarray:
-        """The sea horizon's observed pixels inside the image (M, 2), sorted by column."""
+    def horizon_pixels(self, n_points: int = 3600, margin_px: float = 0.0) -> np.ndarray:
+        """The sea horizon's observed pixels inside the image (M, 2), sorted by column.
+
+        ``margin_px`` keeps points that far outside the sensor too, so that a fit can
+        interpolate the horizon right up to the image's edge columns.
+        """
         pixels = self.project_directions(self.horizon_directions_ned(n_points))
-        pixels = pixels[self.intrinsics.contains(pixels)]
+        pixels = pixels[self.intrinsics.contains(pixels, margin_px)]
         return pixels[np.argsort(pixels[:, 0])]
 
     # ------------------------------------------------------------ ground resolution
