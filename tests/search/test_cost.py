@@ -61,6 +61,8 @@ def _context(grid, visited, state, weights, others=None, steps=8):
 
 @pytest.mark.parametrize("mode", ["a18", "max-reward"])
 def test_pruned_terminal_equals_brute_force(mode):
+    """F of A.18, or the distance to the nearest unvisited cell with at least half the
+    highest unvisited reward (the default), equals a brute-force search."""
     grid = poc_eq_a19()
     rng = np.random.default_rng(11)
     visited = rng.random(grid.shape) < 0.6
@@ -79,7 +81,7 @@ def test_pruned_terminal_equals_brute_force(mode):
         if mode == "a18":
             terminal = np.min(dist / phi)
         else:
-            terminal = dist[phi >= phi.max() * (1 - 1e-9)].min()
+            terminal = dist[phi >= phi.max() * 0.5 * (1 - 1e-9)].min()
         expected = terminal - 1e4 * np.cumsum(gains).sum()
         got = context.evaluate(controls[None])[0]
         assert got == pytest.approx(expected, rel=RTOL_COST, abs=1e-6)

@@ -21,8 +21,8 @@ NONE_LEFT = 1e300  # finite sentinel: no unvisited cell found
 # indices into the float64 parameter vector passed to the kernels
 P_K, P_TS, P_WS, P_WTO, P_RE, P_RC, P_A, P_B, P_C, P_WF, P_PEN = range(11)
 P_N0, P_E0, P_CELL, P_X0N, P_X0E, P_X0C, P_UV1, P_UPHI1, P_M, P_N = range(11, 21)
-P_REACH, P_INV, P_TMODE = 21, 22, 23
-N_PARAMS = 24
+P_REACH, P_INV, P_TMODE, P_BAND = 21, 22, 23, 24
+N_PARAMS = 25
 
 
 @njit(cache=True, fastmath=FAST)
@@ -78,17 +78,17 @@ def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
 
 
 @njit(cache=True, fastmath=FAST)
-def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_idx):
-    """Section A.2's F: distance to the unvisited cell of highest reward (the nearest of
-    them if several share it); 0 if none is left. ``cand_*`` sorted by reward, highest
-    first."""
+def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_idx, band):
+    """F after section A.2: distance to the nearest unvisited cell whose reward is at
+    least ``band`` x the highest unvisited reward (band = 1: the cell of highest reward);
+    0 if none is left. ``cand_*`` sorted by reward, highest first."""
     best2 = NONE_LEFT
     top = -1.0
     for c in range(cand_idx.shape[0]):
         if stamp[cand_idx[c]] == eval_id:
             continue
         if top < 0.0:
-            top = cand_phi[c] * (1.0 - 1e-9)
+            top = cand_phi[c] * band
         elif cand_phi[c] < top:
             break
         dn = north - cand_ne[c, 0]
@@ -159,7 +159,8 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
             if d2 < r_c2:
                 penalty += 1.0 + (params[P_RC] - math.sqrt(d2)) / params[P_RC]
     if params[P_TMODE] == 0.0:
-        terminal = _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_idx)
+        terminal = _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_idx,
+                                        params[P_BAND])
     else:
         terminal = _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx)
     return (params[P_WF] * terminal - params[P_A] * summed + smooth

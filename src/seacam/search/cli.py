@@ -207,12 +207,15 @@ def pattern_cmd(
     import numpy as np
 
     length = float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1)))
+    if kind == "sector":
+        track = None
     report = {"pattern": kind, "waypoints": len(waypoints), "track_spacing_m": track,
               "route_km": length / 1000, "flight_min_at_speed": length / speed / 60, "file": str(out)}
     if as_json:
         _echo_json(report)
         return
-    typer.echo(f"{kind}: {len(waypoints)} waypoints, track spacing {track:.0f} m, "
+    spacing_text = "legs of the sector radius" if track is None else f"track spacing {track:.0f} m"
+    typer.echo(f"{kind}: {len(waypoints)} waypoints, {spacing_text}, "
                f"route {length / 1000:.1f} km ({length / speed / 60:.0f} min at {speed:g} m/s)")
     typer.echo(f"wrote {out}")
 

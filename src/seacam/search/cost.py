@@ -38,7 +38,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.search._kernels import (N_PARAMS, P_A, P_B, P_C, P_CELL, P_E0, P_INV, P_K, P_M,
-                                    P_N, P_N0, P_PEN, P_RC, P_RE, P_REACH, P_TMODE, P_TS,
+                                    P_BAND, P_N, P_N0, P_PEN, P_RC, P_RE, P_REACH, P_TMODE, P_TS,
                                     P_UPHI1, P_UV1, P_WF, P_WS, P_WTO, P_X0C, P_X0E, P_X0N,
                                     _evaluate_many, _plan_states, covered_cells)
 
@@ -59,8 +59,11 @@ class CostWeights:
     c: float = 0.0
     terminal: float = 1.0
     terminal_mode: str = "max-reward"
+    target_fraction: float = 0.5
 
     def __post_init__(self):
+        if not 0.0 < self.target_fraction <= 1.0:
+            raise BadInputError("target_fraction", f"must be in (0, 1], got {self.target_fraction}")
         if self.terminal_mode not in TERMINAL_MODES:
             raise BadInputError("terminal_mode", f"must be one of {TERMINAL_MODES}, got {self.terminal_mode!r}")
 
@@ -152,6 +155,8 @@ class CostContext:
         params[[P_REACH, P_INV]] = [cover_reach_cells(sensor_radius_m, grid.cell_m),
                                     1.0 / grid.cell_m]
         params[P_TMODE] = TERMINAL_MODES.index(weights.terminal_mode)
+        # cells within this fraction of the highest unvisited reward are targets (1: A.2)
+        params[P_BAND] = weights.target_fraction * (1.0 - 1e-9)
         self.params = params
         self.steps = steps
 
