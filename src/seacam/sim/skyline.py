@@ -38,7 +38,6 @@ from seacam.attitude.skyline_elements import (
     _advance,
     _can_skip,
     _one_minus_cos_and_sin,
-    _sample,
     profile_nodes,
 )
 from seacam.errors import BadInputError
@@ -111,6 +110,15 @@ class RenderedPhoto:
 
 
 # ------------------------------------------------------------------------ kernel
+@njit(cache=True, inline="always")
+def _bilinear_in_cell(grid, r0, c0, fr, fc):
+    """Bilinear value of ``grid`` in cell (r0, c0) (corners r0..r0+1, c0..c0+1) at fractions
+    (fr, fc) in [0, 1]: the cell ``_advance`` took a height from, also on its far edges."""
+    top = grid[r0, c0] + (grid[r0, c0 + 1] - grid[r0, c0]) * fc
+    bottom = grid[r0 + 1, c0] + (grid[r0 + 1, c0 + 1] - grid[r0 + 1, c0]) * fc
+    return top + (bottom - top) * fr
+
+
 @njit(cache=True)
 def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
                      tan_rows, el_rows, el_step, sky_rows, sea_rows, haze_per_m, haze_value, sea_value,
@@ -179,7 +187,14 @@ def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist
                         best_c = c
                         if k >= 0 and ratio >= tan_rows[k]:
                             transmit = math.exp(-haze_per_m * d)
-                            value = _sample(radiance, r, c, False) * transmit + haze_value * (1.0 - transmit)
+                            # the radiance of the cell the height came from: a sample on a row or
+                            # column of centres (most maxima) sits on the edge of two cells, and the
+                            # next one may be nodata (NaN, e.g. beyond a reprojected tile's edge)
+                            probe = t + 1e-7  # as _advance picks the cell
+                            cr = int(r_a + ur * probe)
+                            cc = int(c_a + uc * probe)
+                            albedo = _bilinear_in_cell(radiance, cr, cc, r - cr, c - cc)
+                            value = albedo * transmit + haze_value * (1.0 - transmit)
                             while k >= 0 and ratio >= tan_rows[k]:
                                 col[q, k] = value
                                 k -= 1
