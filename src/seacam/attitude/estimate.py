@@ -268,6 +268,10 @@ class AttitudeEstimator(RefinementMixin):
         self.config = config
         height = self.intrinsics.height
         self.clip_px = float(config.clip_px) if config.clip_px is not None else max(5.0, 0.02 * height)
+        # Grid yaws up to half a step off the truth see the skyline shifted by
+        # f tan(step / 2) px: the global stage's clip must not flatten that basin.
+        self.global_clip_px = max(self.clip_px, 1.5 * self.intrinsics.fx
+                                  * math.tan(math.radians(config.global_step_deg) / 2.0))
         self.retrack_px = (config.retrack_residual_px if config.retrack_residual_px is not None
                            else 0.5 * self.clip_px)
         self._border = self._border_rays()
@@ -346,12 +350,13 @@ class AttitudeEstimator(RefinementMixin):
         return SkylineTable(columns, rows, confidence, self.intrinsics.width, gap)
 
     # ------------------------------------------------------------------- stages
-    def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None) -> Candidates:
+    def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None,
+               clip_px=None) -> Candidates:
         yaw = np.atleast_1d(np.asarray(yaw, float))
         cand = Candidates(yaw, np.broadcast_to(pitch, yaw.shape).astype(float),
                           np.broadcast_to(roll, yaw.shape).astype(float))
         return evaluate(prepared or self.prepared, cand, half_window, table, self.intrinsics, self.distortion,
-                        self.clip_px, self.config.min_points, n_iterations)
+                        clip_px or self.clip_px, self.config.min_points, n_iterations)
 
     def _local(self, table, seeds: Candidates, half_window, probes_rad=()) -> tuple[Candidates, Candidates]:
         """Coarse then fine stage around the seeds; returns (coarse, fine) evaluations."""
@@ -370,7 +375,7 @@ class AttitudeEstimator(RefinementMixin):
         c = self.config
         yaw = np.radians(np.arange(0.0, 360.0, c.global_step_deg))
         everything = self._stage(table, yaw, pitch0, roll0, c.n_iterations_global, half_window,
-                                 self.global_prepared)
+                                 self.global_prepared, self.global_clip_px)
         order = np.argsort(everything.cost, kind="stable")
         exclusion = math.radians(c.uniqueness_exclusion_deg)
         chosen: list[int] = []
