@@ -67,8 +67,9 @@ class EstimateConfig:
     distinct global minima get a coarse stage. ``n_iterations_global`` / ``_local``: roll and
     pitch updates per grid yaw (the thesis used 1). ``clip_px``: residual clip of the
     search's cost (None: 2% of the image height, >= 5 px). ``min_points``: fewest matched
-    synthetic points for a candidate to count. ``robust_scale_px``: Cauchy-loss scale of
-    the refinement. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
+    synthetic points for a candidate to count. ``robust_scale_px`` / ``robust_scale_sigmas``: the
+    refinement's Cauchy-loss scale, at least robust_scale_px and robust_scale_sigmas times
+    the starting residuals' robust sigma. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
     test. ``min_confidence``: detected columns below it are ignored. ``max_gap_px``: gaps
     in the detected skyline wider than this are not bridged (None: 3 x its median column
     spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
@@ -88,6 +89,7 @@ class EstimateConfig:
     clip_px: float | None = None
     min_points: int = 10
     robust_scale_px: float = 1.5
+    robust_scale_sigmas: float = 4.0
     refine: bool = True
     uniqueness_exclusion_deg: float = 3.0
     min_yaw_uniqueness: float = 0.3
@@ -104,6 +106,7 @@ class EstimateConfig:
             in_range(name, getattr(self, name), 0.0, 180.0)
         in_range("min_yaw_uniqueness", self.min_yaw_uniqueness, 0.0, 1.0)
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
+        in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
 
         for name in ("n_seeds", "min_points", "despike_columns"):

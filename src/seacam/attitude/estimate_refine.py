@@ -1,7 +1,8 @@
 """The estimator's joint refinement (thesis 3.2.4, beyond the grid): roll, pitch and yaw by
 robust least squares on the skyline residuals of the synthetic points in the image.
 
-Minimises sum_i w_i c^2 log(1 + (r_i / c)^2) (the Cauchy loss, c = ``robust_scale_px``),
+Minimises sum_i w_i c^2 log(1 + (r_i / c)^2) (the Cauchy loss, c = max(``robust_scale_px``,
+``robust_scale_sigmas`` robust sigmas of the starting residuals)),
 r_i = v_detected(u_i) - v_i, by iteratively reweighted Gauss-Newton with a Levenberg
 safeguard; residuals and Jacobian come from one numba kernel
 (:func:`seacam.attitude.yaw_search.residual_jacobian`). Used by
@@ -39,12 +40,17 @@ class RefinementMixin:
 
     def _irls(self, table, w, weights, x, free, max_iterations: int = 30) -> np.ndarray:
         """Minimise sum_i weight_i c^2 log(1 + (r_i / c)^2) over the free angles (the Cauchy
-        loss, c = ``robust_scale_px``) by iteratively reweighted Gauss-Newton with a
+        loss, c = max(``robust_scale_px``, ``robust_scale_sigmas`` x the starting residuals'
+        robust sigma)) by iteratively reweighted Gauss-Newton with a
         Levenberg safeguard; r_i = v_detected(u_i) - v_i. Returns the free angles."""
-        c2 = self.config.robust_scale_px ** 2
         p = x.copy()
         points = np.ascontiguousarray(w[0])
         r2_max = valid_r2(self.intrinsics, self.distortion)
+        # The loss's scale follows the residuals' robust spread at the start (a coarse DSM
+        # leaves several pixels): a fixed pixel-level scale would fit a few lucky points.
+        r0, _, good0 = residual_jacobian(points, p, free, table, self.intrinsics, self.distortion, r2_max=r2_max)
+        spread = 1.4826 * float(np.median(np.abs(r0[good0]))) if good0.any() else 0.0
+        c2 = max(self.config.robust_scale_px, self.config.robust_scale_sigmas * spread) ** 2
 
         def evaluate(point):
             r, jac, good = residual_jacobian(points, point, free, table, self.intrinsics, self.distortion,
@@ -75,7 +81,7 @@ class RefinementMixin:
                 break
             p, r, jac, good, loss = trial, r_t, jac_t, good_t, loss_t
             damping = max(damping / 10.0, 1e-9)
-            if np.max(np.abs(delta)) < 1e-8:  # 1e-4 px on a 45 mm lens
+            if np.max(np.abs(delta)) < 2e-7:  # 0.003 px on a 45 mm lens, 1e-5 deg
                 break
         return p[free]
 

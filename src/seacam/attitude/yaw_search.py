@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -216,6 +217,7 @@ def _field_r2(intrinsics: Intrinsics) -> float:
     return x * x + y * y
 
 
+@lru_cache(maxsize=64)
 def valid_r2(intrinsics: Intrinsics, distortion: Distortion) -> float:
     """Largest squared normalised radius the lens model is trusted at: twice the corner's
     radius, and never past where the radial polynomial r (1 + k1 r^2 + k2 r^4 + k3 r^6)
