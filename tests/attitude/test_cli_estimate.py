@@ -136,9 +136,11 @@ def test_dsm_without_crs(scene, capsys):
 
 
 def test_single_image_without_skyline(scene, capsys):
-    code = main(base_args(scene, scene["folder"] / "blank.csv") + [str(scene["blank"])])
+    out = scene["folder"] / "blank.csv"
+    code = main(base_args(scene, out) + [str(scene["blank"])])
     err = capsys.readouterr().err
     assert code == 2 and "no skyline found" in err and err.count("\n") == 1
+    assert read_rows(out) == []  # a table with its header, not a missing file
 
 
 def test_bad_position_and_missing_image(scene, capsys):

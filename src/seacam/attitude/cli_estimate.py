@@ -246,7 +246,7 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
                 if len(images) > 1:  # a single image's failure is the final error line
                     console.print(f"seacam: skipped {path}: {error}", markup=False, highlight=False)
             bar.advance(task)
-    if not rows and not failed:
+    if not rows:  # nothing estimated: still a table (header only), never a missing file
         atomic_write_text(out, csv_text(CSV_HEADER, []))
     atomic_write_text(out.with_name(out.name + ".manifest.json"),
                       dumps_json({**manifest, "failed": failed}) + "\n")
