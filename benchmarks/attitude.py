@@ -1,6 +1,6 @@
 """The chapter-3 experiment on data made hard on purpose (issue 3, "What it must show").
 
-    python benchmarks/attitude.py [--quick] [--cache DIR] [--no-cache]
+    python benchmarks/attitude.py [--quick] [--cache DIR] [--no-cache] [--workers N]
 
 Data: the table 3.1 camera (built-in ``lumix-gf6-45mm``: 4608 x 3464 px, 3.45 um, 45 mm)
 on a pan-tilt unit 100 m above the sea on a generated 10 m coast (5000 x 5000 cells,
@@ -52,6 +52,7 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
 
 from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep, ptu_from_camera  # noqa: E402
 from seacam.attitude.dsm import downsample, generate_dsm  # noqa: E402
@@ -128,21 +129,64 @@ def choose_view(dsm, hfov_deg: float, alt_m: float):
 def cache_folder(args) -> Path | None:
     if args.no_cache:
         return None
-    key = hashlib.sha1(json.dumps(SETTINGS, sort_keys=True).encode()).hexdigest()[:12]
+    # The key covers the settings and the code that makes the cached skylines (renderer,
+    # sensor, DSM generator, detector): a change to any of them renders afresh.
+    digest = hashlib.sha1(json.dumps(SETTINGS, sort_keys=True).encode())
+    import seacam.attitude.dsm_generate
+    import seacam.attitude.horizon
+    import seacam.sim.sensor
+    import seacam.sim.skyline
+
+    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.attitude.dsm_generate, seacam.attitude.horizon):
+        digest.update(Path(module.__file__).read_bytes())
+    for extra in sorted(Path(seacam.attitude.horizon.__file__).parent.glob("horizon_*.py")):
+        digest.update(extra.read_bytes())
+    key = digest.hexdigest()[:12]
     folder = Path(args.cache) if args.cache else Path(tempfile.gettempdir()) / f"seacam-bench-attitude-{key}"
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
 
-def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log):
-    """Render + detect each image (or read both from the cache); returns skylines and the
-    extraction seconds measured when each was made."""
-    renderer = None
-    sensor = SensorModel(noise_std=SETTINGS["noise_std"], blur_sigma_px=SETTINGS["blur_sigma_px"],
-                         distortion=Distortion(k1=SETTINGS["k1"]))
-    detector = SkylineDetectConfig(method=SETTINGS["detector"])
+_WORKER: dict = {}  # per-process renderer state (filled by _start_worker)
+
+
+def _start_worker(dsm, spec, lat, lon) -> None:
+    _WORKER.update(
+        renderer=SkylineRenderer(dsm, SkylineScene(haze_per_km=SETTINGS["haze_per_km"])), spec=spec,
+        lat=lat, lon=lon, detector=SkylineDetectConfig(method=SETTINGS["detector"]),
+        sensor=SensorModel(noise_std=SETTINGS["noise_std"], blur_sigma_px=SETTINGS["blur_sigma_px"],
+                           distortion=Distortion(k1=SETTINGS["k1"])))
+
+
+def _render_and_detect(job):
+    """One photo: render, detect; returns (index, columns, rows, confidence, render_s,
+    extraction_s, error)."""
+    i, matrix = job
+    w = _WORKER
+    camera = Camera.from_pose(w["spec"], w["lat"], w["lon"], SETTINGS["alt_m"], Rotation.from_matrix(matrix),
+                              SETTINGS["refraction"])
+    start = time.perf_counter()
+    photo = w["renderer"].render(camera, w["sensor"], np.random.default_rng(1000 + i))
+    render_s = time.perf_counter() - start
+    start = time.perf_counter()
+    try:
+        found = detect_skyline(photo.image, w["detector"])
+        error = None
+    except Exception as failure:  # noqa: BLE001 - a failed detection is a result
+        found, error = None, str(failure)
+    seconds = time.perf_counter() - start
+    empty = np.zeros(0)
+    return (i, found.columns if found else empty, found.rows if found else empty,
+            found.confidence if found else empty, render_s, seconds, error)
+
+
+def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log, workers=1):
+    """Render + detect each image (or read both from the cache), ``workers`` processes at a
+    time; returns skylines, the extraction seconds (measured when each was made), the
+    rendering seconds and the images without a detected skyline."""
     skylines, extraction, rendering, failures = {}, [], [], []
-    for n, i in enumerate(indices):
+    todo = []
+    for i in indices:
         path = cache / f"image_{i:04d}.npz" if cache else None
         if path is not None and path.exists():
             data = np.load(path)
@@ -151,31 +195,37 @@ def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log):
             else:
                 failures.append(i)
             extraction.append(float(data["extraction_s"]))
-            continue
-        if renderer is None:
-            renderer = SkylineRenderer(dsm, SkylineScene(haze_per_km=SETTINGS["haze_per_km"]))
-        camera = Camera.from_pose(spec, lat, lon, SETTINGS["alt_m"], truths[i], SETTINGS["refraction"])
-        start = time.perf_counter()
-        photo = renderer.render(camera, sensor, np.random.default_rng(1000 + i))
-        rendering.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        try:
-            found = detect_skyline(photo.image, detector)
-        except Exception as error:  # noqa: BLE001 - a failed detection is a result
-            found = None
-            log(f"  image {i}: no skyline ({error})")
-        seconds = time.perf_counter() - start
-        extraction.append(seconds)
-        if found is not None:
-            skylines[i] = found
         else:
-            failures.append(i)
-        if path is not None:
-            empty = np.zeros(0)
-            np.savez(path, columns=found.columns if found else empty, rows=found.rows if found else empty,
-                     confidence=found.confidence if found else empty, extraction_s=seconds)
-        if (n + 1) % 10 == 0:
-            log(f"  rendered {n + 1}/{len(indices)} ({np.mean(rendering):.1f} s per 16 MP photo)")
+            todo.append((int(i), truths[i].as_matrix()))
+    if not todo:
+        return skylines, extraction, rendering, failures
+    if workers > 1:
+        import multiprocessing
+
+        pool = multiprocessing.get_context("fork").Pool(workers, _start_worker, (dsm, spec, lat, lon))
+        results = pool.imap_unordered(_render_and_detect, todo)
+    else:
+        pool = None
+        _start_worker(dsm, spec, lat, lon)
+        results = map(_render_and_detect, todo)
+    try:
+        for n, (i, columns, rows, confidence, render_s, seconds, error) in enumerate(results):
+            rendering.append(render_s)
+            extraction.append(seconds)
+            if error is None:
+                skylines[i] = DetectedSkyline(columns, rows, confidence, "threshold")
+            else:
+                failures.append(i)
+                log(f"  image {i}: no skyline ({error})")
+            if cache is not None:
+                np.savez(cache / f"image_{i:04d}.npz", columns=columns, rows=rows, confidence=confidence,
+                         extraction_s=seconds)
+            if (n + 1) % 10 == 0:
+                log(f"  rendered {n + 1}/{len(todo)} ({np.mean(rendering):.1f} s per 16 MP photo and worker)")
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
     return skylines, extraction, rendering, failures
 
 
@@ -190,6 +240,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--quick", action="store_true", help="every tenth image of the sweep")
     parser.add_argument("--cache", help="folder for the rendered skylines (default: a temp folder)")
     parser.add_argument("--no-cache", action="store_true", help="render everything, keep nothing")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes rendering photos at once (the timings always run in one)")
     args = parser.parse_args(argv)
     t_start = time.perf_counter()
 
@@ -227,7 +279,8 @@ def main(argv=None) -> dict:
     log(f"sweep: {len(indices)} images, pan 0-19.8 deg, tilt -2-4 deg, mount yaw "
         f"{camera_attitude_deg(mount)[0]:.2f} deg; 4608 x 3464 px, haze, noise, blur, k1 = {SETTINGS['k1']}")
     cache = cache_folder(args)
-    skylines, extraction, rendering, failures = skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log)
+    skylines, extraction, rendering, failures = skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log,
+                                                                  max(1, args.workers))
     if rendering:
         log(f"rendered {len(rendering)} photos, {np.mean(rendering):.1f} s each"
             + (f"; cached in {cache}" if cache else ""))
