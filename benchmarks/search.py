@@ -4,7 +4,7 @@ Thesis parameters: 48 x 48 cells of 100 m with the eq. A.19 rewards, R_e = 200 m
 r_c = 100 m, 12-22 m/s, +-45 deg, 20 steps of 1 s, 384 particles x 35 iterations,
 a = 10000, wind 9.9 m/s towards 45 deg, UAVs leaving a loiter south-east of the area,
 mission time from the first reward. Runs 5 seeded missions per UAV count (2 with
---quick): one and two UAVs fly until 50% POS, three UAVs fly 20 minutes. The expanding
+--quick): one and two UAVs fly until 50% POS (at most 40 min), three UAVs fly 20 minutes. The expanding
 square is flown once (it is deterministic) by the same model at the single-UAV MPC's mean
 airspeed, with track spacing equal to the sweep width the four-corner coverage rule
 actually sweeps (287 m, gap-free); the IAMSAR W = 400 m spacing is reported as an extra.
@@ -95,9 +95,12 @@ def main(argv=None) -> int:
     fixed_min, fixed_median = _fixed_context_ms(grid, planner, 30)
 
     results = {}
-    for n, stop in ((1, 0.5), (2, 0.5), (3, None)):
+    # one and two UAVs fly until 50% POS (up to 40 min, so a slow run is measured, not
+    # dropped); three UAVs fly the 20 minutes of the thesis's POS figure
+    long = Scenario(grid, planner, MissionConfig(minutes=40.0), sweep_width_m=400.0)
+    for n, stop, case in ((1, 0.5, long), (2, 0.5, long), (3, None, scenario)):
         t0 = time.perf_counter()
-        results[n] = run_mpc(scenario, n, runs, seed=0, stop_at_pos=stop)
+        results[n] = run_mpc(case, n, runs, seed=0, stop_at_pos=stop)
         print(f"MPC x{n}: {runs} runs in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
 
     t50 = {n: [time_to_pos_min(r, 0.5) for r in rs] for n, rs in results.items()}
@@ -128,6 +131,8 @@ def main(argv=None) -> int:
         "minutes_to_50pct_2uav": mean_t50[2],
         "minutes_to_50pct_3uav": mean_t50[3],
         "minutes_to_50pct_runs": {f"{n}uav": [round(t, 3) for t in v] for n, v in t50.items()},
+        "runs_not_reaching_50pct": {f"{n}uav": int(sum(not math.isfinite(t) for t in v))
+                                    for n, v in t50.items()},
         "speedup_3_vs_1_mean_of_runs": _mean(per_run_3),
         "speedup_2_vs_1_mean_of_runs": _mean(per_run_2),
         "pos_at_20min_3uav_runs": [round(p, 4) for p in pos20],
@@ -144,7 +149,16 @@ def main(argv=None) -> int:
         "cpu": cpu,
         "wall_s": time.perf_counter() - started,
     }
-    figures = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in figures.items()}
+    def clean(v):
+        if isinstance(v, float):
+            return v if math.isfinite(v) else None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    figures = clean(figures)
 
     def fmt(v, spec=".2f"):
         return "n/a" if v is None else format(v, spec)
@@ -180,7 +194,7 @@ def main(argv=None) -> int:
                     args.figures / "search_map_3uav.png", force=True)
         save_figure(map_figure(grid, square, f"expanding square S={gap_free:.0f} m, 20 min"),
                     args.figures / "search_map_square.png", force=True)
-    print(json.dumps(figures))
+    print(json.dumps(figures, allow_nan=False))
     return 0
 
 
