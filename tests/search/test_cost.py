@@ -59,8 +59,8 @@ def _context(grid, visited, state, weights, others=None, steps=8):
                        Wind(9.9, math.radians(45)), 200.0, 100.0, weights)
 
 
-@pytest.mark.parametrize("mode", ["a18", "max-reward"])
-def test_pruned_terminal_equals_brute_force(mode):
+@pytest.mark.parametrize("mode, band", [("a18", None), ("max-reward", 0.5), ("max-reward", 1.0)])
+def test_pruned_terminal_equals_brute_force(mode, band):
     """F of A.18, or the distance to the nearest unvisited cell with at least half the
     highest unvisited reward (the default), equals a brute-force search."""
     grid = poc_eq_a19()
@@ -68,7 +68,9 @@ def test_pruned_terminal_equals_brute_force(mode):
     visited = rng.random(grid.shape) < 0.6
     for _ in range(30):
         state = np.array([*rng.uniform(-2600, 2600, 2), rng.uniform(-3, 3)])
-        context = _context(grid, visited, state, CostWeights(terminal_mode=mode))
+        weights = (CostWeights(terminal_mode=mode) if band is None else
+                   CostWeights(terminal_mode=mode, target_fraction=band))
+        context = _context(grid, visited, state, weights)
         controls = np.column_stack([rng.uniform(12, 22, 8), rng.uniform(-0.78, 0.78, 8)]).ravel()
         states = plan_states(state, controls, 1.0, 9.9, math.radians(45))
         cells = visited.ravel().astype(np.uint8).copy()
@@ -81,7 +83,7 @@ def test_pruned_terminal_equals_brute_force(mode):
         if mode == "a18":
             terminal = np.min(dist / phi)
         else:
-            terminal = dist[phi >= phi.max() * 0.5 * (1 - 1e-9)].min()
+            terminal = dist[phi >= phi.max() * band * (1 - 1e-9)].min()
         expected = terminal - 1e4 * np.cumsum(gains).sum()
         got = context.evaluate(controls[None])[0]
         assert got == pytest.approx(expected, rel=RTOL_COST, abs=1e-6)
