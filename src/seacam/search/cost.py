@@ -16,17 +16,23 @@ state ``x_0`` with the coordinated-turn model (A.4), the cost minimised is
   while calling J both "visited" (A.15) and "unvisited" (A.2); with J = collected reward,
   A.10 + A.11 = F - a sum_{k=0..K} J(x_k), whose k = 0 term is a constant.
 * A cell (m, n) is covered at x_k when all four corners are closer than R_e (A.16).
-* ``F(x_K) = min over unvisited cells of |x_K - r_mn| / phi_mn`` (A.18, cells of zero reward
-  excluded; 0 when every cell is visited), "unvisited" meaning not in y_0 and not covered
-  along this rollout. ``w_F`` (default 1) is our addition for experiments.
-* ``d_ijk`` is the distance at step k to the plan of UAV j (A.9). The penalty ``P`` (1e15)
-  exceeds any value the rest of the cost can take, so any plan that keeps r_c beats any
-  that breaks it; the depth term lets the swarm climb out of violations.
+* ``F(x_K)`` (default, ``terminal_mode="max-reward"``) is the distance from x_K to the
+  nearest unvisited cell whose reward is at least ``target_fraction`` (q = 0.5) times the
+  highest unvisited reward; q = 1 is section A.2's "unvisited cell with highest reward".
+  ``terminal_mode="a18"`` gives eq. A.18, ``min over unvisited cells |x_K - r_mn| /
+  phi_mn``. Cells of zero reward are excluded; F = 0 when every cell is visited;
+  "unvisited" means not in y_0 and not covered along this rollout. Why the default departs
+  from A.18 (measured): docs/search.md. ``w_F`` (default 1) is our addition.
+* ``d_ijk`` is the distance at step k to the plan of UAV j (A.9), tested against the r_c
+  the context is given (the mission adds a 20 m margin). The penalty ``P`` (1e15) exceeds
+  any value the rest of the cost can take, so any plan that keeps r_c beats any that
+  breaks it; the depth term lets the swarm climb out of violations.
 
 The kernels are numba ``@njit`` scalar loops; a per-context ``stamp`` array marks the
 cells one rollout collected (``stamp == eval_id``) so the grid is never copied, and only
-the few cells within reach of the sensor are tested at each step. The terminal minimum
-scans a per-solve candidate list sorted by a lower bound, stopping early (exact).
+the few cells within reach of the sensor are tested at each step. The terminal search
+scans a per-solve candidate list sorted so that it can stop early (exact; for A.18 by a
+lower bound, tested against brute force).
 """
 
 from __future__ import annotations
