@@ -18,7 +18,7 @@ demo: $(STAMP)
 	$(VENV)/bin/seacam demo
 
 test: $(STAMP)
-	$(PY) -m pytest -n 2 tests
+	$(PY) -m pytest -n 2 -q tests
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

@@ -55,10 +55,10 @@ import numpy as np  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
 from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep, ptu_from_camera  # noqa: E402
-from seacam.attitude.dsm import downsample, generate_dsm  # noqa: E402
+from seacam.terrain import downsample, generate_dsm  # noqa: E402
 from seacam.attitude.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig  # noqa: E402
 from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline  # noqa: E402
-from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements  # noqa: E402
+from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements  # noqa: E402
 from seacam.geometry import Distortion, camera_attitude, camera_attitude_deg, crs_to_geodetic, load_camera  # noqa: E402
 from seacam.errors import BadInputError  # noqa: E402
 from seacam.geometry.camera import Camera  # noqa: E402
@@ -132,12 +132,12 @@ def cache_folder(args) -> Path | None:
     # The key covers the settings and the code that makes the cached skylines (renderer,
     # sensor, DSM generator, detector): a change to any of them renders afresh.
     digest = hashlib.sha1(json.dumps(SETTINGS, sort_keys=True).encode())
-    import seacam.attitude.dsm_generate
+    import seacam.terrain.dsm_generate
     import seacam.attitude.horizon
     import seacam.sim.sensor
     import seacam.sim.skyline
 
-    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.attitude.dsm_generate, seacam.attitude.horizon):
+    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.terrain.dsm_generate, seacam.attitude.horizon):
         digest.update(Path(module.__file__).read_bytes())
     for extra in sorted(Path(seacam.attitude.horizon.__file__).parent.glob("horizon_*.py")):
         digest.update(extra.read_bytes())

@@ -32,8 +32,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from seacam.attitude.dsm import Dsm, downsample, generate_dsm, read_dsm  # noqa: E402
-from seacam.attitude.skyline_elements import SkylineConfig, profile_nodes, skyline_elements  # noqa: E402
+from seacam.terrain import Dsm, downsample, generate_dsm, read_dsm  # noqa: E402
+from seacam.terrain.skyline_elements import SkylineConfig, profile_nodes, skyline_elements  # noqa: E402
 from seacam.geometry import GEOD, camera_attitude, crs_to_geodetic, load_camera  # noqa: E402
 from seacam.geometry.camera import Camera  # noqa: E402
 from seacam.geometry.geodesy import transformer  # noqa: E402

@@ -19,3 +19,9 @@ def shared_data() -> Path:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
+
+from hypothesis import settings  # noqa: E402
+
+# Seed every random thing: hypothesis draws the same examples on every run and machine.
+settings.register_profile("seacam", derandomize=True, deadline=None)
+settings.load_profile("seacam")

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep, ptu_from_camera
-from seacam.attitude.dsm import read_dsm
+from seacam.terrain.dsm import read_dsm
 from seacam.attitude.estimate import synthetic_skyline
-from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, camera_attitude, camera_attitude_deg, load_camera, parse_camera
 from seacam.geometry.camera import Camera

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import rasterio
 
-from seacam.attitude.dsm import read_dsm
+from seacam.terrain.dsm import read_dsm
 from seacam.cli import main
 from seacam.geometry import camera_attitude, parse_camera
 from seacam.geometry.camera import Camera
@@ -86,7 +86,7 @@ def test_known_yaw_and_skyline_csv(scene, capsys):
     spec = parse_camera(CAMERA_TOML)
     yaw, pitch, roll = POSES[0]
     camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw, pitch, roll))
-    from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+    from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
     from seacam.attitude.estimate import synthetic_skyline
 
     dense = skyline_elements(read_dsm(scene["dsm"]), LAT, LON, ALT, SkylineConfig(n_lines=20000))

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from seacam.attitude.dsm import Dsm, read_dsm
+from seacam.terrain.dsm import Dsm, read_dsm
 from seacam.attitude.estimate import (
     AttitudeEstimator,
     AttitudeGuess,
@@ -26,7 +26,7 @@ from seacam.attitude.estimate import (
     estimate_sequence,
     synthetic_skyline,
 )
-from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.attitude.yaw_search import PreparedElements, project_w
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, camera_attitude, load_camera

@@ -164,7 +164,7 @@ def test_bad_image_arrays_and_config():
 # -------------------------------------------------------------------- a rendered photo
 def test_rendered_photo_of_real_dem_skyline_and_auto_picks_threshold(shared_data, rng):
     """seacam.sim's photo of the Tromso mountains (haze, noise, blur), its exact skyline."""
-    from seacam.attitude.dsm import read_dsm
+    from seacam.terrain.dsm import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
     dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
@@ -323,7 +323,7 @@ def test_sea_horizon_attitude_bad_input(lumix):
 def test_rendered_open_sea_photo_to_roll_and_pitch():
     """seacam.sim's photo of open sea (haze, noise, blur): auto picks the sea line and the
     fitted roll and pitch match the rendering camera's."""
-    from seacam.attitude.dsm_generate import generate_dsm
+    from seacam.terrain.dsm_generate import generate_dsm
     from seacam.geometry import crs_to_geodetic
     from seacam.sim.skyline import render_skyline_photo
 

@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
-from seacam.attitude.dsm import Dsm, generate_dsm, write_dsm
-from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+from seacam.terrain import Dsm, generate_dsm, write_dsm
+from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.cli import main
 from seacam.errors import BadInputError
 from seacam.geometry import CameraSpec, Distortion, Intrinsics, camera_attitude, crs_to_geodetic, parse_camera

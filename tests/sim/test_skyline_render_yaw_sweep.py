@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seacam.attitude.dsm import Dsm, generate_dsm, read_dsm
+from seacam.terrain import Dsm, generate_dsm, read_dsm
 from seacam.geometry import CameraSpec, camera_attitude, crs_to_geodetic, load_camera
 from seacam.geometry.camera import Camera
 from seacam.sim import SensorModel, SkylineRenderer, SkylineScene

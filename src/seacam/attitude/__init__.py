@@ -2,8 +2,8 @@
 
 The pieces, in the order the estimate uses them:
 
-- DSMs (:mod:`.dsm`): ``read_dsm``, ``write_dsm``, ``downsample``, ``generate_dsm``;
-- skyline elements (3.2.1, :mod:`.skyline_elements`): ``skyline_elements``,
+- DSMs and skyline elements (3.2.1) live in :mod:`seacam.terrain` (shared with the
+  simulator): ``read_dsm``, ``downsample``, ``generate_dsm``, ``skyline_elements``,
   ``SkylineConfig``, ``SkylineElements``, ``SkylineElementsCache``;
 - the skyline in the image (3.2.2, :mod:`.horizon`): ``detect_skyline``,
   ``read_skyline_csv``, ``DetectedSkyline``, ``SkylineDetectConfig``,
@@ -23,10 +23,6 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "Dsm": "dsm", "read_dsm": "dsm", "write_dsm": "dsm", "downsample": "dsm",
-    "generate_dsm": "dsm", "reproject_dsm": "dsm",
-    "SkylineConfig": "skyline_elements", "SkylineElements": "skyline_elements",
-    "skyline_elements": "skyline_elements", "SkylineElementsCache": "skyline_elements",
     "DetectedSkyline": "horizon", "SkylineDetectConfig": "horizon", "detect_skyline": "horizon",
     "read_skyline_csv": "horizon", "sea_horizon_attitude": "horizon_attitude",
     "evaluate_ir_horizon": "horizon_eval",

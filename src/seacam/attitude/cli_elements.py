@@ -88,8 +88,8 @@ def register(app: typer.Typer) -> None:
         plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
     ) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
-        from seacam.attitude.dsm import read_dsm
-        from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
         lat, lon, alt = parse_numbers("--position", position, 3)
         in_range("--position latitude", lat, -90.0, 90.0)

@@ -34,8 +34,8 @@ CSV_HEADER = ["file", "roll_deg", "pitch_deg", "yaw_deg", "residual_px", "n_poin
 # ----------------------------------------------------------------------- shared steps
 def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, refraction: float):
     """(dsm, spec, camera with zero attitude, skyline elements) for a fixed position."""
-    from seacam.attitude.dsm import read_dsm
-    from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
     lat, lon, alt = parse_numbers("--position", position, 3)
     in_range("--position latitude", lat, -90.0, 90.0)

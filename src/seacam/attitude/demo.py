@@ -34,10 +34,10 @@ def demo_attitude(out_dir: Path, dem_path: Path | None = None, seed: int = 7) ->
     import cv2
 
     from seacam.attitude.cli_estimate import write_skyline_plot
-    from seacam.attitude.dsm import read_dsm
+    from seacam.terrain.dsm import read_dsm
     from seacam.attitude.estimate import AttitudeEstimator, synthetic_skyline
     from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline
-    from seacam.attitude.skyline_elements import SkylineConfig, skyline_elements
+    from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
     from seacam.geometry import Distortion, camera_attitude, load_camera
     from seacam.geometry.camera import Camera
     from seacam.sim.sensor import SensorModel

@@ -62,7 +62,7 @@ def register(app: typer.Typer) -> None:
         import cv2
         import numpy as np
 
-        from seacam.attitude.dsm import read_dsm
+        from seacam.terrain.dsm import read_dsm
         from seacam.geometry import Distortion, camera_attitude, load_camera
         from seacam.geometry.camera import Camera
         from seacam.sim.sensor import SensorModel

@@ -5,7 +5,7 @@ Method (fast and exact for any roll, pitch and lens distortion):
 1. A panorama in (azimuth, elevation) covering the camera's field of view with a margin,
    at an angular step of ``SkylineScene.panorama_step_px`` times the pixel angle, is
    rendered "voxel-space" style: along each azimuth the DSM is marched outward on the
-   exact geodesic (the profiles of :mod:`seacam.attitude.skyline_elements`, bilinear, half
+   exact geodesic (the profiles of :mod:`seacam.terrain.skyline_elements`, bilinear, half
    a cell per step) keeping the running maximum elevation angle; each newly revealed band
    of elevations takes the radiance of the terrain at that step (shaded, textured, faded
    towards the haze colour with distance), the sea beyond the DSM's edge comes from the
@@ -29,8 +29,8 @@ import cv2
 import numpy as np
 from numba import njit
 
-from seacam.attitude.dsm import Dsm
-from seacam.attitude.skyline_elements import (
+from seacam.terrain.dsm import Dsm
+from seacam.terrain.skyline_elements import (
     EXACT,
     SKIP_CELLS,
     SkylineConfig,

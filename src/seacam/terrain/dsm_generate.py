@@ -16,7 +16,7 @@ import numpy as np
 import pyproj
 import scipy.fft
 
-from seacam.attitude.dsm import Dsm
+from seacam.terrain.dsm import Dsm
 from seacam.errors import BadInputError
 from seacam.geometry import geodetic_to_crs
 from seacam.validate import in_range, positive

@@ -26,7 +26,7 @@ from seacam.errors import BadInputError
 from seacam.geometry import geodetic_to_crs, utm_crs_for
 from seacam.validate import finite
 
-__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm", "generate_dsm"]
+__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm"]
 
 _HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})$", re.IGNORECASE)
 
@@ -346,10 +346,3 @@ def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
             heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
     transform = affine.Affine(t.a * factor, 0.0, t.c, 0.0, t.e * factor, t.f)
     return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor} {method})")
-
-
-def generate_dsm(*args, **kwargs) -> Dsm:
-    """Fractal terrain with fjords, islands and sea at 0 m; see :mod:`seacam.attitude.dsm_generate`."""
-    from seacam.attitude.dsm_generate import generate_dsm as _generate
-
-    return _generate(*args, **kwargs)

@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from seacam.attitude.dsm import Dsm, read_dsm
-from seacam.attitude.skyline_elements import (
+from seacam.terrain.dsm import Dsm, read_dsm
+from seacam.terrain.skyline_elements import (
     SkylineConfig,
     SkylineElementsCache,
     profile_nodes,
@@ -84,15 +84,18 @@ def test_tower_on_the_sea_closed_form():
 @given(rows_north=st.integers(10, 190), tower_m=st.floats(5.0, 1500.0), alt_m=st.floats(1.0, 400.0),
        refraction=st.sampled_from([0.0, 0.13, 0.25]))
 def test_tower_elevation_property(rows_north, tower_m, alt_m, refraction):
-    """Any tower on the sea: the element in its azimuth is its top, at the exact elevation."""
+    """Any tower on the sea: the element in its azimuth is its top, at the exact elevation.
+
+    The top is a plateau two cells deep: seen from below, its near edge is the highest
+    line of sight; seen from above, its far edge."""
     lat, lon = 69.0, 15.0
     tower_m = float(np.float32(tower_m))  # as the grid stores it
     heights, transform, crs = grid_around(lat, lon, 200, 50.0)
     heights[200 - rows_north - 1:200 - rows_north + 1, 199:202] = tower_m
     elements = skyline_elements(Dsm(heights, transform, crs), lat, lon, alt_m,
                                 SkylineConfig(n_lines=8, refraction=refraction))
-    d = rows_north * 50.0 / K0_UTM
-    el = exact_elevation(d, tower_m, alt_m, lat, refraction)
+    near, far = rows_north * 50.0 / K0_UTM, (rows_north + 1) * 50.0 / K0_UTM
+    el, d = max((exact_elevation(x, tower_m, alt_m, lat, refraction), x) for x in (near, far))
     dip = horizon_dip_rad(alt_m, local_radius_m(lat), refraction)
     if el > -dip:
         assert not elements.is_sea_horizon[0]

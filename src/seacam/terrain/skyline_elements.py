@@ -44,7 +44,7 @@ import numpy as np
 import pyproj
 from numba import njit
 
-from seacam.attitude.dsm import Dsm
+from seacam.terrain.dsm import Dsm
 from seacam.errors import BadInputError
 from seacam.geometry import (
     DEFAULT_REFRACTION,

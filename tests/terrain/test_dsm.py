@@ -11,7 +11,7 @@ import pytest
 import rasterio
 from scipy.interpolate import RegularGridInterpolator
 
-from seacam.attitude.dsm import Dsm, downsample, generate_dsm, read_dsm, write_dsm
+from seacam.terrain import Dsm, downsample, generate_dsm, read_dsm, write_dsm
 from seacam.cli import main
 from seacam.errors import BadInputError
 from seacam.geometry import crs_to_geodetic
