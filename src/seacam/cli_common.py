@@ -116,21 +116,22 @@ def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
     return buffer.getvalue()
 
 
-def read_csv_rows(path: Path, required: list[str]) -> list[dict[str, float]]:
-    """Rows of a CSV with the ``required`` numeric columns; errors name file, line, column."""
+def read_csv_rows(path: Path, required: list[str], text: tuple[str, ...] = ()) -> list[dict]:
+    """Rows of a CSV with the ``required`` numeric columns (floats) and ``text`` columns
+    (strings); errors name the file, line and column."""
     path = Path(path)
     if not path.is_file():
         raise BadInputError(str(path), "file not found")
     with path.open(newline="") as stream:
         reader = csv.DictReader(stream)
         header = [h.strip() for h in (reader.fieldnames or [])]
-        missing = [c for c in required if c not in header]
+        missing = [c for c in (*text, *required) if c not in header]
         if missing:
             raise BadInputError(missing[0], "missing column", str(path))
         rows = []
         for line, raw in enumerate(reader, start=2):
             record = {k.strip(): (v or "").strip() for k, v in raw.items() if k is not None}
-            row = {}
+            row = {column: record[column] for column in text}
             for column in required:
                 try:
                     value = float(record[column])

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import csv
-import math
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 
 from seacam import __version__
-from seacam.cli_common import atomic_write_text, check_writable, dumps_json
+from seacam.cli_common import atomic_write_text, check_writable, dumps_json, read_csv_rows
 from seacam.errors import BadInputError, SeacamError
 from seacam.geometry import DEFAULT_REFRACTION
 
@@ -22,26 +20,8 @@ def read_sweep(path: Path) -> dict[str, tuple[float, float]]:
     path = Path(path)
     if not path.is_file():
         raise BadInputError("--sweep", "file not found", str(path))
-    with path.open(newline="") as stream:
-        reader = csv.DictReader(stream)
-        header = [h.strip() for h in (reader.fieldnames or [])]
-        for column in ("file", "pan_deg", "tilt_deg"):
-            if column not in header:
-                raise BadInputError(column, "missing column", str(path))
-        sweep = {}
-        for line, raw in enumerate(reader, start=2):
-            record = {k.strip(): (v or "").strip() for k, v in raw.items() if k is not None}
-            values = []
-            for column in ("pan_deg", "tilt_deg"):
-                try:
-                    value = float(record[column])
-                except ValueError:
-                    raise BadInputError(column, f"{record[column]!r} is not a number", f"{path}:{line}") from None
-                if not math.isfinite(value):
-                    raise BadInputError(column, f"must be finite, got {record[column]!r}", f"{path}:{line}")
-                values.append(value)
-            sweep[record["file"]] = (values[0], values[1])
-    return sweep
+    rows = read_csv_rows(path, ["pan_deg", "tilt_deg"], text=("file",))
+    return {row["file"]: (row["pan_deg"], row["tilt_deg"]) for row in rows}
 
 
 def _lookup(sweep: dict, image: Path):
