@@ -220,14 +220,9 @@ def _field_r2(intrinsics: Intrinsics) -> float:
 @lru_cache(maxsize=64)
 def valid_r2(intrinsics: Intrinsics, distortion: Distortion) -> float:
     """Largest squared normalised radius the lens model is trusted at: twice the corner's
-    radius, and never past where the radial polynomial r (1 + k1 r^2 + k2 r^4 + k3 r^6)
-    stops growing (beyond it far-off directions would fold back into the image)."""
-    limit = 4.0 * _field_r2(intrinsics)
-    k1, k2, _, _, k3 = distortion.coefficients
-    r2 = np.linspace(0.0, limit, 2001)
-    slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2**2 + 7.0 * k3 * r2**3
-    bad = np.nonzero(slope <= 0.0)[0]
-    return float(r2[bad[0]]) if bad.size else limit
+    radius, and never past the fold of the radial polynomial (``Distortion.max_radius``:
+    beyond it far-off directions would fold back into the image)."""
+    return float(min(4.0 * _field_r2(intrinsics), distortion.max_radius**2))
 
 
 def masked_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
