@@ -18,8 +18,8 @@ from seacam.attitude.horizon import (
     detect_skyline,
     read_skyline_csv,
     threshold_skyline,
-    to_grey,
 )
+from seacam.attitude.horizon_image import to_grey
 from seacam.attitude.horizon_attitude import predicted_horizon_rows, sea_horizon_attitude
 from seacam.attitude.horizon_sea import sea_horizon
 from seacam.errors import BadInputError

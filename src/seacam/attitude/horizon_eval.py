@@ -22,14 +22,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from seacam.attitude.horizon import (
-    DetectedSkyline,
-    SkylineDetectConfig,
-    detect_skyline,
-    grey_downscaled,
-    threshold_skyline,
-    work_factor,
-)
+from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline, threshold_skyline
+from seacam.attitude.horizon_image import grey_downscaled, work_factor
 from seacam.attitude.horizon_model import HorizonRanker, fit_ranker
 from seacam.attitude.horizon_sea import (
     SEA_WORK_WIDTH_PX,

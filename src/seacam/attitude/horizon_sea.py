@@ -38,14 +38,12 @@ import numpy as np
 from numba import njit
 from scipy.ndimage import maximum_filter
 
-from seacam.attitude.horizon import (
-    DetectedSkyline,
-    SkylineDetectConfig,
+from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, no_skyline
+from seacam.attitude.horizon_image import (
     grey_downscaled,
     parabolic_peak,
     refine_rows_full,
     small_to_full,
-    no_skyline,
     work_factor,
 )
 from seacam.errors import BadInputError
