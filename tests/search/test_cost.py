@@ -61,8 +61,8 @@ def _context(grid, visited, state, weights, others=None, steps=8):
 
 @pytest.mark.parametrize("mode, band", [("a18", None), ("max-reward", 0.5), ("max-reward", 1.0)])
 def test_pruned_terminal_equals_brute_force(mode, band):
-    """F of A.18, or the distance to the nearest unvisited cell with at least half the
-    highest unvisited reward (the default), equals a brute-force search."""
+    """F of A.18, or the distance to the nearest cell unvisited before the plan with at
+    least half the highest such reward (the default), equals a brute-force search."""
     grid = poc_eq_a19()
     rng = np.random.default_rng(11)
     visited = rng.random(grid.shape) < 0.6
@@ -76,7 +76,10 @@ def test_pruned_terminal_equals_brute_force(mode, band):
         cells = visited.ravel().astype(np.uint8).copy()
         gains = covered_cells(np.ascontiguousarray(states[1:, :2]), context.params,
                               grid.rewards.ravel(), cells)
-        free = (cells == 0) & (grid.rewards.ravel() > 0)
+        # A.18 searches the cells still unvisited at the end of the rollout; the default
+        # terminal the cells unvisited at its start (y_0), so covering a target keeps it
+        unvisited = cells if mode == "a18" else visited.ravel()
+        free = (unvisited == 0) & (grid.rewards.ravel() > 0)
         centres = grid.cell_centres_ne().reshape(-1, 2)[free]
         phi = grid.rewards.ravel()[free]
         dist = np.linalg.norm(centres - states[-1, :2], axis=1)
@@ -113,3 +116,27 @@ def test_separation_penalty_dominates():
     assert clear.evaluate(controls[None])[0] < 1e10
     assert not clash.separation_ok(controls) and clear.separation_ok(controls)
     assert _terminal is not None and _terminal_max_reward is not None
+
+
+def test_a_lone_target_cell_is_covered_not_orbited():
+    """Regression (benchmark, 1 UAV, run 4): a lone unvisited cell inside covered ground,
+    the nearest target of the terminal cost, next to a target 1.4 km away. Covering it
+    must not make F jump to the far target: the plan a full PSO solve returns covers it
+    (the old cost's best plan ended R_e - r_e/sqrt(2) = 129.3 m from it, uncovered, every
+    cycle, for 25 minutes)."""
+    from seacam.search.pso import PSOConfig, solve
+
+    grid = poc_eq_a19()
+    hole, far = (30, 28), (16, 24)  # centres (650, 450) and (-750, 50) m
+    visited = np.ones(grid.shape, bool)
+    visited[hole] = visited[far] = False
+    assert grid.rewards[hole] >= 0.5 * grid.rewards[far]  # both are targets (q = 0.5)
+    state = np.array([350.0, 450.0, 0.0])  # 300 m south of the hole, heading north
+    context = _context(grid, visited, state, CostWeights(), steps=20)
+    bounds = ((12.0, 22.0), (-math.pi / 4, math.pi / 4))
+    plan = solve(context, bounds, PSOConfig(), np.random.default_rng(4))
+    states = plan_states(state, plan.controls, 1.0, 9.9, math.radians(45))
+    cells = visited.ravel().astype(np.uint8).copy()
+    covered_cells(np.ascontiguousarray(states[1:, :2]), context.params, grid.rewards.ravel(), cells)
+    assert cells.reshape(grid.shape)[hole]
+    assert plan.cost < 0.0  # it collects the hole's reward and stays near it

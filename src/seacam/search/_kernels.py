@@ -79,14 +79,20 @@ def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
 
 @njit(cache=True, fastmath=FAST)
 def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_idx, band):
-    """F after section A.2: distance to the nearest unvisited cell whose reward is at
-    least ``band`` x the highest unvisited reward (band = 1: the cell of highest reward);
-    0 if none is left. ``cand_*`` sorted by reward, highest first."""
+    """F after section A.2: distance to the nearest cell unvisited at the start of the
+    solve (not in y_0) whose reward is at least ``band`` x the highest such reward (band
+    = 1: the cell of highest reward); 0 if none is left. ``cand_*`` sorted by reward,
+    highest first.
+
+    Cells this rollout covers stay targets on purpose: if covering the target removed
+    it, F would jump to the next target, and once a*phi*(K - k + 1) of a late, small
+    reward is below that jump the best plan hovers just outside coverage of the target
+    (R_e - r_e / sqrt(2) from its centre) for ever (benchmark, 1 UAV, run 4: POS stuck
+    at 0.47 from 15 to 40 min). ``stamp``/``eval_id`` are kept for the shared signature.
+    """
     best2 = NONE_LEFT
     top = -1.0
     for c in range(cand_idx.shape[0]):
-        if stamp[cand_idx[c]] == eval_id:
-            continue
         if top < 0.0:
             top = cand_phi[c] * band
         elif cand_phi[c] < top:

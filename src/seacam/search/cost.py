@@ -20,8 +20,11 @@ state ``x_0`` with the coordinated-turn model (A.4), the cost minimised is
   nearest unvisited cell whose reward is at least ``target_fraction`` (q = 0.5) times the
   highest unvisited reward; q = 1 is section A.2's "unvisited cell with highest reward".
   ``terminal_mode="a18"`` gives eq. A.18, ``min over unvisited cells |x_K - r_mn| /
-  phi_mn``. Cells of zero reward are excluded; F = 0 when every cell is visited;
-  "unvisited" means not in y_0 and not covered along this rollout. Why the default departs
+  phi_mn``. Cells of zero reward are excluded; F = 0 when every cell is visited.
+  For the default, "unvisited" means not in y_0: a target this rollout covers stays a
+  target, so covering it never makes F jump to a farther one (with small late rewards
+  that jump outweighed the reward and the best plan orbited just outside coverage of a
+  lone target cell); for A.18 it also excludes the cells covered along this rollout. Why the default departs
   from A.18 (measured): docs/search.md. ``w_F`` (default 1) is our addition.
 * ``d_ijk`` is the distance at step k to the plan of UAV j (A.9), tested against the r_c
   the context is given (the mission adds a 20 m margin). The penalty ``P`` (1e15) exceeds
