@@ -6,8 +6,9 @@ a = 10000, wind 9.9 m/s towards 45 deg, UAVs leaving a loiter south-east of the 
 mission time from the first reward. Runs 5 seeded missions per UAV count (2 with
 --quick): one and two UAVs fly until 50% POS (at most 40 min), three UAVs fly 20 minutes. The expanding
 square is flown once (it is deterministic) by the same model at the single-UAV MPC's mean
-airspeed, with track spacing equal to the sweep width the four-corner coverage rule
-actually sweeps (287 m, gap-free); the IAMSAR W = 400 m spacing is reported as an extra.
+airspeed, with the issue's IAMSAR track spacing = sweep width W = 400 m; the square with
+the spacing the four-corner coverage rule actually sweeps (287 m, gap-free, the harder
+baseline) is reported as an extra.
 Everything runs on one core (numba threads 1, process pinned to one CPU).
 
 Usage: python benchmarks/search.py [--quick] [--figures DIR]
@@ -121,7 +122,7 @@ def main(argv=None) -> int:
         "speedup_3_vs_1_at_50pct": mean_t50[1] / mean_t50[3],
         "speedup_2_vs_1_at_50pct": mean_t50[1] / mean_t50[2],
         "minutes_to_50pct_1uav": mean_t50[1],
-        "minutes_to_50pct_expanding_square": time_to_pos_min(square, 0.5),
+        "minutes_to_50pct_expanding_square": time_to_pos_min(square_w, 0.5),
         "pos_at_20min_3uav": float(np.mean(pos20)),
         # extras
         "runs": runs,
@@ -136,12 +137,14 @@ def main(argv=None) -> int:
         "speedup_3_vs_1_mean_of_runs": _mean(per_run_3),
         "speedup_2_vs_1_mean_of_runs": _mean(per_run_2),
         "pos_at_20min_3uav_runs": [round(p, 4) for p in pos20],
-        "pos_at_20min_expanding_square": pos_at_min(square, 20.0),
-        "minutes_to_50pct_expanding_square_400m": time_to_pos_min(square_w, 0.5),
-        "minutes_to_50pct_expanding_square_16mps": time_to_pos_min(square_16, 0.5),
+        "pos_at_20min_expanding_square": pos_at_min(square_w, 20.0),
+        "minutes_to_50pct_expanding_square_gapfree": time_to_pos_min(square, 0.5),
+        "pos_at_20min_expanding_square_gapfree": pos_at_min(square, 20.0),
+        "minutes_to_50pct_expanding_square_gapfree_16mps": time_to_pos_min(square_16, 0.5),
         "minutes_to_50pct_parallel_track": time_to_pos_min(parallel, 0.5),
         "minutes_to_50pct_sector": time_to_pos_min(sector, 0.5),
-        "expanding_square_spacing_m": gap_free,
+        "expanding_square_spacing_m": 400.0,
+        "expanding_square_gapfree_spacing_m": gap_free,
         "pattern_airspeed_mps": airspeed_1,
         "mean_airspeed_1uav_mps": airspeed_1,
         "min_separation_flown_m": float(min(r.min_separation_m for n in (2, 3) for r in results[n])),
@@ -173,13 +176,16 @@ def main(argv=None) -> int:
     print(f"  speed-up 3 vs 1 at 50% POS      {fmt(figures['speedup_3_vs_1_at_50pct'])} (thesis 2.25)")
     print(f"  speed-up 2 vs 1 at 50% POS      {fmt(figures['speedup_2_vs_1_at_50pct'])} (thesis 1.75)")
     print(f"  POS at 20 min, 3 UAVs           {fmt(figures['pos_at_20min_3uav'], '.3f')} (thesis ~0.9)")
-    print(f"  expanding square (S = {gap_free:.0f} m, {airspeed_1:.1f} m/s): 50% POS at "
+    print(f"  expanding square (IAMSAR, S = W = 400 m, {airspeed_1:.1f} m/s): 50% POS at "
           f"{fmt(figures['minutes_to_50pct_expanding_square'])} min (thesis ~13; 1 UAV MPC "
           f"{fmt(figures['minutes_to_50pct_1uav'])}; thesis < 11)")
-    print(f"  expanding square S = 400 m: {fmt(figures['minutes_to_50pct_expanding_square_400m'])} min; "
-          f"at 16 m/s: {fmt(figures['minutes_to_50pct_expanding_square_16mps'])} min; parallel track: "
+    print(f"  expanding square gap-free (S = {gap_free:.0f} m, {airspeed_1:.1f} m/s): "
+          f"{fmt(figures['minutes_to_50pct_expanding_square_gapfree'])} min; "
+          f"at 16 m/s: {fmt(figures['minutes_to_50pct_expanding_square_gapfree_16mps'])} min; parallel track: "
           f"{fmt(figures['minutes_to_50pct_parallel_track'])} min; sector: "
           f"{fmt(figures['minutes_to_50pct_sector'])} min")
+    print(f"    (a track covers {gap_free:.0f} m of cells under the four-corner rule, so S = 400 m "
+          f"leaves every other lane of cells uncovered: the gap-free square is the harder baseline)")
     print(f"  flown separation min {fmt(figures['min_separation_flown_m'], '.1f')} m (r_c 100 m), "
           f"infeasible plans {figures['infeasible_plans']}, wall {figures['wall_s']:.0f} s")
 
@@ -187,6 +193,7 @@ def main(argv=None) -> int:
         from seacam.search.plots import map_figure, pos_figure, save_figure
 
         curves = {f"MPC x{n}": results[n] for n in (1, 2, 3)}
+        curves["expanding square S=400 m"] = [square_w]
         curves[f"expanding square S={gap_free:.0f} m"] = [square]
         save_figure(pos_figure(curves, 20.0, "POS versus time (x1, x2 stop at 50%)"),
                     args.figures / "search_pos.png", force=True)
