@@ -76,8 +76,10 @@ def _optional_section(module_name: str, function_name: str, title: str, out: Pat
     section = Section(title)
     for key, value in _flatten(result):
         if isinstance(value, (str, Path)):
-            path = Path(value)
-            relative = path.relative_to(out) if path.is_absolute() and path.is_relative_to(out) else path
+            # a file the part wrote, named relative to the working directory or absolute:
+            # the report names it relative to itself
+            path = Path(value).resolve()
+            relative = path.relative_to(out.resolve()) if path.is_relative_to(out.resolve()) else Path(value)
             if path.suffix.lower() in (".png", ".jpg", ".gif"):
                 section.pictures.append(str(relative))
             else:
