@@ -72,7 +72,7 @@ class CalibrationResult:
         k, d = self.intrinsics, self.distortion
         yaw, pitch, roll = self.mount_deg
         lines = [
-            f"# Calibrated by seacam attitude calibrate (pan-tilt sweep, thesis 3.3.3):",
+            "# Calibrated by seacam attitude calibrate (pan-tilt sweep, thesis 3.3.3):",
             f"# mount yaw {yaw:.4f} deg, pitch {pitch:.4f} deg, roll {roll:.4f} deg;",
             f"# mean residual {self.residual_px:.3f} px over {self.n_points} skyline points.",
             f"name = {_toml_string(name)}",

@@ -163,7 +163,7 @@ def _read_previous(out: Path) -> list[dict]:
                     "seconds": float(record["seconds"]), "detect_seconds": float(record["detect_seconds"]),
                 })
             except (ValueError, KeyError, AttributeError):
-                raise BadInputError("--out", f"unreadable row (use --force to start over)", f"{out}:{line}") from None
+                raise BadInputError("--out", "unreadable row (use --force to start over)", f"{out}:{line}") from None
     return rows
 
 

@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import median_filter
-from scipy.spatial.transform import Rotation
 
 from seacam.attitude.estimate_refine import RefinementMixin
+from seacam.attitude.estimate_types import AttitudeEstimate, AttitudeGuess, EstimateConfig
 from seacam.attitude.yaw_search import (
     Candidates,
     PreparedElements,
@@ -42,7 +41,6 @@ from seacam.attitude.yaw_search import (
 )
 from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude, camera_attitude_deg
-from seacam.validate import finite, in_range
 
 __all__ = [
     "EstimateConfig",
@@ -56,135 +54,6 @@ __all__ = [
 ]
 
 _TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class EstimateConfig:
-    """Settings of the skyline attitude estimator (defaults: the thesis's grids, 3.4).
-
-    Grids (degrees): ``global_step_deg`` over 0-360; ``coarse_half_deg`` / ``coarse_step_deg``
-    and ``fine_half_deg`` / ``fine_step_deg`` around the best. ``n_seeds``: how many
-    distinct global minima get a coarse stage. ``n_iterations_global`` / ``_local``: roll and
-    pitch updates per grid yaw (the thesis used 1). ``clip_px``: residual clip of the
-    search's cost (None: 2% of the image height, >= 5 px). ``min_points``: fewest matched
-    synthetic points for a candidate to count. ``robust_scale_px`` / ``robust_scale_sigmas``: the
-    refinement's Cauchy-loss scale, at least robust_scale_px and robust_scale_sigmas times
-    the starting residuals' robust sigma. ``uniqueness_exclusion_deg`` / ``min_yaw_uniqueness``: the yaw-uniqueness
-    test. ``min_confidence``: detected columns below it are ignored. ``max_gap_px``: gaps
-    in the detected skyline wider than this are not bridged (None: 3 x its median column
-    spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
-    is searched globally again (None: clip_px / 2). ``despike_columns`` / ``despike_px``:
-    detected rows further than max(despike_px, 5 sigma) from the running median of this
-    many columns are dropped (1: keep all).
-    """
-
-    global_step_deg: float = 1.0
-    coarse_half_deg: float = 3.0
-    coarse_step_deg: float = 0.1
-    fine_half_deg: float = 0.2
-    fine_step_deg: float = 0.005
-    n_seeds: int = 3
-    n_iterations_global: int = 3
-    n_iterations_local: int = 1
-    clip_px: float | None = None
-    min_points: int = 10
-    robust_scale_px: float = 1.5
-    robust_scale_sigmas: float = 4.0
-    refine: bool = True
-    uniqueness_exclusion_deg: float = 3.0
-    min_yaw_uniqueness: float = 0.3
-    min_confidence: float = 0.0
-    max_gap_px: float | None = None
-    retrack_residual_px: float | None = None
-    despike_columns: int = 9
-    despike_px: float = 3.0
-
-    def __post_init__(self):
-        for name in ("global_step_deg", "coarse_step_deg", "fine_step_deg"):
-            in_range(name, getattr(self, name), 1e-4, 30.0)
-        for name in ("coarse_half_deg", "fine_half_deg", "uniqueness_exclusion_deg"):
-            in_range(name, getattr(self, name), 0.0, 180.0)
-        in_range("min_yaw_uniqueness", self.min_yaw_uniqueness, 0.0, 1.0)
-        in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
-        in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
-        in_range("despike_px", self.despike_px, 0.0, 1e6)
-
-        for name in ("n_seeds", "min_points", "despike_columns"):
-            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
-                raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
-        for name in ("n_iterations_global", "n_iterations_local"):
-            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
-                raise BadInputError(name, f"must be an integer >= 0, got {getattr(self, name)!r}")
-
-
-@dataclass(frozen=True)
-class AttitudeGuess:
-    """Where the search starts: roll and pitch (e.g. from an IMU), and a yaw if known.
-
-    ``yaw_deg=None``: global yaw search. A yaw with ``yaw_known=False``: tracking, i.e. the
-    local stages around it (a sequence's previous estimate). ``yaw_known=True``: yaw held.
-    """
-
-    roll_deg: float = 0.0
-    pitch_deg: float = 0.0
-    yaw_deg: float | None = None
-    yaw_known: bool = False
-
-    def __post_init__(self):
-        finite("roll_deg", self.roll_deg)
-        in_range("pitch_deg", self.pitch_deg, -90.0, 90.0)
-        if self.yaw_deg is not None:
-            finite("yaw_deg", self.yaw_deg)
-        elif self.yaw_known:
-            raise BadInputError("yaw_deg", "must be given when yaw_known is True")
-
-    @classmethod
-    def from_estimate(cls, estimate: "AttitudeEstimate") -> "AttitudeGuess":
-        """Start the next frame of a sequence from this one (global again if yaw was lost)."""
-        yaw = estimate.yaw_deg if estimate.yaw_observable else None
-        return cls(estimate.roll_deg, estimate.pitch_deg, yaw)
-
-
-@dataclass(frozen=True)
-class AttitudeEstimate:
-    """One image's camera attitude (degrees, seacam's camera-attitude convention).
-
-    ``yaw_deg`` is NaN when ``yaw_observable`` is False. ``residual_px``: mean distance of
-    the synthetic to the detected skyline at the solution (e_skyline); ``n_points``: the
-    synthetic points used; ``yaw_uniqueness``: 1 - e_best / e_alt (0 flat .. 1 unique; NaN
-    when yaw was given); ``search_yaw_deg``: the yaw the search ended at, reported even when
-    it is not trusted (for plots); ``mode``: "global", "tracking" or "known-yaw";
-    ``seconds``: wall time of the estimate (skyline extraction excluded).
-    """
-
-    roll_deg: float
-    pitch_deg: float
-    yaw_deg: float
-    residual_px: float
-    n_points: int
-    yaw_observable: bool
-    yaw_uniqueness: float
-    seconds: float
-    search_yaw_deg: float
-    mode: str
-
-    @property
-    def ned_from_camera(self) -> Rotation:
-        """The estimated attitude as a rotation (with ``search_yaw_deg`` for the yaw)."""
-        return camera_attitude(self.search_yaw_deg, self.pitch_deg, self.roll_deg)
-
-    def as_row(self) -> dict:
-        """A flat record for CSV/JSON: unobservable yaw is None (an empty field), not NaN."""
-        return {
-            "roll_deg": round(self.roll_deg, 6),
-            "pitch_deg": round(self.pitch_deg, 6),
-            "yaw_deg": round(self.yaw_deg, 6) if self.yaw_observable else None,
-            "residual_px": round(self.residual_px, 4),
-            "n_points": int(self.n_points),
-            "yaw_observable": bool(self.yaw_observable),
-            "yaw_uniqueness": None if not math.isfinite(self.yaw_uniqueness) else round(self.yaw_uniqueness, 4),
-            "seconds": round(self.seconds, 5),
-        }
 
 
 def _skyline_arrays(skyline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -30,10 +30,8 @@ import numpy as np
 
 from seacam.attitude.horizon_image import (
     grey_downscaled,
-    parabolic_peak,
     refine_rows_full,
     small_to_full,
-    to_grey,
     work_factor,
 )
 from seacam.errors import BadInputError
