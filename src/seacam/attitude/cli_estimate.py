@@ -20,6 +20,7 @@ import typer
 from seacam import __version__
 from seacam.cli_common import atomic_write_bytes, atomic_write_text, csv_text, dumps_json, parse_numbers
 from seacam.errors import BadInputError, SeacamError
+from seacam.images import read_image
 from seacam.geometry import DEFAULT_REFRACTION, camera_attitude, load_camera
 from seacam.geometry.camera import Camera
 from seacam.validate import in_range, positive
@@ -49,21 +50,8 @@ def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, r
 
 def load_image(path: Path, spec) -> np.ndarray:
     """An image as stored (grey or BGR, 8 or 16 bit); BadInputError if unreadable or of the
-    wrong size for the camera."""
-    import cv2
-
-    path = Path(path)
-    if not path.is_file():
-        raise BadInputError("image", "file not found", str(path))
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise BadInputError("image", "not a readable image", str(path))
-    height, width = image.shape[:2]
-    k = spec.intrinsics
-    if (width, height) != (k.width, k.height):
-        raise BadInputError("image", f"is {width} x {height} px, the camera {spec.name!r} is "
-                            f"{k.width} x {k.height} px", str(path))
-    return image
+    wrong size for the camera ``spec``."""
+    return read_image(path, (spec.intrinsics.width, spec.intrinsics.height))
 
 
 def detect(image: np.ndarray, method: str, where: str):

@@ -21,9 +21,10 @@ import typer
 
 from seacam import __version__
 from seacam.cli_common import atomic_write_bytes, atomic_write_text, csv_text, dumps_json
+from seacam.images import read_image
 from seacam.errors import BadInputError, SeacamError
 
-__all__ = ["register", "horizon_images", "read_image", "draw_horizon", "CSV_HEADER", "ATTITUDE_HEADER",
+__all__ = ["register", "horizon_images", "draw_horizon", "CSV_HEADER", "ATTITUDE_HEADER",
            "attitude_path"]
 
 CSV_HEADER = ["file", "column", "row", "confidence"]
@@ -34,21 +35,6 @@ _WRITE_EVERY_S = 1.0
 def attitude_path(out: Path) -> Path:
     """The roll/pitch table written beside ``out``: ``<stem>_attitude.csv``."""
     return out.with_name(f"{out.stem}_attitude.csv")
-
-
-def read_image(path: Path, size: tuple[int, int] | None = None) -> np.ndarray:
-    """An image as stored (grey, BGR or BGRA; 8 or 16 bit); BadInputError naming the file if
-    it is missing, unreadable or not ``size`` = (width, height)."""
-    path = Path(path)
-    if not path.is_file():
-        raise BadInputError("image", "file not found", str(path))
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise BadInputError("image", "not a readable image", str(path))
-    if size is not None and (image.shape[1], image.shape[0]) != tuple(size):
-        raise BadInputError("image", f"is {image.shape[1]} x {image.shape[0]} px, the camera is "
-                            f"{size[0]} x {size[1]} px", str(path))
-    return image
 
 
 def draw_horizon(path: Path, image: np.ndarray, skyline, title: str = "", max_width_px: int = 1600) -> Path:
