@@ -144,7 +144,7 @@ def footprint_report(spec: CameraSpec, altitude_m: float, pitch_deg: float, roll
 @app.command("footprint")
 def footprint(
     camera: str = typer.Argument(..., help="Built-in name or TOML file."),
-    altitude: float = typer.Option(..., "--altitude", help="Metres above the sea."),
+    altitude_m: float = typer.Option(..., "--altitude", help="Metres above the sea."),
     pitch_deg: float = typer.Option(-90.0, "--pitch-deg", help="Optical axis elevation (nadir -90)."),
     roll_deg: float = typer.Option(0.0, "--roll-deg", help="Roll about the optical axis."),
     lat_deg: float = typer.Option(60.0, "--lat-deg", help="Latitude (sets the earth's local radius)."),
@@ -154,18 +154,18 @@ def footprint(
 ) -> None:
     """Ground resolution, footprint on the sea, and pixels on a buoy, head, pallet and boat."""
     spec = load_camera(camera)
-    report = footprint_report(spec, altitude, pitch_deg, roll_deg, lat_deg)
+    report = footprint_report(spec, altitude_m, pitch_deg, roll_deg, lat_deg)
     if plot is not None:
         from seacam.geometry.plots import plot_footprint
 
         check_writable(plot, force, "--plot")
-        posed = Camera.from_pose(spec, lat_deg, 0.0, altitude, camera_attitude(0.0, pitch_deg, roll_deg))
+        posed = Camera.from_pose(spec, lat_deg, 0.0, altitude_m, camera_attitude(0.0, pitch_deg, roll_deg))
         plot_footprint(posed, plot)
         report["plot"] = str(plot)
     if json_out:
         typer.echo(dumps_json(report))
         return
-    typer.echo(f"{spec.name} at {altitude:g} m, pitch {pitch_deg:g} deg, roll {roll_deg:g} deg")
+    typer.echo(f"{spec.name} at {altitude_m:g} m, pitch {pitch_deg:g} deg, roll {roll_deg:g} deg")
     typer.echo(f"  footprint       {report['footprint_area_km2']:.4f} km^2, "
                f"{report['footprint_nearest_m']:.1f}-{report['footprint_farthest_m']:.1f} m from the foot")
     top = report["top_edge_width_m"]
