@@ -117,7 +117,7 @@ def test_generated_dsm_cut_by_nodata_across_its_mountains():
     heights = dsm.heights_m.copy()
     cut = rows + 0.37 * cols > 700  # data end ~2 km south to south-east of the camera
     heights[cut] = np.nan
-    cut_dsm = Dsm(heights, dsm.transform, dsm.crs, dsm.source + " cut")
+    cut_dsm = Dsm(heights, dsm.transform, dsm.crs, dsm.source + " cut", surface=dsm.surface)
     x, y = cut_dsm.xy_of(349.5, 349.5)
     lat, lon = (float(v) for v in crs_to_geodetic(x, y, cut_dsm.crs))
     renderer = SkylineRenderer(cut_dsm, PLAIN)

@@ -62,7 +62,7 @@ def test_tower_on_the_sea_closed_form():
     lat, lon, alt, tower_m, rows_north = 69.0, 15.0, 25.0, 300.0, 160
     heights, transform, crs = grid_around(lat, lon, 200, 50.0)
     heights[200 - rows_north - 2:200 - rows_north + 1, 199:202] = tower_m
-    dsm = Dsm(heights, transform, crs)
+    dsm = Dsm(heights, transform, crs, surface="bilinear")
     for k in (0.0, 0.13):
         elements = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=2000, refraction=k))
         north = elements.azimuth_rad == 0.0
@@ -92,7 +92,7 @@ def test_tower_elevation_property(rows_north, tower_m, alt_m, refraction):
     tower_m = float(np.float32(tower_m))  # as the grid stores it
     heights, transform, crs = grid_around(lat, lon, 200, 50.0)
     heights[200 - rows_north - 1:200 - rows_north + 1, 199:202] = tower_m
-    elements = skyline_elements(Dsm(heights, transform, crs), lat, lon, alt_m,
+    elements = skyline_elements(Dsm(heights, transform, crs, surface="bilinear"), lat, lon, alt_m,
                                 SkylineConfig(n_lines=8, refraction=refraction))
     near, far = rows_north * 50.0 / K0_UTM, (rows_north + 1) * 50.0 / K0_UTM
     el, d = max((exact_elevation(x, tower_m, alt_m, lat, refraction), x) for x in (near, far))
@@ -107,7 +107,7 @@ def test_tower_elevation_property(rows_north, tower_m, alt_m, refraction):
 
 def test_open_sea_is_exactly_the_sea_horizon():
     lat, lon, alt = 68.5, 14.0, 120.0
-    dsm = Dsm(*grid_around(lat, lon, 100, 100.0))
+    dsm = Dsm(*grid_around(lat, lon, 100, 100.0), surface="bilinear")
     for k in (0.0, 0.13):
         elements = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=360, refraction=k))
         radius = local_radius_m(lat)
@@ -132,7 +132,7 @@ def test_greatest_angle_not_greatest_height(hill_m, expect_hill):
     heights, transform, crs = grid_around(lat, lon, 450, 50.0)
     heights[450 - 40, 448:453] = hill_m
     heights[450 - 400, 440:461] = 600.0
-    elements = skyline_elements(Dsm(heights, transform, crs), lat, lon, alt, SkylineConfig(n_lines=720))
+    elements = skyline_elements(Dsm(heights, transform, crs, surface="bilinear"), lat, lon, alt, SkylineConfig(n_lines=720))
     north = int(np.argmin(np.abs(elements.azimuth_rad)))
     assert elements.height_m[north] == pytest.approx(hill_m if expect_hill else 600.0)
     assert elements.ground_distance_m[north] == pytest.approx((2000.0 if expect_hill else 20000.0) / K0_UTM,
@@ -150,7 +150,7 @@ def cone_dsm(lat, lon, offset_east_m, offset_north_m, cell_m=50.0, half=260):
     pr, pc = half - offset_north_m / cell_m, half + offset_east_m / cell_m
     radius = np.hypot(rows - pr, cols - pc) * cell_m
     heights[:] = np.maximum(0.0, 900.0 * (1.0 - radius / 1200.0))
-    dsm = Dsm(heights, transform, crs)
+    dsm = Dsm(heights, transform, crs, surface="bilinear")
     peak_x, peak_y = dsm.xy_of(pr, pc)
     return dsm, crs_to_geodetic(peak_x, peak_y, crs)
 
@@ -177,7 +177,7 @@ def test_refraction_lifts_a_distant_ridge():
     lat, lon, alt = 69.0, 15.0, 10.0
     heights, transform, crs = grid_around(lat, lon, 420, 50.0)
     heights[420 - 400, :] = 500.0  # a ridge 20 km north
-    dsm = Dsm(heights, transform, crs)
+    dsm = Dsm(heights, transform, crs, surface="bilinear")
     lifted = {}
     for k in (0.0, 0.13):
         e = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=4, refraction=k))
@@ -194,7 +194,7 @@ def test_drawing_distance_hides_far_terrain():
     lat, lon, alt = 69.0, 15.0, 10.0
     heights, transform, crs = grid_around(lat, lon, 420, 50.0)
     heights[420 - 400, :] = 500.0
-    dsm = Dsm(heights, transform, crs)
+    dsm = Dsm(heights, transform, crs, surface="bilinear")
     near = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=8, max_distance_m=15000.0))
     assert near.is_sea_horizon.all()
     far = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=8, max_distance_m=25000.0))
@@ -240,7 +240,7 @@ def _valid_window(dsm: Dsm) -> Dsm:
         r0, r1, c0, c1 = r0 + (k == 0), r1 - (k == 1), c0 + (k == 2), c1 - (k == 3)
     t = dsm.transform
     return Dsm(dsm.heights_m[r0:r1, c0:c1], affine.Affine(t.a, 0, t.c + c0 * t.a, 0, t.e, t.f + r0 * t.e),
-               dsm.crs)
+               dsm.crs, surface=dsm.surface)
 
 
 @pytest.fixture(scope="module")
@@ -276,8 +276,10 @@ def test_paths_against_the_exact_geodesic(tromso_zone33):
 
 def test_elements_against_an_exact_geodesic_walk(tromso_zone33):
     """The fast kernel (both paths) against a dense walk along Geod.fwd, sampled bilinearly."""
+    # rounded summits: the discrete max depends less on sample phase; the reference walks
+    # the bilinear surface, so the DSM is drawn bilinear
     dsm = Dsm(cv2.GaussianBlur(tromso_zone33.heights_m, (0, 0), 1.5), tromso_zone33.transform,
-              tromso_zone33.crs)  # rounded summits: the discrete max depends less on sample phase
+              tromso_zone33.crs, surface="bilinear")
     n, step = 72, 0.1
     azimuth = np.arange(n) * 2 * math.pi / n
     r = effective_radius_m(local_radius_m(LAT_T), 0.13)

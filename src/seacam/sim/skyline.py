@@ -329,6 +329,7 @@ class SkylineRenderer:
     """Renders photos of one DSM and scene; holds the per-DSM radiance grid between photos."""
 
     def __init__(self, dsm: Dsm, scene: SkylineScene = SkylineScene()):
+        dsm = dsm.drawn()  # the terrain the DSM stands for (its spline surface unless bilinear)
         self.dsm = dsm
         self.scene = scene
         self.radiance = _radiance_grid(dsm, scene)

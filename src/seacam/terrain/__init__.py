@@ -4,6 +4,7 @@ generating, resampling) and what a DSM hides from a viewpoint (skyline elements,
 
 from seacam.terrain.dsm import Dsm, downsample, read_dsm, write_dsm
 from seacam.terrain.dsm_generate import generate_dsm
+from seacam.terrain.dsm_surface import refine_dsm
 from seacam.terrain.skyline_elements import (
     SkylineConfig,
     SkylineElements,
@@ -12,6 +13,6 @@ from seacam.terrain.skyline_elements import (
 )
 
 __all__ = [
-    "Dsm", "downsample", "read_dsm", "write_dsm", "generate_dsm",
+    "Dsm", "downsample", "read_dsm", "write_dsm", "generate_dsm", "refine_dsm",
     "SkylineConfig", "SkylineElements", "SkylineElementsCache", "skyline_elements",
 ]

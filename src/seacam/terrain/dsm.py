@@ -26,8 +26,10 @@ from seacam.errors import BadInputError
 from seacam.geometry import geodetic_to_crs, utm_crs_for
 from seacam.validate import finite
 
-__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm"]
+__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm", "SURFACES"]
 
+SURFACES = ("area", "point", "bilinear")
+_SURFACE_TAG = "SEACAM_SURFACE"
 _HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})$", re.IGNORECASE)
 
 
@@ -46,12 +48,20 @@ class Dsm:
         A projected CRS (UTM etc.).
     source : str
         Where the grid came from (file name or generator description).
+    surface : "area" | "point" | "bilinear"
+        How the terrain between the values is drawn. "area": each value is the mean height
+        of a smooth surface over its cell (GDAL's default ``AREA_OR_POINT=Area``; a DSM made
+        by averaging); "point": the height of a smooth surface at the cell's centre (SRTM
+        tiles, ``AREA_OR_POINT=Point``); for both the surface is reconstructed as a cubic
+        spline (:meth:`drawn`). "bilinear": the values ARE the surface's vertices, drawn
+        bilinear between them (generated scenes, refined grids).
     """
 
     heights_m: np.ndarray
     transform: affine.Affine
     crs: pyproj.CRS
     source: str = "<memory>"
+    surface: str = "area"
 
     def __post_init__(self):
         heights = np.asarray(self.heights_m)
@@ -65,6 +75,9 @@ class Dsm:
         if not crs.is_projected:
             raise BadInputError("crs", f"must be projected (metres), got {crs.to_string()}", self.source)
         object.__setattr__(self, "crs", crs)
+        if self.surface not in SURFACES:
+            raise BadInputError("surface", f"must be one of {', '.join(SURFACES)}, got {self.surface!r}",
+                                self.source)
         if self.transform.b != 0 or self.transform.d != 0:
             raise BadInputError("transform", f"must be north-up (no rotation), got {tuple(self.transform)[:6]}",
                                 self.source)
@@ -160,6 +173,24 @@ class Dsm:
             object.__setattr__(self, "_max_height", cached)
         return cached
 
+    def drawn(self) -> "Dsm":
+        """The DSM whose bilinear surface is the terrain: itself when ``surface`` is
+        "bilinear", else its cubic-spline reconstruction sampled twice as finely
+        (:func:`seacam.terrain.dsm_surface.refine_dsm`). Cached on the object."""
+        if self.surface == "bilinear":
+            return self
+        cached = self.__dict__.get("_drawn")
+        if cached is None:
+            from seacam.terrain.dsm_surface import refine_dsm
+
+            cached = refine_dsm(self, 2)
+            object.__setattr__(self, "_drawn", cached)
+        return cached
+
+    def with_surface(self, surface: str) -> "Dsm":
+        """The same grid with another ``surface`` (what its values are)."""
+        return Dsm(self.heights_m, self.transform, self.crs, self.source, surface=surface)
+
 
 def _corner(transform: affine.Affine, col: float, row: float) -> tuple[float, float]:
     """(x, y) of a (col, row) position in cell-edge coordinates of a north-up transform."""
@@ -185,11 +216,13 @@ def _bilinear_many(grid, row, col):
 
 
 # ---------------------------------------------------------------------- reading
-def read_dsm(path: str | os.PathLike, target_crs=None) -> Dsm:
+def read_dsm(path: str | os.PathLike, target_crs=None, surface: str | None = None) -> Dsm:
     """Read a DSM: a GeoTIFF in any CRS (nodata -> NaN) or an SRTM ``.hgt`` tile.
 
     Geographic grids are reprojected to the local UTM zone of their centre (or to
     ``target_crs``), bilinear, with square cells of the finer native spacing.
+    ``surface`` (:class:`Dsm`): what the values are; None or "auto": the file's
+    ``AREA_OR_POINT`` (and seacam's own tag), "point" for ``.hgt`` tiles.
 
     Raises
     ------
@@ -197,10 +230,16 @@ def read_dsm(path: str | os.PathLike, target_crs=None) -> Dsm:
         The file is missing or unreadable, or has no CRS.
     """
     path = Path(path)
+    if surface == "auto":
+        surface = None
+    if surface is not None and surface not in SURFACES:
+        raise BadInputError("dsm surface", f"must be auto or one of {', '.join(SURFACES)}, got {surface!r}")
+    override = surface
     if not path.is_file():
         raise BadInputError("dsm", f"no such file: {str(path)!r}")
     if path.suffix.lower() == ".hgt":
         heights, transform, crs = _read_hgt(path)
+        surface = "point"  # SRTM heights are posted on the grid lines
     else:
         try:
             with rasterio.open(path) as src:
@@ -210,15 +249,20 @@ def read_dsm(path: str | os.PathLike, target_crs=None) -> Dsm:
                 band = src.read(1, masked=True)
                 heights = np.ma.filled(band.astype(np.float32), np.nan)
                 transform, crs = src.transform, pyproj.CRS.from_user_input(src.crs.to_wkt())
+                tags = src.tags()
+                surface = "point" if str(tags.get("AREA_OR_POINT", "Area")).lower() == "point" else "area"
+                if tags.get(_SURFACE_TAG) in SURFACES:
+                    surface = tags[_SURFACE_TAG]
         except rasterio.errors.RasterioIOError as error:
             raise BadInputError("dsm", f"cannot read {str(path)!r}: {error}") from None
+    surface = override or surface
     if target_crs is None and not crs.is_projected:
         left, top = _corner(transform, 0, 0)
         right, bottom = _corner(transform, heights.shape[1], heights.shape[0])
         target_crs = utm_crs_for((top + bottom) / 2.0, (left + right) / 2.0)
     if target_crs is not None and pyproj.CRS.from_user_input(target_crs) != crs:
-        return reproject_dsm(heights, transform, crs, target_crs, source=str(path))
-    return Dsm(heights, transform, crs, str(path))
+        return reproject_dsm(heights, transform, crs, target_crs, source=str(path), surface=surface)
+    return Dsm(heights, transform, crs, str(path), surface=surface)
 
 
 def _read_hgt(path: Path):
@@ -242,11 +286,12 @@ def _read_hgt(path: Path):
 
 
 def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
-                  cell_m: float | None = None) -> Dsm:
+                  cell_m: float | None = None, surface: str = "area") -> Dsm:
     """Reproject a height grid to ``target_crs`` (bilinear; NaN outside / nodata).
 
     ``cell_m``: the square output cell; default the finer of the two native spacings
-    measured on the ground at the grid's centre.
+    measured on the ground at the grid's centre. ``surface``: the source's (:class:`Dsm`);
+    the output keeps it (its cells are about as large as the source's).
     """
     crs = pyproj.CRS.from_user_input(crs)
     target = pyproj.CRS.from_user_input(target_crs)
@@ -283,7 +328,7 @@ def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
         col = (np.asarray(sx) - transform.c) / transform.a - 0.5
         row = (np.asarray(sy) - transform.f) / transform.e - 0.5
         out[start:start + len(ys)] = _bilinear_many(src, row, col).reshape(len(ys), width)
-    return Dsm(out, dst_transform, target, source)
+    return Dsm(out, dst_transform, target, source, surface=surface)
 
 
 def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:
@@ -299,6 +344,8 @@ def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:
                            crs=dsm.crs.to_wkt(), transform=dsm.transform, nodata=np.nan,
                            compress="deflate", predictor=3, tiled=cols >= 256 and rows >= 256) as dst:
             dst.write(dsm.heights_m, 1)
+            dst.update_tags(**{"AREA_OR_POINT": "Area" if dsm.surface == "area" else "Point",
+                               _SURFACE_TAG: dsm.surface})
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -331,7 +378,7 @@ def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
         x0 = t.c + (offset + 0.5) * t.a - 0.5 * factor * t.a
         y0 = t.f + (offset + 0.5) * t.e - 0.5 * factor * t.e
         transform = affine.Affine(t.a * factor, 0.0, x0, 0.0, t.e * factor, y0)
-        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})")
+        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})", surface=dsm.surface)
     rows, cols = dsm.shape[0] // factor, dsm.shape[1] // factor
     blocks = dsm.heights_m[: rows * factor, : cols * factor].reshape(rows, factor, cols, factor)
     valid = np.isfinite(blocks)
@@ -345,4 +392,7 @@ def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
         with np.errstate(invalid="ignore", divide="ignore"):
             heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
     transform = affine.Affine(t.a * factor, 0.0, t.c, 0.0, t.e * factor, t.f)
-    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor} {method})")
+    # a block mean is an area mean whatever the source was; a block maximum is meant as an
+    # upper bound drawn as it is
+    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor} {method})",
+               surface="area" if method == "mean" else "bilinear")

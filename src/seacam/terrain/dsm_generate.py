@@ -103,7 +103,7 @@ def generate_dsm(
     transform = affine.Affine(cell, 0.0, left, 0.0, -cell, top)
     source = f"generate_dsm(size={shape}, cell={cell:g} m, seed={seed}, open_sea={open_sea})"
     if open_sea:
-        return Dsm(np.zeros(shape, np.float32), transform, target, source)
+        return Dsm(np.zeros(shape, np.float32), transform, target, source, surface="bilinear")
 
     rng = np.random.default_rng(seed)
     # horizontal scale of the massifs in cells: a few km, whatever the cell size, so that
@@ -132,4 +132,4 @@ def generate_dsm(
     if peak > 0:
         heights *= np.float32(max_height_m / peak)
     heights[heights < 0.5] = 0.0  # no sub-metre skerries: the sea stays exactly 0
-    return Dsm(heights, transform, target, source)
+    return Dsm(heights, transform, target, source, surface="bilinear")

@@ -1,8 +1,11 @@
 """Skyline elements (thesis 3.2.1): per true azimuth, the DSM element that hides all others.
 
 From the camera, ``n_lines`` radial elevation profiles run to the edge of the DSM (or a
-drawing distance) in equally spaced TRUE azimuths. Each profile follows the bilinear
-surface between cell centres and keeps its point of greatest apparent elevation angle.
+drawing distance) in equally spaced TRUE azimuths. Each profile follows the DSM's drawn
+surface (:meth:`seacam.terrain.dsm.Dsm.drawn`: the cubic-spline reconstruction of its
+cell means or point heights, sampled twice as finely, or the grid itself for a "bilinear"
+DSM) bilinearly between cell centres and keeps its point of greatest apparent elevation
+angle.
 By default that maximum is found exactly: along a line the bilinear surface is quadratic
 within each cell, so the profile is evaluated where it crosses each row and column of
 cell centres and at the vertex of each concave piece (an exact equivalent of a Bresenham
@@ -125,6 +128,7 @@ class SkylineElements:
     refraction: float
     radius_m: float                 # local earth radius used (Gaussian mean, WGS84)
     max_distance_m: float | None = None
+    dsm_cell_m: float | None = None  # cell of the DSM they came from (before its refinement)
 
     def __len__(self) -> int:
         return len(self.azimuth_rad)
@@ -403,6 +407,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     Parameters
     ----------
     dsm : Dsm
+        Its drawn surface is used (``dsm.drawn()``, refined once and cached on ``dsm``).
     lat_deg, lon_deg : float
         Camera position, WGS84 degrees; must lie inside the DSM.
     alt_m : float
@@ -416,6 +421,9 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     SkylineElements
     """
     alt = finite("alt_m", alt_m)
+    dsm.position_xy(lat_deg, lon_deg)  # inside the DSM (the message names the given grid)
+    cell_m = dsm.cell_size_m
+    dsm = dsm.drawn()
     x0, y0 = dsm.position_xy(lat_deg, lon_deg)
     ground = float(dsm.sample_bilinear(x0, y0))
     if alt <= 0 or (math.isfinite(ground) and alt <= ground):
@@ -451,7 +459,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
         lat[sea], lon[sea] = lat_h, lon_h
     return SkylineElements(azimuth, elevation, dist, height, sea, lat, lon, float(lat_deg),
                            float(lon_deg), alt, float(config.refraction), radius,
-                           config.max_distance_m)
+                           config.max_distance_m, cell_m)
 
 
 @dataclass
