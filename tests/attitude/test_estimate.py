@@ -220,3 +220,49 @@ def test_estimator_reused_over_images(tromso, spec):
     first = estimator.estimate((columns, rows))
     again = estimate_attitude((columns, rows), elements, camera)
     assert first.yaw_deg == pytest.approx(again.yaw_deg, abs=1e-9)
+
+
+def test_weights_follow_the_dsm_error_with_distance(tromso, spec):
+    # The estimator's elements carry the error a coarse DSM gives: a height error of the
+    # order of a 20 m cell (seeded, 10 m) seen from each element's distance, 3 draws of it
+    # over 36 headings. Weighing the points by that model (EstimateConfig.dsm_sigma_cells)
+    # beats weighing them alike (it is the error model the weights assume).
+    from dataclasses import replace
+
+    _, elements, dense = tromso
+    rng = np.random.default_rng(7)
+    land = ~elements.is_sea_horizon
+    errors: dict = {"weighted": [], "equal": []}
+    for _ in range(3):
+        height_error_m = rng.normal(0.0, 10.0, len(elements))
+        perturbed = replace(elements, elevation_rad=elements.elevation_rad
+                            + np.where(land, height_error_m / elements.ground_distance_m, 0.0))
+        for yaw in range(0, 360, 10):
+            attitude = (float(yaw), 0.8, -0.6)
+            camera, columns, rows = true_skyline(spec, dense, *attitude)
+            for name, config in (("weighted", EstimateConfig()), ("equal", EstimateConfig(dsm_sigma_cells=0.0))):
+                guess = AttitudeGuess(-0.6, 0.8, float(yaw))
+                estimate = AttitudeEstimator(perturbed, camera, config).estimate((columns, rows), guess)
+                errors[name].append(errors_deg(estimate, *attitude)[:2])
+    rms = {name: np.sqrt(np.mean(np.square(e), axis=0)) for name, e in errors.items()}
+    assert rms["weighted"][0] < 0.9 * rms["equal"][0]          # roll
+    assert rms["weighted"][1] < rms["equal"][1]                # pitch
+
+
+def test_element_scale_is_one_on_the_sea_and_smaller_near(spec):
+    from seacam.terrain.skyline_elements import SkylineElements
+
+    n = 6
+    distance = np.array([2e3, 5e3, 1e4, 2e4, 4e4, 3.9e4])
+    sea = np.array([False] * 5 + [True])
+    elements = SkylineElements(np.linspace(0, 1, n), np.full(n, 0.01), distance, np.full(n, 300.0), sea,
+                               np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6, None, 20.0)
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(0.0, 0.0, 0.0))
+    scale = AttitudeEstimator(elements, camera).element_scale
+    order = np.argsort(np.mod(elements.azimuth_rad, 2 * math.pi), kind="stable")
+    by_input = np.empty(n)
+    by_input[order] = scale
+    sigma_dsm_px = spec.intrinsics.fx * 0.5 * 20.0 / distance[:5]
+    np.testing.assert_allclose(by_input[:5], 0.5 / np.hypot(0.5, sigma_dsm_px))
+    assert by_input[5] == 1.0
+    assert np.all(np.diff(by_input[:5]) > 0)

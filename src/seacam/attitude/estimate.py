@@ -138,6 +138,7 @@ class AttitudeEstimator(RefinementMixin):
         self.intrinsics = camera.intrinsics
         self.distortion = camera.distortion
         self.config = config
+        self.element_scale = self._element_scale(elements)
         height = self.intrinsics.height
         self.clip_px = float(config.clip_px) if config.clip_px is not None else max(5.0, 0.02 * height)
         # Grid yaws up to half a step off the truth see the skyline shifted by
@@ -156,6 +157,18 @@ class AttitudeEstimator(RefinementMixin):
         self.global_prepared = self.prepared.every(max(1, int(in_view // 64)))
 
     # -------------------------------------------------------------- preparation
+    def _element_scale(self, elements) -> np.ndarray:
+        """Per prepared element, detect_sigma / sigma_i of the refinement's weights
+        (EstimateConfig): 1 for the sea horizon, smaller the nearer a land element."""
+        cell = getattr(elements, "dsm_cell_m", None)
+        cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
+        h_sigma = self.config.dsm_sigma_cells * cell
+        with np.errstate(divide="ignore"):
+            dsm_px = self.intrinsics.fx * h_sigma / self.prepared.ground_distance_m
+        dsm_px = np.where(self.prepared.is_sea_horizon | ~np.isfinite(dsm_px), 0.0, dsm_px)
+        sigma = self.config.detect_sigma_px
+        return sigma / np.sqrt(sigma ** 2 + dsm_px ** 2)
+
     def _border_rays(self) -> np.ndarray:
         """Unit camera-frame rays (N, 3) through the image border."""
         w, h = self.intrinsics.width, self.intrinsics.height
@@ -316,7 +329,7 @@ class AttitudeEstimator(RefinementMixin):
         if self.config.refine:
             return self.refine(table, yaw, pitch, roll, fix_yaw)
         x = np.array([yaw, pitch, roll])
-        w = self._selection(table, x)
+        w, _ = self._selection(table, x)
         _, v, rows, _, _ = self._residuals(table, w, x)
         good = np.isfinite(rows)
         return x, float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan"), int(good.sum())

@@ -32,6 +32,14 @@ class EstimateConfig:
     is searched globally again (None: clip_px / 2). ``despike_columns`` / ``despike_px``:
     detected rows further than max(despike_px, 5 sigma) from the running median of this
     many columns are dropped (1: keep all).
+
+    The refinement weighs each synthetic point by its expected error (a robust weighted
+    least squares on residuals standardised by sigma_i relative to the median point):
+    sigma_i^2 = detect_sigma_px^2 + (fx h_sigma / d_i)^2 px^2, the detected skyline's noise
+    and the element's height error ``h_sigma`` seen from its distance d_i; ``dsm_sigma_cells``: h_sigma in cells of the DSM the elements came
+    from (a coarse DSM cannot place a crest better than a fraction of its cell; 0: equal
+    weights). Sea-horizon points have no height error, so where the sea horizon is in view
+    it carries roll and pitch.
     """
 
     global_step_deg: float = 1.0
@@ -54,6 +62,8 @@ class EstimateConfig:
     retrack_residual_px: float | None = None
     despike_columns: int = 9
     despike_px: float = 3.0
+    detect_sigma_px: float = 0.5
+    dsm_sigma_cells: float = 0.5
 
     def __post_init__(self):
         for name in ("global_step_deg", "coarse_step_deg", "fine_step_deg"):
@@ -64,6 +74,8 @@ class EstimateConfig:
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
         in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
+        in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
+        in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
 
         for name in ("n_seeds", "min_points", "despike_columns"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
