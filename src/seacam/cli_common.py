@@ -24,7 +24,21 @@ __all__ = [
     "dumps_json",
     "read_csv_rows",
     "csv_text",
+    "DSM_SURFACE_HELP",
+    "dsm_surface_choice",
 ]
+
+DSM_SURFACE_HELP = ("What the DSM's values are: auto (the file's AREA_OR_POINT tag; .hgt tiles: point), "
+                    "area (cell means) or point (heights at cell centres), both drawn as a cubic spline, "
+                    "or bilinear (drawn as stored, the thesis's way).")
+
+
+def dsm_surface_choice(value: str) -> str:
+    """The ``--dsm-surface`` value, checked (auto, area, point or bilinear)."""
+    choices = ("auto", "area", "point", "bilinear")
+    if value not in choices:
+        raise BadInputError("--dsm-surface", f"must be one of {', '.join(choices)}, got {value!r}")
+    return value
 
 
 def parse_numbers(option: str, text: str, count: int) -> tuple[float, ...]:

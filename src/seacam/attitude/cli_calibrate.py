@@ -8,7 +8,7 @@ from typing import List, Optional
 import typer
 
 from seacam import __version__
-from seacam.cli_common import atomic_write_text, check_writable, dumps_json, read_csv_rows
+from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_text, check_writable, dumps_json, read_csv_rows
 from seacam.errors import BadInputError, SeacamError
 from seacam.geometry import DEFAULT_REFRACTION
 
@@ -32,7 +32,8 @@ def _lookup(sweep: dict, image: Path):
 
 
 def calibrate_images(images, dsm, camera, position, sweep_path, *, fit_k1=False, n_lines=2000,
-                     refraction=DEFAULT_REFRACTION, method="auto", progress=True) -> tuple[dict, str]:
+                     refraction=DEFAULT_REFRACTION, method="auto", progress=True,
+                     dsm_surface="auto") -> tuple[dict, str]:
     """Detect each image's skyline and fit the sweep; returns (report, camera TOML text)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
@@ -45,7 +46,7 @@ def calibrate_images(images, dsm, camera, position, sweep_path, *, fit_k1=False,
         raise BadInputError("IMAGES", f"give at least 2 images of the sweep, got {len(images)}")
     sweep = read_sweep(sweep_path)
     angles = [_lookup(sweep, p) for p in images]
-    _, spec, cam, elements = setup_scene(dsm, camera, position, n_lines, refraction)
+    _, spec, cam, elements = setup_scene(dsm, camera, position, n_lines, refraction, dsm_surface)
     skylines, used, failed = [], [], []
     console = Console(stderr=True)
     with Progress(TextColumn("skylines"), BarColumn(), MofNCompleteColumn(), console=console,
@@ -96,6 +97,7 @@ def register(app: typer.Typer) -> None:
         fit_k1: bool = typer.Option(False, "--fit-k1", help="Also fit the radial distortion k1."),
         n_lines: int = typer.Option(2000, "--n-lines", help="Skyline profiles over 360 deg (3.2.1)."),
         refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k (0: none)."),
+        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
         method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea."),
         json_out: bool = typer.Option(False, "--json", help="Print the report as JSON on stdout."),
         force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
@@ -105,7 +107,8 @@ def register(app: typer.Typer) -> None:
         check_writable(out, force)
         check_writable(report_path, force, "--report")
         summary, toml = calibrate_images(images, dsm, camera, position, sweep, fit_k1=fit_k1,
-                                         n_lines=n_lines, refraction=refraction, method=method)
+                                         n_lines=n_lines, refraction=refraction, method=method,
+                                         dsm_surface=dsm_surface)
         atomic_write_text(out, toml)
         summary["out"] = str(out)
         atomic_write_text(report_path, dumps_json(summary) + "\n")

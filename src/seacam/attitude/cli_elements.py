@@ -11,8 +11,8 @@ from typing import Optional
 import numpy as np
 import typer
 
-from seacam.cli_common import atomic_write_bytes, atomic_write_text, check_writable, csv_text, dumps_json, \
-    parse_numbers
+from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, check_writable, csv_text, \
+    dsm_surface_choice, dumps_json, parse_numbers
 from seacam.geometry import DEFAULT_REFRACTION
 from seacam.validate import in_range, positive
 
@@ -83,6 +83,7 @@ def register(app: typer.Typer) -> None:
         n_lines: int = typer.Option(2000, "--n-lines", help="Number of profiles (true azimuths)."),
         refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
         max_distance_m: Optional[float] = typer.Option(None, "--max-distance-m", help="Drawing distance."),
+        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
         json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
         force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
         plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
@@ -99,7 +100,7 @@ def register(app: typer.Typer) -> None:
         if plot is not None:
             check_writable(plot, force, "--plot")
         config = SkylineConfig(n_lines=n_lines, refraction=refraction, max_distance_m=max_distance_m)
-        grid = read_dsm(dsm)
+        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
         start = time.perf_counter()
         elements = skyline_elements(grid, lat, lon, alt, config)
         seconds = time.perf_counter() - start
@@ -109,7 +110,7 @@ def register(app: typer.Typer) -> None:
         land = ~elements.is_sea_horizon
         summary = {
             "out": str(out), "dsm": str(dsm), "dsm_crs": grid.crs.to_string(),
-            "dsm_shape": list(grid.shape), "dsm_cell_m": grid.cell_size_m,
+            "dsm_shape": list(grid.shape), "dsm_cell_m": grid.cell_size_m, "dsm_surface": grid.surface,
             "lat_deg": lat, "lon_deg": lon, "alt_m": alt, "n_lines": n_lines,
             "refraction": refraction, "max_distance_m": max_distance_m,
             "n_sea_horizon": int(elements.is_sea_horizon.sum()),

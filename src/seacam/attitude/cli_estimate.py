@@ -18,7 +18,8 @@ import numpy as np
 import typer
 
 from seacam import __version__
-from seacam.cli_common import atomic_write_bytes, atomic_write_text, csv_text, dumps_json, parse_numbers
+from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, csv_text, dsm_surface_choice, \
+    dumps_json, parse_numbers
 from seacam.errors import BadInputError, SeacamError
 from seacam.images import read_image
 from seacam.geometry import DEFAULT_REFRACTION, camera_attitude, load_camera
@@ -33,8 +34,10 @@ CSV_HEADER = ["file", "roll_deg", "pitch_deg", "yaw_deg", "residual_px", "n_poin
 
 
 # ----------------------------------------------------------------------- shared steps
-def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, refraction: float):
-    """(dsm, spec, camera with zero attitude, skyline elements) for a fixed position."""
+def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, refraction: float,
+                dsm_surface: str = "auto"):
+    """(dsm, spec, camera with zero attitude, skyline elements) for a fixed position;
+    ``dsm_surface``: what the DSM's values are (``--dsm-surface``)."""
     from seacam.terrain.dsm import read_dsm
     from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
@@ -42,7 +45,7 @@ def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, r
     in_range("--position latitude", lat, -90.0, 90.0)
     positive("--position altitude", alt)
     spec = load_camera(camera_name)
-    dsm = read_dsm(dsm_path)
+    dsm = read_dsm(dsm_path, surface=dsm_surface_choice(dsm_surface))
     elements = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=n_lines, refraction=refraction))
     camera = Camera.from_pose(spec, lat, lon, alt, camera_attitude(0.0, 0.0, 0.0), refraction)
     return dsm, spec, camera, elements
@@ -158,7 +161,7 @@ def _read_previous(out: Path) -> list[dict]:
 def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *, init_roll_deg=0.0,
                     init_pitch_deg=0.0, yaw_deg=None, skylines=None, n_lines=2000,
                     refraction=DEFAULT_REFRACTION, plot: Path | None = None, force=False,
-                    method="auto", progress=True, config=None) -> dict:
+                    method="auto", progress=True, config=None, dsm_surface="auto") -> dict:
     """Run the estimate over a sequence of images; see the command's help. Returns a summary
     with the rows (as written) and the failed images."""
     from seacam.attitude.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig, synthetic_skyline
@@ -170,7 +173,7 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
         raise BadInputError("--skyline", f"give one per image: {len(skylines)} for {len(images)} images")
     out = Path(out)
     previous = _read_previous(out) if out.exists() and not force else []
-    _, spec, cam, elements = setup_scene(dsm, camera, position, n_lines, refraction)
+    _, spec, cam, elements = setup_scene(dsm, camera, position, n_lines, refraction, dsm_surface)
     estimator = AttitudeEstimator(elements, cam, config or EstimateConfig())
     done = {row["file"]: row for row in previous}
     rows = list(previous)
@@ -259,6 +262,7 @@ def register(app: typer.Typer) -> None:
                                                           "detecting it; once per image, in order."),
         n_lines: int = typer.Option(2000, "--n-lines", help="Skyline profiles over 360 deg (3.2.1)."),
         refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k (0: none)."),
+        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
         method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea."),
         json_out: bool = typer.Option(False, "--json", help="Machine-readable summary on stdout."),
         plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for images with detected and synthetic skylines."),
@@ -270,7 +274,7 @@ def register(app: typer.Typer) -> None:
         summary = estimate_images(images, dsm, camera, position, out, init_roll_deg=init_roll_deg,
                                   init_pitch_deg=init_pitch_deg, yaw_deg=yaw_deg, skylines=skyline,
                                   n_lines=n_lines, refraction=refraction, plot=plot, force=force,
-                                  method=method)
+                                  method=method, dsm_surface=dsm_surface)
         if json_out:
             typer.echo(dumps_json(summary))
         else:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
-from seacam.cli_common import atomic_write_bytes, atomic_write_text, check_writable, dumps_json, \
-    parse_numbers
+from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, check_writable, \
+    dsm_surface_choice, dumps_json, parse_numbers
 from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
 from seacam.validate import in_range, positive
@@ -53,6 +53,7 @@ def register(app: typer.Typer) -> None:
         haze_per_km: float = typer.Option(0.03, "--haze-per-km", help="Haze extinction, 1/km."),
         k1: float = typer.Option(0.0, "--k1", help="Radial lens distortion k1 applied in rendering."),
         refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
+        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
         seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
         force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
         json_out: bool = typer.Option(False, "--json", help="Print the sidecar summary as JSON."),
@@ -81,7 +82,7 @@ def register(app: typer.Typer) -> None:
         scene = SkylineScene(haze_per_km=haze_per_km)
         sensor = SensorModel(noise_std=noise_std, blur_sigma_px=blur_sigma_px,
                              distortion=Distortion(k1=k1) if k1 else None)
-        grid = read_dsm(dsm)
+        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
         pose = Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
         photo = SkylineRenderer(grid, scene).render(pose, sensor, np.random.default_rng(seed))
         ok, encoded = cv2.imencode(".png", photo.image)
