@@ -1,6 +1,6 @@
 """The chapter-3 experiment on data made hard on purpose (issue 3, "What it must show").
 
-    python benchmarks/attitude.py [--quick] [--cache DIR] [--no-cache] [--workers N]
+    python benchmarks/attitude.py [--quick] [--dsm-seed N] [--cache DIR] [--no-cache] [--workers N]
 
 Data: the table 3.1 camera (built-in ``lumix-gf6-45mm``: 4608 x 3464 px, 3.45 um, 45 mm)
 on a pan-tilt unit 100 m above the sea on a generated 10 m coast (5000 x 5000 cells,
@@ -19,8 +19,10 @@ pitch -0.27 deg, roll 0.23 deg (table 3.3's values). Each photo is rendered from
 10 m DSM at full resolution with haze (0.03 / km), sensor noise (3 grey levels), blur (1.2 px)
 and barrel distortion k1 = -0.01; its skyline is found by the thesis detector
 (``seacam.attitude.horizon``, method "threshold"); the attitude is estimated with the DSM at
-HALF resolution (20 m, ``downsample(dsm, 2)``) and a camera WITHOUT the distortion.
-``--quick``: every tenth image of the sweep, same settings.
+HALF resolution (20 m block means, ``downsample(dsm, 2)``, drawn as seacam draws any DSM of
+cell means: the cubic spline with those means, ``seacam.terrain.dsm_surface``) and a camera
+WITHOUT the distortion. ``--quick``: every tenth image of the sweep, same settings.
+``--dsm-seed``: another generated coast (default 3, the one the figures are quoted for).
 
 Figures: sigma and bias of the roll/pitch/yaw errors of the tracked sequence (first image
 global, then tracking, as the thesis ran it); the global yaw search from scratch on every
@@ -28,7 +30,9 @@ image, right when within 0.1 deg; milliseconds per image for both (one core, num
 single-threaded kernel, skyline extraction excluded), the extraction alone; the skyline
 elements of 2000 profiles over the 5000 x 5000 DSM; the IR horizon figures of
 ``seacam.attitude.horizon.evaluate_ir_horizon``; and, in the summary only, the tracked
-sequence again with the full-resolution DSM (what the half resolution costs). The
+sequence again with the full-resolution DSM (what the half resolution costs) and with the
+half-resolution DSM the thesis's way (drawn bilinear, all points weighed alike), each change
+alone too. The
 rendered skylines (not the 16 MP
 images) are cached in a temporary folder keyed by every setting; without the cache
 everything is regenerated.
@@ -238,17 +242,21 @@ def angle_errors(estimate, truth) -> np.ndarray:
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="every tenth image of the sweep")
+    parser.add_argument("--dsm-seed", type=int, default=SETTINGS["dsm_seed"],
+                        help="seed of the generated coast (default %(default)s)")
     parser.add_argument("--cache", help="folder for the rendered skylines (default: a temp folder)")
     parser.add_argument("--no-cache", action="store_true", help="render everything, keep nothing")
     parser.add_argument("--workers", type=int, default=1,
                         help="processes rendering photos at once (the timings always run in one)")
     args = parser.parse_args(argv)
+    SETTINGS["dsm_seed"] = args.dsm_seed  # part of the cache key
     t_start = time.perf_counter()
 
     def log(text):
         print(text, flush=True)
 
-    log("# seacam attitude benchmark (thesis ch. 3)" + (" --quick" if args.quick else ""))
+    log("# seacam attitude benchmark (thesis ch. 3)" + (" --quick" if args.quick else "")
+        + f" (coast seed {args.dsm_seed})")
     t = time.perf_counter()
     dsm = generate_dsm(SETTINGS["dsm_size"], SETTINGS["cell_m"], seed=SETTINGS["dsm_seed"],
                        max_height_m=SETTINGS["max_height_m"])
@@ -289,6 +297,10 @@ def main(argv=None) -> dict:
 
     # Estimation: half-resolution DSM, camera without the distortion.
     half = downsample(dsm, 2)
+    t = time.perf_counter()
+    half.drawn()
+    log(f"half-resolution DSM ({half.shape[0]} x {half.shape[1]} cells of {half.cell_size_m:g} m): its "
+        f"cubic surface sampled at {half.drawn().cell_size_m:g} m in {time.perf_counter() - t:.1f} s")
     elements = skyline_elements(half, lat, lon, alt, config_full)
     camera = Camera.from_pose(replace(spec, distortion=Distortion()), lat, lon, alt,
                               camera_attitude(0.0, 0.0, 0.0), SETTINGS["refraction"])
@@ -341,13 +353,23 @@ def main(argv=None) -> dict:
         f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if failures:
         log(f"no skyline detected in {len(failures)} images: {failures[:10]}")
-    # The same sequence with the full-resolution DSM: what the half-resolution one costs.
-    full_estimator = AttitudeEstimator(elements_full, camera, EstimateConfig())
-    full_errors, _ = track(full_estimator)
-    full_ok = np.isfinite(full_errors).all(axis=1)
-    log("with the full-resolution (10 m) DSM instead: sigma roll/pitch/yaw "
-        + " / ".join(f"{v:.4f}" for v in np.std(full_errors[full_ok], axis=0, ddof=1))
-        + " deg, bias " + " / ".join(f"{v:+.4f}" for v in np.mean(full_errors[full_ok], axis=0)) + " deg")
+    # The same sequence with the full-resolution DSM (what the half resolution costs), and
+    # with the half-resolution one the thesis's way (what the drawn surface and the weights
+    # bring, together and alone).
+    equal_weights = EstimateConfig(dsm_sigma_cells=0.0)
+    elements_bilinear = skyline_elements(half.with_surface("bilinear"), lat, lon, alt, config_full)
+    variants = [
+        ("the full-resolution (10 m) DSM", elements_full, EstimateConfig()),
+        ("half resolution the thesis's way (bilinear, equal weights)", elements_bilinear, equal_weights),
+        ("half resolution, cubic surface, equal weights", elements, equal_weights),
+        ("half resolution, bilinear, weighted", elements_bilinear, EstimateConfig()),
+    ]
+    for name, variant_elements, variant_config in variants:
+        errors, _ = track(AttitudeEstimator(variant_elements, camera, variant_config))
+        ok = np.isfinite(errors).all(axis=1)
+        log(f"with {name}: sigma roll/pitch/yaw "
+            + " / ".join(f"{v:.4f}" for v in np.std(errors[ok], axis=0, ddof=1))
+            + " deg, bias " + " / ".join(f"{v:+.4f}" for v in np.mean(errors[ok], axis=0)) + " deg")
 
     # Calibration on every tenth usable image, from the data sheet: what the sweep tells.
     subset = usable[::10] if len(usable) > 30 else usable
