@@ -89,9 +89,11 @@ def speed(quick: bool) -> dict:
 def sampling(quick: bool) -> dict:
     # open water for 5 km around the camera: skyline elements 5-25 km away, as in the thesis
     fine = generate_dsm(3000 if quick else 5000, 10.0, seed=2, sea_radius_m=5000.0)
-    coarse = downsample(fine, 10)  # a 100 m grid
+    coarse = downsample(fine, 10)  # a 100 m grid of block means
     lat, lon = sea_cell_near_centre(coarse)
     alt = 50.0
+    cubic = skyline_elements(coarse, lat, lon, alt, SkylineConfig())  # drawn as its cell means' spline
+    coarse = coarse.with_surface("bilinear")  # the sampling comparisons walk the grid itself
     exact = skyline_elements(coarse, lat, lon, alt, SkylineConfig())  # the default sampling
     nearest = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=1.0, sampling="nearest"))
     half = skyline_elements(coarse, lat, lon, alt, SkylineConfig(step_cells=0.5, sampling="bilinear"))
@@ -108,6 +110,9 @@ def sampling(quick: bool) -> dict:
         "exact_vs_dense_bilinear_std_deg": std_deg(exact, dense),
         "nearest_cell_vs_10m_std_deg": std_deg(nearest, truth),
         "exact_vs_10m_std_deg": std_deg(exact, truth),
+        "exact_vs_10m_mean_deg": float(np.degrees(np.mean((exact.elevation_rad - truth.elevation_rad)[land]))),
+        "cubic_vs_10m_std_deg": std_deg(cubic, truth),
+        "cubic_vs_10m_mean_deg": float(np.degrees(np.mean((cubic.elevation_rad - truth.elevation_rad)[land]))),
         "sampling_nearest_element_km": float(exact.ground_distance_m[land].min() / 1e3),
     }
     print(f"  100 m grid ({coarse.shape[0]} x {coarse.shape[1]}), camera {alt:g} m, {land.sum()} land azimuths, "
@@ -117,6 +122,8 @@ def sampling(quick: bool) -> dict:
     print(f"    exact vs bilinear samples every 0.02 cell:            std {out['exact_vs_dense_bilinear_std_deg']:.4f} deg")
     print(f"    against the 10 m grid it was averaged from: nearest {out['nearest_cell_vs_10m_std_deg']:.4f}, "
           f"exact {out['exact_vs_10m_std_deg']:.4f} deg (the grid's resolution itself)")
+    print(f"    drawn bilinear the skyline is {out['exact_vs_10m_mean_deg']:+.4f} deg off on average; drawn as the "
+          f"cubic spline with the cell means {out['cubic_vs_10m_mean_deg']:+.4f} (std {out['cubic_vs_10m_std_deg']:.4f}) deg")
     return out
 
 
