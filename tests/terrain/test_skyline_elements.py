@@ -331,3 +331,21 @@ def test_cli_skyline_elements_end_to_end(shared_data, tmp_path, capsys):
     bad = ["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
            "--position", "69.6,18.8", "--out", str(tmp_path / "x.csv")]
     assert main(bad) == 2
+
+
+def test_cli_dsm_surface_option(shared_data, tmp_path, capsys):
+    # The SRTM tile's heights are points: drawn as a spline by default, as stored on request;
+    # the spline's crests stand higher (it rises between posts where bilinear cannot).
+    base = ["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+            "--position", f"{LAT_T},{LON_T},{ALT_T}", "--n-lines", "720", "--json"]
+    tables = {}
+    for surface in ("auto", "bilinear"):
+        out = tmp_path / f"{surface}.csv"
+        assert main(base + ["--out", str(out), "--dsm-surface", surface]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["dsm_surface"] == ("point" if surface == "auto" else "bilinear")
+        tables[surface] = np.loadtxt(out, delimiter=",", skiprows=1)
+    land = (tables["auto"][:, 6] == 0) & (tables["bilinear"][:, 6] == 0)
+    assert np.mean(tables["auto"][land, 1] - tables["bilinear"][land, 1]) > 0.0
+    assert main(base + ["--out", str(tmp_path / "x.csv"), "--dsm-surface", "cubic"]) == 2
+    assert "--dsm-surface: must be one of auto, area, point, bilinear" in capsys.readouterr().err
