@@ -262,7 +262,7 @@ def test_element_scale_is_one_on_the_sea_and_smaller_near(spec):
     order = np.argsort(np.mod(elements.azimuth_rad, 2 * math.pi), kind="stable")
     by_input = np.empty(n)
     by_input[order] = scale
-    sigma_dsm_px = spec.intrinsics.fx * 0.5 * 20.0 / distance[:5]
+    sigma_dsm_px = spec.intrinsics.fy * 0.5 * 20.0 / distance[:5]
     np.testing.assert_allclose(by_input[:5], 0.5 / np.hypot(0.5, sigma_dsm_px))
     assert by_input[5] == 1.0
     assert np.all(np.diff(by_input[:5]) > 0)

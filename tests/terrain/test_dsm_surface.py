@@ -104,7 +104,21 @@ def test_refusals():
     big = Dsm(np.zeros((side, side), np.float32), ORIGIN, "EPSG:25833")
     with pytest.raises(BadInputError, match="crop"):
         refine_dsm(big, 2)
-    assert refine_dsm(dsm, 1) is dsm
+    as_drawn = refine_dsm(dsm, 2, surface="bilinear")
+    assert as_drawn.surface == "bilinear" and as_drawn.shape == dsm.shape
+    assert refine_dsm(dsm.with_surface("point"), 1).surface == "bilinear"
+
+
+def test_a_dsm_too_large_to_refine_is_drawn_at_its_cell_centres(monkeypatch):
+    import seacam.terrain.dsm_surface as dsm_surface
+
+    means, _ = _gaussian_hill(60, 40.0, 300.0, 100.0)
+    dsm = Dsm(means.astype(np.float32), ORIGIN, "EPSG:25833", surface="area")
+    monkeypatch.setattr(dsm_surface, "MAX_REFINED_CELLS", 60 * 60 * 3)
+    drawn = dsm.drawn()
+    assert drawn.shape == dsm.shape and drawn.surface == "bilinear"
+    # the spline's heights at the centres: the summit's four cells rise above their means
+    assert drawn.heights_m.max() > means.max() + 5.0
 
 
 def test_surface_kinds_of_sources(tmp_path, shared_data):
@@ -123,6 +137,13 @@ def test_surface_kinds_of_sources(tmp_path, shared_data):
         dst.write(data, 1)
         dst.update_tags(AREA_OR_POINT="Point")
     assert read_dsm(tmp_path / "other.tif").surface == "point"
+    # AREA_OR_POINT edited after seacam wrote it wins over seacam's own tag
+    with rasterio.open(tmp_path / "bilinear.tif", "r+") as dst:
+        dst.update_tags(AREA_OR_POINT="Area")
+    assert read_dsm(tmp_path / "bilinear.tif").surface == "area"
+    assert read_dsm(tmp_path / "bilinear.tif", surface="point").surface == "point"
+    assert downsample(generated.with_surface("area"), 2, "decimate").surface == "point"
+    assert downsample(generated, 2, "max").surface == "bilinear"
 
 
 def _sea_camera(dsm, where):

@@ -163,8 +163,10 @@ class AttitudeEstimator(RefinementMixin):
         cell = getattr(elements, "dsm_cell_m", None)
         cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
         h_sigma = self.config.dsm_sigma_cells * cell
-        with np.errstate(divide="ignore"):
-            dsm_px = self.intrinsics.fx * h_sigma / self.prepared.ground_distance_m
+        # an element closer than a cell is no better placed than one a cell away; rows are
+        # elevations, so fy
+        distance = np.maximum(self.prepared.ground_distance_m, max(cell, 1.0))
+        dsm_px = self.intrinsics.fy * h_sigma / distance
         dsm_px = np.where(self.prepared.is_sea_horizon | ~np.isfinite(dsm_px), 0.0, dsm_px)
         sigma = self.config.detect_sigma_px
         return sigma / np.sqrt(sigma ** 2 + dsm_px ** 2)

@@ -35,11 +35,12 @@ class EstimateConfig:
 
     The refinement weighs each synthetic point by its expected error (a robust weighted
     least squares on residuals standardised by sigma_i relative to the median point):
-    sigma_i^2 = detect_sigma_px^2 + (fx h_sigma / d_i)^2 px^2, the detected skyline's noise
+    sigma_i^2 = detect_sigma_px^2 + (fy h_sigma / d_i)^2 px^2, the detected skyline's noise
     and the element's height error ``h_sigma`` seen from its distance d_i; ``dsm_sigma_cells``: h_sigma in cells of the DSM the elements came
     from (a coarse DSM cannot place a crest better than a fraction of its cell; 0: equal
     weights). Sea-horizon points have no height error, so where the sea horizon is in view
-    it carries roll and pitch.
+    it carries roll and pitch; elements without a DSM cell (a render's exact ones) are
+    weighed alike.
     """
 
     global_step_deg: float = 1.0

@@ -176,14 +176,17 @@ class Dsm:
     def drawn(self) -> "Dsm":
         """The DSM whose bilinear surface is the terrain: itself when ``surface`` is
         "bilinear", else its cubic-spline reconstruction sampled twice as finely
-        (:func:`seacam.terrain.dsm_surface.refine_dsm`). Cached on the object."""
+        (:func:`seacam.terrain.dsm_surface.refine_dsm`), or at its own cell centres when
+        twice as finely would exceed ``MAX_REFINED_CELLS``. Cached on the object, so
+        ``heights_m`` must not be changed in place afterwards."""
         if self.surface == "bilinear":
             return self
         cached = self.__dict__.get("_drawn")
         if cached is None:
-            from seacam.terrain.dsm_surface import refine_dsm
+            from seacam.terrain.dsm_surface import MAX_REFINED_CELLS, refine_dsm
 
-            cached = refine_dsm(self, 2)
+            rows, cols = self.shape
+            cached = refine_dsm(self, 2 if 4 * rows * cols <= MAX_REFINED_CELLS else 1)
             object.__setattr__(self, "_drawn", cached)
         return cached
 
@@ -251,8 +254,10 @@ def read_dsm(path: str | os.PathLike, target_crs=None, surface: str | None = Non
                 transform, crs = src.transform, pyproj.CRS.from_user_input(src.crs.to_wkt())
                 tags = src.tags()
                 surface = "point" if str(tags.get("AREA_OR_POINT", "Area")).lower() == "point" else "area"
-                if tags.get(_SURFACE_TAG) in SURFACES:
-                    surface = tags[_SURFACE_TAG]
+                # seacam's own tag only adds what AREA_OR_POINT cannot say ("bilinear" is
+                # written as Point), so an AREA_OR_POINT edited later still counts
+                if surface == "point" and tags.get(_SURFACE_TAG) == "bilinear":
+                    surface = "bilinear"
         except rasterio.errors.RasterioIOError as error:
             raise BadInputError("dsm", f"cannot read {str(path)!r}: {error}") from None
     surface = override or surface
@@ -378,7 +383,9 @@ def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
         x0 = t.c + (offset + 0.5) * t.a - 0.5 * factor * t.a
         y0 = t.f + (offset + 0.5) * t.e - 0.5 * factor * t.e
         transform = affine.Affine(t.a * factor, 0.0, x0, 0.0, t.e * factor, y0)
-        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})", surface=dsm.surface)
+        # kept cells are samples at the new centres, whatever the source's cells were
+        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})",
+                   surface="bilinear" if dsm.surface == "bilinear" else "point")
     rows, cols = dsm.shape[0] // factor, dsm.shape[1] // factor
     blocks = dsm.heights_m[: rows * factor, : cols * factor].reshape(rows, factor, cols, factor)
     valid = np.isfinite(blocks)

@@ -23,7 +23,8 @@ Nodata stay nodata (the reconstruction fills them with their nearest value only 
 the filters finite: a fine cell next to a nodata cell is nodata). The sea stays flat:
 where the four coarse values around a fine cell are all at or below the sea (<= 0) the
 fine cell keeps the bilinear value, and the spline is never let below the sea where the
-data are not (a cliff's undershoot). Away from the sea the cell means are kept exactly.
+data are not (a cliff's undershoot). The spline's cell means equal the values exactly; the
+drawn grid departs from them where the limiter acts (next to steps and the sea).
 """
 
 from __future__ import annotations
@@ -37,7 +38,10 @@ from seacam.terrain.dsm import Dsm
 
 __all__ = ["refine_dsm", "MAX_REFINED_CELLS"]
 
-MAX_REFINED_CELLS = 150_000_000  # 600 MB of float32 (a 6000 x 6000 DSM refined twice)
+# The refined grid is 4 bytes a cell (kept, cached on the DSM); making it needs ~50 bytes a
+# coarse cell more for a while (float64 coefficients and filter passes, nodata indices):
+# at the limit, 0.6 GB kept and ~2 GB at the peak.
+MAX_REFINED_CELLS = 150_000_000
 _BAND_ROWS = 1024  # fine rows post-processed at a time (bounded temporaries)
 
 
@@ -82,7 +86,8 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
     ----------
     dsm : Dsm
     factor : int
-        Fine cells per coarse cell along each axis (1: ``dsm`` itself).
+        Fine cells per coarse cell along each axis (1: the surface at the cell centres,
+        i.e. the values themselves for point heights).
     surface : "area" | "point" | None
         What the values are (module docstring); None: ``dsm.surface``. A "bilinear" DSM
         is returned unchanged (its bilinear surface is already the terrain).
@@ -98,8 +103,8 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
     surface = dsm.surface if surface is None else surface
     if surface not in ("area", "point", "bilinear"):
         raise BadInputError("surface", f"must be 'area', 'point' or 'bilinear', got {surface!r}")
-    if factor == 1 or surface == "bilinear":
-        return dsm
+    if surface == "bilinear" or (factor == 1 and surface == "point"):
+        return dsm if dsm.surface == "bilinear" else dsm.with_surface("bilinear")
     rows, cols = dsm.shape
     n_fine = rows * cols * factor * factor
     if n_fine > MAX_REFINED_CELLS:

@@ -77,7 +77,8 @@ class SkylineConfig:
         profile crosses rows and columns of cell centres), "bilinear" (bilinear samples
         every ``step_cells``) or "nearest" (the nearest cell every ``step_cells``, like the
         thesis's Bresenham walk; for comparison).
-    step_cells: sample spacing of "bilinear" and "nearest", in cells.
+    step_cells: sample spacing of "bilinear" and "nearest", in cells of the drawn grid
+        (``dsm.drawn()``: half the DSM's cells when it is refined).
     path: "geodesic" (exact) or "grid" (straight grid line corrected for convergence/scale).
     geodesic_nodes: equal segments per profile between exact nodes (>= 2; the first is
         subdivided towards the camera).
