@@ -9,14 +9,14 @@ import numpy as np
 import pyproj
 import pytest
 import rasterio
-from scipy.interpolate import RegularGridInterpolator
+from scipy import ndimage
 
 from seacam.terrain import Dsm, downsample, generate_dsm, read_dsm, write_dsm
 from seacam.cli import main
 from seacam.errors import BadInputError
 from seacam.geometry import crs_to_geodetic
 
-ATOL_M = 1e-3         # bilinear reprojection against an independent bilinear interpolation
+ATOL_M = 1e-3         # reprojection against an independent interpolation
 CELL_RTOL = 1e-3      # reprojected cell size against the closed form
 
 
@@ -56,21 +56,28 @@ def test_hgt_reprojected_to_local_utm(shared_data, tile, zone):
     east_west_m = a * math.cos(lat_c) / math.sqrt(1 - e2 * math.sin(lat_c) ** 2) * math.radians(1 / 400)
     assert dsm.cell_size_m == pytest.approx(east_west_m, rel=CELL_RTOL)
     heights = dsm.heights_m[np.isfinite(dsm.heights_m)]
-    assert heights.min() == 0.0 and 900.0 < heights.max() <= raw.max()
+    # the posts' cubic spline may rise a little above the highest post, at a summit
+    assert heights.min() == 0.0 and 900.0 < heights.max() < raw.max() + 50.0
+    assert dsm.surface == "point"
     assert (heights == 0.0).mean() > 0.1  # the sea stays exactly 0
-    # against an independent bilinear interpolation of the raw tile in (lat, lon)
-    interp = RegularGridInterpolator((lat0 + 1 - np.arange(401) / 400.0, lon0 + np.arange(401) / 400.0),
-                                     raw, method="linear", bounds_error=False)
+    # against scipy's own cubic B-spline interpolation of the raw posts in (lat, lon), where
+    # the limiter leaves it alone (between four land posts, within their range)
     rng = np.random.default_rng(3)
     rows = rng.integers(0, dsm.shape[0], 400)
     cols = rng.integers(0, dsm.shape[1], 400)
     x, y = dsm.xy_of(rows, cols)
-    lat, lon = crs_to_geodetic(x, y, dsm.crs)
-    expected = interp(np.column_stack([lat, lon]))
-    got = dsm.heights_m[rows, cols]
-    both = np.isfinite(expected) & np.isfinite(got)
-    assert both.sum() > 250
-    np.testing.assert_allclose(got[both], expected[both], rtol=1e-6, atol=ATOL_M)
+    lat, lon = (np.asarray(v) for v in crs_to_geodetic(x, y, dsm.crs))
+    post_row, post_col = (lat0 + 1 - lat) * 400.0, (lon - lon0) * 400.0
+    inside = (post_row >= 0) & (post_row <= 400) & (post_col >= 0) & (post_col <= 400)
+    post_row, post_col = post_row[inside], post_col[inside]
+    expected = ndimage.map_coordinates(raw, [post_row, post_col], order=3, mode="mirror")
+    r0 = np.minimum(np.floor(post_row).astype(int), 399)
+    c0 = np.minimum(np.floor(post_col).astype(int), 399)
+    around = np.stack([raw[r0, c0], raw[r0 + 1, c0], raw[r0, c0 + 1], raw[r0 + 1, c0 + 1]])
+    free = (around.min(axis=0) > 0) & (expected >= around.min(axis=0)) & (expected <= around.max(axis=0))
+    got = dsm.heights_m[rows[inside], cols[inside]]
+    assert free.sum() > 150
+    np.testing.assert_allclose(got[free], expected[free], rtol=1e-6, atol=ATOL_M)
 
 
 def test_hgt_to_a_chosen_crs(shared_data):

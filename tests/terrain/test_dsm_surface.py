@@ -191,3 +191,20 @@ def test_coarse_dsm_skyline_is_closer_to_the_fine_one():
         errors[name] = float(np.mean(e.elevation_rad[keep] - truth.elevation_rad[keep]))
     assert errors["bilinear"] < 0.0
     assert abs(errors["drawn"]) < abs(errors["bilinear"]) / 3.0
+
+
+@pytest.mark.parametrize("surface", ["area", "point"])
+def test_scattered_sampler_draws_the_same_surface_as_the_refined_grid(surface):
+    from seacam.terrain.dsm_surface import SplineSampler
+
+    coast = downsample(generate_dsm(160, 10.0, seed=4, max_height_m=800.0), 2).with_surface(surface)
+    heights = coast.heights_m.copy()
+    heights[5:8, 30:33] = np.nan
+    dsm = Dsm(heights, coast.transform, coast.crs, surface=surface)
+    fine = refine_dsm(dsm, 2).heights_m
+    rows, cols = np.meshgrid((np.arange(fine.shape[0]) + 0.5) / 2 - 0.5, (np.arange(fine.shape[1]) + 0.5) / 2 - 0.5,
+                             indexing="ij")
+    inner = (rows >= 0) & (cols >= 0) & (rows <= dsm.shape[0] - 1) & (cols <= dsm.shape[1] - 1)
+    sampled = SplineSampler(dsm.heights_m, surface)(rows[inner], cols[inner])
+    np.testing.assert_allclose(sampled, fine[inner], atol=1e-3)
+    assert np.isnan(sampled).sum() > 0 and np.isnan(SplineSampler(dsm.heights_m, surface)(-1.0, 3.0))

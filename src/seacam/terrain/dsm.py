@@ -295,8 +295,10 @@ def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
     """Reproject a height grid to ``target_crs`` (bilinear; NaN outside / nodata).
 
     ``cell_m``: the square output cell; default the finer of the two native spacings
-    measured on the ground at the grid's centre. ``surface``: the source's (:class:`Dsm`);
-    the output keeps it (its cells are about as large as the source's).
+    measured on the ground at the grid's centre. ``surface``: the source's (:class:`Dsm`).
+    Sources of cell means or point heights are resampled on their cubic spline
+    (:class:`seacam.terrain.dsm_surface.SplineSampler`: the surface seacam draws for them)
+    and give point heights; a "bilinear" source is resampled bilinear and stays so.
     """
     crs = pyproj.CRS.from_user_input(crs)
     target = pyproj.CRS.from_user_input(target_crs)
@@ -326,14 +328,22 @@ def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
     to_source = pyproj.Transformer.from_crs(target, crs, always_xy=True)
     out = np.empty((height, width), dtype=np.float32)
     src = np.ascontiguousarray(heights, dtype=np.float32)
+    sample = None
+    if surface in ("area", "point"):
+        # resample the terrain the values stand for (their cubic spline), not the bilinear
+        # facets between them: the output holds its heights at the new centres
+        from seacam.terrain.dsm_surface import SplineSampler
+
+        sample = SplineSampler(src, surface, source)
     for start in range(0, height, 512):  # in bands: bounded memory for large grids
         ys = rows_out[start:start + 512]
         xx, yy = np.meshgrid(cols_out, ys)
         sx, sy = to_source.transform(xx.ravel(), yy.ravel())
         col = (np.asarray(sx) - transform.c) / transform.a - 0.5
         row = (np.asarray(sy) - transform.f) / transform.e - 0.5
-        out[start:start + len(ys)] = _bilinear_many(src, row, col).reshape(len(ys), width)
-    return Dsm(out, dst_transform, target, source, surface=surface)
+        values = _bilinear_many(src, row, col) if sample is None else sample(row, col)
+        out[start:start + len(ys)] = values.reshape(len(ys), width)
+    return Dsm(out, dst_transform, target, source, surface="bilinear" if surface == "bilinear" else "point")
 
 
 def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:

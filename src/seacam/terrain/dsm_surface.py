@@ -36,7 +36,7 @@ from scipy import ndimage
 from seacam.errors import BadInputError
 from seacam.terrain.dsm import Dsm
 
-__all__ = ["refine_dsm", "MAX_REFINED_CELLS"]
+__all__ = ["refine_dsm", "SplineSampler", "MAX_REFINED_CELLS"]
 
 # The refined grid is 4 bytes a cell (kept, cached on the DSM); making it needs ~50 bytes a
 # coarse cell more for a while (float64 coefficients and filter passes, nodata indices):
@@ -152,49 +152,80 @@ def _extrema(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return is_max, is_min
 
 
-def _limit(fine: np.ndarray, filled: np.ndarray, missing: np.ndarray, factor: int) -> None:
-    """In place, band by band, per fine cell and the four coarse values around it:
+def _limited(spline, values, is_max, is_min, missing, r0, fr, c0, fc) -> np.ndarray:
+    """The spline's heights limited by the four grid values around each point:
 
     * within their range unless one of them is an extremum (:func:`_extrema`): a cubic
       spline rings past a step (a 400 m cliff would grow a 23 m lip); only at a summit or
       a hollow in the data does the surface leave the range of its samples;
     * bilinear where all four are <= 0 (the sea stays flat), never below min(0, lowest);
     * NaN where one of them is nodata.
+
+    ``r0``, ``c0``: index of the grid row/column below each point (broadcastable integer
+    arrays, at most n - 2), ``fr``, ``fc``: the fractions towards the next one.
     """
+    corners = []
+    peak = hollow = near_missing = False
+    for dr in (0, 1):
+        for dc in (0, 1):
+            index = (r0 + dr, c0 + dc)
+            corners.append(values[index])
+            peak = peak | is_max[index]
+            hollow = hollow | is_min[index]
+            near_missing = near_missing | missing[index]
+    highest = np.maximum(np.maximum(corners[0], corners[1]), np.maximum(corners[2], corners[3]))
+    lowest = np.minimum(np.minimum(corners[0], corners[1]), np.minimum(corners[2], corners[3]))
+    out = np.minimum(spline, np.where(peak, np.inf, highest))
+    out = np.maximum(out, np.where(hollow, np.minimum(lowest, 0.0), lowest))
+    sea = highest <= 0.0
+    if np.any(sea):
+        top = corners[0] + (corners[1] - corners[0]) * fc
+        bottom = corners[2] + (corners[3] - corners[2]) * fc
+        out = np.where(sea, top + (bottom - top) * fr, out)
+    return np.where(near_missing, np.nan, out)
+
+
+def _limit(fine: np.ndarray, filled: np.ndarray, missing: np.ndarray, factor: int) -> None:
+    """:func:`_limited` in place on a refined grid, band by band."""
     rows, cols = filled.shape
     c0, fc = _lower_neighbour(cols, factor)
     values = filled.astype(np.float32)
     is_max, is_min = _extrema(values)
-    any_missing = bool(missing.any())
     for start in range(0, rows * factor, _BAND_ROWS):
         stop = min(rows * factor, start + _BAND_ROWS)
         r0, fr = _lower_neighbour(rows, factor, start, stop)
-        corners = []
-        peak = np.zeros((stop - start, len(c0)), dtype=bool)
-        hollow = np.zeros_like(peak)
-        for dr in (0, 1):
-            for dc in (0, 1):
-                index = ((r0 + dr)[:, None], (c0 + dc)[None, :])
-                corners.append(values[index])
-                peak |= is_max[index]
-                hollow |= is_min[index]
-        highest = np.maximum(np.maximum(corners[0], corners[1]), np.maximum(corners[2], corners[3]))
-        lowest = np.minimum(np.minimum(corners[0], corners[1]), np.minimum(corners[2], corners[3]))
-        band = fine[start:stop]
-        np.minimum(band, np.where(peak, np.inf, highest), out=band)
-        np.maximum(band, np.where(hollow, np.minimum(lowest, 0.0), lowest), out=band)
-        sea = highest <= 0.0
-        if sea.any():
-            top = corners[0] + (corners[1] - corners[0]) * fc
-            bottom = corners[2] + (corners[3] - corners[2]) * fc
-            bilinear = top + (bottom - top) * fr[:, None]
-            band[sea] = bilinear[sea]
-        if any_missing:
-            near_missing = np.zeros(band.shape, dtype=bool)
-            for dr in (0, 1):
-                for dc in (0, 1):
-                    near_missing |= missing[(r0 + dr)[:, None], (c0 + dc)[None, :]]
-            band[near_missing] = np.nan
+        fine[start:stop] = _limited(fine[start:stop], values, is_max, is_min, missing,
+                                    r0[:, None], fr[:, None], c0[None, :], fc[None, :])
+
+
+class SplineSampler:
+    """The limited cubic-spline surface of a height grid (``surface`` "area" or "point",
+    as :func:`refine_dsm` draws it) at scattered fractional (row, col) indices, cell
+    centres at integers; NaN outside the grid of centres and next to nodata."""
+
+    def __init__(self, heights: np.ndarray, surface: str, source: str = "<memory>"):
+        if surface not in ("area", "point"):
+            raise BadInputError("surface", f"must be 'area' or 'point', got {surface!r}", source)
+        filled, self._missing = _fill_nodata(np.asarray(heights, dtype=np.float32), source)
+        self._values = filled.astype(np.float32)
+        self._coefficients = spline_coefficients(filled, surface)
+        self._is_max, self._is_min = _extrema(self._values)
+
+    def __call__(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        row, col = np.broadcast_arrays(np.asarray(row, dtype=np.float64), np.asarray(col, dtype=np.float64))
+        shape = row.shape
+        row, col = row.ravel(), col.ravel()
+        rows, cols = self._values.shape
+        inside = (row >= 0.0) & (col >= 0.0) & (row <= rows - 1) & (col <= cols - 1)
+        r = np.where(inside, row, 0.0)
+        c = np.where(inside, col, 0.0)
+        spline = ndimage.map_coordinates(self._coefficients, [r, c], order=3, mode="mirror",
+                                         prefilter=False)
+        r0 = np.minimum(np.floor(r).astype(np.intp), rows - 2)
+        c0 = np.minimum(np.floor(c).astype(np.intp), cols - 2)
+        out = _limited(spline, self._values, self._is_max, self._is_min, self._missing,
+                       r0, r - r0, c0, c - c0)
+        return np.where(inside, out, np.nan).reshape(shape)
 
 
 def _lower_neighbour(n: int, factor: int, start: int = 0, stop: int | None = None):
