@@ -262,7 +262,33 @@ def test_element_scale_is_one_on_the_sea_and_smaller_near(spec):
     order = np.argsort(np.mod(elements.azimuth_rad, 2 * math.pi), kind="stable")
     by_input = np.empty(n)
     by_input[order] = scale
-    sigma_dsm_px = spec.intrinsics.fy * 0.5 * 20.0 / distance[:5]
+    sigma_dsm_px = spec.intrinsics.fy * EstimateConfig().dsm_sigma_cells * 20.0 / distance[:5]
     np.testing.assert_allclose(by_input[:5], 0.5 / np.hypot(0.5, sigma_dsm_px))
     assert by_input[5] == 1.0
     assert np.all(np.diff(by_input[:5]) > 0)
+
+
+def test_rough_terrain_weighs_less(tromso, spec):
+    # Height errors that grow with the DSM's own relief around each element (the model of
+    # EstimateConfig.dsm_roughness_factor): weighing by it beats weighing by distance alone.
+    from dataclasses import replace
+
+    _, elements, dense = tromso
+    rng = np.random.default_rng(11)
+    land = ~elements.is_sea_horizon
+    errors: dict = {"roughness": [], "distance only": []}
+    configs = {"roughness": EstimateConfig(), "distance only": EstimateConfig(dsm_roughness_factor=0.0)}
+    for _ in range(3):
+        height_error_m = rng.normal(0.0, 0.2, len(elements)) * elements.dsm_roughness_m
+        perturbed = replace(elements, elevation_rad=elements.elevation_rad
+                            + np.where(land, height_error_m / elements.ground_distance_m, 0.0))
+        for yaw in range(0, 360, 10):
+            attitude = (float(yaw), 0.8, -0.6)
+            camera, columns, rows = true_skyline(spec, dense, *attitude)
+            for name, config in configs.items():
+                estimate = AttitudeEstimator(perturbed, camera, config).estimate(
+                    (columns, rows), AttitudeGuess(-0.6, 0.8, float(yaw)))
+                errors[name].append(errors_deg(estimate, *attitude)[:2])
+    rms = {name: np.sqrt(np.mean(np.square(e), axis=0)) for name, e in errors.items()}
+    assert rms["roughness"][0] < 0.9 * rms["distance only"][0]
+    assert rms["roughness"][1] < rms["distance only"][1]

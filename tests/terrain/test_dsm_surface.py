@@ -208,3 +208,13 @@ def test_scattered_sampler_draws_the_same_surface_as_the_refined_grid(surface):
     sampled = SplineSampler(dsm.heights_m, surface)(rows[inner], cols[inner])
     np.testing.assert_allclose(sampled, fine[inner], atol=1e-3)
     assert np.isnan(sampled).sum() > 0 and np.isnan(SplineSampler(dsm.heights_m, surface)(-1.0, 3.0))
+
+
+def test_roughness_is_the_local_relief_at_the_grid_scale():
+    i, j = np.mgrid[0:40, 0:50].astype(np.float64)
+    plane = Dsm((100.0 + 3.0 * i - 2.0 * j).astype(np.float32), ORIGIN, "EPSG:25833")
+    assert np.abs(plane.roughness_m()[2:-2, 2:-2]).max() < 1e-3  # a slope has no relief
+    bowl = Dsm((1000.0 + 0.5 * (i - 20) ** 2 + 0.5 * (j - 25) ** 2).astype(np.float32), ORIGIN, "EPSG:25833")
+    # discrete Laplacian of a (i^2 + j^2) is 4 a everywhere
+    np.testing.assert_allclose(bowl.roughness_m()[2:-2, 2:-2], 2.0, atol=1e-2)
+    assert bowl.roughness_m() is bowl.roughness_m()

@@ -162,7 +162,10 @@ class AttitudeEstimator(RefinementMixin):
         (EstimateConfig): 1 for the sea horizon, smaller the nearer a land element."""
         cell = getattr(elements, "dsm_cell_m", None)
         cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
-        h_sigma = self.config.dsm_sigma_cells * cell
+        roughness = getattr(elements, "dsm_roughness_m", None)
+        roughness = (np.zeros(self.prepared.n) if roughness is None
+                     else np.nan_to_num(np.asarray(roughness, dtype=np.float64)[self.prepared.order]))
+        h_sigma = np.hypot(self.config.dsm_sigma_cells * cell, self.config.dsm_roughness_factor * roughness)
         # an element closer than a cell is no better placed than one a cell away; rows are
         # elevations, so fy
         distance = np.maximum(self.prepared.ground_distance_m, max(cell, 1.0))

@@ -35,10 +35,12 @@ class EstimateConfig:
 
     The refinement weighs each synthetic point by its expected error (a robust weighted
     least squares on residuals standardised by sigma_i relative to the median point):
-    sigma_i^2 = detect_sigma_px^2 + (fy h_sigma / d_i)^2 px^2, the detected skyline's noise
-    and the element's height error ``h_sigma`` seen from its distance d_i; ``dsm_sigma_cells``: h_sigma in cells of the DSM the elements came
-    from (a coarse DSM cannot place a crest better than a fraction of its cell; 0: equal
-    weights). Sea-horizon points have no height error, so where the sea horizon is in view
+    sigma_i^2 = detect_sigma_px^2 + (fy h_i / d_i)^2 px^2, the detected skyline's noise and
+    the element's height error h_i seen from its distance d_i, with
+    h_i^2 = (dsm_sigma_cells * cell)^2 + (dsm_roughness_factor * roughness_i)^2: a fraction
+    of the DSM's cell (a coarse DSM cannot place a crest better) and the relief the DSM
+    shows around the element (``Dsm.roughness_m``: where the grid is rough, the detail it
+    misses is large). Both 0: equal weights. Sea-horizon points have no height error, so where the sea horizon is in view
     it carries roll and pitch; elements without a DSM cell (a render's exact ones) are
     weighed alike.
     """
@@ -64,7 +66,8 @@ class EstimateConfig:
     despike_columns: int = 9
     despike_px: float = 3.0
     detect_sigma_px: float = 0.5
-    dsm_sigma_cells: float = 0.5
+    dsm_sigma_cells: float = 0.25
+    dsm_roughness_factor: float = 1.0
 
     def __post_init__(self):
         for name in ("global_step_deg", "coarse_step_deg", "fine_step_deg"):
@@ -77,6 +80,7 @@ class EstimateConfig:
         in_range("despike_px", self.despike_px, 0.0, 1e6)
         in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
         in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
+        in_range("dsm_roughness_factor", self.dsm_roughness_factor, 0.0, 1e3)
 
         for name in ("n_seeds", "min_points", "despike_columns"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:

@@ -104,7 +104,8 @@ class PreparedElements:
     """Skyline element directions sorted by azimuth, in the thesis frame, ready for windows.
 
     Attributes: ``w`` (n, 3) unit directions (east, down, north); ``azimuth_rad`` (n,)
-    sorted true azimuths; ``elevation_rad`` (n,); ``is_sea_horizon`` (n,) bool.
+    sorted true azimuths; ``elevation_rad`` (n,); ``is_sea_horizon`` (n,) bool;
+    ``ground_distance_m`` (n,); ``order`` (n,): each one's index in the elements it came from.
     """
 
     w: np.ndarray
@@ -112,6 +113,7 @@ class PreparedElements:
     elevation_rad: np.ndarray
     is_sea_horizon: np.ndarray
     ground_distance_m: np.ndarray
+    order: np.ndarray  # index into the elements each prepared one came from
 
     @classmethod
     def from_elements(cls, elements) -> "PreparedElements":
@@ -123,7 +125,7 @@ class PreparedElements:
         sea = np.asarray(getattr(elements, "is_sea_horizon", np.zeros(n, bool)), bool)
         distance = np.asarray(getattr(elements, "ground_distance_m", np.full(n, np.inf)), np.float64)
         return cls(np.ascontiguousarray(w_from_ned(directions[order])), azimuth[order], elevation[order],
-                   sea[order], distance[order])
+                   sea[order], distance[order], order)
 
     def every(self, stride: int) -> "PreparedElements":
         """Every ``stride``-th element (a sparser skyline for the 1-degree global stage)."""
@@ -131,7 +133,7 @@ class PreparedElements:
             return self
         return PreparedElements(np.ascontiguousarray(self.w[::stride]), self.azimuth_rad[::stride],
                                 self.elevation_rad[::stride], self.is_sea_horizon[::stride],
-                                self.ground_distance_m[::stride])
+                                self.ground_distance_m[::stride], self.order[::stride])
 
     @property
     def n(self) -> int:

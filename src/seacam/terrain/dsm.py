@@ -173,6 +173,29 @@ class Dsm:
             object.__setattr__(self, "_max_height", cached)
         return cached
 
+    def roughness_m(self) -> np.ndarray:
+        """(rows, cols) float32: the relief the grid shows at its own scale, metres: the RMS
+        over 3 x 3 cells of the discrete Laplacian of the heights (nodata: their nearest
+        value). A crest's height between the values is least certain where it is largest
+        (terrain is roughly self-affine: the detail a grid misses scales with the detail it
+        shows). Cached on the object."""
+        cached = self.__dict__.get("_roughness")
+        if cached is None:
+            from scipy import ndimage
+
+            heights = self.heights_m.astype(np.float64)
+            missing = ~np.isfinite(heights)
+            if missing.all():
+                heights = np.zeros_like(heights)
+            elif missing.any():
+                nearest = ndimage.distance_transform_edt(missing, return_distances=False, return_indices=True)
+                heights = heights[tuple(nearest)]
+            laplacian = ndimage.laplace(heights, mode="nearest")
+            mean_square = ndimage.uniform_filter(laplacian ** 2, 3, mode="nearest")
+            cached = np.sqrt(np.maximum(mean_square, 0.0)).astype(np.float32)  # running sums dip below 0
+            object.__setattr__(self, "_roughness", cached)
+        return cached
+
     def drawn(self) -> "Dsm":
         """The DSM whose bilinear surface is the terrain: itself when ``surface`` is
         "bilinear", else its cubic-spline reconstruction sampled twice as finely

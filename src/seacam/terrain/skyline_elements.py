@@ -130,6 +130,7 @@ class SkylineElements:
     radius_m: float                 # local earth radius used (Gaussian mean, WGS84)
     max_distance_m: float | None = None
     dsm_cell_m: float | None = None  # cell of the DSM they came from (before its refinement)
+    dsm_roughness_m: np.ndarray | None = None  # that DSM's Dsm.roughness_m at each element (0: sea)
 
     def __len__(self) -> int:
         return len(self.azimuth_rad)
@@ -423,7 +424,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     """
     alt = finite("alt_m", alt_m)
     dsm.position_xy(lat_deg, lon_deg)  # inside the DSM (the message names the given grid)
-    cell_m = dsm.cell_size_m
+    given = dsm
     dsm = dsm.drawn()
     x0, y0 = dsm.position_xy(lat_deg, lon_deg)
     ground = float(dsm.sample_bilinear(x0, y0))
@@ -452,6 +453,11 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     dist = np.where(sea, horizon_distance, dist)
     height = np.where(sea, 0.0, height)
     x, y = dsm.xy_of(np.where(sea, 0.0, row), np.where(sea, 0.0, col))
+    given_row, given_col = given.rowcol_of(x, y)
+    rows_given, cols_given = given.shape
+    roughness = given.roughness_m()[np.clip(np.rint(given_row).astype(np.intp), 0, rows_given - 1),
+                                    np.clip(np.rint(given_col).astype(np.intp), 0, cols_given - 1)]
+    roughness = np.where(sea, 0.0, roughness).astype(np.float64)
     lat, lon = crs_to_geodetic(x, y, dsm.crs)
     lat, lon = np.array(lat, dtype=np.float64), np.array(lon, dtype=np.float64)
     if sea.any():
@@ -460,7 +466,7 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
         lat[sea], lon[sea] = lat_h, lon_h
     return SkylineElements(azimuth, elevation, dist, height, sea, lat, lon, float(lat_deg),
                            float(lon_deg), alt, float(config.refraction), radius,
-                           config.max_distance_m, cell_m)
+                           config.max_distance_m, given.cell_size_m, roughness)
 
 
 @dataclass
