@@ -356,7 +356,7 @@ def main(argv=None) -> dict:
     # The same sequence with the full-resolution DSM (what the half resolution costs), and
     # with the half-resolution one the thesis's way (what the drawn surface and the weights
     # bring, together and alone).
-    equal_weights = EstimateConfig(dsm_sigma_cells=0.0)
+    equal_weights = EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0)
     elements_bilinear = skyline_elements(half.with_surface("bilinear"), lat, lon, alt, config_full)
     variants = [
         ("the full-resolution (10 m) DSM", elements_full, EstimateConfig()),

@@ -225,8 +225,8 @@ def test_estimator_reused_over_images(tromso, spec):
 def test_weights_follow_the_dsm_error_with_distance(tromso, spec):
     # The estimator's elements carry the error a coarse DSM gives: a height error of the
     # order of a 20 m cell (seeded, 10 m) seen from each element's distance, 3 draws of it
-    # over 36 headings. Weighing the points by that model (EstimateConfig.dsm_sigma_cells)
-    # beats weighing them alike (it is the error model the weights assume).
+    # over 36 headings. Weighing the points by that model (EstimateConfig.dsm_sigma_cells,
+    # distance alone) beats weighing them alike.
     from dataclasses import replace
 
     _, elements, dense = tromso
@@ -240,7 +240,8 @@ def test_weights_follow_the_dsm_error_with_distance(tromso, spec):
         for yaw in range(0, 360, 10):
             attitude = (float(yaw), 0.8, -0.6)
             camera, columns, rows = true_skyline(spec, dense, *attitude)
-            for name, config in (("weighted", EstimateConfig()), ("equal", EstimateConfig(dsm_sigma_cells=0.0))):
+            for name, config in (("weighted", EstimateConfig(dsm_roughness_factor=0.0)),
+                                 ("equal", EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0))):
                 guess = AttitudeGuess(-0.6, 0.8, float(yaw))
                 estimate = AttitudeEstimator(perturbed, camera, config).estimate((columns, rows), guess)
                 errors[name].append(errors_deg(estimate, *attitude)[:2])
