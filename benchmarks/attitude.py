@@ -362,6 +362,8 @@ def main(argv=None) -> dict:
         ("the full-resolution (10 m) DSM", elements_full, EstimateConfig()),
         ("half resolution the thesis's way (bilinear, equal weights)", elements_bilinear, equal_weights),
         ("half resolution, cubic surface, equal weights", elements, equal_weights),
+        ("half resolution, cubic surface, distance weights only", elements,
+         EstimateConfig(dsm_roughness_factor=0.0)),
         ("half resolution, bilinear, weighted", elements_bilinear, EstimateConfig()),
     ]
     for name, variant_elements, variant_config in variants:
