@@ -293,3 +293,26 @@ def test_rough_terrain_weighs_less(tromso, spec):
     rms = {name: np.sqrt(np.mean(np.square(e), axis=0)) for name, e in errors.items()}
     assert rms["roughness"][0] < 0.9 * rms["distance only"][0]
     assert rms["roughness"][1] < rms["distance only"][1]
+
+
+def test_element_scale_follows_the_elements_whatever_their_order(spec):
+    # Elements given in shuffled azimuth order with their own roughness: each one's scale
+    # must use its own distance and roughness after the estimator sorts them.
+    from seacam.terrain.skyline_elements import SkylineElements
+
+    rng = np.random.default_rng(5)
+    n = 50
+    azimuth = rng.permutation(np.linspace(0.0, 2 * math.pi, n, endpoint=False))
+    distance = rng.uniform(2e3, 3e4, n)
+    roughness = rng.uniform(0.0, 30.0, n)
+    elements = SkylineElements(azimuth, np.full(n, 0.01), distance, np.full(n, 300.0), np.zeros(n, bool),
+                               np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6, None, 20.0, roughness)
+    camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(0.0, 0.0, 0.0))
+    estimator = AttitudeEstimator(elements, camera)
+    config = estimator.config
+    h = np.hypot(config.dsm_sigma_cells * 20.0, config.dsm_roughness_factor * roughness)
+    expected = 0.5 / np.hypot(0.5, spec.intrinsics.fy * h / distance)
+    # match each prepared element to its input by azimuth
+    source = np.argsort(azimuth)
+    np.testing.assert_allclose(estimator.prepared.azimuth_rad, azimuth[source])
+    np.testing.assert_allclose(estimator.element_scale, expected[source])

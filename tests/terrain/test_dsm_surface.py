@@ -212,9 +212,32 @@ def test_scattered_sampler_draws_the_same_surface_as_the_refined_grid(surface):
 
 def test_roughness_is_the_local_relief_at_the_grid_scale():
     i, j = np.mgrid[0:40, 0:50].astype(np.float64)
+    inner_r, inner_c = (v.ravel() for v in np.mgrid[2:38, 2:48])
     plane = Dsm((100.0 + 3.0 * i - 2.0 * j).astype(np.float32), ORIGIN, "EPSG:25833")
-    assert np.abs(plane.roughness_m()[2:-2, 2:-2]).max() < 1e-3  # a slope has no relief
-    bowl = Dsm((1000.0 + 0.5 * (i - 20) ** 2 + 0.5 * (j - 25) ** 2).astype(np.float32), ORIGIN, "EPSG:25833")
-    # discrete Laplacian of a (i^2 + j^2) is 4 a everywhere
-    np.testing.assert_allclose(bowl.roughness_m()[2:-2, 2:-2], 2.0, atol=1e-2)
-    assert bowl.roughness_m() is bowl.roughness_m()
+    assert np.abs(plane.roughness_at_m(inner_r, inner_c)).max() < 1e-3  # a slope has no relief
+    bowl_heights = (1000.0 + 0.5 * (i - 20) ** 2 + 0.5 * (j - 25) ** 2).astype(np.float32)
+    bowl = Dsm(bowl_heights, ORIGIN, "EPSG:25833")
+    # the discrete Laplacian of a (i^2 + j^2) is 4 a everywhere
+    np.testing.assert_allclose(bowl.roughness_at_m(inner_r, inner_c), 2.0, atol=1e-2)
+    # nodata in the window is filled, an all-nodata window is 0, indices are clipped
+    holed = bowl_heights.copy()
+    holed[10, 10] = np.nan
+    holed[30:36, 30:36] = np.nan
+    dsm = Dsm(holed, ORIGIN, "EPSG:25833")
+    values = dsm.roughness_at_m([10, 32, 0, 39], [10, 32, -3, 60])
+    assert np.all(np.isfinite(values)) and values[1] == 0.0 and values[0] > 0.0
+
+
+def test_skyline_elements_carry_the_given_dsm_roughness_at_each_element():
+    from seacam.geometry import geodetic_to_crs
+
+    dsm = downsample(generate_dsm(600, 10.0, seed=5, max_height_m=900.0), 2)
+    lat, lon = _sea_camera(dsm, "no sea near the middle")
+    e = skyline_elements(dsm, lat, lon, 100.0, SkylineConfig(n_lines=360))
+    land = ~e.is_sea_horizon
+    assert e.dsm_cell_m == dsm.cell_size_m and land.sum() > 100
+    x, y = geodetic_to_crs(e.element_lat_deg[land], e.element_lon_deg[land], dsm.crs)
+    row, col = dsm.rowcol_of(np.asarray(x), np.asarray(y))
+    np.testing.assert_allclose(e.dsm_roughness_m[land], dsm.roughness_at_m(np.rint(row), np.rint(col)),
+                               rtol=1e-6)
+    assert np.all(e.dsm_roughness_m[~land] == 0.0) and e.dsm_roughness_m[land].max() > 1.0

@@ -164,7 +164,8 @@ class AttitudeEstimator(RefinementMixin):
         cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
         roughness = getattr(elements, "dsm_roughness_m", None)
         roughness = (np.zeros(self.prepared.n) if roughness is None
-                     else np.nan_to_num(np.asarray(roughness, dtype=np.float64)[self.prepared.order]))
+                     else np.asarray(roughness, dtype=np.float64)[self.prepared.order])
+        roughness = np.where(np.isfinite(roughness), roughness, 0.0)
         h_sigma = np.hypot(self.config.dsm_sigma_cells * cell, self.config.dsm_roughness_factor * roughness)
         # an element closer than a cell is no better placed than one a cell away; rows are
         # elevations, so fy

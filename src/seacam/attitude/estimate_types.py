@@ -39,7 +39,7 @@ class EstimateConfig:
     the element's height error h_i seen from its distance d_i, with
     h_i^2 = (dsm_sigma_cells * cell)^2 + (dsm_roughness_factor * roughness_i)^2: a fraction
     of the DSM's cell (a coarse DSM cannot place a crest better) and the relief the DSM
-    shows around the element (``Dsm.roughness_m``: where the grid is rough, the detail it
+    shows around the element (``Dsm.roughness_at_m``: where the grid is rough, the detail it
     misses is large). Both 0: equal weights. Sea-horizon points have no height error, so where the sea horizon is in view
     it carries roll and pitch; elements without a DSM cell (a render's exact ones) are
     weighed alike.

@@ -13,6 +13,7 @@ import math
 import os
 import re
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -173,28 +174,29 @@ class Dsm:
             object.__setattr__(self, "_max_height", cached)
         return cached
 
-    def roughness_m(self) -> np.ndarray:
-        """(rows, cols) float32: the relief the grid shows at its own scale, metres: the RMS
-        over 3 x 3 cells of the discrete Laplacian of the heights (nodata: their nearest
-        value). A crest's height between the values is least certain where it is largest
-        (terrain is roughly self-affine: the detail a grid misses scales with the detail it
-        shows). Cached on the object."""
-        cached = self.__dict__.get("_roughness")
-        if cached is None:
-            from scipy import ndimage
-
-            heights = self.heights_m.astype(np.float64)
-            missing = ~np.isfinite(heights)
-            if missing.all():
-                heights = np.zeros_like(heights)
-            elif missing.any():
-                nearest = ndimage.distance_transform_edt(missing, return_distances=False, return_indices=True)
-                heights = heights[tuple(nearest)]
-            laplacian = ndimage.laplace(heights, mode="nearest")
-            mean_square = ndimage.uniform_filter(laplacian ** 2, 3, mode="nearest")
-            cached = np.sqrt(np.maximum(mean_square, 0.0)).astype(np.float32)  # running sums dip below 0
-            object.__setattr__(self, "_roughness", cached)
-        return cached
+    def roughness_at_m(self, row, col) -> np.ndarray:
+        """The relief the grid shows at its own scale around cells (row, col) (integer
+        arrays, clipped to the grid), metres: the RMS over the 3 x 3 cells around each of
+        the discrete Laplacian of the heights (edges repeated, nodata replaced by the median
+        of the 5 x 5 window; 0 where it has no data). A crest's height between the values
+        is least certain where it is largest: terrain is roughly self-affine, so the detail
+        a grid misses scales with the detail it shows. Computed from the windows alone."""
+        row = np.asarray(row, dtype=np.intp).ravel()
+        col = np.asarray(col, dtype=np.intp).ravel()
+        rows, cols = self.shape
+        offsets = np.arange(-2, 3)
+        r = np.clip(row[:, None, None] + offsets[None, :, None], 0, rows - 1)
+        c = np.clip(col[:, None, None] + offsets[None, None, :], 0, cols - 1)
+        window = self.heights_m[r, c].astype(np.float64)  # (n, 5, 5)
+        missing = ~np.isfinite(window)
+        if missing.any():
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-nodata windows
+                fill = np.nanmedian(np.where(missing, np.nan, window), axis=(1, 2))
+            window = np.where(missing, np.nan_to_num(fill, nan=0.0)[:, None, None], window)
+        laplacian = (window[:, :-2, 1:-1] + window[:, 2:, 1:-1] + window[:, 1:-1, :-2]
+                     + window[:, 1:-1, 2:] - 4.0 * window[:, 1:-1, 1:-1])  # (n, 3, 3)
+        return np.sqrt(np.mean(laplacian ** 2, axis=(1, 2)))
 
     def drawn(self) -> "Dsm":
         """The DSM whose bilinear surface is the terrain: itself when ``surface`` is
@@ -315,7 +317,7 @@ def _read_hgt(path: Path):
 
 def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
                   cell_m: float | None = None, surface: str = "area") -> Dsm:
-    """Reproject a height grid to ``target_crs`` (bilinear; NaN outside / nodata).
+    """Reproject a height grid to ``target_crs`` (on its drawn surface; NaN outside / nodata).
 
     ``cell_m``: the square output cell; default the finer of the two native spacings
     measured on the ground at the grid's centre. ``surface``: the source's (:class:`Dsm`).
@@ -344,7 +346,7 @@ def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
     width = int(math.ceil((np.max(tx) - x_min) / cell_m))
     height = int(math.ceil((y_max - np.min(ty)) / cell_m))
     dst_transform = affine.Affine(cell_m, 0.0, x_min, 0.0, -cell_m, y_max)
-    # Bilinear in the source grid at each output cell centre (exactly; GDAL's warper widens
+    # The source's drawn surface at each output cell centre (exactly; GDAL's warper widens
     # its kernel where the grids are rotated against each other, which smooths the terrain).
     cols_out = dst_transform.c + (np.arange(width) + 0.5) * dst_transform.a
     rows_out = dst_transform.f + (np.arange(height) + 0.5) * dst_transform.e

@@ -107,7 +107,7 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
         return dsm if dsm.surface == "bilinear" else dsm.with_surface("bilinear")
     rows, cols = dsm.shape
     n_fine = rows * cols * factor * factor
-    if n_fine > MAX_REFINED_CELLS:
+    if factor > 1 and n_fine > MAX_REFINED_CELLS:
         raise BadInputError("dsm", f"{rows} x {cols} cells refined {factor} x would be {n_fine:,} cells "
                             f"(at most {MAX_REFINED_CELLS:,}): crop it to the area in view, or draw it "
                             "bilinear (--dsm-surface bilinear)", dsm.source)

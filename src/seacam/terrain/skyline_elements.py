@@ -130,7 +130,7 @@ class SkylineElements:
     radius_m: float                 # local earth radius used (Gaussian mean, WGS84)
     max_distance_m: float | None = None
     dsm_cell_m: float | None = None  # cell of the DSM they came from (before its refinement)
-    dsm_roughness_m: np.ndarray | None = None  # that DSM's Dsm.roughness_m at each element (0: sea)
+    dsm_roughness_m: np.ndarray | None = None  # that DSM's Dsm.roughness_at_m at each element (0: sea)
 
     def __len__(self) -> int:
         return len(self.azimuth_rad)
@@ -455,9 +455,9 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
     x, y = dsm.xy_of(np.where(sea, 0.0, row), np.where(sea, 0.0, col))
     given_row, given_col = given.rowcol_of(x, y)
     rows_given, cols_given = given.shape
-    roughness = given.roughness_m()[np.clip(np.rint(given_row).astype(np.intp), 0, rows_given - 1),
-                                    np.clip(np.rint(given_col).astype(np.intp), 0, cols_given - 1)]
-    roughness = np.where(sea, 0.0, roughness).astype(np.float64)
+    roughness = given.roughness_at_m(np.clip(np.rint(given_row), 0, rows_given - 1),
+                                     np.clip(np.rint(given_col), 0, cols_given - 1))
+    roughness = np.where(sea, 0.0, roughness)
     lat, lon = crs_to_geodetic(x, y, dsm.crs)
     lat, lon = np.array(lat, dtype=np.float64), np.array(lon, dtype=np.float64)
     if sea.any():
