@@ -151,3 +151,25 @@ def test_bad_position_and_missing_image(scene, capsys):
     out = scene["folder"] / "missing.csv"
     assert main(base_args(scene, out) + [str(scene["folder"] / "nope.png")]) == 2
     assert "file not found" in capsys.readouterr().err
+
+
+def test_equal_weights_option(scene, capsys):
+    # --equal-weights is the thesis's estimator: the same result as the API with both DSM
+    # terms off, recorded in the manifest
+    from seacam.attitude.cli_estimate import estimate_images
+    from seacam.attitude.estimate import EstimateConfig
+
+    out = scene["folder"] / "equal.csv"
+    image = str(scene["images"][0])
+    assert main(base_args(scene, out) + [image, "--equal-weights", "--force"]) == 0
+    capsys.readouterr()
+    row = read_rows(out)[0]
+    manifest = json.loads((out.parent / (out.name + ".manifest.json")).read_text())
+    assert manifest["dsm_sigma_cells"] == 0.0 and manifest["dsm_roughness_factor"] == 0.0
+    reference = estimate_images([image], scene["dsm"], scene["camera"], POSITION, scene["folder"] / "ref.csv",
+                                force=True, method="threshold", progress=False,
+                                config=EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0))
+    assert float(row["roll_deg"]) == pytest.approx(reference["rows"][0]["roll_deg"], abs=1e-6)
+    weighted = estimate_images([image], scene["dsm"], scene["camera"], POSITION, scene["folder"] / "w.csv",
+                               force=True, method="threshold", progress=False)
+    assert weighted["rows"][0]["roll_deg"] != pytest.approx(reference["rows"][0]["roll_deg"], abs=1e-6)

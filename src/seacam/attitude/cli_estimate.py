@@ -174,7 +174,8 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
     out = Path(out)
     previous = _read_previous(out) if out.exists() and not force else []
     _, spec, cam, elements = setup_scene(dsm, camera, position, n_lines, refraction, dsm_surface)
-    estimator = AttitudeEstimator(elements, cam, config or EstimateConfig())
+    config = config or EstimateConfig()
+    estimator = AttitudeEstimator(elements, cam, config)
     done = {row["file"]: row for row in previous}
     rows = list(previous)
     failed: list[dict] = []
@@ -186,7 +187,8 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
         "command": "seacam attitude estimate", "seacam_version": __version__, "dsm": str(dsm),
         "camera": camera, "position": position, "n_lines": n_lines, "refraction": refraction,
         "init_roll_deg": init_roll_deg, "init_pitch_deg": init_pitch_deg, "yaw_deg": yaw_deg,
-        "detector": method, "images": [str(p) for p in images],
+        "detector": method, "dsm_surface": dsm_surface, "dsm_sigma_cells": config.dsm_sigma_cells,
+        "dsm_roughness_factor": config.dsm_roughness_factor, "images": [str(p) for p in images],
     }
     todo = [(i, p) for i, p in enumerate(images) if str(p) not in done]
 
@@ -263,6 +265,9 @@ def register(app: typer.Typer) -> None:
         n_lines: int = typer.Option(2000, "--n-lines", help="Skyline profiles over 360 deg (3.2.1)."),
         refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k (0: none)."),
         dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
+        equal_weights: bool = typer.Option(False, "--equal-weights",
+                                           help="Weigh every skyline point alike (the thesis) instead of by the "
+                                                "error the DSM's cell and relief leave at its distance."),
         method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea."),
         json_out: bool = typer.Option(False, "--json", help="Machine-readable summary on stdout."),
         plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for images with detected and synthetic skylines."),
@@ -271,10 +276,14 @@ def register(app: typer.Typer) -> None:
         """Camera roll, pitch and yaw of each image from its skyline and a DSM (thesis ch. 3)."""
         if yaw_deg is not None and not math.isfinite(yaw_deg):
             raise BadInputError("--yaw-deg", f"must be finite, got {yaw_deg!r}")
+        from seacam.attitude.estimate_types import EstimateConfig
+
         summary = estimate_images(images, dsm, camera, position, out, init_roll_deg=init_roll_deg,
                                   init_pitch_deg=init_pitch_deg, yaw_deg=yaw_deg, skylines=skyline,
                                   n_lines=n_lines, refraction=refraction, plot=plot, force=force,
-                                  method=method, dsm_surface=dsm_surface)
+                                  method=method, dsm_surface=dsm_surface,
+                                  config=EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0)
+                                  if equal_weights else None)
         if json_out:
             typer.echo(dumps_json(summary))
         else:
