@@ -159,7 +159,7 @@ class AttitudeEstimator(RefinementMixin):
     # -------------------------------------------------------------- preparation
     def _element_scale(self, elements) -> np.ndarray:
         """Per prepared element, detect_sigma / sigma_i of the refinement's weights
-        (EstimateConfig): 1 for the sea horizon, smaller the nearer a land element."""
+        (EstimateConfig): 1 for the sea horizon, smaller the nearer or rougher a land element."""
         cell = getattr(elements, "dsm_cell_m", None)
         cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
         roughness = getattr(elements, "dsm_roughness_m", None)

@@ -6,8 +6,8 @@ Minimises sum_i w_i c^2 log(1 + (z_i / c)^2) (the Cauchy loss, c = max(``robust_
 z_i = s_i r_i, r_i = v_detected(u_i) - v_i, s_i = sigma_median / sigma_i (sigma_i the
 point's expected error, :class:`~seacam.attitude.estimate_types.EstimateConfig`; relative
 to the median point, so z stays in pixels of a typical point), w_i the detected column's
-confidence, by iteratively reweighted Gauss-Newton with a Levenberg safeguard; residuals and Jacobian come from one numba kernel
-(:func:`seacam.attitude.yaw_search.residual_jacobian`). Used by
+confidence, by iteratively reweighted Gauss-Newton with a Levenberg safeguard; residuals
+and Jacobian come from one numba kernel (:func:`seacam.attitude.yaw_search.residual_jacobian`). Used by
 :class:`seacam.attitude.estimate.AttitudeEstimator` through :class:`RefinementMixin`.
 """
 
