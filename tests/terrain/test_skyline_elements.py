@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from seacam.terrain.dsm import Dsm, read_dsm
+from seacam.terrain.skyline_cache import SkylineElementsCache
 from seacam.terrain.skyline_elements import (
     SkylineConfig,
-    SkylineElementsCache,
     profile_nodes,
     skyline_elements,
 )

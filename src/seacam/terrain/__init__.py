@@ -5,12 +5,8 @@ generating, resampling) and what a DSM hides from a viewpoint (skyline elements,
 from seacam.terrain.dsm import Dsm, downsample, read_dsm, write_dsm
 from seacam.terrain.dsm_generate import generate_dsm
 from seacam.terrain.dsm_surface import refine_dsm
-from seacam.terrain.skyline_elements import (
-    SkylineConfig,
-    SkylineElements,
-    SkylineElementsCache,
-    skyline_elements,
-)
+from seacam.terrain.skyline_cache import SkylineElementsCache
+from seacam.terrain.skyline_elements import SkylineConfig, SkylineElements, skyline_elements
 
 __all__ = [
     "Dsm", "downsample", "read_dsm", "write_dsm", "generate_dsm", "refine_dsm",
