@@ -160,17 +160,17 @@ class AttitudeEstimator(RefinementMixin):
     def _element_scale(self, elements) -> np.ndarray:
         """Per prepared element, detect_sigma / sigma_i of the refinement's weights
         (EstimateConfig): 1 for the sea horizon, smaller the nearer or rougher a land element."""
-        cell = getattr(elements, "dsm_cell_m", None)
-        cell = float(cell) if cell is not None and np.isfinite(cell) else 0.0
-        roughness = getattr(elements, "dsm_roughness_m", None)
-        roughness = (np.zeros(self.prepared.n) if roughness is None
-                     else np.asarray(roughness, dtype=np.float64)[self.prepared.order])
-        roughness = np.where(np.isfinite(roughness), roughness, 0.0)
-        h_sigma = np.hypot(self.config.dsm_sigma_cells * cell, self.config.dsm_roughness_factor * roughness)
+        cell_m = getattr(elements, "dsm_cell_m", None)
+        cell_m = float(cell_m) if cell_m is not None and np.isfinite(cell_m) else 0.0
+        roughness_m = getattr(elements, "dsm_roughness_m", None)
+        roughness_m = (np.zeros(self.prepared.n) if roughness_m is None
+                       else np.asarray(roughness_m, dtype=np.float64)[self.prepared.order])
+        roughness_m = np.where(np.isfinite(roughness_m), roughness_m, 0.0)
+        h_sigma_m = np.hypot(self.config.dsm_sigma_cells * cell_m, self.config.dsm_roughness_factor * roughness_m)
         # an element closer than a cell is no better placed than one a cell away; rows are
         # elevations, so fy
-        distance = np.maximum(self.prepared.ground_distance_m, max(cell, 1.0))
-        dsm_px = self.intrinsics.fy * h_sigma / distance
+        distance_m = np.maximum(self.prepared.ground_distance_m, max(cell_m, 1.0))
+        dsm_px = self.intrinsics.fy * h_sigma_m / distance_m
         dsm_px = np.where(self.prepared.is_sea_horizon | ~np.isfinite(dsm_px), 0.0, dsm_px)
         sigma = self.config.detect_sigma_px
         return sigma / np.sqrt(sigma ** 2 + dsm_px ** 2)

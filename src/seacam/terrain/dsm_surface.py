@@ -34,7 +34,7 @@ import numpy as np
 from scipy import ndimage
 
 from seacam.errors import BadInputError
-from seacam.terrain.dsm import Dsm
+from seacam.terrain.dsm import SURFACES, Dsm
 
 __all__ = ["refine_dsm", "SplineSampler", "MAX_REFINED_CELLS"]
 
@@ -101,8 +101,8 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
         raise BadInputError("factor", f"must be a positive integer, got {factor!r}")
     factor = int(factor)
     surface = dsm.surface if surface is None else surface
-    if surface not in ("area", "point", "bilinear"):
-        raise BadInputError("surface", f"must be 'area', 'point' or 'bilinear', got {surface!r}")
+    if surface not in SURFACES:
+        raise BadInputError("surface", f"must be one of {', '.join(SURFACES)}, got {surface!r}")
     if surface == "bilinear" or (factor == 1 and surface == "point"):
         return dsm if dsm.surface == "bilinear" else dsm.with_surface("bilinear")
     rows, cols = dsm.shape
@@ -111,17 +111,21 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
         raise BadInputError("dsm", f"{rows} x {cols} cells refined {factor} x would be {n_fine:,} cells "
                             f"(at most {MAX_REFINED_CELLS:,}): crop it to the area in view, or draw it "
                             "bilinear (--dsm-surface bilinear)", dsm.source)
-    filled, missing = _fill_nodata(dsm.heights_m, dsm.source)
-    coefficients = spline_coefficients(filled, surface)
+    surface_of = SplineSampler(dsm.heights_m, surface, dsm.source)
     weights = _phase_weights(factor)
     fine = np.empty((rows * factor, cols * factor), dtype=np.float32)
     for p_row in range(factor):
-        along_rows = ndimage.correlate1d(coefficients, weights[p_row], axis=0, mode="mirror")
+        along_rows = ndimage.correlate1d(surface_of.coefficients, weights[p_row], axis=0, mode="mirror")
         for p_col in range(factor):
             fine[p_row::factor, p_col::factor] = ndimage.correlate1d(
                 along_rows, weights[p_col], axis=1, mode="mirror")
-    del coefficients
-    _limit(fine, filled, missing, factor)
+    del along_rows
+    # limited band by band (bounded temporaries)
+    c0, fc = _lower_neighbour(cols, factor)
+    for start in range(0, rows * factor, _BAND_ROWS):
+        stop = min(rows * factor, start + _BAND_ROWS)
+        r0, fr = _lower_neighbour(rows, factor, start, stop)
+        fine[start:stop] = surface_of.limit(fine[start:stop], r0[:, None], fr[:, None], c0[None, :], fc[None, :])
     t = dsm.transform
     transform = affine.Affine(t.a / factor, 0.0, t.c, 0.0, t.e / factor, t.f)
     return Dsm(fine, transform, dsm.crs, f"{dsm.source} (cubic {surface} surface, x{factor})",
@@ -185,19 +189,6 @@ def _limited(spline, values, is_max, is_min, missing, r0, fr, c0, fc) -> np.ndar
     return np.where(near_missing, np.nan, out)
 
 
-def _limit(fine: np.ndarray, filled: np.ndarray, missing: np.ndarray, factor: int) -> None:
-    """:func:`_limited` in place on a refined grid, band by band."""
-    rows, cols = filled.shape
-    c0, fc = _lower_neighbour(cols, factor)
-    values = filled.astype(np.float32)
-    is_max, is_min = _extrema(values)
-    for start in range(0, rows * factor, _BAND_ROWS):
-        stop = min(rows * factor, start + _BAND_ROWS)
-        r0, fr = _lower_neighbour(rows, factor, start, stop)
-        fine[start:stop] = _limited(fine[start:stop], values, is_max, is_min, missing,
-                                    r0[:, None], fr[:, None], c0[None, :], fc[None, :])
-
-
 class SplineSampler:
     """The limited cubic-spline surface of a height grid (``surface`` "area" or "point",
     as :func:`refine_dsm` draws it) at scattered fractional (row, col) indices, cell
@@ -208,8 +199,13 @@ class SplineSampler:
             raise BadInputError("surface", f"must be 'area' or 'point', got {surface!r}", source)
         filled, self._missing = _fill_nodata(np.asarray(heights, dtype=np.float32), source)
         self._values = filled.astype(np.float32)
-        self._coefficients = spline_coefficients(filled, surface)
+        self.coefficients = spline_coefficients(filled, surface)  # B-spline, float64
         self._is_max, self._is_min = _extrema(self._values)
+
+    def limit(self, spline, r0, fr, c0, fc) -> np.ndarray:
+        """:func:`_limited` against this grid: ``spline`` heights at points between rows
+        r0, r0 + 1 and columns c0, c0 + 1 (fractions fr, fc; broadcastable arrays)."""
+        return _limited(spline, self._values, self._is_max, self._is_min, self._missing, r0, fr, c0, fc)
 
     def __call__(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
         row, col = np.broadcast_arrays(np.asarray(row, dtype=np.float64), np.asarray(col, dtype=np.float64))
@@ -219,12 +215,11 @@ class SplineSampler:
         inside = (row >= 0.0) & (col >= 0.0) & (row <= rows - 1) & (col <= cols - 1)
         r = np.where(inside, row, 0.0)
         c = np.where(inside, col, 0.0)
-        spline = ndimage.map_coordinates(self._coefficients, [r, c], order=3, mode="mirror",
+        spline = ndimage.map_coordinates(self.coefficients, [r, c], order=3, mode="mirror",
                                          prefilter=False)
         r0 = np.minimum(np.floor(r).astype(np.intp), rows - 2)
         c0 = np.minimum(np.floor(c).astype(np.intp), cols - 2)
-        out = _limited(spline, self._values, self._is_max, self._is_min, self._missing,
-                       r0, r - r0, c0, c - c0)
+        out = self.limit(spline, r0, r - r0, c0, c - c0)
         return np.where(inside, out, np.nan).reshape(shape)
 
 
