@@ -18,7 +18,7 @@ with the PTU's base turned to a mount (wRp, eq. 3.12) of yaw = the most rugged s
 pitch -0.27 deg, roll 0.23 deg (table 3.3's values). Each photo is rendered from the full
 10 m DSM at full resolution with haze (0.03 / km), sensor noise (3 grey levels), blur (1.2 px)
 and barrel distortion k1 = -0.01; its skyline is found by the thesis detector
-(``seacam.attitude.horizon``, method "threshold"); the attitude is estimated with the DSM at
+(``seacam.attitude.skyline``, method "threshold"); the attitude is estimated with the DSM at
 HALF resolution (20 m block means, ``downsample(dsm, 2)``, drawn as seacam draws any DSM of
 cell means: the cubic spline with those means, ``seacam.terrain.dsm_surface``) and a camera
 WITHOUT the distortion. ``--quick``: every tenth image of the sweep, same settings.
@@ -29,7 +29,7 @@ global, then tracking, as the thesis ran it); the global yaw search from scratch
 image, right when within 0.1 deg; milliseconds per image for both (one core, numba's
 single-threaded kernel, skyline extraction excluded), the extraction alone; the skyline
 elements of 2000 profiles over the 5000 x 5000 DSM; the IR horizon figures of
-``seacam.attitude.horizon.evaluate_ir_horizon``; and, in the summary only, the tracked
+``seacam.attitude.skyline.evaluate_ir_horizon``; and, in the summary only, the tracked
 sequence again with the full-resolution DSM (what the half resolution costs) and with the
 half-resolution DSM the thesis's way (drawn bilinear, all points weighed alike), each change
 alone too. The
@@ -58,10 +58,10 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
-from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep, ptu_from_camera  # noqa: E402
+from seacam.attitude.calibration import CalibrationConfig, calibrate_sweep, ptu_from_camera  # noqa: E402
 from seacam.terrain import downsample, generate_dsm  # noqa: E402
-from seacam.attitude.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig  # noqa: E402
-from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline  # noqa: E402
+from seacam.attitude.estimator.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig  # noqa: E402
+from seacam.attitude.skyline import DetectedSkyline, SkylineDetectConfig, detect_skyline  # noqa: E402
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements  # noqa: E402
 from seacam.geometry import Distortion, camera_attitude, camera_attitude_deg, crs_to_geodetic, load_camera  # noqa: E402
 from seacam.errors import BadInputError  # noqa: E402
@@ -137,13 +137,13 @@ def cache_folder(args) -> Path | None:
     # sensor, DSM generator, detector): a change to any of them renders afresh.
     digest = hashlib.sha1(json.dumps(SETTINGS, sort_keys=True).encode())
     import seacam.terrain.dsm_generate
-    import seacam.attitude.horizon
+    import seacam.attitude.skyline
     import seacam.sim.sensor
     import seacam.sim.skyline
 
-    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.terrain.dsm_generate, seacam.attitude.horizon):
+    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.terrain.dsm_generate, seacam.attitude.skyline):
         digest.update(Path(module.__file__).read_bytes())
-    for extra in sorted(Path(seacam.attitude.horizon.__file__).parent.glob("horizon_*.py")):
+    for extra in sorted(Path(seacam.attitude.skyline.__file__).parent.glob("horizon_*.py")):
         digest.update(extra.read_bytes())
     key = digest.hexdigest()[:12]
     folder = Path(args.cache) if args.cache else Path(tempfile.gettempdir()) / f"seacam-bench-attitude-{key}"
@@ -387,10 +387,10 @@ def main(argv=None) -> dict:
 
     ir = {}
     try:
-        from seacam.attitude.horizon import evaluate_ir_horizon
+        from seacam.attitude.skyline import evaluate_ir_horizon
     except ImportError:
         try:
-            from seacam.attitude.horizon_eval import evaluate_ir_horizon
+            from seacam.attitude.skyline.ir_eval import evaluate_ir_horizon
         except ImportError:
             evaluate_ir_horizon = None
     if evaluate_ir_horizon is not None:

@@ -36,11 +36,11 @@ import numpy as np  # noqa: E402
 
 cv2.setNumThreads(1)
 
-from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline, threshold_skyline  # noqa: E402
-from seacam.attitude.horizon_attitude import predicted_horizon_rows, sea_horizon_attitude  # noqa: E402
-from seacam.attitude.horizon_eval import evaluate_ir_horizon, load_ir_horizons, skyline_error_px  # noqa: E402
-from seacam.attitude.horizon_model import load_rankers  # noqa: E402
-from seacam.attitude.horizon_sea import sea_horizon  # noqa: E402
+from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline, threshold_skyline  # noqa: E402
+from seacam.attitude.estimator.sea_horizon import predicted_horizon_rows, sea_horizon_attitude  # noqa: E402
+from seacam.attitude.skyline.ir_eval import evaluate_ir_horizon, load_ir_horizons, skyline_error_px  # noqa: E402
+from seacam.attitude.skyline.ranker import load_rankers  # noqa: E402
+from seacam.attitude.skyline.sea import sea_horizon  # noqa: E402
 from seacam.geometry import Camera, camera_attitude, load_camera  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from seacam.attitude.horizon_eval import FOLDS, candidate_training_data, load_ir_horizons
-from seacam.attitude.horizon_model import POSITIVE_PX, WEIGHTS_FILE, fit_ranker
-from seacam.attitude.horizon_sea import N_FEATURES
+from seacam.attitude.skyline.ir_eval import FOLDS, candidate_training_data, load_ir_horizons
+from seacam.attitude.skyline.ranker import POSITIVE_PX, WEIGHTS_FILE, fit_ranker
+from seacam.attitude.skyline.sea import N_FEATURES
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep, ptu_from_camera
+from seacam.attitude.calibration import CalibrationConfig, calibrate_sweep, ptu_from_camera
 from seacam.terrain.dsm import read_dsm
-from seacam.attitude.estimate import synthetic_skyline
+from seacam.attitude.estimator.estimate import synthetic_skyline
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, camera_attitude, camera_attitude_deg, load_camera, parse_camera

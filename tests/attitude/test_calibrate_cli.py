@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from seacam.attitude.calibrate import ptu_from_camera
+from seacam.attitude.calibration import ptu_from_camera
 from seacam.terrain.dsm import read_dsm
 from seacam.cli import main
 from seacam.geometry import camera_attitude, load_camera, parse_camera

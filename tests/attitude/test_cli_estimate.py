@@ -87,7 +87,7 @@ def test_known_yaw_and_skyline_csv(scene, capsys):
     yaw, pitch, roll = POSES[0]
     camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw, pitch, roll))
     from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
-    from seacam.attitude.estimate import synthetic_skyline
+    from seacam.attitude.estimator.estimate import synthetic_skyline
 
     dense = skyline_elements(read_dsm(scene["dsm"]), LAT, LON, ALT, SkylineConfig(n_lines=20000))
     pixels = synthetic_skyline(dense, camera)
@@ -156,8 +156,8 @@ def test_bad_position_and_missing_image(scene, capsys):
 def test_equal_weights_option(scene, capsys):
     # --equal-weights is the thesis's estimator: the same result as the API with both DSM
     # terms off, recorded in the manifest
-    from seacam.attitude.cli_estimate import estimate_images
-    from seacam.attitude.estimate import EstimateConfig
+    from seacam.cli.attitude.estimate import estimate_images
+    from seacam.attitude.estimator.estimate import EstimateConfig
 
     out = scene["folder"] / "equal.csv"
     image = str(scene["images"][0])

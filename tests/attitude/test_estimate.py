@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from seacam.terrain.dsm import Dsm, read_dsm
-from seacam.attitude.estimate import (
+from seacam.attitude.estimator.estimate import (
     AttitudeEstimator,
     AttitudeGuess,
     EstimateConfig,
@@ -27,7 +27,7 @@ from seacam.attitude.estimate import (
     synthetic_skyline,
 )
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
-from seacam.attitude.yaw_search import PreparedElements, project_w
+from seacam.attitude.estimator.yaw_search import PreparedElements, project_w
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, camera_attitude, load_camera
 from seacam.geometry.camera import Camera

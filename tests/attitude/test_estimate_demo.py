@@ -11,7 +11,7 @@ DEMO_ATOL_DEG = 0.02  # 2048 x 1536 px, haze, noise, blur, unmodelled k1 = -0.01
 def test_public_surface_resolves():
     for name in attitude.__all__:
         assert getattr(attitude, name) is not None, name
-    assert attitude.estimate_attitude.__module__ == "seacam.attitude.estimate"
+    assert attitude.estimate_attitude.__module__ == "seacam.attitude.estimator.estimate"
 
 
 def test_demo_attitude(shared_data, tmp_path):

@@ -12,16 +12,16 @@ import cv2
 import numpy as np
 import pytest
 
-from seacam.attitude.horizon import (
+from seacam.attitude.skyline import (
     DetectedSkyline,
     SkylineDetectConfig,
     detect_skyline,
     read_skyline_csv,
     threshold_skyline,
 )
-from seacam.attitude.horizon_image import to_grey
-from seacam.attitude.horizon_attitude import predicted_horizon_rows, sea_horizon_attitude
-from seacam.attitude.horizon_sea import sea_horizon
+from seacam.attitude.skyline.image import to_grey
+from seacam.attitude.estimator.sea_horizon import predicted_horizon_rows, sea_horizon_attitude
+from seacam.attitude.skyline.sea import sea_horizon
 from seacam.errors import BadInputError
 from seacam.geometry import Camera, camera_attitude, load_camera
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from seacam.attitude.cli_horizon import ATTITUDE_HEADER, CSV_HEADER, attitude_path
-from seacam.attitude.horizon_attitude import predicted_horizon_rows
+from seacam.cli.attitude.horizon import ATTITUDE_HEADER, CSV_HEADER, attitude_path
+from seacam.attitude.estimator.sea_horizon import predicted_horizon_rows
 from seacam.cli import app, main
 from seacam.geometry import Camera, camera_attitude, load_camera
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seacam.attitude.horizon import detect_skyline, threshold_skyline
-from seacam.attitude.horizon_eval import load_ir_horizons, skyline_error_px
-from seacam.attitude.horizon_model import default_ranker, load_rankers
-from seacam.attitude.horizon_sea import N_FEATURES, sea_horizon
+from seacam.attitude.skyline import detect_skyline, threshold_skyline
+from seacam.attitude.skyline.ir_eval import load_ir_horizons, skyline_error_px
+from seacam.attitude.skyline.ranker import default_ranker, load_rankers
+from seacam.attitude.skyline.sea import N_FEATURES, sea_horizon
 
 HELD_OUT_WITHIN_3PX_FLOOR = 0.89   # measured 0.936 (44/47)
 HELD_OUT_MEAN_ERR_CEILING_PX = 2.0  # measured 1.33 px

@@ -16,9 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["demo_attitude", "DEMO_DEM", "DEMO_POSITION", "DEMO_ATTITUDE_DEG"]
+from seacam.io.data import data_dir
 
-DEMO_DEM = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "dem" / "N69E018.hgt"
+__all__ = ["demo_attitude", "demo_dem_path", "DEMO_POSITION", "DEMO_ATTITUDE_DEG"]
+
+def demo_dem_path() -> Path:
+    """The real DEM the demo flies over (SRTM tile N69E018, Tromso)."""
+    return data_dir() / "dem" / "N69E018.hgt"
+
+
 DEMO_POSITION = (69.5919, 18.8214, 100.0)      # lat_deg, lon_deg, alt_m
 DEMO_ATTITUDE_DEG = (203.7, 1.1, -0.6)         # yaw, pitch, roll of the true camera
 DEMO_CAMERA = "flir-cm3-kowa-8.5mm"            # 2048 x 1536 px, 45 x 35 deg
@@ -33,10 +39,10 @@ def demo_attitude(out_dir: Path, dem_path: Path | None = None, seed: int = 7) ->
     """
     import cv2
 
-    from seacam.attitude.cli_estimate import write_skyline_plot
+    from seacam.cli.attitude.estimate import write_skyline_plot
     from seacam.terrain.dsm import read_dsm
-    from seacam.attitude.estimate import AttitudeEstimator, synthetic_skyline
-    from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline
+    from seacam.attitude.estimator.estimate import AttitudeEstimator, synthetic_skyline
+    from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
     from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
     from seacam.geometry import Distortion, camera_attitude, load_camera
     from seacam.geometry.camera import Camera
@@ -45,7 +51,7 @@ def demo_attitude(out_dir: Path, dem_path: Path | None = None, seed: int = 7) ->
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    dem_path = Path(dem_path) if dem_path is not None else DEMO_DEM
+    dem_path = Path(dem_path) if dem_path is not None else demo_dem_path()
     lat, lon, alt = DEMO_POSITION
     yaw, pitch, roll = DEMO_ATTITUDE_DEG
     timings = {}

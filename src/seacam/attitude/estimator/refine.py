@@ -4,18 +4,18 @@ robust least squares on the skyline residuals of the synthetic points in the ima
 Minimises sum_i w_i c^2 log(1 + (z_i / c)^2) (the Cauchy loss, c = max(``robust_scale_px``,
 ``robust_scale_sigmas`` robust sigmas of the starting z)) over the standardised residuals
 z_i = s_i r_i, r_i = v_detected(u_i) - v_i, s_i = sigma_median / sigma_i (sigma_i the
-point's expected error, :class:`~seacam.attitude.estimate_types.EstimateConfig`; relative
+point's expected error, :class:`~seacam.attitude.estimator.types.EstimateConfig`; relative
 to the median point, so z stays in pixels of a typical point), w_i the detected column's
 confidence, by iteratively reweighted Gauss-Newton with a Levenberg safeguard; residuals
-and Jacobian come from one numba kernel (:func:`seacam.attitude.yaw_search.residual_jacobian`). Used by
-:class:`seacam.attitude.estimate.AttitudeEstimator` through :class:`RefinementMixin`.
+and Jacobian come from one numba kernel (:func:`seacam.attitude.estimator.yaw_search.residual_jacobian`). Used by
+:class:`seacam.attitude.estimator.estimate.AttitudeEstimator` through :class:`RefinementMixin`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from seacam.attitude.yaw_search import project_w, residual_jacobian, valid_r2
+from seacam.attitude.estimator.yaw_search import project_w, residual_jacobian, valid_r2
 
 __all__ = ["RefinementMixin"]
 

@@ -94,7 +94,7 @@ def fit_ranker(features: list[np.ndarray], errors_px: list[np.ndarray], l2: floa
 @lru_cache(maxsize=1)
 def load_rankers() -> dict[str, HorizonRanker]:
     """The stored rankers by name (``all``, ``even``)."""
-    text = (resources.files("seacam.attitude") / "models" / WEIGHTS_FILE).read_text()
+    text = (resources.files("seacam.attitude.skyline") / "models" / WEIGHTS_FILE).read_text()
     data = json.loads(text)
     return {name: HorizonRanker.from_dict(value) for name, value in data["rankers"].items()}
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.optimize import least_squares
 
-from seacam.attitude.horizon import DetectedSkyline
+from seacam.attitude.skyline.types import DetectedSkyline
 from seacam.errors import BadInputError, NotObservableError
 from seacam.geometry import Camera, camera_attitude
 

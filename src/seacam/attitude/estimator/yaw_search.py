@@ -3,7 +3,7 @@
 Everything here works on batches of candidate attitudes at once: ``K`` candidates, each
 seeing a window of ``W`` skyline elements, so one numpy pass projects ``K x W`` element
 directions, compares them with the detected skyline and updates every candidate's roll
-and pitch (eqs. 3.9-3.11). :mod:`seacam.attitude.estimate` builds the coarse-to-fine
+and pitch (eqs. 3.9-3.11). :mod:`seacam.attitude.estimator.estimate` builds the coarse-to-fine
 yaw search and the least-squares refinement on top of it.
 
 Frames: the thesis's world frame ``w`` (x east, y down, z north) coincides with the camera

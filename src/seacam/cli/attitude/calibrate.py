@@ -8,7 +8,8 @@ from typing import List, Optional
 import typer
 
 from seacam import __version__
-from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_text, check_writable, dumps_json, read_csv_rows
+from seacam.cli.options import DSM_SURFACE_HELP
+from seacam.io import atomic_write_text, check_writable, dumps_json, read_csv_rows
 from seacam.errors import BadInputError, SeacamError
 from seacam.geometry import DEFAULT_REFRACTION
 
@@ -38,8 +39,8 @@ def calibrate_images(images, dsm, camera, position, sweep_path, *, fit_k1=False,
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-    from seacam.attitude.calibrate import CalibrationConfig, calibrate_sweep
-    from seacam.attitude.cli_estimate import detect, load_image, setup_scene
+    from seacam.attitude.calibration import CalibrationConfig, calibrate_sweep
+    from seacam.cli.attitude.estimate import detect, load_image, setup_scene
 
     images = [Path(p) for p in images]
     if len(images) < 2:

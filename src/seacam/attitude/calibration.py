@@ -14,7 +14,7 @@ clockwise seen from above and positive tilt up, exactly as yaw and pitch.
 
 Unknowns: the mount rotation (3), fx and fy, optionally the radial distortion k1 and the
 principal point. The start comes from estimating each image's attitude on its own
-(:mod:`seacam.attitude.estimate`, the first by a global yaw search) and averaging the
+(:mod:`seacam.attitude.estimator.estimate`, the first by a global yaw search) and averaging the
 mount rotations they imply.
 """
 
@@ -27,8 +27,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from seacam.attitude.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig
-from seacam.attitude.yaw_search import _field_r2
+from seacam.attitude.estimator.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig
+from seacam.attitude.estimator.yaw_search import _field_r2
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, Intrinsics, camera_attitude, camera_attitude_deg
 from seacam.geometry.orientation import NED_FROM_ZERO_CAMERA

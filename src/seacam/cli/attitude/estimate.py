@@ -18,10 +18,10 @@ import numpy as np
 import typer
 
 from seacam import __version__
-from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, csv_text, dsm_surface_choice, \
-    dumps_json, parse_numbers
+from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
+from seacam.io import atomic_write_bytes, atomic_write_text, csv_text, dumps_json
 from seacam.errors import BadInputError, SeacamError
-from seacam.images import read_image
+from seacam.io.images import read_image
 from seacam.geometry import DEFAULT_REFRACTION, camera_attitude, load_camera
 from seacam.geometry.camera import Camera
 from seacam.validate import in_range, positive
@@ -58,8 +58,8 @@ def load_image(path: Path, spec) -> np.ndarray:
 
 
 def detect(image: np.ndarray, method: str, where: str):
-    """The skyline in an image (seacam.attitude.horizon)."""
-    from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline
+    """The skyline in an image (seacam.attitude.skyline)."""
+    from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
 
     return detect_skyline(image, SkylineDetectConfig(method=method), where=where)
 
@@ -164,7 +164,7 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
                     method="auto", progress=True, config=None, dsm_surface="auto") -> dict:
     """Run the estimate over a sequence of images; see the command's help. Returns a summary
     with the rows (as written) and the failed images."""
-    from seacam.attitude.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig, synthetic_skyline
+    from seacam.attitude.estimator.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig, synthetic_skyline
 
     images = [Path(p) for p in images]
     if not images:
@@ -204,7 +204,7 @@ def estimate_images(images, dsm: Path, camera: str, position: str, out: Path, *,
                 image = None
                 start = time.perf_counter()
                 if skylines:
-                    from seacam.attitude.horizon import read_skyline_csv
+                    from seacam.attitude.skyline import read_skyline_csv
 
                     detected = read_skyline_csv(skylines[index], (spec.intrinsics.width, spec.intrinsics.height))
                     if plot is not None:
@@ -276,7 +276,7 @@ def register(app: typer.Typer) -> None:
         """Camera roll, pitch and yaw of each image from its skyline and a DSM (thesis ch. 3)."""
         if yaw_deg is not None and not math.isfinite(yaw_deg):
             raise BadInputError("--yaw-deg", f"must be finite, got {yaw_deg!r}")
-        from seacam.attitude.estimate_types import EstimateConfig
+        from seacam.attitude.estimator.types import EstimateConfig
 
         summary = estimate_images(images, dsm, camera, position, out, init_roll_deg=init_roll_deg,
                                   init_pitch_deg=init_pitch_deg, yaw_deg=yaw_deg, skylines=skyline,

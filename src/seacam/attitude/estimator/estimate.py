@@ -31,9 +31,9 @@ import time
 import numpy as np
 from scipy.ndimage import median_filter
 
-from seacam.attitude.estimate_refine import RefinementMixin
-from seacam.attitude.estimate_types import AttitudeEstimate, AttitudeGuess, EstimateConfig
-from seacam.attitude.yaw_search import (
+from seacam.attitude.estimator.refine import RefinementMixin
+from seacam.attitude.estimator.types import AttitudeEstimate, AttitudeGuess, EstimateConfig
+from seacam.attitude.estimator.yaw_search import (
     Candidates,
     PreparedElements,
     SkylineTable,

@@ -3,7 +3,8 @@ import stat
 
 import pytest
 
-from seacam.cli_common import atomic_write_text, check_writable, csv_text, dumps_json, parse_numbers
+from seacam.cli.options import parse_numbers
+from seacam.io import atomic_write_text, check_writable, csv_text, dumps_json
 from seacam.errors import BadInputError
 
 

@@ -11,8 +11,8 @@ from typing import Optional
 import numpy as np
 import typer
 
-from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, check_writable, csv_text, \
-    dsm_surface_choice, dumps_json, parse_numbers
+from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
+from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, csv_text, dumps_json
 from seacam.geometry import DEFAULT_REFRACTION
 from seacam.validate import in_range, positive
 

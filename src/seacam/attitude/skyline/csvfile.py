@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seacam.attitude.horizon import DetectedSkyline
+from seacam.attitude.skyline.types import DetectedSkyline
 from seacam.errors import BadInputError
 
 __all__ = ["read_skyline_csv"]

@@ -18,7 +18,7 @@ Steps, on a copy downscaled to about 384 px wide (:data:`SEA_WORK_WIDTH_PX`):
    K over (slope, row) are the candidate lines.
 3. Each candidate is refined (gradient peaks of 12 column bands, robust weighted line
    fit), then described by 14 features (:func:`candidate_features`) and scored by a
-   logistic model (:mod:`seacam.attitude.horizon_model`); the best one wins and its
+   logistic model (:mod:`seacam.attitude.skyline.ranker`); the best one wins and its
    probability is the result's ``quality``.
 4. The winning line is refined per column at full resolution in a band of a few pixels:
    the edge is where the profile crosses halfway between the sky's and the sea's levels,
@@ -38,8 +38,8 @@ import numpy as np
 from numba import njit
 from scipy.ndimage import maximum_filter
 
-from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, no_skyline
-from seacam.attitude.horizon_image import (
+from seacam.attitude.skyline.types import DetectedSkyline, SkylineDetectConfig, no_skyline
+from seacam.attitude.skyline.image import (
     grey_downscaled,
     parabolic_peak,
     refine_rows_full,
@@ -378,7 +378,7 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     -------
     DetectedSkyline, method "sea", quality = the ranker's probability of the chosen line.
     """
-    from seacam.attitude.horizon_model import default_ranker
+    from seacam.attitude.skyline.ranker import default_ranker
 
     ranker = model if model is not None else default_ranker()
     image = np.asarray(image)

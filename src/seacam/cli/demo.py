@@ -4,19 +4,19 @@ data, with no arguments; writes a report a person can open (report.html)."""
 from __future__ import annotations
 
 import html
-import importlib
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import typer
 
-from seacam.cli_common import atomic_write_text, dumps_json
+from seacam.attitude.demo import demo_attitude
+from seacam.io.data import data_dir
+from seacam.io import atomic_write_text, dumps_json
+from seacam.search import demo_mission
 from seacam.geometry import Camera, camera_attitude, load_camera
-from seacam.geometry.cli import footprint_report
+from seacam.geometry.footprint import footprint_report
 
-# the real data beside a checkout (../shared/data); absent in an installed copy
-SHARED_DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
 
 
 @dataclass
@@ -44,7 +44,7 @@ def geometry_section(out: Path) -> Section:
     section.pictures.append(plot_footprint(slant, out / "footprint_fc350.png").name)
     section.lines.append("DJI FC350 at 65 m, pitch -50 deg: its footprint on the sea (footprint_fc350.png).")
     section.figures["tau2_pixel_at_240m_m"] = report["centre_pixel_across_m"]
-    photos = sorted((SHARED_DATA / "holmenkollen").glob("*.txt"))
+    photos = sorted((data_dir() / "holmenkollen").glob("*.txt"))
     if photos:
         import cv2
 
@@ -62,14 +62,7 @@ def geometry_section(out: Path) -> Section:
     return section
 
 
-def _optional_section(module_name: str, function_name: str, title: str, out: Path) -> Section | None:
-    from seacam.cli import module_exists
-
-    if not module_exists(module_name):
-        return None
-    function = getattr(importlib.import_module(module_name), function_name, None)
-    if function is None:
-        return None
+def _part_section(function, title: str, out: Path) -> Section:
     folder = out / title.lower().replace(" ", "_")
     folder.mkdir(parents=True, exist_ok=True)
     result = function(folder)
@@ -128,16 +121,14 @@ def demo(
     out.mkdir(parents=True, exist_ok=True)
     sections = []
     parts = [
-        (None, None, "Camera geometry"),
-        ("seacam.attitude.demo", "demo_attitude", "Attitude from the skyline"),
-        ("seacam.search", "demo_mission", "Search planning"),
+        (None, "Camera geometry"),
+        (demo_attitude, "Attitude from the skyline"),
+        (demo_mission, "Search planning"),
     ]
-    for module_name, function_name, title in parts:
+    for function, title in parts:
         start = time.perf_counter()
         typer.echo(f"[{title}] ...", err=True)
-        section = geometry_section(out) if module_name is None else _optional_section(module_name, function_name, title, out)
-        if section is None:
-            continue
+        section = geometry_section(out) if function is None else _part_section(function, title, out)
         section.lines.append(f"({time.perf_counter() - start:.1f} s)")
         sections.append(section)
     page = write_report(sections, out)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
-from seacam.cli_common import DSM_SURFACE_HELP, atomic_write_bytes, atomic_write_text, check_writable, \
-    dsm_surface_choice, dumps_json, parse_numbers
+from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
+from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, dumps_json
 from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
 from seacam.validate import in_range, positive
@@ -38,6 +38,9 @@ def photo_sidecar(photo, image_name: str, scene, sensor, dsm_path: str) -> dict:
         "render_seconds": photo.seconds,
         "skyline_rows": photo.skyline_rows,  # NaN (outside the image) -> null
     }
+
+
+app = typer.Typer(help="Render test photos with exact ground truth.", no_args_is_help=True)
 
 
 def register(app: typer.Typer) -> None:
@@ -105,3 +108,6 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"{out} ({spec.intrinsics.width} x {spec.intrinsics.height}); skyline in "
                        f"{summary['skyline_columns']} columns; truth in {sidecar_path}; "
                        f"{photo.seconds:.2f} s")
+
+
+register(app)

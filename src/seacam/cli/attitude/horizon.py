@@ -20,8 +20,8 @@ import numpy as np
 import typer
 
 from seacam import __version__
-from seacam.cli_common import atomic_write_bytes, atomic_write_text, csv_text, dumps_json
-from seacam.images import read_image
+from seacam.io import atomic_write_bytes, atomic_write_text, csv_text, dumps_json
+from seacam.io.images import read_image
 from seacam.errors import BadInputError, SeacamError
 
 __all__ = ["register", "horizon_images", "draw_horizon", "CSV_HEADER", "ATTITUDE_HEADER",
@@ -89,8 +89,8 @@ def horizon_images(images, out: Path, *, method: str = "auto", threshold: float 
     of this run: file, method, quality, n_columns, and roll_deg, pitch_deg, residual_px with
     a camera), ``failed`` (file, error) and ``resumed`` (images of this run already in ``--out``, skipped).
     """
-    from seacam.attitude.horizon import SkylineDetectConfig, detect_skyline
-    from seacam.attitude.horizon_attitude import sea_horizon_attitude
+    from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
+    from seacam.attitude.estimator.sea_horizon import sea_horizon_attitude
     from seacam.geometry import DEFAULT_REFRACTION, Camera, camera_attitude, load_camera
     from seacam.validate import in_range, positive
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import sys
 
 import click
@@ -11,14 +9,6 @@ import typer
 
 from seacam import __version__
 from seacam.errors import SeacamError
-
-# group name -> module holding its typer app (`app`). A part appears once its cli exists.
-GROUPS = {
-    "camera": "seacam.geometry.cli",
-    "sim": "seacam.sim.cli",
-    "attitude": "seacam.attitude.cli",
-    "search": "seacam.search.cli",
-}
 
 app = typer.Typer(
     name="seacam",
@@ -44,27 +34,13 @@ def _root(
     """seacam <part> <verb> [options]."""
 
 
-def module_exists(module_name: str) -> bool:
-    """True if ``module_name`` can be found (its parent package may be missing too)."""
-    try:
-        return importlib.util.find_spec(module_name) is not None
-    except ModuleNotFoundError:
-        return False
+from seacam.cli import attitude, camera, demo, search, sim  # noqa: E402  (the groups)
 
-
-def _mount_groups() -> None:
-    for name, module_name in GROUPS.items():
-        if not module_exists(module_name):
-            continue
-        module = importlib.import_module(module_name)
-        app.add_typer(module.app, name=name)
-
-
-_mount_groups()
-
-from seacam import demo as _demo  # noqa: E402  (demo needs the groups' modules)
-
-app.command("demo")(_demo.demo)
+app.add_typer(camera.app, name="camera")
+app.add_typer(sim.app, name="sim")
+app.add_typer(attitude.app, name="attitude")
+app.add_typer(search.app, name="search")
+app.command("demo")(demo.demo)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,10 +22,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from seacam.attitude.horizon import DetectedSkyline, SkylineDetectConfig, detect_skyline, threshold_skyline
-from seacam.attitude.horizon_image import grey_downscaled, work_factor
-from seacam.attitude.horizon_model import HorizonRanker, fit_ranker
-from seacam.attitude.horizon_sea import (
+from seacam.attitude.skyline.detect import detect_skyline
+from seacam.attitude.skyline.threshold import threshold_skyline
+from seacam.attitude.skyline.types import DetectedSkyline, SkylineDetectConfig
+from seacam.attitude.skyline.image import grey_downscaled, work_factor
+from seacam.attitude.skyline.ranker import HorizonRanker, fit_ranker
+from seacam.attitude.skyline.sea import (
     SEA_WORK_WIDTH_PX,
     candidate_features,
     sea_candidates,

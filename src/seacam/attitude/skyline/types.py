@@ -1,0 +1,111 @@
+"""What a skyline detector returns and how it is configured (thesis 3.2.2)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from seacam.errors import BadInputError
+
+__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX"]
+
+METHODS = ("auto", "threshold", "sea")
+AUTO_AGREE_PX = 3.0
+
+
+@dataclass(frozen=True)
+class DetectedSkyline:
+    """A skyline or horizon found in (or read for) one image.
+
+    Attributes
+    ----------
+    columns : (M,) float64
+        Image columns, pixels (usually every column 0 .. width - 1).
+    rows : (M,) float64
+        Sub-pixel row of the skyline in each column, pixels (0 = centre of the top row).
+    confidence : (M,) float64 in [0, 1]
+        0 where a row was filled by interpolation, up to 1 for a clear edge.
+    method : str
+        ``"threshold"``, ``"sea"`` or ``"csv"``.
+    quality : float in [0, 1]
+        Whole-image trust: the sea ranker's probability, or the thesis method's fraction of
+        columns with a clean edge.
+    """
+
+    columns: np.ndarray
+    rows: np.ndarray
+    confidence: np.ndarray
+    method: str
+    quality: float = 1.0
+
+    def __len__(self) -> int:
+        return int(self.columns.size)
+
+
+@dataclass(frozen=True)
+class SkylineDetectConfig:
+    """Settings of :func:`detect_skyline`.
+
+    Attributes
+    ----------
+    method : {"auto", "threshold", "sea"}
+    threshold : float or None
+        Manual step threshold of the thesis method: the step between vertically adjacent
+        pixels of the blurred working copy (downscaled to about ``work_width_px``), on a 0-1
+        intensity scale (None: Otsu on the column steps, with a noise floor).
+    blur_sigma_px : float
+        Gaussian blur of the downscaled working copy, working pixels.
+    work_width_px : int
+        The thesis method locates the step on a copy downscaled by an integer factor to
+        about this width, then refines it at full resolution.
+    refine_sigma_px : float
+        Gaussian smoothing of the full-resolution refinement band, full-resolution pixels.
+    outlier_px : float
+        A column further than this from the running median of its neighbours is an
+        outlier (working pixels), removed and filled by interpolation.
+    min_valid_fraction : float
+        Fewer columns with an edge than this fraction means "no skyline found".
+    max_roll_deg : float
+        The sea method searches horizon slopes within +-this angle.
+    auto_sea_probability : float
+        ``auto`` keeps the sea result when its ranker probability reaches this.
+    noise_floor : float
+        The automatic threshold is at least this many standard deviations of the steps that
+        noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
+    sea_min_significance : float
+        A sea-horizon line's kink must exceed this many times the kink that pixel noise alone
+        gives a full-width profile (real IR horizons: 32 and up; noise images: below 5).
+    """
+
+    method: str = "auto"
+    threshold: float | None = None
+    blur_sigma_px: float = 1.5
+    work_width_px: int = 1152
+    refine_sigma_px: float = 1.0
+    outlier_px: float = 3.0
+    min_valid_fraction: float = 0.25
+    max_roll_deg: float = 15.0
+    auto_sea_probability: float = 0.2
+    noise_floor: float = 5.0
+    sea_min_significance: float = 8.0
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise BadInputError("method", f"must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.threshold is not None and not (math.isfinite(self.threshold) and self.threshold > 0):
+            raise BadInputError("threshold", f"must be > 0, got {self.threshold!r}")
+        for name in ("blur_sigma_px", "refine_sigma_px", "outlier_px"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise BadInputError(name, f"must be > 0, got {value!r}")
+        if not 0 < self.max_roll_deg <= 45:
+            raise BadInputError("max_roll_deg", f"must be in (0, 45], got {self.max_roll_deg!r}")
+
+
+# ----------------------------------------------------------------------------- images
+def no_skyline(where: str | None) -> BadInputError:
+    """The error for an image without a skyline: "image: no skyline found in <file>"."""
+    return BadInputError("image", f"no skyline found in {where or 'the image'}")
+
