@@ -18,6 +18,7 @@ from seacam.geometry.footprint import footprint_report
 from seacam.geometry.cameras import CameraSpec, load_camera
 from seacam.geometry.earth import DEFAULT_REFRACTION
 from seacam.geometry.orientation import Mount, body_attitude, camera_attitude
+from seacam.geometry.poses import camera_from_sources
 from seacam.geometry.resection import FITTABLE, resect
 from seacam.validate import in_range, positive
 
@@ -37,6 +38,8 @@ def _pose_camera(
     lever_arm_m: Optional[str],
     refraction: float,
 ) -> Camera:
+    if position is None:
+        raise BadInputError("--position", "give the camera's position (or --poses, --ulog or --photo)")
     lat, lon, alt = parse_numbers("--position", position, 3)
     in_range("--position latitude", lat, -90, 90)
     positive("--position altitude", alt)
@@ -58,10 +61,34 @@ def _pose_camera(
 
 
 _POSITION = typer.Option(..., "--position", help="Camera (or body) LAT,LON,ALT: degrees, metres above the sea.")
+_POSITION_OR_POSES = typer.Option(None, "--position", help="Camera (or body) LAT,LON,ALT: degrees, metres above "
+                                  "mean sea level (or the pose from --poses, --ulog or --photo).")
 _ATTITUDE = typer.Option(None, "--attitude-deg", help="Camera YAW,PITCH,ROLL (eq. 3.7), degrees.")
 _BODY = typer.Option(None, "--body-attitude-deg", help="Aircraft ROLL,PITCH,YAW in NED, degrees.")
 _MOUNT = typer.Option(None, "--mount-deg", help="Camera ROLL,PITCH,YAW relative to the body (nadir: 0,-90,0).")
 _ARM = typer.Option(None, "--lever-arm-m", help="Camera position X,Y,Z in body axes, metres.")
+_POSES = typer.Option(None, "--poses", help="Per-frame pose CSV (docs/poses.md; alt_m above mean sea level).")
+_FRAME = typer.Option(None, "--frame", help="The frame (file name) to take from --poses.")
+_TIME = typer.Option(None, "--time-s", help="Time to interpolate --poses or --ulog at, seconds (the table's clock).")
+_ULOG = typer.Option(None, "--ulog", help="PX4 flight log (.ulg) to take the pose from, with --time-s.")
+_PHOTO = typer.Option(None, "--photo", help="Drone photo whose EXIF/XMP tags give the pose.")
+
+
+def _posed(spec: CameraSpec, refraction: float, position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m,
+           poses: Optional[Path], frame: Optional[str], time_s: Optional[float], ulog: Optional[Path],
+           photo: Optional[Path]) -> Camera:
+    """The camera of the pose options (--poses, --ulog, --photo) or of --position and attitude."""
+    if poses is None and ulog is None and photo is None:
+        if frame is not None or time_s is not None:
+            raise BadInputError("--frame/--time-s", "go with --poses or --ulog")
+        return _pose_camera(spec, position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    for flag, value in (("--position", position), ("--attitude-deg", attitude_deg),
+                        ("--body-attitude-deg", body_attitude_deg), ("--lever-arm-m", lever_arm_m)):
+        if value is not None:
+            raise BadInputError(flag, "the pose comes from --poses/--ulog/--photo: leave it out")
+    mount = None if mount_deg is None else parse_numbers("--mount-deg", mount_deg, 3)
+    return camera_from_sources(spec, refraction, poses=poses, frame=frame, time_s=time_s, ulog=ulog,
+                               mount_deg=mount, photo=photo)
 
 
 @app.command("show")
@@ -143,11 +170,16 @@ def _pixel_rows(pixel: list[str], pixels: Optional[Path]) -> np.ndarray:
 @app.command("locate")
 def locate(
     camera: str = typer.Option(..., "--camera", help="Built-in name or TOML file."),
-    position: str = _POSITION,
+    position: Optional[str] = _POSITION_OR_POSES,
     attitude_deg: Optional[str] = _ATTITUDE,
     body_attitude_deg: Optional[str] = _BODY,
     mount_deg: Optional[str] = _MOUNT,
     lever_arm_m: Optional[str] = _ARM,
+    poses: Optional[Path] = _POSES,
+    frame: Optional[str] = _FRAME,
+    time_s: Optional[float] = _TIME,
+    ulog: Optional[Path] = _ULOG,
+    photo: Optional[Path] = _PHOTO,
     pixel: list[str] = typer.Option([], "--pixel", help="U,V pixel (column,row); repeatable."),
     pixels: Optional[Path] = typer.Option(None, "--pixels", help="CSV with u_px, v_px columns."),
     refraction: float = _REFRACTION,
@@ -156,7 +188,8 @@ def locate(
     json_out: bool = _JSON,
 ) -> None:
     """Pixel -> latitude/longitude on the sea, distance and camera-to-object angle."""
-    cam = _pose_camera(load_camera(camera), position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = _posed(load_camera(camera), refraction, position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m,
+                 poses, frame, time_s, ulog, photo)
     uv = _pixel_rows(pixel, pixels)
     if out is not None:
         check_writable(out, force)
@@ -179,11 +212,16 @@ def locate(
 @app.command("project")
 def project(
     camera: str = typer.Option(..., "--camera", help="Built-in name or TOML file."),
-    position: str = _POSITION,
+    position: Optional[str] = _POSITION_OR_POSES,
     attitude_deg: Optional[str] = _ATTITUDE,
     body_attitude_deg: Optional[str] = _BODY,
     mount_deg: Optional[str] = _MOUNT,
     lever_arm_m: Optional[str] = _ARM,
+    poses: Optional[Path] = _POSES,
+    frame: Optional[str] = _FRAME,
+    time_s: Optional[float] = _TIME,
+    ulog: Optional[Path] = _ULOG,
+    photo: Optional[Path] = _PHOTO,
     point: list[str] = typer.Option([], "--point", help="LAT,LON,ALT of a point; repeatable."),
     points: Optional[Path] = typer.Option(None, "--points", help="CSV with lat_deg, lon_deg, alt_m."),
     refraction: float = _REFRACTION,
@@ -192,7 +230,8 @@ def project(
     json_out: bool = _JSON,
 ) -> None:
     """Latitude/longitude/altitude -> pixel, or 'behind camera' / 'outside image'."""
-    cam = _pose_camera(load_camera(camera), position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = _posed(load_camera(camera), refraction, position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m,
+                 poses, frame, time_s, ulog, photo)
     rows = [parse_numbers("--point", text, 3) for text in point]
     if points is not None:
         rows += [(r["lat_deg"], r["lon_deg"], r["alt_m"]) for r in read_csv_rows(points, ["lat_deg", "lon_deg", "alt_m"])]

@@ -31,13 +31,19 @@ def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
     return buffer.getvalue()
 
 
-def read_csv_rows(path: Path, required: list[str], text: tuple[str, ...] = ()) -> list[dict]:
-    """Rows of a CSV with the ``required`` numeric columns (floats) and ``text`` columns
-    (strings); errors name the file, line and column."""
+def read_csv_rows(path: Path, required: list[str], text: tuple[str, ...] = (),
+                  optional: tuple[str, ...] = ()) -> list[dict]:
+    """Rows of a CSV with the ``required`` numeric columns (floats), ``text`` columns
+    (strings) and ``optional`` text columns ("" where the file lacks them); errors name the
+    file, line and column. UTF-8, with or without the byte-order mark spreadsheets write."""
     path = Path(path)
     if not path.is_file():
         raise BadInputError(str(path), "file not found")
-    with path.open(newline="") as stream:
+    try:
+        content = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise BadInputError(str(path), f"not UTF-8 text (byte {error.start})") from None
+    with io.StringIO(content, newline="") as stream:
         reader = csv.DictReader(stream)
         header = [h.strip() for h in (reader.fieldnames or [])]
         missing = [c for c in (*text, *required) if c not in header]
@@ -47,6 +53,7 @@ def read_csv_rows(path: Path, required: list[str], text: tuple[str, ...] = ()) -
         for line, raw in enumerate(reader, start=2):
             record = {k.strip(): (v or "").strip() for k, v in raw.items() if k is not None}
             row = {column: record[column] for column in text}
+            row.update({column: record.get(column, "") for column in optional})
             for column in required:
                 try:
                     value = float(record[column])
