@@ -87,7 +87,7 @@ def read_ulog_poses(path: Path, mount_deg: tuple[float, float, float] | None = N
     else:
         times, ned_from_gimbal_raw, earth = gimbal
         turned = Slerp(times, ned_from_gimbal_raw)(t)
-        heading = Rotation.from_euler("Z", body_angles[:, 2], degrees=True)
+        heading = Rotation.from_euler("Z", body_angles[:, 2:3], degrees=True)
         in_earth = earth[np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)]
         ned_from_gimbal = Rotation.from_quat(np.where(in_earth[:, None], turned.as_quat(), (heading * turned).as_quat()))
         frame, mount = "camera", (0.0, 0.0, 0.0)
