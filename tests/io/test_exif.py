@@ -107,3 +107,10 @@ def test_a_photo_that_is_not_an_image_exits_2_with_one_line(tmp_path, capsys):
     code = main(["camera", "locate", "--camera", "dji-fc350", "--photo", str(tmp_path / "x.jpg"), "--pixel", "1,1"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "x.jpg" in err
+
+
+def test_dji_xmp_position_is_the_fallback_with_djis_spelling(tmp_path):
+    xmp = XMP_ATTRIBUTES.replace('drone-dji:FlightYawDegree="-118.00"',
+                                 'drone-dji:GpsLatitude="63.1234" drone-dji:GpsLongtitude="-10.5"')
+    pose = read_photo_pose(write_photo(tmp_path / "a.jpg", xmp=xmp, gps=False))
+    assert (pose.lat_deg, pose.lon_deg) == (63.1234, -10.5)

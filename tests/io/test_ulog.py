@@ -53,7 +53,7 @@ GIMBAL_FIELDS = [("uint64_t", "timestamp", 1), ("float", "q", 4), ("uint16_t", "
 BODY_PITCH_DEG = 4.0
 
 
-def flight(tmp_path: Path, gimbal_flags: int | None = None) -> Path:
+def flight(tmp_path: Path, gimbal_flags: int | None = None, extra: dict | None = None) -> Path:
     """Positions each second from 1 to 5 s (lat, lon, alt linear in time); a body turning at
     10 deg/s at a constant 4 deg nose-up pitch, sampled every 0.5 s from 0.5 to 5.5 s; a
     gimbal (if flags given) holding pitch -45 deg and yaw 30 deg."""
@@ -64,7 +64,7 @@ def flight(tmp_path: Path, gimbal_flags: int | None = None) -> Path:
     if gimbal_flags is not None:
         q = wxyz(Rotation.from_euler("ZYX", [30.0, -45.0, 0.0], degrees=True))
         topics["gimbal_device_attitude_status"] = (GIMBAL_FIELDS, [(int(t * 1e6), q, gimbal_flags) for t in np.arange(0.0, 7.0, 1.0)])
-    return write_ulog(tmp_path / "flight.ulg", topics)
+    return write_ulog(tmp_path / "flight.ulg", {**topics, **(extra or {})})
 
 
 def test_pyulog_reads_the_hand_written_log(tmp_path):
@@ -133,3 +133,21 @@ def test_a_file_that_is_not_a_ulog_exits_2_with_one_line(tmp_path, capsys):
                  "--mount-deg", "0,-90,0", "--point", "63,10,0"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "--ulog" in err
+
+
+def test_mount_orientation_is_the_gimbal_when_no_device_status_is_logged(tmp_path):
+    """PX4's mount_orientation (roll, pitch, yaw in radians), read like a vehicle-frame gimbal."""
+    mount = ([("uint64_t", "timestamp", 1), ("float", "attitude_euler_angle", 3)],
+             [(int(t * 1e6), (0.0, np.radians(-60.0), np.radians(-20.0))) for t in range(7)])
+    pose = read_ulog_poses(flight(tmp_path, extra={"mount_orientation": mount})).at_time(2.25)
+    assert pose.frame == "camera" and pose.attitude_deg == pytest.approx((0.0, -60.0, 2.5), abs=1e-5)
+
+
+def test_samples_at_or_below_sea_level_are_left_out(tmp_path):
+    position = [(int(t * 1e6), 63.0, 10.0, alt) for t, alt in ((1.0, -1.0), (2.0, 50.0), (3.0, 60.0))]
+    attitude = [(int(t * 1e6), (1.0, 0.0, 0.0, 0.0)) for t in np.arange(1.0, 3.5, 0.5)]
+    path = write_ulog(tmp_path / "deck.ulg", {"vehicle_global_position": (POSITION_FIELDS, position),
+                                               "vehicle_attitude": (ATTITUDE_FIELDS, attitude)})
+    table = read_ulog_poses(path, mount_deg=(0.0, -90.0, 0.0))
+    assert table.span_s == (1.5, 3.0)  # 1.0 s is at -1 m; 1.5 s interpolates to 24.5 m
+    assert table.at_time(1.5).alt_m == pytest.approx(24.5)

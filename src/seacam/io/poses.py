@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -94,10 +94,15 @@ class PoseTable:
 
     poses: tuple[Pose, ...]
     source: str = "poses"
+    _time_s: np.ndarray = field(init=False, repr=False, compare=False)
+    _time_problem: tuple[str, str] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not self.poses:
             raise BadInputError(self.source, "the pose table has no rows")
+        object.__setattr__(self, "poses", tuple(self.poses))
+        object.__setattr__(self, "_time_s", np.array([np.nan if p.time_s is None else p.time_s for p in self.poses]))
+        object.__setattr__(self, "_time_problem", self._check_times())
         names = [p.name for p in self.poses if p.name]
         if len(set(names)) != len(names):
             twice = next(n for n in names if names.count(n) > 1)
@@ -145,18 +150,22 @@ class PoseTable:
                     tuple(float(x) for x in mix(a.lever_arm_m, b.lever_arm_m)))
 
     def _times(self) -> np.ndarray:
-        times = np.array([np.nan if p.time_s is None else p.time_s for p in self.poses])
+        if self._time_problem is not None:
+            raise BadInputError(self._time_problem[0], self._time_problem[1], self.source)
+        return self._time_s
+
+    def _check_times(self) -> tuple[str, str] | None:
+        """Why the table cannot be interpolated in time (field, problem), or None."""
+        times = self._time_s
         if not np.isfinite(times).all():
             row = int(np.flatnonzero(~np.isfinite(times))[0])
-            raise BadInputError("time_s", f"pose {row + 1} ({self.poses[row].name or 'unnamed'}) has no time", self.source)
+            return "time_s", f"pose {row + 1} ({self.poses[row].name or 'unnamed'}) has no time"
         if len(times) > 1 and not (np.diff(times) > 0).all():
             row = int(np.flatnonzero(~(np.diff(times) > 0))[0]) + 1
-            raise BadInputError("time_s", f"times must increase strictly, pose {row + 1} is at "
-                                f"{times[row]!r} s after {times[row - 1]!r} s", self.source)
+            return "time_s", f"times must increase strictly, pose {row + 1} is at {times[row]!r} s after {times[row - 1]!r} s"
         if len({p.frame for p in self.poses}) > 1:
-            raise BadInputError("frame", "a table interpolated in time needs one frame kind (all camera or all body)",
-                                self.source)
-        return times
+            return "frame", "a table interpolated in time needs one frame kind (all camera or all body)"
+        return None
 
 
 def _slerp_deg(a_deg, b_deg, weight: float, sequence: str) -> tuple[float, float, float]:
