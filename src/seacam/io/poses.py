@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from seacam.errors import BadInputError
-from seacam.io.tables import read_csv_rows
+from seacam.io.tables import cell_number, read_csv_rows
 
 __all__ = ["Pose", "PoseTable", "read_pose_table", "pose_table_csv", "POSE_COLUMNS"]
 
@@ -214,13 +214,7 @@ def _number(row: dict, column: str, where: str, required: bool) -> float | None:
         if required:
             raise BadInputError(column, "missing value", where)
         return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise BadInputError(column, f"{text!r} is not a number", where) from None
-    if not math.isfinite(value):
-        raise BadInputError(column, f"must be finite, got {text!r}", where)
-    return value
+    return cell_number(column, text, where)
 
 
 def pose_table_csv(table: PoseTable) -> tuple[list[str], list[list]]:

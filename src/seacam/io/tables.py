@@ -12,7 +12,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["csv_text", "read_csv_rows"]
+__all__ = ["csv_text", "read_csv_rows", "cell_number"]
 
 
 def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
@@ -55,12 +55,17 @@ def read_csv_rows(path: Path, required: list[str], text: tuple[str, ...] = (),
             row = {column: record[column] for column in text}
             row.update({column: record.get(column, "") for column in optional})
             for column in required:
-                try:
-                    value = float(record[column])
-                except ValueError:
-                    raise BadInputError(column, f"{record[column]!r} is not a number", f"{path}:{line}") from None
-                if not math.isfinite(value):
-                    raise BadInputError(column, f"must be finite, got {record[column]!r}", f"{path}:{line}")
-                row[column] = value
+                row[column] = cell_number(column, record[column], f"{path}:{line}")
             rows.append(row)
     return rows
+
+
+def cell_number(column: str, text: str, where: str) -> float:
+    """A CSV cell as a finite float; BadInputError naming the column and ``where`` if not."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise BadInputError(column, f"{text!r} is not a number", where) from None
+    if not math.isfinite(value):
+        raise BadInputError(column, f"must be finite, got {text!r}", where)
+    return value
