@@ -151,3 +151,12 @@ def test_samples_at_or_below_sea_level_are_left_out(tmp_path):
     table = read_ulog_poses(path, mount_deg=(0.0, -90.0, 0.0))
     assert table.span_s == (1.5, 3.0)  # 1.0 s is at -1 m; 1.5 s interpolates to 24.5 m
     assert table.at_time(1.5).alt_m == pytest.approx(24.5)
+
+
+def test_a_cut_log_gives_one_line_and_nothing_on_stdout(tmp_path, capsys):
+    data = flight(tmp_path).read_bytes()
+    (tmp_path / "cut.ulg").write_bytes(data[:60])  # inside the definitions
+    code = main(["camera", "project", "--camera", "dji-fc350", "--ulog", str(tmp_path / "cut.ulg"), "--time-s", "2",
+                 "--mount-deg", "0,-90,0", "--point", "63,10,0"])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == "" and captured.err.count("\n") == 1

@@ -21,6 +21,8 @@ body attitude and that fixed mount. Samples at or below sea level are left out.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import struct
 import warnings
 from pathlib import Path
@@ -56,7 +58,8 @@ def read_ulog_poses(path: Path, mount_deg: tuple[float, float, float] | None = N
     if not path.is_file():
         raise BadInputError(option, "file not found", str(path))
     try:
-        with warnings.catch_warnings():
+        # pyulog prints its complaints about damaged files: keep them off the one-line error
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
             warnings.simplefilter("ignore")
             log = ULog(str(path), _TOPICS)
     except (ULogException, OSError, struct.error, ValueError, IndexError, KeyError, UnicodeDecodeError) as error:
