@@ -24,7 +24,7 @@ def test_a_folder_gives_its_images_in_name_order(tmp_path):
     (tmp_path / "notes.txt").write_text("not an image")
     frames = collect_frames([tmp_path])
     assert [f.name for f in frames] == ["a10.png", "a2.jpg", "b.png"]  # plain, not natural, order
-    assert [int(round(f.load().mean())) for f in frames] == [50, 100, 150]
+    assert [round(float(f.load().mean())) for f in frames] == [50, 100, 150]
     assert all(f.time_s is None for f in frames)
 
 

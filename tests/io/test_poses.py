@@ -107,7 +107,7 @@ def test_a_turn_at_constant_elevation_interpolates_the_heading(tmp_path):
 
 def test_heading_interpolates_across_north():
     table = PoseTable((Pose("a", 0.0, 63, 10, 100, (0, -20, 350)), Pose("b", 1.0, 63, 10, 100, (0, -20, 10))))
-    roll, pitch, yaw = table.at_time(0.5).attitude_deg
+    _, pitch, yaw = table.at_time(0.5).attitude_deg
     assert min(yaw, 360 - yaw) == pytest.approx(0.0, abs=ATOL_DEG) and pitch == pytest.approx(-20.0)
 
 

@@ -21,6 +21,7 @@ of DJI cameras.
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 import xml.etree.ElementTree as ElementTree
@@ -100,7 +101,7 @@ def _xmp_number(xmp: dict, key: str, where: str) -> float:
         value = float(xmp[key])
     except ValueError:
         raise BadInputError(f"drone-dji:{key}", f"{xmp[key]!r} is not a number", where) from None
-    if value != value or value in (float("inf"), float("-inf")):
+    if not math.isfinite(value):
         raise BadInputError(f"drone-dji:{key}", f"must be finite, got {xmp[key]!r}", where)
     return value
 

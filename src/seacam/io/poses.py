@@ -142,12 +142,13 @@ class PoseTable:
         a, b = self.poses[i], self.poses[i + 1]
         w = (t - times[i]) / (times[i + 1] - times[i])
         sequence = _CAMERA_SEQUENCE if a.frame == "camera" else _BODY_SEQUENCE
-        mix = lambda x, y: tuple((1.0 - w) * np.asarray(x, float) + w * np.asarray(y, float))  # noqa: E731
+
+        def mix(x, y) -> tuple[float, ...]:
+            return tuple(float(v) for v in (1.0 - w) * np.asarray(x, float) + w * np.asarray(y, float))
+
         lat, lon, alt = mix((a.lat_deg, a.lon_deg, a.alt_m), (b.lat_deg, b.lon_deg, b.alt_m))
-        return Pose(name, t, float(lat), float(lon), float(alt),
-                    _slerp_deg(a.attitude_deg, b.attitude_deg, w, sequence), a.frame,
-                    _slerp_deg(a.mount_deg, b.mount_deg, w, _CAMERA_SEQUENCE),
-                    tuple(float(x) for x in mix(a.lever_arm_m, b.lever_arm_m)))
+        return Pose(name, t, lat, lon, alt, _slerp_deg(a.attitude_deg, b.attitude_deg, w, sequence), a.frame,
+                    _slerp_deg(a.mount_deg, b.mount_deg, w, _CAMERA_SEQUENCE), mix(a.lever_arm_m, b.lever_arm_m))
 
     def _times(self) -> np.ndarray:
         if self._time_problem is not None:
