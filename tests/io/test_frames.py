@@ -95,3 +95,31 @@ def test_unreadable_inputs_are_named(tmp_path):
     (tmp_path / "junk.avi").write_bytes(b"\x00" * 64)
     with pytest.raises(BadInputError, match="video"):
         collect_frames([tmp_path / "junk.avi"])
+
+
+def test_a_videos_frames_find_their_poses_on_the_logs_clock(tmp_path):
+    """Frames timed from the video's start, a pose table on a log's clock 100 s later: with
+    the offset each frame gets the pose at its own moment (altitude linear in time)."""
+    from seacam.io.poses import Pose, PoseTable
+
+    path = tmp_path / "v.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (32, 24))
+    for _ in range(5):
+        writer.write(np.zeros((24, 32, 3), np.uint8))
+    writer.release()
+    table = PoseTable((Pose("", 100.0, 63, 10, 100.0, (0, -90, 0)), Pose("", 101.0, 63, 10, 110.0, (0, -90, 0))))
+    poses = [table.for_frame(f.name, f.time_s, time_offset_s=100.0) for f in collect_frames([path])]
+    assert [p.alt_m for p in poses] == pytest.approx([100.0, 101.0, 102.0, 103.0, 104.0], abs=1e-9)
+    assert poses[3].name == "v.avi#3"
+    with pytest.raises(BadInputError, match="outside"):
+        table.for_frame("v.avi#0", 0.0)  # without the offset: before the log, refused
+
+
+def test_images_find_their_poses_by_name(tmp_path):
+    from seacam.io.poses import Pose, PoseTable
+
+    grey(tmp_path / "a.png", 1)
+    table = PoseTable((Pose("a.png", None, 63, 10, 100.0, (0, -90, 0)),))
+    assert table.for_frame(collect_frames([tmp_path])[0].name).alt_m == 100.0
+    with pytest.raises(BadInputError, match="not in the pose table"):
+        table.for_frame("b.png")

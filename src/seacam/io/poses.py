@@ -150,6 +150,20 @@ class PoseTable:
         return Pose(name, t, lat, lon, alt, _slerp_deg(a.attitude_deg, b.attitude_deg, w, sequence), a.frame,
                     _slerp_deg(a.mount_deg, b.mount_deg, w, _CAMERA_SEQUENCE), mix(a.lever_arm_m, b.lever_arm_m))
 
+    def for_frame(self, name: str, time_s: float | None = None, time_offset_s: float = 0.0) -> Pose:
+        """The pose of a frame (``seacam.io.frames.Frame``'s name and time): the row of its
+        name where the table has one, else the pose at ``time_s + time_offset_s`` (the
+        offset takes a video's clock, which starts at 0, to the table's)."""
+        if any(p.name for p in self.poses):
+            try:
+                return self.for_name(name)
+            except BadInputError:
+                if time_s is None:
+                    raise
+        if time_s is None:
+            raise BadInputError("file", f"frame {name!r} has no time and the pose table no names", self.source)
+        return self.at_time(float(time_s) + float(time_offset_s), name=name)
+
     def _times(self) -> np.ndarray:
         if self._time_problem is not None:
             raise BadInputError(self._time_problem[0], self._time_problem[1], self.source)
