@@ -12,7 +12,21 @@ import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["csv_text", "read_csv_rows"]
+__all__ = ["csv_text", "csv_cells", "read_csv_rows"]
+
+
+def csv_cells(row: Iterable[Any]) -> list[str]:
+    """The cells of one row as :func:`csv_text` writes them: floats as ``repr`` (they read
+    back exactly), non-finite floats and None as empty fields, never 'nan'."""
+    cells = []
+    for cell in row:
+        if cell is None:
+            cells.append("")
+        elif isinstance(cell, (float, np.floating)):
+            cells.append(repr(float(cell)) if math.isfinite(cell) else "")
+        else:
+            cells.append(str(cell))
+    return cells
 
 
 def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
@@ -21,13 +35,7 @@ def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
     for row in rows:
-        cells = []
-        for cell in row:
-            if isinstance(cell, (float, np.floating)):
-                cells.append(repr(float(cell)) if math.isfinite(cell) else "")
-            else:
-                cells.append(cell)
-        writer.writerow(cells)
+        writer.writerow(csv_cells(row))
     return buffer.getvalue()
 
 

@@ -2,7 +2,7 @@
 ``.plan`` missions. Positions are local north/east metres around a datum; geographic
 coordinates come from :class:`seacam.geometry.LocalFrame` (WGS84, pyproj).
 
-Writers are atomic (temporary file + ``os.replace``) and refuse to overwrite an existing
+Writers are atomic (:mod:`seacam.io.atomic`) and refuse to overwrite an existing
 file unless ``force``.
 """
 
@@ -12,13 +12,12 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from seacam.errors import BadInputError
+from seacam.io.atomic import atomic_write_bytes, check_writable
 
 __all__ = ["parse_datum", "check_writable", "write_text", "write_json", "write_bytes",
            "pos_table_csv", "mission_geojson", "waypoints_geojson", "qgc_plan",
@@ -44,26 +43,11 @@ def parse_datum(text: str) -> tuple[float, float]:
     return lat, lon
 
 
-def check_writable(path: Path, force: bool) -> Path:
-    """Raise unless ``path`` is new or ``force``; create its folder."""
-    path = Path(path)
-    if path.exists() and not force:
-        raise BadInputError("out", f"{path} exists (use --force to overwrite)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
-
-
 def write_bytes(path: Path, data: bytes, force: bool = False) -> Path:
-    """Write ``data`` atomically (temp file in the same folder, then ``os.replace``)."""
+    """Write ``data`` atomically (:func:`seacam.io.atomic_write_bytes`: the usual permissions,
+    not owner-only) unless the file exists and not ``force``."""
     path = check_writable(path, force)
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
+    atomic_write_bytes(path, data)
     return path
 
 
