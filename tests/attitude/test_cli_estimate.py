@@ -156,8 +156,9 @@ def test_bad_position_and_missing_image(scene, capsys):
 def test_equal_weights_option(scene, capsys):
     # --equal-weights is the thesis's estimator: the same result as the API with both DSM
     # terms off, recorded in the manifest
-    from seacam.cli.attitude.estimate import estimate_images
     from seacam.attitude.estimator.estimate import EstimateConfig
+    from seacam.attitude.runs import estimate_images
+    from seacam.io.batch import BatchOptions
 
     out = scene["folder"] / "equal.csv"
     image = str(scene["images"][0])
@@ -165,11 +166,50 @@ def test_equal_weights_option(scene, capsys):
     capsys.readouterr()
     row = read_rows(out)[0]
     manifest = json.loads((out.parent / (out.name + ".manifest.json")).read_text())
-    assert manifest["dsm_sigma_cells"] == 0.0 and manifest["dsm_roughness_factor"] == 0.0
-    reference = estimate_images([image], scene["dsm"], scene["camera"], POSITION, scene["folder"] / "ref.csv",
-                                force=True, method="threshold", progress=False,
+    assert manifest["settings"]["dsm_sigma_cells"] == 0.0 and manifest["settings"]["dsm_roughness_factor"] == 0.0
+    dsm, spec = read_dsm(scene["dsm"]), parse_camera(CAMERA_TOML)
+    options = BatchOptions(force=True, progress=False)
+    reference = estimate_images([image], dsm, spec, (LAT, LON, ALT), scene["folder"] / "ref.csv",
+                                method="threshold", options=options,
                                 config=EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0))
     assert float(row["roll_deg"]) == pytest.approx(reference["rows"][0]["roll_deg"], abs=1e-6)
-    weighted = estimate_images([image], scene["dsm"], scene["camera"], POSITION, scene["folder"] / "w.csv",
-                               force=True, method="threshold", progress=False)
+    weighted = estimate_images([image], dsm, spec, (LAT, LON, ALT), scene["folder"] / "w.csv",
+                               method="threshold", options=options)
     assert weighted["rows"][0]["roll_deg"] != pytest.approx(reference["rows"][0]["roll_deg"], abs=1e-6)
+    # a rerun under the other weights does not resume under the old manifest: exit 2, naming the flag
+    assert main(base_args(scene, out) + [image]) == 2
+    err = capsys.readouterr().err
+    assert "--equal-weights" in err and "differs from the earlier run" in err and err.count("\n") == 1
+
+
+def test_two_dask_workers_track_the_sequence_alike(scene, capsys):
+    """The sequence is one chain: on a 2-worker local Dask cluster each image still tracks
+    from the previous one, so the rows are those of the in-process run (timings aside)."""
+    images = [str(p) for p in scene["images"]]
+    here, there = scene["folder"] / "here.csv", scene["folder"] / "there.csv"
+    assert main(base_args(scene, here) + images) == 0
+    assert main(base_args(scene, there) + images + ["--workers", "2"]) == 0
+    capsys.readouterr()
+    timing = ("seconds", "detect_seconds")
+    strip = [{k: v for k, v in row.items() if k not in timing} for row in read_rows(here)]
+    assert strip == [{k: v for k, v in row.items() if k not in timing} for row in read_rows(there)]
+    assert [row["mode"] for row in strip] == ["global", "tracking", "tracking"]
+
+
+def test_killed_estimate_resumes_the_chain(scene, capsys):
+    """A run stopped after the first image (its journal line kept, the table not yet
+    rewritten, as a kill leaves it) resumes tracking from that image's row."""
+    images = [str(p) for p in scene["images"]]
+    whole, part = scene["folder"] / "whole.csv", scene["folder"] / "part.csv"
+    assert main(base_args(scene, whole) + images) == 0
+    assert main(base_args(scene, part) + images[:1]) == 0
+    journal = part.with_name(part.name + ".journal.jsonl")
+    part.write_text(part.read_text().splitlines(keepends=True)[0])  # the header only
+    assert journal.read_text().count("\n") == 1
+    capsys.readouterr()
+    assert main(base_args(scene, part) + images + ["--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["resumed"] == 1 and [row["mode"] for row in summary["rows"]] == ["global", "tracking", "tracking"]
+    timing = ("seconds", "detect_seconds")
+    assert ([{k: v for k, v in r.items() if k not in timing} for r in read_rows(part)]
+            == [{k: v for k, v in r.items() if k not in timing} for r in read_rows(whole)])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from seacam.cli.attitude.horizon import ATTITUDE_HEADER, CSV_HEADER, attitude_path
+from seacam.attitude.runs import ATTITUDE_HEADER, HORIZON_HEADER as CSV_HEADER, attitude_path
 from seacam.attitude.estimator.sea_horizon import predicted_horizon_rows
 from seacam.cli import app, main
 from seacam.geometry import Camera, camera_attitude, load_camera
@@ -149,3 +149,56 @@ def test_camera_size_mismatch_and_foreign_output(images, tmp_path, capsys):
     foreign.write_text("a,b\n1,2\n")
     code = main(["attitude", "horizon", str(images["ir"][0]), "--out", str(foreign)])
     assert code == 2 and "not a horizon table" in capsys.readouterr().err
+
+
+def test_two_dask_workers_give_the_same_tables(images, tmp_path):
+    """--workers 2 (a local Dask cluster) writes what the in-process run writes."""
+    here, there = tmp_path / "here.csv", tmp_path / "there.csv"
+    batch = [*map(str, images["ir"]), str(images["bad"]), str(images["sea"])]
+    common = ["--camera", "ir-640x480-7.5mm", "--altitude", str(ALTITUDE_M), "--method", "sea"]
+    assert main(["attitude", "horizon", *batch[2:], "--out", str(here), *common]) == 2  # the bad image
+    assert main(["attitude", "horizon", *batch[2:], "--out", str(there), *common, "--workers", "2"]) == 2
+    assert here.read_text() == there.read_text()
+    assert attitude_path(here).read_text() == attitude_path(there).read_text()
+    here, there = tmp_path / "ir_here.csv", tmp_path / "ir_there.csv"
+    assert main(["attitude", "horizon", *batch, "--out", str(here)]) == 2          # the bad image
+    assert main(["attitude", "horizon", *batch, "--out", str(there), "--workers", "2"]) == 2
+    assert here.read_text() == there.read_text() and len(read_table(here)) == 1 + 2 * 384 + 640
+
+
+def test_resume_under_other_settings_is_refused(images, tmp_path, capsys):
+    out = tmp_path / "h.csv"
+    assert main(["attitude", "horizon", str(images["ir"][0]), "--out", str(out)]) == 0
+    before = out.read_text()
+    code = main(["attitude", "horizon", str(images["ir"][0]), str(images["ir"][1]), "--out", str(out),
+                 "--method", "threshold"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "--method" in err and "'auto' then, 'threshold' now" in err
+    assert out.read_text() == before
+    assert main(["attitude", "horizon", str(images["ir"][0]), "--out", str(out), "--method", "threshold",
+                 "--force"]) == 0
+
+
+def test_ctrl_c_exits_130_and_keeps_the_manifest(images, tmp_path, capsys, monkeypatch):
+    import seacam.attitude.runs as runs
+
+    real = runs._horizon_item
+
+    def interrupted_at_second(context, payload, previous):
+        if payload == str(images["ir"][1]):
+            raise KeyboardInterrupt
+        return real(context, payload, previous)
+
+    monkeypatch.setattr(runs, "_horizon_item", interrupted_at_second)
+    out = tmp_path / "h.csv"
+    args = ["attitude", "horizon", str(images["ir"][0]), str(images["ir"][1]), str(images["sea"]), "--out", str(out)]
+    assert main(args) == 130
+    assert capsys.readouterr().err == "seacam: interrupted; 1 of 3 items done, rerun to resume\n"
+    manifest = json.loads((tmp_path / "h.csv.manifest.json").read_text())
+    assert manifest["status"] == "interrupted" and manifest["n_done"] == 1
+    assert {row[0] for row in read_table(out)[1:]} == {str(images["ir"][0])}
+    monkeypatch.setattr(runs, "_horizon_item", real)
+    result = run(args + ["--json"])
+    summary = json.loads(result.stdout)
+    assert summary["resumed"] == 1 and [item["file"] for item in summary["images"]] == args[3:5]

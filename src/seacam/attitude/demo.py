@@ -39,7 +39,7 @@ def demo_attitude(out_dir: Path, dem_path: Path | None = None, seed: int = 7) ->
     """
     import cv2
 
-    from seacam.cli.attitude.estimate import write_skyline_plot
+    from seacam.attitude.plots import write_skyline_plot
     from seacam.terrain.dsm import read_dsm
     from seacam.attitude.estimator.estimate import AttitudeEstimator, synthetic_skyline
     from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline

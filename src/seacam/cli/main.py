@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; return its exit code (2 for bad input, one line on stderr)."""
     command = typer.main.get_command(app)
     try:
-        command.main(args=argv, prog_name="seacam", standalone_mode=False)
+        code = command.main(args=argv, prog_name="seacam", standalone_mode=False)
     except SeacamError as error:
         click.echo(f"seacam: error: {error}", err=True)
         return 2
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         return done.exit_code
     except click.exceptions.Exit as done:
         return done.exit_code
-    return 0
+    return code if isinstance(code, int) else 0  # typer returns 130 for Ctrl-C, a command's typer.Exit code
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ no finished item (the journal has it) and a rerun repeats none.
   process); on a ``dask.distributed`` ``LocalCluster(n_workers=N, threads_per_worker=1)``
   (``workers=N``); or on an existing Dask cluster (``scheduler=ADDRESS``; its workers must
   import seacam and read the inputs). Same rows, same order, whichever.
+- Progress: a bar on stderr when it is a terminal and there is more than one item to do.
 - Ctrl-C: the tables and the manifest (status ``interrupted``) are written, then
   :class:`BatchInterrupted` (a KeyboardInterrupt) says how far it got.
 """
@@ -36,10 +37,11 @@ from typing import Any, Callable, Iterator, Sequence
 
 from seacam.errors import BadInputError, SeacamError
 from seacam.io.atomic import atomic_write_text
+from seacam.io.jsonfile import dumps_json, to_jsonable
 from seacam.io.manifest import Manifest, check_same_settings, manifest_path, read_manifest
 from seacam.io.tables import csv_cells, csv_text
 
-__all__ = ["Item", "Table", "BatchOptions", "BatchResult", "BatchInterrupted", "run_batch", "journal_path",
+__all__ = ["Item", "ItemResult", "Table", "BatchOptions", "BatchResult", "BatchInterrupted", "run_batch", "journal_path",
            "check_batch_options"]
 
 _WRITE_EVERY_S = 1.0
@@ -55,6 +57,15 @@ class Item:
     name: str
     payload: Any = None
     chain: str | None = None
+
+
+@dataclass(frozen=True)
+class ItemResult:
+    """What ``work`` may return instead of bare rows: the rows per table and ``info``, a
+    JSON-able dict about the item (kept in the journal: a resumed item has it too)."""
+
+    rows: tuple
+    info: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -83,10 +94,12 @@ class BatchOptions:
 class BatchResult:
     """``rows``: the rows (CSV cells) per table of each item of this batch that is done,
     resumed or new, in item order; ``failed``: {"file": name, "error": text} of this run;
-    ``resumed``: items taken from the earlier run; ``new``: names done in this run."""
+    ``resumed``: items taken from the earlier run; ``new``: names done in this run;
+    ``info``: the :class:`ItemResult` info of each done item, in item order."""
 
     tables: list[Table]
     rows: dict[str, Rows]
+    info: dict[str, dict] = field(default_factory=dict)
     failed: list[dict] = field(default_factory=list)
     resumed: int = 0
     new: list[str] = field(default_factory=list)
@@ -123,10 +136,10 @@ def check_batch_options(options: BatchOptions) -> None:
 
 
 # --------------------------------------------------------------------------- the run state
-def _read_journal(path: Path, tables: list[Table]) -> dict[str, Rows]:
+def _read_journal(path: Path, tables: list[Table]) -> dict[str, tuple[Rows, dict]]:
     """Finished items of an earlier run, in the order they finished. A last line cut short
     (the run was killed while writing it) is that item not finished."""
-    done: dict[str, Rows] = {}
+    done: dict[str, tuple[Rows, dict]] = {}
     if not path.is_file():
         return done
     lines = path.read_bytes().split(b"\n")
@@ -135,7 +148,7 @@ def _read_journal(path: Path, tables: list[Table]) -> dict[str, Rows]:
             continue
         try:
             entry = json.loads(line.decode("utf-8"))
-            name, rows = entry["item"], entry["rows"]
+            name, rows, info = entry["item"], entry["rows"], entry.get("info", {})
             if len(rows) != len(tables) or any(len(row) != len(table.header)
                                                for table, group in zip(tables, rows) for row in group):
                 raise ValueError("rows do not fit the tables")
@@ -144,11 +157,11 @@ def _read_journal(path: Path, tables: list[Table]) -> dict[str, Rows]:
                 break
             raise BadInputError("--out", "unreadable journal line (use --force to start over)",
                                 f"{path}:{number}") from None
-        done[str(name)] = tuple([[str(cell) for cell in row] for row in group] for group in rows)
+        done[str(name)] = (tuple([[str(cell) for cell in row] for row in group] for group in rows), info)
     return done
 
 
-def _start(tables: list[Table], manifest: Manifest, options: BatchOptions) -> dict[str, Rows]:
+def _start(tables: list[Table], manifest: Manifest, options: BatchOptions) -> dict[str, tuple[Rows, dict]]:
     """Check the earlier run (if any) against this one; return its finished items."""
     out = tables[0].path
     journal = journal_path(out)
@@ -167,7 +180,7 @@ def _start(tables: list[Table], manifest: Manifest, options: BatchOptions) -> di
         return {}
     check_same_settings(previous, manifest, str(manifest_path(out)))
     done = _read_journal(journal, tables)
-    if not done and any(p.stat().st_size > len(",".join(t.header)) + 1 for p, t in zip(existing, tables)):
+    if not done and any(t.path.is_file() and t.path.stat().st_size > len(",".join(t.header)) + 1 for t in tables):
         raise BadInputError("--out", f"{existing[0]} has rows but no journal of the run that wrote them "
                                      "(use --force to start over)")
     return done
@@ -176,20 +189,22 @@ def _start(tables: list[Table], manifest: Manifest, options: BatchOptions) -> di
 class _State:
     """Finished items, the journal and the table and manifest writes."""
 
-    def __init__(self, tables, manifest, done, items):
+    def __init__(self, tables, manifest, finished, items):
         self.tables = tables
         self.manifest = manifest
-        self.done = done
+        self.done = {name: rows for name, (rows, _) in finished.items()}
+        self.info = {name: info for name, (_, info) in finished.items()}
         self.current = [item.name for item in items]
         current = set(self.current)
         # items of the earlier run that this one does not list stay, before this run's
-        self.kept = [name for name in done if name not in current]
+        self.kept = [name for name in self.done if name not in current]
         self.journal = journal_path(tables[0].path)
         self.last_write = -float("inf")
 
-    def add(self, name: str, rows: Rows) -> None:
+    def add(self, name: str, rows: Rows, info: dict) -> None:
         self.done[name] = rows
-        line = json.dumps({"item": name, "rows": rows}, separators=(",", ":")) + "\n"
+        self.info[name] = info
+        line = dumps_json({"item": name, "rows": rows, "info": info}, indent=None) + "\n"
         with self.journal.open("a", encoding="utf-8") as stream:  # one write: an item is all there or torn
             stream.write(line)
         if time.monotonic() - self.last_write >= _WRITE_EVERY_S:
@@ -217,7 +232,9 @@ def _run_item(work: Callable, context: Any, payload: Any, previous: Rows | None)
         result = work(context, payload, previous)
     except SeacamError as error:
         return "error", str(error)
-    return "ok", tuple([csv_cells(row) for row in group] for group in result)
+    if not isinstance(result, ItemResult):
+        result = ItemResult(tuple(result))
+    return "ok", (tuple([csv_cells(row) for row in group] for group in result.rows), to_jsonable(result.info))
 
 
 def _previous_in_chain(items: Sequence[Item], index: int, done: dict[str, Rows]) -> Rows | None:
@@ -270,8 +287,8 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
         raise BadInputError("IMAGES", f"{duplicate} is given twice")
     manifest.inputs = names
     manifest.outputs = [str(t.path) for t in tables]
-    done = _start(tables, manifest, options)
-    state = _State(tables, manifest, done, items)
+    state = _State(tables, manifest, _start(tables, manifest, options), items)
+    done = state.done
     resumed = sum(name in done for name in names)
     todo = [i for i, item in enumerate(items) if item.name not in done]
     failed: list[dict] = []
@@ -287,7 +304,7 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
         kind, value = outcome
         name = items[index].name
         if kind == "ok":
-            state.add(name, value)
+            state.add(name, *value)
             new.append(name)
         else:
             failed.append({"file": name, "error": value})
@@ -298,7 +315,7 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
     status = "interrupted"
     try:
         with Progress(TextColumn(options.label), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                      console=console, disable=not options.progress or len(todo) < 2) as bar:
+                      console=console, disable=not (options.progress and console.is_terminal and len(todo) > 1)) as bar:
             task = bar.add_task(options.label, total=len(todo))
             if options.workers is None and options.scheduler is None:
                 for index in todo:
@@ -313,7 +330,9 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
     finally:
         manifest.failed = failed
         state.write(status)
-    return BatchResult(tables, {name: done[name] for name in names if name in done}, failed, resumed, new)
+    finished = [name for name in names if name in done]
+    return BatchResult(tables, {n: done[n] for n in finished}, {n: state.info[n] for n in finished}, failed,
+                       resumed, new)
 
 
 def _run_on_dask(items, todo, work, context, done, options, finish, advance) -> None:

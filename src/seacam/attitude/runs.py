@@ -1,0 +1,368 @@
+"""The attitude part's batches: estimate, horizon and calibrate over many images, on the
+resumable batch runner (:mod:`seacam.io.batch`), from objects (a CameraSpec, a Dsm, a
+position, a refraction coefficient) rather than names.
+
+Order: ``estimate_images`` treats its images as one sequence from one position (thesis
+3.4): one chain, each image tracked from the previous image's written row (the first
+searches yaw globally unless it is known, an image whose yaw was unobservable makes the
+next search globally again). A chain runs one image after the other wherever it runs, so
+the rows are the same in-process and on any Dask cluster; what runs in parallel are
+independent items (``horizon_images``, the skyline detection of ``calibrate_images``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from seacam import __version__
+from seacam.errors import BadInputError, SeacamError
+from seacam.geometry import DEFAULT_REFRACTION, Camera, camera_attitude
+from seacam.io.batch import BatchOptions, Item, ItemResult, Table, run_batch
+from seacam.io.images import read_image
+from seacam.io.manifest import Manifest
+from seacam.io.tables import csv_text, read_csv_rows
+
+__all__ = ["setup_scene", "load_image", "detect", "estimate_images", "horizon_images", "calibrate_images", "read_sweep",
+           "elements_csv", "attitude_path", "skylines_path", "ESTIMATE_HEADER", "HORIZON_HEADER",
+           "ATTITUDE_HEADER", "ELEMENTS_HEADER"]
+
+ESTIMATE_HEADER = ["file", "roll_deg", "pitch_deg", "yaw_deg", "residual_px", "n_points", "yaw_observable",
+                   "yaw_uniqueness", "mode", "seconds", "detect_seconds"]
+HORIZON_HEADER = ["file", "column", "row", "confidence"]
+ATTITUDE_HEADER = ["file", "roll_deg", "pitch_deg", "residual_px", "method", "quality"]
+ELEMENTS_HEADER = ["azimuth_deg", "elevation_deg", "distance_m", "height_m", "lat_deg", "lon_deg",
+                   "is_sea_horizon"]
+
+
+# --------------------------------------------------------------------------- shared steps
+def setup_scene(dsm, spec, position: tuple[float, float, float], n_lines: int = 2000,
+                refraction: float = DEFAULT_REFRACTION):
+    """(camera with zero attitude, skyline elements) of ``spec`` at ``position`` = (lat_deg,
+    lon_deg, alt_m above the sea) over the Dsm ``dsm``."""
+    from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
+
+    lat, lon, alt = position
+    elements = skyline_elements(dsm, lat, lon, alt, SkylineConfig(n_lines=n_lines, refraction=refraction))
+    camera = Camera.from_pose(spec, lat, lon, alt, camera_attitude(0.0, 0.0, 0.0), refraction)
+    return camera, elements
+
+
+def load_image(path: Path, spec) -> np.ndarray:
+    """An image as stored (grey or BGR, 8 or 16 bit); BadInputError if unreadable or of the
+    wrong size for the camera ``spec``."""
+    return read_image(path, (spec.intrinsics.width, spec.intrinsics.height))
+
+
+def detect(image: np.ndarray, method: str, where: str):
+    """The skyline in an image (seacam.attitude.skyline)."""
+    from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
+
+    return detect_skyline(image, SkylineDetectConfig(method=method), where=where)
+
+
+def elements_csv(elements) -> str:
+    """CSV text of skyline elements, one row per azimuth (columns ``ELEMENTS_HEADER``)."""
+    rows = zip(np.degrees(elements.azimuth_rad), np.degrees(elements.elevation_rad),
+               elements.ground_distance_m, elements.height_m, elements.element_lat_deg,
+               elements.element_lon_deg, elements.is_sea_horizon.astype(int))
+    return csv_text(ELEMENTS_HEADER, rows)
+
+
+def _camera_settings(spec) -> dict[str, Any]:
+    """What of a camera spec makes results: its name and its lens (a changed TOML of the
+    same name is another camera)."""
+    return {"--camera": spec.name, "camera_intrinsics": asdict(spec.intrinsics),
+            "camera_distortion": asdict(spec.distortion)}
+
+
+def _dsm_settings(dsm) -> dict[str, Any]:
+    return {"--dsm": dsm.source, "dsm_grid": {"shape": list(dsm.shape), "cell_m": dsm.cell_size_m,
+                                              "crs": dsm.crs.to_string()}, "--dsm-surface": dsm.surface}
+
+
+_SCENE_FLAGS = {"camera_intrinsics": "--camera", "camera_distortion": "--camera", "dsm_grid": "--dsm"}
+
+
+# ------------------------------------------------------------------------------- estimate
+@dataclass(frozen=True)
+class _EstimateContext:
+    estimator: Any
+    elements: Any
+    camera: Camera
+    spec: Any
+    method: str
+    yaw_deg: float | None
+    init_roll_deg: float
+    init_pitch_deg: float
+    plot: Path | None
+
+
+def _guess(context: _EstimateContext, previous):
+    """Where an image's search starts: the given start, or the previous image's written row."""
+    from seacam.attitude.estimator.types import AttitudeGuess
+
+    known = context.yaw_deg is not None
+    if previous is None:
+        return AttitudeGuess(context.init_roll_deg, context.init_pitch_deg, context.yaw_deg, yaw_known=known)
+    row = dict(zip(ESTIMATE_HEADER, previous[0][0]))
+    roll, pitch = float(row["roll_deg"]), float(row["pitch_deg"])
+    if known:
+        return AttitudeGuess(roll, pitch, context.yaw_deg, yaw_known=True)
+    yaw = float(row["yaw_deg"]) if row["yaw_observable"] == "true" and row["yaw_deg"] else None
+    return AttitudeGuess(roll, pitch, yaw)
+
+
+def _estimate_item(context: _EstimateContext, payload, previous) -> ItemResult:
+    """One image of an estimate batch: detect (or read) its skyline, estimate, plot."""
+    from seacam.attitude.estimator.estimate import synthetic_skyline
+    from seacam.attitude.plots import write_skyline_plot
+
+    path, skyline = Path(payload[0]), payload[1]
+    spec = context.spec
+    image = None
+    start = time.perf_counter()
+    if skyline is not None:
+        from seacam.attitude.skyline import read_skyline_csv
+
+        detected = read_skyline_csv(skyline, (spec.intrinsics.width, spec.intrinsics.height))
+    else:
+        image = load_image(path, spec)
+        detected = detect(image, context.method, str(path))
+    detect_seconds = time.perf_counter() - start
+    try:
+        result = context.estimator.estimate(detected, _guess(context, previous))
+    except BadInputError as error:
+        raise BadInputError(error.field, error.problem, str(path)) from None
+    row = {"file": str(path), **result.as_row(), "mode": result.mode, "detect_seconds": round(detect_seconds, 5)}
+    if context.plot is not None:
+        if image is None:
+            image = load_image(path, spec)
+        pixels = synthetic_skyline(context.elements, context.camera.with_attitude(result.ned_from_camera))
+        yaw_text = f"{result.yaw_deg:.3f}" if result.yaw_observable else "unobservable"
+        write_skyline_plot(Path(context.plot) / f"{path.stem}_skyline.png", image, detected, pixels,
+                           f"{path.name}: roll {result.roll_deg:.3f}, pitch {result.pitch_deg:.3f}, "
+                           f"yaw {yaw_text} deg; residual {result.residual_px:.2f} px")
+    cells = [row["file"], row["roll_deg"], row["pitch_deg"], row["yaw_deg"], row["residual_px"], row["n_points"],
+             "true" if row["yaw_observable"] else "false", row["yaw_uniqueness"], row["mode"], row["seconds"],
+             row["detect_seconds"]]
+    return ItemResult(([cells],), row)
+
+
+def estimate_images(images: Sequence[Path], dsm, spec, position: tuple[float, float, float], out: Path, *,
+                    init_roll_deg: float = 0.0, init_pitch_deg: float = 0.0, yaw_deg: float | None = None,
+                    skylines: Sequence[Path] | None = None, n_lines: int = 2000,
+                    refraction: float = DEFAULT_REFRACTION, plot: Path | None = None, method: str = "auto",
+                    config=None, options: BatchOptions = BatchOptions(label="estimate")) -> dict:
+    """Camera attitude of a sequence of images from one position (thesis ch. 3), one row
+    per image in ``out`` (columns ``ESTIMATE_HEADER``), resumable; see the module docstring.
+
+    ``skylines``: one skyline CSV per image instead of detecting it. Returns ``out``,
+    ``rows`` (one dict per image of ``images`` that is done, this run's or resumed, in
+    order), ``failed`` (file, error) and ``resumed`` (how many were done before).
+    """
+    from seacam.attitude.estimator.estimate import AttitudeEstimator
+    from seacam.attitude.estimator.types import EstimateConfig
+
+    images = [Path(p) for p in images]
+    if not images:
+        raise BadInputError("IMAGES", "give at least one image")
+    if skylines and len(skylines) != len(images):
+        raise BadInputError("--skyline", f"give one per image: {len(skylines)} for {len(images)} images")
+    if yaw_deg is not None and not math.isfinite(yaw_deg):
+        raise BadInputError("--yaw-deg", f"must be finite, got {yaw_deg!r}")
+    config = config or EstimateConfig()
+    camera, elements = setup_scene(dsm, spec, position, n_lines, refraction)
+    context = _EstimateContext(AttitudeEstimator(elements, camera, config), elements, camera, spec, method,
+                               yaw_deg, init_roll_deg, init_pitch_deg, None if plot is None else Path(plot))
+    settings = {**_dsm_settings(dsm), **_camera_settings(spec), "--position": list(position),
+                "--n-lines": n_lines, "--refraction": refraction, "--method": method,
+                "--init-roll-deg": init_roll_deg, "--init-pitch-deg": init_pitch_deg, "--yaw-deg": yaw_deg,
+                "--skyline": [str(p) for p in skylines] if skylines else None, **asdict(config)}
+    flags = {**_SCENE_FLAGS, "dsm_sigma_cells": "--equal-weights", "dsm_roughness_factor": "--equal-weights"}
+    items = [Item(str(p), (str(p), str(skylines[i]) if skylines else None), chain="sequence")
+             for i, p in enumerate(images)]
+    result = run_batch(items, _estimate_item, context, [Table(Path(out), ESTIMATE_HEADER)],
+                       Manifest("seacam attitude estimate", settings, flags=flags), options)
+    return {"out": str(out), "rows": list(result.info.values()), "failed": result.failed,
+            "resumed": result.resumed}
+
+
+# -------------------------------------------------------------------------------- horizon
+def attitude_path(out: Path) -> Path:
+    """The roll/pitch table written beside ``out``: ``<stem>_attitude.csv``."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}_attitude.csv")
+
+
+@dataclass(frozen=True)
+class _HorizonContext:
+    config: Any
+    camera: Camera | None
+    size: tuple[int, int] | None
+    yaw_deg: float
+    plot: Path | None
+
+
+def _horizon_item(context: _HorizonContext, payload, previous) -> ItemResult:
+    """One image of a horizon batch: its horizon rows (and roll, pitch with a camera)."""
+    from seacam.attitude.estimator.sea_horizon import sea_horizon_attitude
+    from seacam.attitude.plots import draw_horizon
+    from seacam.attitude.skyline import detect_skyline
+
+    path = Path(payload)
+    image = read_image(path, context.size)
+    start = time.perf_counter()
+    skyline = detect_skyline(image, context.config, where=str(path))
+    seconds = time.perf_counter() - start
+    info = {"file": str(path), "method": skyline.method, "quality": round(skyline.quality, 4),
+            "n_columns": len(skyline), "seconds": round(seconds, 5)}
+    rows = ([[str(path), float(c), float(r), float(q)]
+             for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)],)
+    if context.camera is not None:
+        try:
+            roll, pitch, residual = sea_horizon_attitude(skyline, context.camera, context.yaw_deg)
+        except SeacamError as error:
+            raise BadInputError("image", f"no roll and pitch from its horizon: {error}", str(path)) from None
+        info.update(roll_deg=roll, pitch_deg=pitch, residual_px=residual)
+        rows += ([[str(path), roll, pitch, residual, skyline.method, float(skyline.quality)]],)
+    if context.plot is not None:
+        text = f"{path.name}: {skyline.method}"
+        if context.camera is not None:
+            text += f", roll {info['roll_deg']:.3f}, pitch {info['pitch_deg']:.3f} deg"
+        draw_horizon(Path(context.plot) / f"{path.stem}_horizon.png", image, skyline, text)
+    return ItemResult(rows, info)
+
+
+def horizon_images(images: Sequence[Path], out: Path, *, method: str = "auto", threshold: float | None = None,
+                   spec=None, altitude_m: float | None = None, lat_deg: float = 60.0, yaw_deg: float = 0.0,
+                   refraction: float = DEFAULT_REFRACTION, plot: Path | None = None,
+                   options: BatchOptions = BatchOptions(label="horizon")) -> dict:
+    """The horizon of each image, one row per column in ``out`` (``HORIZON_HEADER``); with a
+    camera ``spec`` and ``altitude_m`` also each image's roll and pitch from its (sea)
+    horizon in :func:`attitude_path` (``ATTITUDE_HEADER``). Independent items, resumable.
+
+    Returns ``out``, ``attitude_out`` (or None), ``images`` (one dict per image of this
+    batch that is done: file, method, quality, n_columns, seconds, and roll_deg, pitch_deg,
+    residual_px with a camera), ``failed`` (file, error) and ``resumed``.
+    """
+    from seacam.attitude.skyline import SkylineDetectConfig
+    from seacam.validate import in_range, positive
+
+    images = [Path(p) for p in images]
+    if not images:
+        raise BadInputError("IMAGES", "give at least one image")
+    config = SkylineDetectConfig(method=method, threshold=threshold)
+    if (spec is None) != (altitude_m is None):
+        raise BadInputError("--camera/--altitude", "give both for roll and pitch, or neither")
+    camera = None
+    if spec is not None:
+        positive("--altitude", altitude_m)
+        in_range("--lat-deg", lat_deg, -90.0, 90.0)
+        camera = Camera.from_pose(spec, lat_deg, 0.0, altitude_m, camera_attitude(yaw_deg, 0.0, 0.0), refraction)
+    out = Path(out)
+    tables = [Table(out, HORIZON_HEADER)]
+    if camera is not None:
+        tables.append(Table(attitude_path(out), ATTITUDE_HEADER))
+    size = (spec.intrinsics.width, spec.intrinsics.height) if spec is not None else None
+    settings = {"--method": method, "--threshold": threshold,
+                **(_camera_settings(spec) if spec is not None else {"--camera": None}),
+                "--altitude": altitude_m, "--lat-deg": lat_deg, "--yaw-deg": yaw_deg,
+                "--refraction": refraction if camera is not None else None}
+    context = _HorizonContext(config, camera, size, yaw_deg, None if plot is None else Path(plot))
+    result = run_batch([Item(str(p), str(p)) for p in images], _horizon_item, context, tables,
+                       Manifest("seacam attitude horizon", settings, flags=_SCENE_FLAGS), options)
+    return {"out": str(out), "attitude_out": None if camera is None else str(attitude_path(out)),
+            "images": [result.info[name] for name in result.new], "failed": result.failed,
+            "resumed": result.resumed}
+
+
+# ------------------------------------------------------------------------------ calibrate
+def skylines_path(out: Path) -> Path:
+    """The detected skylines of a calibration beside its camera TOML: ``<stem>_skylines.csv``."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}_skylines.csv")
+
+
+@dataclass(frozen=True)
+class _DetectContext:
+    spec: Any
+    method: str
+
+
+def _skyline_item(context: _DetectContext, payload, previous) -> ItemResult:
+    """One image's detected skyline as rows (file, column, row, confidence)."""
+    skyline = detect(load_image(Path(payload), context.spec), context.method, payload)
+    rows = [[payload, float(c), float(r), float(q)]
+            for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)]
+    return ItemResult((rows,), {"method": skyline.method, "quality": float(skyline.quality)})
+
+
+def read_sweep(path: Path) -> dict[str, tuple[float, float]]:
+    """The sweep CSV: ``file, pan_deg, tilt_deg`` per image -> {file: (pan, tilt)}."""
+    path = Path(path)
+    if not path.is_file():
+        raise BadInputError("--sweep", "file not found", str(path))
+    rows = read_csv_rows(path, ["pan_deg", "tilt_deg"], text=("file",))
+    return {row["file"]: (row["pan_deg"], row["tilt_deg"]) for row in rows}
+
+
+def calibrate_images(images: Sequence[Path], dsm, spec, position: tuple[float, float, float],
+                     sweep: dict[str, tuple[float, float]], skylines_out: Path, *, fit_k1: bool = False,
+                     n_lines: int = 2000, refraction: float = DEFAULT_REFRACTION, method: str = "auto",
+                     options: BatchOptions = BatchOptions(label="skylines")) -> tuple[dict, str]:
+    """Fit fx, fy (and k1) and the mount rotation to a pan-tilt sweep (thesis 3.3.3).
+
+    ``sweep``: {file or file name: (pan_deg, tilt_deg)}. Each image's skyline is detected
+    on the batch runner into ``skylines_out`` (resumable), then all are fitted at once.
+    Returns (report, calibrated camera TOML text).
+    """
+    from seacam.attitude.calibration import CalibrationConfig, calibrate_sweep
+    from seacam.attitude.skyline import DetectedSkyline
+
+    images = [Path(p) for p in images]
+    if len(images) < 2:
+        raise BadInputError("IMAGES", f"give at least 2 images of the sweep, got {len(images)}")
+    angles = {}
+    for image in images:
+        key = next((k for k in (str(image), image.name) if k in sweep), None)
+        if key is None:
+            raise BadInputError("--sweep", f"has no row for image {image.name!r}")
+        angles[str(image)] = sweep[key]
+    camera, elements = setup_scene(dsm, spec, position, n_lines, refraction)
+    settings = {"--method": method, **_camera_settings(spec)}
+    detected = run_batch([Item(str(p), str(p)) for p in images], _skyline_item, _DetectContext(spec, method),
+                         [Table(Path(skylines_out), HORIZON_HEADER)],
+                         Manifest("seacam attitude calibrate", settings, flags=_SCENE_FLAGS), options)
+    used = [name for name in detected.rows]
+    if len(used) < 2:
+        raise BadInputError("IMAGES", f"fewer than 2 images with a skyline ({len(detected.failed)} failed)")
+    skylines = []
+    for name in used:
+        values = np.array([[float(v) for v in row[1:]] for row in detected.rows[name][0]])
+        info = detected.info[name]
+        skylines.append(DetectedSkyline(values[:, 0], values[:, 1], values[:, 2], info["method"], info["quality"]))
+    result = calibrate_sweep(skylines, [angles[n][0] for n in used], [angles[n][1] for n in used], elements, camera,
+                             CalibrationConfig(fit_k1=fit_k1))
+    yaw, pitch, roll = result.mount_deg
+    report = {
+        "command": "seacam attitude calibrate", "seacam_version": __version__, "camera": spec.name, "dsm": dsm.source,
+        "position": list(position), "skylines": str(skylines_out),
+        "fx_px": result.intrinsics.fx, "fy_px": result.intrinsics.fy,
+        "cx_px": result.intrinsics.cx, "cy_px": result.intrinsics.cy,
+        "k1": result.distortion.k1 if fit_k1 else None,
+        "start_fx_px": spec.intrinsics.fx, "start_fy_px": spec.intrinsics.fy,
+        "mount_yaw_deg": yaw, "mount_pitch_deg": pitch, "mount_roll_deg": roll,
+        "residual_px": result.residual_px, "rms_px": result.rms_px,
+        "initial_residual_px": result.initial_residual_px, "n_points": result.n_points,
+        "n_images": len(used),
+        "images": [{"file": n, "pan_deg": angles[n][0], "tilt_deg": angles[n][1], "residual_px": float(r)}
+                   for n, r in zip(used, result.per_image_residual_px)],
+        "failed": detected.failed,
+    }
+    return report, result.camera_toml(f"{spec.name} (calibrated)")
