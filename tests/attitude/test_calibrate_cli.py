@@ -79,3 +79,31 @@ def test_calibrate_sweep_without_the_image(shared_data, rendered_sweep, capsys):
                  "--out", str(folder / "x.toml")])
     assert code == 2
     assert "sweep1.png" in capsys.readouterr().err
+
+
+def test_calibrate_resumes_its_skyline_detection(shared_data, rendered_sweep, capsys):
+    """A run stopped before the fit (no TOML yet) keeps its detected skylines: the rerun
+    detects only the missing images and fits exactly what a whole run fits; a rerun under
+    another --method is refused, naming it."""
+    folder, images, _ = rendered_sweep
+    base = ["attitude", "calibrate", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+            "--camera", str(folder / "camera.toml"), "--position", f"{LAT},{LON},{ALT}",
+            "--sweep", str(folder / "sweep.csv"), "--method", "threshold", "--json"]
+    whole, part = folder / "whole.toml", folder / "part.toml"
+    assert main(base + [*map(str, images), "--out", str(whole)]) == 0
+    reference = json.loads(capsys.readouterr().out)
+    assert main(base + [*map(str, images[:3]), "--out", str(part)]) == 0
+    capsys.readouterr()
+    part.unlink()
+    part.with_suffix(".json").unlink()
+    journal = folder / "part_skylines.csv.journal.jsonl"
+    assert journal.read_text().count("\n") == 3
+    assert main(base + [*map(str, images), "--out", str(part)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert journal.read_text().count("\n") == 8
+    for key in ("fx_px", "fy_px", "mount_yaw_deg", "mount_pitch_deg", "mount_roll_deg", "residual_px"):
+        assert report[key] == reference[key]
+    part.unlink()
+    part.with_suffix(".json").unlink()
+    assert main(base[:-3] + ["--method", "sea", *map(str, images), "--out", str(part)]) == 2
+    assert "--method" in capsys.readouterr().err
