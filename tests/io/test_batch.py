@@ -247,3 +247,24 @@ def test_bad_options(tmp_path, options, flag):
         run_batch(items(1), square_rows, {"scale": 1.0}, tables, manifest, options)
     assert refused.value.field == flag
     assert not out.exists()
+
+
+def test_existing_scheduler_gives_the_same_rows(tmp_path):
+    """--scheduler ADDRESS: a cluster started elsewhere (here an in-process one) runs the items."""
+    from distributed import LocalCluster
+
+    out_a, tables_a, manifest_a = batch(tmp_path)
+    in_process = run_batch(items(4), square_rows, {"scale": 2.0}, tables_a, manifest_a, BatchOptions(progress=False))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out_b, tables_b, manifest_b = batch(elsewhere)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        on_cluster = run_batch(items(4), square_rows, {"scale": 2.0}, tables_b, manifest_b,
+                               BatchOptions(scheduler=cluster.scheduler_address, progress=False))
+    assert on_cluster.rows == in_process.rows and out_a.read_text() == out_b.read_text()
+    before = out_b.read_text()
+    with pytest.raises(BadInputError) as refused:
+        run_batch(items(1), square_rows, {"scale": 2.0}, tables_b, manifest_b,
+                  BatchOptions(scheduler="tcp://127.0.0.1:9", progress=False, force=True))
+    assert refused.value.field == "--scheduler"
+    assert out_b.read_text() == before and journal_path(out_b).is_file()   # nothing started over

@@ -194,10 +194,20 @@ def estimate_images(images: Sequence[Path], dsm, spec, position: tuple[float, fl
 
 
 # -------------------------------------------------------------------------------- horizon
+def _beside(out: Path, tail: str) -> Path:
+    """``<stem of out><tail>`` in the folder of ``out``."""
+    return Path(out).with_name(f"{Path(out).stem}{tail}")
+
+
 def attitude_path(out: Path) -> Path:
     """The roll/pitch table written beside ``out``: ``<stem>_attitude.csv``."""
-    out = Path(out)
-    return out.with_name(f"{out.stem}_attitude.csv")
+    return _beside(out, "_attitude.csv")
+
+
+def _skyline_rows(name: str, skyline) -> list[list]:
+    """A detected skyline as table rows (``HORIZON_HEADER``: file, column, row, confidence)."""
+    return [[name, float(c), float(r), float(q)] for c, r, q in zip(skyline.columns, skyline.rows,
+                                                                    skyline.confidence)]
 
 
 @dataclass(frozen=True)
@@ -222,8 +232,7 @@ def _horizon_item(context: _HorizonContext, payload, previous) -> ItemResult:
     seconds = time.perf_counter() - start
     info = {"file": str(path), "method": skyline.method, "quality": round(skyline.quality, 4),
             "n_columns": len(skyline), "seconds": round(seconds, 5)}
-    rows = ([[str(path), float(c), float(r), float(q)]
-             for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)],)
+    rows = (_skyline_rows(str(path), skyline),)
     if context.camera is not None:
         try:
             roll, pitch, residual = sea_horizon_attitude(skyline, context.camera, context.yaw_deg)
@@ -285,8 +294,7 @@ def horizon_images(images: Sequence[Path], out: Path, *, method: str = "auto", t
 # ------------------------------------------------------------------------------ calibrate
 def skylines_path(out: Path) -> Path:
     """The detected skylines of a calibration beside its camera TOML: ``<stem>_skylines.csv``."""
-    out = Path(out)
-    return out.with_name(f"{out.stem}_skylines.csv")
+    return _beside(out, "_skylines.csv")
 
 
 @dataclass(frozen=True)
@@ -298,9 +306,7 @@ class _DetectContext:
 def _skyline_item(context: _DetectContext, payload, previous) -> ItemResult:
     """One image's detected skyline as rows (file, column, row, confidence)."""
     skyline = detect(load_image(Path(payload), context.spec), context.method, payload)
-    rows = [[payload, float(c), float(r), float(q)]
-            for c, r, q in zip(skyline.columns, skyline.rows, skyline.confidence)]
-    return ItemResult((rows,), {"method": skyline.method, "quality": float(skyline.quality)})
+    return ItemResult((_skyline_rows(payload, skyline),), {"method": skyline.method, "quality": float(skyline.quality)})
 
 
 def read_sweep(path: Path) -> dict[str, tuple[float, float]]:

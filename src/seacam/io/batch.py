@@ -162,17 +162,17 @@ def _read_journal(path: Path, tables: list[Table]) -> dict[str, tuple[Rows, dict
 
 
 def _start(tables: list[Table], manifest: Manifest, options: BatchOptions) -> dict[str, tuple[Rows, dict]]:
-    """Check the earlier run (if any) against this one; return its finished items."""
+    """Check the earlier run (if any) against this one; return its finished items (none
+    with ``force``). Reads only."""
     out = tables[0].path
     journal = journal_path(out)
+    for table in tables:
+        if table.path.is_dir():
+            raise BadInputError("--out", "is a folder, not a table file", str(table.path))
     if options.force:
-        journal.unlink(missing_ok=True)
         return {}
     previous = read_manifest(manifest_path(out))
     existing = [t.path for t in tables if t.path.exists()]
-    for path in existing:
-        if path.is_dir():
-            raise BadInputError("--out", "is a folder, not a table file", str(path))
     if previous is None:
         if existing:
             raise BadInputError("--out", f"{existing[0]} exists and is not a {options.label} table of an earlier "
@@ -250,8 +250,13 @@ def _previous_in_chain(items: Sequence[Item], index: int, done: dict[str, Rows])
 
 @contextlib.contextmanager
 def _dask_client(options: BatchOptions) -> Iterator[Any]:
-    """A dask.distributed Client on a new local cluster or the given scheduler."""
+    """A dask.distributed Client on a new local cluster or the given scheduler; None to
+    run in this process."""
     import logging
+
+    if options.workers is None and options.scheduler is None:
+        yield None
+        return
 
     from distributed import Client, LocalCluster
 
@@ -287,7 +292,17 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
         raise BadInputError("IMAGES", f"{duplicate} is given twice")
     manifest.inputs = names
     manifest.outputs = [str(t.path) for t in tables]
-    state = _State(tables, manifest, _start(tables, manifest, options), items)
+    finished = _start(tables, manifest, options)
+    with _dask_client(options) as client:  # reached (or started) before any file is touched
+        return _run(items, work, context, tables, manifest, options, client, finished)
+
+
+def _run(items, work, context, tables, manifest, options, client, finished) -> BatchResult:
+    """:func:`run_batch` once its inputs are checked and its executor is up."""
+    names = [item.name for item in items]
+    if options.force:
+        journal_path(tables[0].path).unlink(missing_ok=True)
+    state = _State(tables, manifest, finished, items)
     done = state.done
     resumed = sum(name in done for name in names)
     todo = [i for i, item in enumerate(items) if item.name not in done]
@@ -317,13 +332,13 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
         with Progress(TextColumn(options.label), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                       console=console, disable=not (options.progress and console.is_terminal and len(todo) > 1)) as bar:
             task = bar.add_task(options.label, total=len(todo))
-            if options.workers is None and options.scheduler is None:
+            if client is None:
                 for index in todo:
                     item = items[index]
                     finish(index, _run_item(work, context, item.payload, _previous_in_chain(items, index, done)))
                     bar.advance(task)
             else:
-                _run_on_dask(items, todo, work, context, done, options, finish, lambda: bar.advance(task))
+                _run_on_dask(client, items, todo, work, context, done, finish, lambda: bar.advance(task))
         status = "done"
     except KeyboardInterrupt:
         raise BatchInterrupted(sum(n in done for n in names), len(names)) from None
@@ -335,37 +350,36 @@ def run_batch(items: Sequence[Item], work: Callable[[Any, Any, Rows | None], Seq
                        resumed, new)
 
 
-def _run_on_dask(items, todo, work, context, done, options, finish, advance) -> None:
+def _run_on_dask(client, items, todo, work, context, done, finish, advance) -> None:
     """Submit the ready items (each chain's next, every independent one) and take results
     as they come; a chain's next item is submitted when its previous one is finished."""
     from distributed import as_completed
 
-    with _dask_client(options) as client:
-        shared = client.scatter(context, broadcast=True, hash=False)
-        lanes: dict[Any, list[int]] = {}
-        for index in todo:
-            chain = items[index].chain
-            lanes.setdefault(("chain", chain) if chain is not None else ("item", index), []).append(index)
-        pending = {}
+    shared = client.scatter(context, broadcast=True, hash=False)
+    lanes: dict[Any, list[int]] = {}
+    for index in todo:
+        chain = items[index].chain
+        lanes.setdefault(("chain", chain) if chain is not None else ("item", index), []).append(index)
+    pending = {}
 
-        def submit(lane) -> None:
-            index = lanes[lane].pop(0)
-            future = client.submit(_run_item, work, shared, items[index].payload,
-                                   _previous_in_chain(items, index, done), pure=False,
-                                   key=f"seacam-item-{index}-{time.monotonic_ns()}")
-            pending[future] = (index, lane)
-            queue.add(future)
+    def submit(lane) -> None:
+        index = lanes[lane].pop(0)
+        future = client.submit(_run_item, work, shared, items[index].payload,
+                               _previous_in_chain(items, index, done), pure=False,
+                               key=f"seacam-item-{index}-{time.monotonic_ns()}")
+        pending[future] = (index, lane)
+        queue.add(future)
 
-        queue = as_completed()
-        try:
-            for lane in list(lanes):
+    queue = as_completed()
+    try:
+        for lane in list(lanes):
+            submit(lane)
+        for future in queue:
+            index, lane = pending.pop(future)
+            finish(index, future.result())
+            advance()
+            if lanes[lane]:
                 submit(lane)
-            for future in queue:
-                index, lane = pending.pop(future)
-                finish(index, future.result())
-                advance()
-                if lanes[lane]:
-                    submit(lane)
-        finally:
-            for future in list(pending):
-                future.cancel()
+    finally:
+        for future in list(pending):
+            future.cancel()

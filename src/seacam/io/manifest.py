@@ -17,6 +17,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from seacam import __version__
 from seacam.errors import BadInputError
 from seacam.io.atomic import atomic_write_text
 from seacam.io.jsonfile import dumps_json, to_jsonable
@@ -24,7 +25,7 @@ from seacam.io.jsonfile import dumps_json, to_jsonable
 __all__ = ["Manifest", "manifest_path", "read_manifest", "settings_fingerprint", "check_same_settings",
            "versions"]
 
-_PACKAGES = ("seacam", "numpy", "scipy", "opencv-contrib-python-headless", "numba", "dask", "distributed")
+_PACKAGES = ("numpy", "scipy", "opencv-contrib-python-headless", "numba", "dask", "distributed")
 
 
 def manifest_path(out: Path) -> Path:
@@ -35,7 +36,7 @@ def manifest_path(out: Path) -> Path:
 
 def versions() -> dict[str, str | None]:
     """Python's and the installed packages' versions that the results depend on."""
-    found: dict[str, str | None] = {"python": platform.python_version()}
+    found: dict[str, str | None] = {"seacam": __version__, "python": platform.python_version()}
     for name in _PACKAGES:
         try:
             found[name] = metadata.version(name)
