@@ -268,3 +268,29 @@ def test_existing_scheduler_gives_the_same_rows(tmp_path):
                   BatchOptions(scheduler="tcp://127.0.0.1:9", progress=False, force=True))
     assert refused.value.field == "--scheduler"
     assert out_b.read_text() == before and journal_path(out_b).is_file()   # nothing started over
+
+
+CTRL_C_RUN = KILLED_RUN.replace("run_batch(", "try:\n    run_batch(").replace(
+    "BatchOptions(progress=False))", "BatchOptions(progress=False))\n"
+    "except KeyboardInterrupt as stop:\n    print(stop, file=sys.stderr)\n    sys.exit(130)")
+
+
+def test_real_ctrl_c_keeps_the_manifest(tmp_path):
+    """SIGINT (Ctrl-C) to a running batch: it says how far it got, the manifest stays."""
+    script = tmp_path / "interrupted.py"
+    script.write_text(CTRL_C_RUN)
+    out = tmp_path / "rows.csv"
+    process = subprocess.Popen([sys.executable, str(script), str(out), str(SRC)], stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    journal = journal_path(out)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not journal.is_file() or journal.read_text().count("\n") < 2):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130
+    done = journal.read_text().count("\n")
+    assert err == f"interrupted; {done} of 12 items done, rerun to resume\n" and 2 <= done < 12
+    manifest = json.loads(manifest_path(out).read_text())
+    assert manifest["status"] == "interrupted" and manifest["n_done"] == done
+    assert len({row[0] for row in read(out)[1:]}) == done   # the table was written on the way out
