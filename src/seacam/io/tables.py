@@ -12,7 +12,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["csv_text", "csv_cells", "read_csv_rows"]
+__all__ = ["csv_text", "read_csv_rows"]
 
 
 def csv_cells(row: Iterable[Any]) -> list[str]:
