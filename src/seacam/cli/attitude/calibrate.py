@@ -44,7 +44,7 @@ def register(app: typer.Typer) -> None:
         """Fit fx, fy (and k1) and the mount rotation wRp (eq. 3.12) to a pan-tilt sweep (3.3.3)."""
         from seacam.attitude.runs import calibrate_images, read_sweep, skylines_path
         from seacam.geometry import load_camera
-        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain import read_dsm
 
         where = parse_position(position)
         options = batch_options(workers, scheduler, force, "skylines")

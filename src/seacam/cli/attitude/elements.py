@@ -34,7 +34,7 @@ def register(app: typer.Typer) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
         from seacam.attitude.plots import write_elements_plot
         from seacam.attitude.runs import elements_csv
-        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain import read_dsm
         from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
         lat, lon, alt = parse_position(position)

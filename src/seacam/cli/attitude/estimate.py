@@ -55,7 +55,7 @@ def register(app: typer.Typer) -> None:
         from seacam.attitude.estimator.types import EstimateConfig
         from seacam.attitude.runs import estimate_images
         from seacam.geometry import load_camera
-        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain import read_dsm
 
         where = parse_position(position)
         options = batch_options(workers, scheduler, force, "estimate")
