@@ -32,10 +32,11 @@ def register(app: typer.Typer) -> None:
         plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
     ) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
-        from seacam.attitude.plots import write_elements_plot
-        from seacam.attitude.runs import elements_csv
         from seacam.terrain import read_dsm
         from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
+
+        from seacam.attitude.plots import write_elements_plot
+        from seacam.attitude.runs import elements_csv
 
         lat, lon, alt = parse_position(position)
         check_writable(out, force)
