@@ -15,19 +15,27 @@ from seacam.errors import BadInputError
 __all__ = ["csv_text", "read_csv_rows", "cell_number"]
 
 
+def csv_cells(row: Iterable[Any]) -> list[str]:
+    """The cells of one row as :func:`csv_text` writes them: floats as ``repr`` (they read
+    back exactly), non-finite floats and None as empty fields, never 'nan'."""
+    cells = []
+    for cell in row:
+        if cell is None:
+            cells.append("")
+        elif isinstance(cell, (float, np.floating)):
+            cells.append(repr(float(cell)) if math.isfinite(cell) else "")
+        else:
+            cells.append(str(cell))
+    return cells
+
+
 def csv_text(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
     """CSV text; non-finite floats are written as empty fields, never 'nan'."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
     for row in rows:
-        cells = []
-        for cell in row:
-            if isinstance(cell, (float, np.floating)):
-                cells.append(repr(float(cell)) if math.isfinite(cell) else "")
-            else:
-                cells.append(cell)
-        writer.writerow(cells)
+        writer.writerow(csv_cells(row))
     return buffer.getvalue()
 
 
