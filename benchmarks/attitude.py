@@ -68,9 +68,9 @@ from seacam.errors import BadInputError  # noqa: E402
 from seacam.geometry.camera import Camera  # noqa: E402
 from seacam.sim.sensor import SensorModel  # noqa: E402
 from seacam.sim.skyline import SkylineRenderer, SkylineScene  # noqa: E402
+from seacam.io.data import data_dir  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-IR_DATA = ROOT.parent / "shared" / "data" / "ir-horizon"
+IR_DATA = data_dir() / "ir-horizon"  # $SEACAM_DATA, else ../shared/data
 SETTINGS = {
     "dsm_size": 5000, "cell_m": 10.0, "dsm_seed": 3, "max_height_m": 1200.0, "alt_m": 100.0,
     "camera": "lumix-gf6-45mm", "haze_per_km": 0.03, "noise_std": 3.0, "blur_sigma_px": 1.2,

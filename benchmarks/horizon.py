@@ -42,9 +42,10 @@ from seacam.attitude.skyline.ir_eval import evaluate_ir_horizon, load_ir_horizon
 from seacam.attitude.skyline.ranker import load_rankers  # noqa: E402
 from seacam.attitude.skyline.sea import sea_horizon  # noqa: E402
 from seacam.geometry import Camera, camera_attitude, load_camera  # noqa: E402
+from seacam.io.data import data_dir  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-IR_DATA = ROOT.parent / "shared" / "data" / "ir-horizon"
+IR_DATA = data_dir() / "ir-horizon"  # $SEACAM_DATA, else ../shared/data
 
 
 def log(text: str) -> None:
@@ -244,7 +245,7 @@ def figures() -> dict:
     from seacam.terrain.dsm import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
-    dsm = read_dsm(ROOT.parent / "shared" / "data" / "dem" / "N69E018.hgt")
+    dsm = read_dsm(data_dir() / "dem" / "N69E018.hgt")
     camera = Camera.from_pose(load_camera("flir-cm3-kowa-8.5mm"), 69.5919, 18.8214, 100.0,
                               camera_attitude(200.0, 1.0, 0.5))
     photo = render_skyline_photo(dsm, camera, rng=np.random.default_rng(0))

@@ -39,8 +39,9 @@ from seacam.geometry.camera import Camera  # noqa: E402
 from seacam.geometry.geodesy import transformer  # noqa: E402
 from seacam.sim import SensorModel, SkylineRenderer  # noqa: E402
 from seacam.geometry import Distortion  # noqa: E402
+from seacam.io.data import data_dir  # noqa: E402
 
-SHARED = ROOT.parent / "shared" / "data"
+SHARED = data_dir()  # $SEACAM_DATA, else ../shared/data
 
 
 def timed(function, repeats: int) -> tuple[float, float, object]:

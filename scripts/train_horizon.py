@@ -1,9 +1,9 @@
 """Train the sea-horizon ranker on the real infrared horizons and store its weights.
 
-    .venv/bin/python scripts/train_horizon.py [--data ../shared/data/ir-horizon]
+    .venv/bin/python scripts/train_horizon.py [--data $SEACAM_DATA/ir-horizon]
 
 Deterministic (no randomness: the candidates and the L-BFGS fit are deterministic).
-Writes src/seacam/attitude/models/horizon_ranker.json with two rankers: ``all`` (every
+Writes src/seacam/attitude/skyline/models/horizon_ranker.json with two rankers: ``all`` (every
 image) and ``even`` (even-numbered images in horizon_truth.jsonl order only; the odd ones
 stay held out for tests/attitude/test_horizon_ir.py). Prints the 5-fold cross-validated
 candidate-selection rate for reference (the full evaluation is benchmarks/horizon.py).
@@ -20,13 +20,14 @@ import numpy as np
 from seacam.attitude.skyline.ir_eval import FOLDS, candidate_training_data, load_ir_horizons
 from seacam.attitude.skyline.ranker import POSITIVE_PX, WEIGHTS_FILE, fit_ranker
 from seacam.attitude.skyline.sea import N_FEATURES
+from seacam.io.data import data_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "ir-horizon")
+    parser.add_argument("--data", type=Path, default=data_dir() / "ir-horizon")
     parser.add_argument("--l2", type=float, default=1.0)
     args = parser.parse_args()
     items = load_ir_horizons(args.data)
@@ -49,7 +50,7 @@ def main() -> None:
         "all": fit_ranker(features, errors, args.l2),
         "even": fit_ranker([features[i] for i in even], [errors[i] for i in even], args.l2),
     }
-    out = ROOT / "src" / "seacam" / "attitude" / "models" / WEIGHTS_FILE
+    out = ROOT / "src" / "seacam" / "attitude" / "skyline" / "models" / WEIGHTS_FILE
     payload = {
         "about": "seacam sea-horizon ranker (logistic regression over candidate-line features); "
                  "written by scripts/train_horizon.py",

@@ -1,19 +1,52 @@
-"""Shared test fixtures: the real data beside the checkout, seeded generators."""
+"""Shared test fixtures: the real data (found through seacam.io.data.data_dir), seeded generators.
 
+Without the real data the tests that need it skip, and the session ends with one line saying
+how many and how to get it; with ``SEACAM_REQUIRE_DATA=1`` (as ``.ci/run`` sets) they fail.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED_DATA = ROOT.parent / "shared" / "data"
+from seacam.io.data import DATA_ENV, data_dir
+
+REQUIRE_ENV = "SEACAM_REQUIRE_DATA"
+MISSING = "real data missing"
+HOW_TO_GET_IT = (f"set {DATA_ENV} to the folder with dem/, holmenkollen/, ir-horizon/, hit-uav/ "
+                 "(see README)")
+
+
+def require_real_data(*parts: str) -> Path:
+    """The path ``data_dir()/parts...``; skips the test when it is missing (fails when
+    ``SEACAM_REQUIRE_DATA`` is set)."""
+    path = data_dir().joinpath(*parts)
+    if not path.exists():
+        message = f"{MISSING}: {path} ({HOW_TO_GET_IT})"
+        if os.environ.get(REQUIRE_ENV, "") not in ("", "0"):
+            pytest.fail(f"{message}; {REQUIRE_ENV} is set, so it may not be skipped", pytrace=False)
+        pytest.skip(message)
+    return path
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    """../shared/data; a test that needs it fails (never skips) when it is missing."""
-    assert SHARED_DATA.is_dir(), f"real data folder missing: {SHARED_DATA}"
-    return SHARED_DATA
+def real_data() -> Callable[..., Path]:
+    """``real_data("dem", "N69E018.hgt")``: a file or folder of the real data, or a skip."""
+    return require_real_data
+
+
+def pytest_terminal_summary(terminalreporter):
+    """One line naming the tests skipped for want of the real data."""
+    skipped = [report for report in terminalreporter.stats.get("skipped", [])
+               if MISSING in str(getattr(report, "longrepr", ""))]
+    if skipped:
+        terminalreporter.write_line(
+            f"{len(skipped)} tests skipped, {MISSING}: {HOW_TO_GET_IT}; "
+            f"{REQUIRE_ENV}=1 makes them fail", yellow=True)
 
 
 @pytest.fixture

@@ -5,7 +5,9 @@ import re
 from seacam.cli import main
 
 
-def test_demo_writes_a_report_whose_pictures_exist(tmp_path, monkeypatch, capsys):
+def test_demo_writes_a_report_whose_pictures_exist(tmp_path, monkeypatch, capsys, real_data):
+    real_data("dem", "N69E018.hgt")  # the demo reads both (through SEACAM_DATA)
+    real_data("holmenkollen")
     monkeypatch.chdir(tmp_path)  # a relative --out, as `make demo` gives
     assert main(["demo", "--out", "report"]) == 0
     folder = tmp_path / "report"

@@ -24,8 +24,8 @@ MOUNT = camera_attitude(-41.18 % 360.0, -0.27, 0.23)
 
 
 @pytest.fixture(scope="module")
-def sweep(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def sweep(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=2000))
     dense = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=36000))
     spec = load_camera("lumix-gf6-45mm")

@@ -25,14 +25,14 @@ ATOL_MOUNT_DEG = 0.03
 
 
 @pytest.fixture(scope="module")
-def rendered_sweep(shared_data, tmp_path_factory):
+def rendered_sweep(real_data, tmp_path_factory):
     folder = tmp_path_factory.mktemp("calibrate")
     (folder / "camera.toml").write_text(CAMERA_TOML)
     spec = parse_camera(CAMERA_TOML)
     k = spec.intrinsics
     true_spec = replace(spec, intrinsics=replace(k, fx=k.fx * 0.98, fy=k.fy * 0.985))
     mount = camera_attitude(195.0, 0.5, 0.3)
-    renderer = SkylineRenderer(read_dsm(shared_data / "dem" / "N69E018.hgt"), SkylineScene())
+    renderer = SkylineRenderer(read_dsm(real_data("dem", "N69E018.hgt")), SkylineScene())
     lines = ["file,pan_deg,tilt_deg"]
     images = []
     for i, (pan, tilt) in enumerate([(0, 0), (6, 0), (12, 0), (0, 3), (6, 3), (12, 3), (0, -2), (12, -2)]):
@@ -46,10 +46,10 @@ def rendered_sweep(shared_data, tmp_path_factory):
     return folder, images, true_spec
 
 
-def test_calibrate_end_to_end(shared_data, rendered_sweep, capsys):
+def test_calibrate_end_to_end(real_data, rendered_sweep, capsys):
     folder, images, true_spec = rendered_sweep
     out = folder / "calibrated.toml"
-    args = ["attitude", "calibrate", *map(str, images), "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    args = ["attitude", "calibrate", *map(str, images), "--dsm", str(real_data("dem", "N69E018.hgt")),
             "--camera", str(folder / "camera.toml"), "--position", f"{LAT},{LON},{ALT}",
             "--sweep", str(folder / "sweep.csv"), "--out", str(out), "--method", "threshold", "--json"]
     code = main(args)
@@ -70,11 +70,11 @@ def test_calibrate_end_to_end(shared_data, rendered_sweep, capsys):
     assert "exists" in capsys.readouterr().err
 
 
-def test_calibrate_sweep_without_the_image(shared_data, rendered_sweep, capsys):
+def test_calibrate_sweep_without_the_image(real_data, rendered_sweep, capsys):
     folder, images, _ = rendered_sweep
     (folder / "short.csv").write_text("file,pan_deg,tilt_deg\nsweep0.png,0,0\n")
     code = main(["attitude", "calibrate", *map(str, images[:2]), "--dsm",
-                 str(shared_data / "dem" / "N69E018.hgt"), "--camera", str(folder / "camera.toml"),
+                 str(real_data("dem", "N69E018.hgt")), "--camera", str(folder / "camera.toml"),
                  "--position", f"{LAT},{LON},{ALT}", "--sweep", str(folder / "short.csv"),
                  "--out", str(folder / "x.toml")])
     assert code == 2

@@ -27,12 +27,12 @@ POSES = [(200.0, 1.0, 0.5), (200.5, 1.2, 0.4), (201.0, 0.9, 0.6)]  # yaw, pitch,
 
 
 @pytest.fixture(scope="module")
-def scene(shared_data, tmp_path_factory):
+def scene(real_data, tmp_path_factory):
     folder = tmp_path_factory.mktemp("estimate")
     camera_file = folder / "camera.toml"
     camera_file.write_text(CAMERA_TOML)
     spec = parse_camera(CAMERA_TOML)
-    hgt = shared_data / "dem" / "N69E018.hgt"
+    hgt = real_data("dem", "N69E018.hgt")
     renderer = SkylineRenderer(read_dsm(hgt), SkylineScene())
     images = []
     for i, (yaw, pitch, roll) in enumerate(POSES):

@@ -40,8 +40,8 @@ LAT, LON, ALT = 69.5919, 18.8214, 100.0
 
 
 @pytest.fixture(scope="module")
-def tromso(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def tromso(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=2000))
     dense = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=36000))
     return dsm, elements, dense

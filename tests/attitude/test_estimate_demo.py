@@ -14,8 +14,8 @@ def test_public_surface_resolves():
     assert attitude.estimate_attitude.__module__ == "seacam.attitude.estimator.estimate"
 
 
-def test_demo_attitude(shared_data, tmp_path):
-    result = demo_attitude(tmp_path, shared_data / "dem" / "N69E018.hgt")
+def test_demo_attitude(real_data, tmp_path):
+    result = demo_attitude(tmp_path, real_data("dem", "N69E018.hgt"))
     assert result["mode"] == "global" and result["yaw_observable"]
     for angle in ("roll", "pitch", "yaw"):
         assert abs(result["error_deg"][angle]) < DEMO_ATOL_DEG, angle

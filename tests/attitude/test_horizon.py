@@ -162,12 +162,12 @@ def test_bad_image_arrays_and_config():
 
 
 # -------------------------------------------------------------------- a rendered photo
-def test_rendered_photo_of_real_dem_skyline_and_auto_picks_threshold(shared_data, rng):
+def test_rendered_photo_of_real_dem_skyline_and_auto_picks_threshold(real_data, rng):
     """seacam.sim's photo of the Tromso mountains (haze, noise, blur), its exact skyline."""
     from seacam.terrain.dsm import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     camera = Camera.from_pose(load_camera("flir-cm3-kowa-8.5mm"), 69.5919, 18.8214, 100.0,
                               camera_attitude(200.0, 1.0, 0.5))
     photo = render_skyline_photo(dsm, camera, rng=rng)

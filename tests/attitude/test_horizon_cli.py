@@ -43,9 +43,9 @@ def sea_image(width, height, curve, rng):
 
 
 @pytest.fixture(scope="module")
-def images(tmp_path_factory, shared_data):
+def images(tmp_path_factory, real_data):
     folder = tmp_path_factory.mktemp("horizon_images")
-    ir = sorted((shared_data / "ir-horizon" / "images").glob("*.png"))[:2]
+    ir = sorted((real_data("ir-horizon", "images")).glob("*.png"))[:2]
     paths = []
     for source in ir:
         paths.append(folder / source.name)

@@ -23,8 +23,8 @@ AUTO_WITHIN_3PX_FLOOR = 0.8         # measured 0.872 (41/47), the sea line chose
 
 
 @pytest.fixture(scope="module")
-def held_out(shared_data):
-    items = load_ir_horizons(shared_data / "ir-horizon")
+def held_out(real_data):
+    items = load_ir_horizons(real_data("ir-horizon"))
     assert len(items) == 94
     return items[1::2]
 

@@ -20,8 +20,8 @@ def read_frame(txt: Path) -> Camera:
     return read_tek5030_camera(txt, 1404, 936)
 
 
-def frames(shared_data):
-    paths = sorted((shared_data / "holmenkollen").glob("*.txt"))
+def frames(real_data):
+    paths = sorted(real_data("holmenkollen").glob("*.txt"))
     assert len(paths) == 22
     return paths
 
@@ -35,14 +35,14 @@ def ridge_score(image, pixels, offset_px):
     return float(np.median(np.abs(centre - (left + right) / 2)))
 
 
-def test_light_pole_lands_inside_every_frame(shared_data):
-    for txt in frames(shared_data):
+def test_light_pole_lands_inside_every_frame(real_data):
+    for txt in frames(real_data):
         camera = read_frame(txt)
         pixel = camera.project_geodetic([POLE_LAT], [POLE_LON], [POLE_HEIGHT_M])
         assert camera.intrinsics.contains(pixel).all(), txt.name
 
 
-def test_light_pole_projects_onto_the_pole(shared_data):
+def test_light_pole_projects_onto_the_pole(real_data):
     """The projected segment 5-30 m up the pole runs along a thin vertical line in the
     image: a ridge-score peak within 5 px of the projection, well above the background.
     (Navigation errors leave a few pixels; another pole stands ~20 px away in some frames,
@@ -50,7 +50,7 @@ def test_light_pole_projects_onto_the_pole(shared_data):
     heights = POLE_HEIGHT_M + np.linspace(5.0, 30.0, 60)
     offsets = np.arange(-12.0, 12.5, 0.5)
     near = np.abs(offsets) <= 5.0
-    for txt in frames(shared_data):
+    for txt in frames(real_data):
         camera = read_frame(txt)
         segment = camera.project_geodetic(np.full(60, POLE_LAT), np.full(60, POLE_LON), heights)
         image = cv2.GaussianBlur(cv2.imread(str(txt.with_suffix(".jpg")), cv2.IMREAD_GRAYSCALE).astype(float), (0, 0), 1.0)
@@ -62,9 +62,9 @@ def test_light_pole_projects_onto_the_pole(shared_data):
         assert len(candidates) and candidates.max() > 1.5 * background, f"{txt.name}: no pole at the projection"
 
 
-def test_a_wrong_mount_convention_misses_the_pole(shared_data):
+def test_a_wrong_mount_convention_misses_the_pole(real_data):
     """The test can fail: reading the file's angles as seacam mount angles misses badly."""
-    txt = frames(shared_data)[0]
+    txt = frames(real_data)[0]
     right = read_frame(txt)
     v = [float(x) for x in txt.read_text().split()]
     wrong_mount = Mount.from_angles_deg(*np.degrees(v[11:14][::-1]), v[8:11])

@@ -9,8 +9,6 @@ pure-black pixels (uint8 0) in about half the columns looking towards the tile's
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -19,7 +17,6 @@ from seacam.geometry import CameraSpec, camera_attitude, crs_to_geodetic, load_c
 from seacam.geometry.camera import Camera
 from seacam.sim import SensorModel, SkylineRenderer, SkylineScene
 
-DEM = Path(__file__).parents[2] / ".." / "shared" / "data" / "dem" / "N69E018.hgt"
 SITE = (69.5919, 18.8214, 100.0)  # lat deg, lon deg, alt m: near the tile's east edge
 YAWS_DEG = np.arange(0.0, 360.0, 15.0)
 
@@ -82,9 +79,8 @@ def assert_clean(photo, where: str):
 
 
 @pytest.fixture(scope="module")
-def tile():
-    assert DEM.exists(), f"missing test data {DEM}"
-    dsm = read_dsm(DEM)
+def tile(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     assert np.isnan(dsm.heights_m).any()  # the reprojected tile's edges: what this test is about
     return dsm
 

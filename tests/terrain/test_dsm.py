@@ -20,8 +20,8 @@ ATOL_M = 1e-3         # reprojection against an independent interpolation
 CELL_RTOL = 1e-3      # reprojected cell size against the closed form
 
 
-def test_geotiff_crs_transform_and_nodata(shared_data):
-    path = shared_data / "dem" / "longyearbyen_utm33n_20m.tif"
+def test_geotiff_crs_transform_and_nodata(real_data):
+    path = real_data("dem", "longyearbyen_utm33n_20m.tif")
     dsm = read_dsm(path)
     assert dsm.crs.to_epsg() == 25833
     assert dsm.shape == (54, 50)
@@ -43,8 +43,8 @@ def test_geotiff_crs_transform_and_nodata(shared_data):
 
 
 @pytest.mark.parametrize("tile, zone", [("N69E018", 32634), ("N63E009", 32632)])
-def test_hgt_reprojected_to_local_utm(shared_data, tile, zone):
-    path = shared_data / "dem" / f"{tile}.hgt"
+def test_hgt_reprojected_to_local_utm(real_data, tile, zone):
+    path = real_data("dem", f"{tile}.hgt")
     dsm = read_dsm(path)
     assert dsm.crs.to_epsg() == zone
     raw = np.fromfile(path, dtype=">i2").reshape(401, 401).astype(float)
@@ -80,8 +80,8 @@ def test_hgt_reprojected_to_local_utm(shared_data, tile, zone):
     np.testing.assert_allclose(got[free], expected[free], rtol=1e-6, atol=ATOL_M)
 
 
-def test_hgt_to_a_chosen_crs(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt", target_crs="EPSG:32633")
+def test_hgt_to_a_chosen_crs(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"), target_crs="EPSG:32633")
     assert dsm.crs.to_epsg() == 32633
 
 
@@ -114,11 +114,11 @@ def test_geographic_geotiff_is_reprojected(tmp_path):
     assert dsm.cell_size_m == pytest.approx(40.0, rel=0.02)
 
 
-def test_camera_outside_the_dsm(shared_data, tmp_path):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def test_camera_outside_the_dsm(real_data, tmp_path):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     with pytest.raises(BadInputError, match=r"position: \(60\.000000, 18\.500000\) lies outside"):
         dsm.position_xy(60.0, 18.5)
-    code = main(["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    code = main(["attitude", "skyline-elements", "--dsm", str(real_data("dem", "N69E018.hgt")),
                  "--position", "60,18.5,10", "--out", str(tmp_path / "e.csv")])
     assert code == 2
 

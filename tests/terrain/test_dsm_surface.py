@@ -121,9 +121,9 @@ def test_a_dsm_too_large_to_refine_is_drawn_at_its_cell_centres(monkeypatch):
     assert drawn.heights_m.max() > means.max() + 5.0
 
 
-def test_surface_kinds_of_sources(tmp_path, shared_data):
-    assert read_dsm(shared_data / "dem" / "N69E018.hgt").surface == "point"
-    assert read_dsm(shared_data / "dem" / "longyearbyen_utm33n_20m.tif").surface == "area"
+def test_surface_kinds_of_sources(tmp_path, real_data):
+    assert read_dsm(real_data("dem", "N69E018.hgt")).surface == "point"
+    assert read_dsm(real_data("dem", "longyearbyen_utm33n_20m.tif")).surface == "area"
     generated = generate_dsm(64, 10.0, seed=2)
     assert generated.surface == "bilinear"  # the simulator draws its scenes as they are
     assert downsample(generated, 2).surface == "area"

@@ -244,9 +244,9 @@ def _valid_window(dsm: Dsm) -> Dsm:
 
 
 @pytest.fixture(scope="module")
-def tromso_zone33(shared_data):
+def tromso_zone33(real_data):
     """N69E018 in UTM 33 (central meridian 15 E: convergence ~3.5 deg, 150 km off the meridian)."""
-    return _valid_window(read_dsm(shared_data / "dem" / "N69E018.hgt", target_crs="EPSG:32633"))
+    return _valid_window(read_dsm(real_data("dem", "N69E018.hgt"), target_crs="EPSG:32633"))
 
 
 LAT_T, LON_T, ALT_T = 69.5919, 18.8214, 100.0  # Balsfjorden, mountains to 1,100 m around
@@ -310,10 +310,10 @@ def test_elements_against_an_exact_geodesic_walk(tromso_zone33):
         np.testing.assert_allclose(e.ground_distance_m[land], true_d, rtol=2e-5)
 
 
-def test_cli_skyline_elements_end_to_end(shared_data, tmp_path, capsys):
+def test_cli_skyline_elements_end_to_end(real_data, tmp_path, capsys):
     out = tmp_path / "elements.csv"
     plot = tmp_path / "elements.png"
-    args = ["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    args = ["attitude", "skyline-elements", "--dsm", str(real_data("dem", "N69E018.hgt")),
             "--position", f"{LAT_T},{LON_T},{ALT_T}", "--out", str(out), "--n-lines", "720", "--plot",
             str(plot), "--json"]
     assert main(args) == 0
@@ -328,15 +328,15 @@ def test_cli_skyline_elements_end_to_end(shared_data, tmp_path, capsys):
     assert plot.stat().st_size > 10000
     assert main(args) == 2  # exists, no --force
     assert main(args + ["--force"]) == 0
-    bad = ["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    bad = ["attitude", "skyline-elements", "--dsm", str(real_data("dem", "N69E018.hgt")),
            "--position", "69.6,18.8", "--out", str(tmp_path / "x.csv")]
     assert main(bad) == 2
 
 
-def test_cli_dsm_surface_option(shared_data, tmp_path, capsys):
+def test_cli_dsm_surface_option(real_data, tmp_path, capsys):
     # The SRTM tile's heights are points: drawn as a spline by default, as stored on request;
     # the spline's crests stand higher (it rises between posts where bilinear cannot).
-    base = ["attitude", "skyline-elements", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    base = ["attitude", "skyline-elements", "--dsm", str(real_data("dem", "N69E018.hgt")),
             "--position", f"{LAT_T},{LON_T},{ALT_T}", "--n-lines", "720", "--json"]
     tables = {}
     for surface in ("auto", "bilinear"):
