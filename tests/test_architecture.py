@@ -49,15 +49,19 @@ def test_geometry_importing_the_cli_is_caught(tmp_path):
     assert "seacam.geometry.earth -> seacam.cli" in broken
 
 
-def test_a_capability_importing_another_is_caught(tmp_path):
+def test_a_capability_reaching_into_another_is_caught(tmp_path):
     root = copy_of_the_project(tmp_path)
-    init = root / "src" / "seacam" / "search" / "__init__.py"
-    init.write_text(init.read_text() + "\nimport seacam.attitude  # a violation planted by the test\n")
+    area = root / "src" / "seacam" / "search" / "area.py"
+    original = area.read_text()
+    area.write_text(original + "\nimport seacam.attitude  # the public surface: allowed\n")
+    result = lint_imports(root)
+    assert result.returncode == 0, result.stdout
+    area.write_text(original + "\nimport seacam.attitude.estimator.refine  # internals: planted\n")
     result = lint_imports(root)
     assert result.returncode == 1, result.stdout
     broken = result.stdout.split("Broken contracts")[1]
-    assert "capabilities never import each other" in broken
-    assert "floors: cli > capabilities" in broken
+    assert "search uses attitude only through seacam.attitude" in broken
+    assert "seacam.search.area -> seacam.attitude.estimator.refine" in broken
 
 
 def test_a_new_sub_package_must_be_given_a_floor(tmp_path):
