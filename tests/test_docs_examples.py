@@ -28,7 +28,7 @@ reason shows in the test report); ``<!-- docs-test: slow REASON -->`` (run only 
 ``SEACAM_DOCS_SLOW=1``, skipped with the reason otherwise); or ``<!-- docs-test: setup``
 ... ``-->`` with ``$ `` lines that make the block's inputs (run the same way, output not
 compared, exit code 0 required). ``>>>`` blocks of one page share their names, in order. A block that
-names ``$SEACAM_DATA`` needs the real data (skipped without it, see conftest.py).
+names ``$SEACAM_DATA`` or ``data_dir()`` needs the real data (skipped without it, see conftest.py).
 """
 
 from __future__ import annotations
@@ -247,7 +247,7 @@ def test_docs_example_runs_as_printed(block: Block, tmp_path, monkeypatch):
         pytest.skip(f"{block.where}: {block.skip}")
     if block.slow is not None and os.environ.get(SLOW_ENV, "") in ("", "0"):
         pytest.skip(f"{block.where}: slow, {block.slow} ({SLOW_ENV}=1 runs it)")
-    if "$SEACAM_DATA" in block.text + "".join(block.setup):
+    if any(name in block.text + "".join(block.setup) for name in ("$SEACAM_DATA", "data_dir()")):
         require_real_data()
     monkeypatch.setenv("SEACAM_DATA", str(data_dir()))
     monkeypatch.setenv("COLUMNS", "200")  # rich and click wrap at the terminal's width
