@@ -81,12 +81,12 @@ def test_calibrate_sweep_without_the_image(real_data, rendered_sweep, capsys):
     assert "sweep1.png" in capsys.readouterr().err
 
 
-def test_calibrate_resumes_its_skyline_detection(shared_data, rendered_sweep, capsys):
+def test_calibrate_resumes_its_skyline_detection(real_data, rendered_sweep, capsys):
     """A run stopped before the fit (no TOML yet) keeps its detected skylines: the rerun
     detects only the missing images and fits exactly what a whole run fits; a rerun under
     another --method is refused, naming it."""
     folder, images, _ = rendered_sweep
-    base = ["attitude", "calibrate", "--dsm", str(shared_data / "dem" / "N69E018.hgt"),
+    base = ["attitude", "calibrate", "--dsm", str(real_data("dem", "N69E018.hgt")),
             "--camera", str(folder / "camera.toml"), "--position", f"{LAT},{LON},{ALT}",
             "--sweep", str(folder / "sweep.csv"), "--method", "threshold", "--json"]
     whole, part = folder / "whole.toml", folder / "part.toml"

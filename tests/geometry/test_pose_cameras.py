@@ -151,11 +151,11 @@ def holmenkollen_pose_table(paths: list[Path]) -> PoseTable:
     return PoseTable(tuple(rows))
 
 
-def test_holmenkollen_pose_table_projects_the_light_pole_onto_itself(shared_data, tmp_path):
+def test_holmenkollen_pose_table_projects_the_light_pole_onto_itself(real_data, tmp_path):
     """Written as a CSV and read back, the body+mount table gives every frame the camera
     of its navigation file (which tests/geometry/test_holmenkollen.py finds on the pole in
     the photo): the pole lands inside every frame, within 1e-6 px of that projection."""
-    paths = sorted((shared_data / "holmenkollen").glob("*.txt"))
+    paths = sorted(real_data("holmenkollen").glob("*.txt"))
     assert len(paths) == 22
     header, rows = pose_table_csv(holmenkollen_pose_table(paths))
     (tmp_path / "holmenkollen.csv").write_text(csv_text(header, rows))
