@@ -22,13 +22,13 @@ def test_version(capsys):
 
 
 def test_show_json(capsys):
-    code, out, _ = run(capsys, "camera", "show", "flir-tau2-19mm", "--json")
+    code, out, _ = run(capsys, "camera", "show", "--camera", "flir-tau2-19mm", "--json")
     info = json.loads(out)
     assert code == 0 and round(info["hfov_deg"]) == 32 and info["width_px"] == 640
 
 
 def test_footprint_json_at_200_m(capsys):
-    code, out, _ = run(capsys, "camera", "footprint", "flir-tau2-19mm", "--altitude", "200", "--json")
+    code, out, _ = run(capsys, "camera", "footprint", "--camera", "flir-tau2-19mm", "--altitude-m", "200", "--json")
     report = json.loads(out)
     assert code == 0
     assert report["centre_pixel_across_m"] == pytest.approx(0.179, abs=0.0005)
@@ -36,7 +36,7 @@ def test_footprint_json_at_200_m(capsys):
 
 
 def test_footprint_looking_at_the_sky_has_no_centre_resolution(capsys):
-    code, out, _ = run(capsys, "camera", "footprint", "dji-fc350", "--altitude", "100", "--pitch-deg", "10", "--json")
+    code, out, _ = run(capsys, "camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "100", "--pitch-deg", "10", "--json")
     report = json.loads(out)
     assert code == 0 and report["image_centre_on_sea"] is False and "targets_at_centre" not in report
 
@@ -44,13 +44,20 @@ def test_footprint_looking_at_the_sky_has_no_centre_resolution(capsys):
 @pytest.mark.parametrize(
     "argv, field",
     [
-        (["camera", "footprint", "nope", "--altitude", "100"], "camera"),
-        (["camera", "footprint", "dji-fc350", "--altitude", "-5"], "altitude_m"),
-        (["camera", "footprint", "dji-fc350", "--altitude", "100", "--pitch-deg", "-91"], "pitch_deg"),
+        (["camera", "footprint", "--camera", "nope", "--altitude-m", "100"], "--camera"),
+        (["camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "-5"], "--altitude-m"),
+        (["camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "1e308"], "--altitude-m"),
+        (["camera", "footprint", "--camera", "dji-fc350", "--altitude", "-5"], "--altitude"),
+        (["camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "100", "--pitch-deg", "-91"], "--pitch-deg"),
+        (["camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "100", "--pitch-deg", "nan"], "--pitch-deg"),
+        (["camera", "footprint", "--camera", "dji-fc350"], "--altitude-m"),
         (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10", "--attitude-deg", "0,-30,0", "--pixel", "1,2"], "--position"),
-        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,-3", "--attitude-deg", "0,-30,0", "--pixel", "1,2"], "altitude"),
-        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--attitude-deg", "0,-130,0", "--pixel", "1,2"], "pitch"),
-        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--pixel", "1,2"], "attitude"),
+        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,-3", "--attitude-deg", "0,-30,0", "--pixel", "1,2"], "--position altitude"),
+        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--attitude-deg", "0,-130,0", "--pixel", "1,2"], "--attitude-deg pitch"),
+        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--camera-attitude-deg", "0,-130,0", "--pixel", "1,2"], "--camera-attitude-deg pitch"),
+        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--camera-attitude-deg", "0,-30,0", "--attitude-deg", "0,-30,0", "--pixel", "1,2"], "--camera-attitude-deg"),
+        (["camera", "project", "--camera", "dji-fc350", "--position", "63,10,50", "--camera-attitude-deg", "0,-30,0", "--point", "63,400,0"], "--point longitude"),
+        (["camera", "locate", "--camera", "dji-fc350", "--position", "63,10,50", "--pixel", "1,2"], "--camera-attitude-deg"),
         (["camera", "project", "--camera", "dji-fc350", "--position", "63,10,50", "--attitude-deg", "0,-30,0", "--point", "a,b,c"], "--point"),
     ],
 )
@@ -61,7 +68,7 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, field):
 
 
 def test_locate_and_project_agree(capsys, tmp_path):
-    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--attitude-deg", "45,-20,1.5"]
+    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--camera-attitude-deg", "1.5,-20,45"]
     code, out, _ = run(capsys, "camera", "locate", *pose, "--pixel", "1000,1500", "--pixel", "1920,0", "--json")
     assert code == 0
     rows = json.loads(out)
@@ -77,7 +84,7 @@ def test_locate_csv_in_and_out_never_overwrites(capsys, tmp_path):
     pixels = tmp_path / "pixels.csv"
     pixels.write_text("u_px,v_px\n100,1500\n3000,2000\n")
     out = tmp_path / "where.csv"
-    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--attitude-deg", "45,-20,0"]
+    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--camera-attitude-deg", "0,-20,45"]
     assert run(capsys, "camera", "locate", *pose, "--pixels", str(pixels), "--out", str(out))[0] == 0
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 2 and float(rows[0]["ground_distance_m"]) > 0
@@ -90,14 +97,52 @@ def test_locate_csv_in_and_out_never_overwrites(capsys, tmp_path):
     assert code == 2 and "bad.csv:2" in err and "v_px" in err
 
 
+def test_old_spellings_are_hidden_aliases_with_their_old_order(capsys):
+    new = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--camera-attitude-deg", "3,-20,45", "--pixel", "900,1300", "--json"]
+    old = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--attitude-deg", "45,-20,3", "--pixel", "900,1300", "--json"]
+    a = json.loads(run(capsys, "camera", "locate", *new)[1])
+    b = json.loads(run(capsys, "camera", "locate", *old)[1])
+    assert a[0]["lat_deg"] == b[0]["lat_deg"] and a[0]["lon_deg"] == b[0]["lon_deg"]
+    # roll must matter: the new order read as the old one would put the pixel elsewhere
+    c = json.loads(run(capsys, "camera", "locate", *new[:5], "45,-20,3", *new[6:])[1])
+    assert abs(c[0]["lat_deg"] - a[0]["lat_deg"]) > 1e-4
+    positional = json.loads(run(capsys, "camera", "footprint", "flir-tau2-19mm", "--altitude", "200", "--json")[1])
+    flagged = json.loads(run(capsys, "camera", "footprint", "--camera", "flir-tau2-19mm", "--altitude-m", "200", "--json")[1])
+    assert positional == flagged
+    from seacam.cli.main import command_tree
+
+    params = {p.opts[0]: p for p in command_tree().commands["camera"].commands["footprint"].params if p.opts}
+    assert params["--altitude"].hidden and not params["--altitude-m"].hidden
+    assert "mean sea level" in params["--altitude-m"].help
+
+
+def test_camera_list_names_every_built_in_camera(capsys):
+    from seacam.geometry import camera_names
+
+    code, out, _ = run(capsys, "camera", "list", "--json")
+    rows = json.loads(out)
+    assert code == 0 and [r["name"] for r in rows] == camera_names()
+    tau2 = next(r for r in rows if r["name"] == "flir-tau2-19mm")
+    assert tau2["width_px"] == 640 and round(tau2["hfov_deg"]) == 32
+
+
+def test_plot_without_suffix_is_a_png_protected_by_force(capsys, tmp_path):
+    base = ["camera", "footprint", "--camera", "flir-tau2-19mm", "--altitude-m", "200", "--plot", str(tmp_path / "fp")]
+    assert run(capsys, *base)[0] == 0
+    assert (tmp_path / "fp.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, _, err = run(capsys, *base)
+    assert code == 2 and "--plot" in err and "fp.png exists" in err
+    assert run(capsys, *base, "--force")[0] == 0
+
+
 def test_project_outside_image(capsys):
-    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--attitude-deg", "0,-20,0"]
+    pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--camera-attitude-deg", "0,-20,0"]
     code, out, _ = run(capsys, "camera", "project", *pose, "--point", "63.4,10.41,0", "--json")
     assert json.loads(out)[0]["status"] == "outside image"
 
 
 def test_body_attitude_and_mount_give_the_same_pixel(capsys):
-    camera_pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--attitude-deg", "30,-40,0"]
+    camera_pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--camera-attitude-deg", "0,-40,30"]
     body_pose = ["--camera", "dji-fc350", "--position", "63.4,10.4,65", "--body-attitude-deg", "0,0,30", "--mount-deg", "0,-40,0"]
     a = json.loads(run(capsys, "camera", "locate", *camera_pose, "--pixel", "500,900", "--json")[1])
     b = json.loads(run(capsys, "camera", "locate", *body_pose, "--pixel", "500,900", "--json")[1])

@@ -10,64 +10,80 @@ from typing import Optional
 import numpy as np
 import typer
 
+from seacam.cli import options as opt
 from seacam.cli.options import parse_numbers
 from seacam.io import atomic_write_text, check_writable, csv_text, dumps_json, read_csv_rows
 from seacam.errors import BadInputError
 from seacam.geometry.camera import Camera
 from seacam.geometry.footprint import footprint_report
-from seacam.geometry.cameras import CameraSpec, load_camera
-from seacam.geometry.earth import DEFAULT_REFRACTION
+from seacam.geometry.cameras import CameraSpec, camera_names
 from seacam.geometry.orientation import Mount, body_attitude, camera_attitude
 from seacam.geometry.resection import FITTABLE, resect
-from seacam.validate import in_range, positive
 
 app = typer.Typer(help="Camera geometry: fields of view, footprints, pixels <-> positions.",
                   no_args_is_help=True)
 
-_JSON = typer.Option(False, "--json", help="Machine-readable JSON on stdout.")
-_REFRACTION = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k (0: none).")
+_CAMERA_ARGUMENT = typer.Argument(None, hidden=True, metavar="[CAMERA]",
+                                  help="Old form of --camera (the camera as a positional).")
+
+
+def _camera_spec(camera: Optional[str], positional: Optional[str]) -> CameraSpec:
+    """The --camera value, or the hidden old positional form (not both)."""
+    return opt.load_camera_option(opt.alias(camera, positional, "--camera", "CAMERA (positional)",
+                                            required=True))
 
 
 def _pose_camera(
     spec: CameraSpec,
     position: str,
+    camera_attitude_deg: Optional[str],
     attitude_deg: Optional[str],
     body_attitude_deg: Optional[str],
     mount_deg: Optional[str],
     lever_arm_m: Optional[str],
     refraction: float,
 ) -> Camera:
-    lat, lon, alt = parse_numbers("--position", position, 3)
-    in_range("--position latitude", lat, -90, 90)
-    positive("--position altitude", alt)
-    if (attitude_deg is None) == (body_attitude_deg is None):
-        raise BadInputError("--attitude-deg/--body-attitude-deg", "give exactly one of the two")
-    if attitude_deg is not None:
+    """The camera posed by --position and either --camera-attitude-deg (or its old
+    --attitude-deg) or --body-attitude-deg with --mount-deg and --lever-arm-m."""
+    lat, lon, alt = opt.parse_position(position)
+    camera_given = camera_attitude_deg is not None or attitude_deg is not None
+    if camera_given == (body_attitude_deg is not None):
+        raise BadInputError("--camera-attitude-deg/--body-attitude-deg", "give exactly one of the two")
+    if camera_given:
         if mount_deg or lever_arm_m:
-            raise BadInputError("--mount-deg", "goes with --body-attitude-deg, not --attitude-deg")
-        yaw, pitch, roll = parse_numbers("--attitude-deg", attitude_deg, 3)
-        in_range("--attitude-deg pitch", pitch, -90, 90)
+            raise BadInputError("--mount-deg", "goes with --body-attitude-deg, not --camera-attitude-deg")
+        roll, pitch, yaw = opt.pick_camera_attitude(camera_attitude_deg, attitude_deg)
         return Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
-    roll, pitch, yaw = parse_numbers("--body-attitude-deg", body_attitude_deg, 3)
-    in_range("--body-attitude-deg pitch", pitch, -90, 90)
-    m_roll, m_pitch, m_yaw = parse_numbers("--mount-deg", mount_deg or "0,0,0", 3)
-    in_range("--mount-deg pitch", m_pitch, -90, 90)
-    arm = parse_numbers("--lever-arm-m", lever_arm_m or "0,0,0", 3)
+    roll, pitch, yaw = opt.parse_attitude(body_attitude_deg, "--body-attitude-deg")
+    m_roll, m_pitch, m_yaw = opt.parse_attitude(mount_deg or "0,0,0", "--mount-deg")
+    arm = opt.parse_lever_arm(lever_arm_m)
     mount = Mount.from_angles_deg(m_yaw, m_pitch, m_roll, arm)
     return Camera.from_body_pose(spec, lat, lon, alt, body_attitude(roll, pitch, yaw), mount, refraction)
 
 
-_POSITION = typer.Option(..., "--position", help="Camera (or body) LAT,LON,ALT: degrees, metres above the sea.")
-_ATTITUDE = typer.Option(None, "--attitude-deg", help="Camera YAW,PITCH,ROLL (eq. 3.7), degrees.")
-_BODY = typer.Option(None, "--body-attitude-deg", help="Aircraft ROLL,PITCH,YAW in NED, degrees.")
-_MOUNT = typer.Option(None, "--mount-deg", help="Camera ROLL,PITCH,YAW relative to the body (nadir: 0,-90,0).")
-_ARM = typer.Option(None, "--lever-arm-m", help="Camera position X,Y,Z in body axes, metres.")
+@app.command("list")
+def list_command(json_out: bool = opt.json_option()) -> None:
+    """The built-in cameras: name, image size and field of view."""
+    rows = []
+    for name in camera_names():
+        spec = opt.load_camera_option(name)
+        hfov, vfov = spec.intrinsics.fov_deg
+        rows.append({"name": name, "width_px": spec.intrinsics.width, "height_px": spec.intrinsics.height,
+                     "hfov_deg": hfov, "vfov_deg": vfov})
+    if json_out:
+        typer.echo(dumps_json(rows))
+        return
+    for row in rows:
+        typer.echo(f"{row['name']:<24} {row['width_px']:>5} x {row['height_px']:<5} px  "
+                   f"{row['hfov_deg']:6.2f} x {row['vfov_deg']:6.2f} deg")
 
 
 @app.command("show")
-def show(camera: str = typer.Argument(..., help="Built-in name or TOML file."), json_out: bool = _JSON) -> None:
+def show(camera: Optional[str] = opt.camera_option(required=False),
+         camera_positional: Optional[str] = _CAMERA_ARGUMENT,
+         json_out: bool = opt.json_option()) -> None:
     """Intrinsics, distortion and fields of view of a camera."""
-    spec = load_camera(camera)
+    spec = _camera_spec(camera, camera_positional)
     k = spec.intrinsics
     hfov, vfov = k.fov_deg
     info = {
@@ -93,22 +109,35 @@ def show(camera: str = typer.Argument(..., help="Built-in name or TOML file."), 
 
 @app.command("footprint")
 def footprint(
-    camera: str = typer.Argument(..., help="Built-in name or TOML file."),
-    altitude_m: float = typer.Option(..., "--altitude", help="Metres above the sea."),
-    pitch_deg: float = typer.Option(-90.0, "--pitch-deg", help="Optical axis elevation (nadir -90)."),
-    roll_deg: float = typer.Option(0.0, "--roll-deg", help="Roll about the optical axis."),
-    lat_deg: float = typer.Option(60.0, "--lat-deg", help="Latitude (sets the earth's local radius)."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a map of the footprint (PNG)."),
-    force: bool = typer.Option(False, "--force", help="Overwrite --plot."),
-    json_out: bool = _JSON,
+    camera: Optional[str] = opt.camera_option(required=False),
+    camera_positional: Optional[str] = _CAMERA_ARGUMENT,
+    altitude_m: Optional[float] = opt.number_option(
+        None, "--altitude-m", "Camera altitude, metres above mean sea level (required).",
+        0.0, opt.MAX_ALTITUDE_M, open_low=True),
+    altitude: Optional[float] = opt.hidden_alias("--altitude", "--altitude-m", 0.0, opt.MAX_ALTITUDE_M,
+                                                 open_low=True),
+    pitch_deg: float = opt.number_option(-90.0, "--pitch-deg", "Optical axis elevation, degrees (nadir -90).",
+                                         -90.0, 90.0),
+    roll_deg: float = opt.number_option(0.0, "--roll-deg", "Roll about the optical axis, degrees.",
+                                        -180.0, 180.0),
+    lat_deg: float = opt.number_option(60.0, "--lat-deg", "Latitude, degrees (sets the earth's local radius).",
+                                       -90.0, 90.0),
+    plot: Optional[Path] = opt.plot_option("Also draw a map of the footprint (PNG; .png is added if missing)."),
+    force: bool = opt.force_option(),
+    json_out: bool = opt.json_option(),
 ) -> None:
     """Ground resolution, footprint on the sea, and pixels on a buoy, head, pallet and boat."""
-    spec = load_camera(camera)
+    spec = _camera_spec(camera, camera_positional)
+    altitude_m = opt.alias(altitude_m, altitude, "--altitude-m", "--altitude", required=True)
+    plot = opt.plot_path(plot)
+    if plot is not None:
+        check_writable(plot, force, "--plot")
     report = footprint_report(spec, altitude_m, pitch_deg, roll_deg, lat_deg)
+    _check_finite(report, ("footprint_area_km2", "footprint_farthest_m", "bottom_edge_width_m"),
+                  "--altitude-m")
     if plot is not None:
         from seacam.geometry.plots import plot_footprint
 
-        check_writable(plot, force, "--plot")
         posed = Camera.from_pose(spec, lat_deg, 0.0, altitude_m, camera_attitude(0.0, pitch_deg, roll_deg))
         plot_footprint(posed, plot)
         report["plot"] = str(plot)
@@ -134,7 +163,7 @@ def footprint(
 def _pixel_rows(pixel: list[str], pixels: Optional[Path]) -> np.ndarray:
     rows = [parse_numbers("--pixel", text, 2) for text in pixel]
     if pixels is not None:
-        rows += [(r["u_px"], r["v_px"]) for r in read_csv_rows(pixels, ["u_px", "v_px"])]
+        rows += [(r["u_px"], r["v_px"]) for r in read_csv_rows(pixels, ["u_px", "v_px"], option="--pixels")]
     if not rows:
         raise BadInputError("--pixel/--pixels", "give at least one pixel")
     return np.array(rows, dtype=float)
@@ -142,21 +171,24 @@ def _pixel_rows(pixel: list[str], pixels: Optional[Path]) -> np.ndarray:
 
 @app.command("locate")
 def locate(
-    camera: str = typer.Option(..., "--camera", help="Built-in name or TOML file."),
-    position: str = _POSITION,
-    attitude_deg: Optional[str] = _ATTITUDE,
-    body_attitude_deg: Optional[str] = _BODY,
-    mount_deg: Optional[str] = _MOUNT,
-    lever_arm_m: Optional[str] = _ARM,
-    pixel: list[str] = typer.Option([], "--pixel", help="U,V pixel (column,row); repeatable."),
-    pixels: Optional[Path] = typer.Option(None, "--pixels", help="CSV with u_px, v_px columns."),
-    refraction: float = _REFRACTION,
-    out: Optional[Path] = typer.Option(None, "--out", help="Write the results as CSV."),
-    force: bool = typer.Option(False, "--force", help="Overwrite --out."),
-    json_out: bool = _JSON,
+    camera: str = opt.camera_option(),
+    position: str = opt.position_option(),
+    camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
+    attitude_deg: Optional[str] = opt.legacy_attitude_option(),
+    body_attitude_deg: Optional[str] = opt.body_attitude_option(),
+    mount_deg: Optional[str] = opt.mount_option(),
+    lever_arm_m: Optional[str] = opt.lever_arm_option(),
+    pixel: list[str] = typer.Option([], "--pixel", metavar="U,V",
+                                    help="A pixel U,V (column, row; 0,0 is the centre of the top-left pixel); repeatable."),
+    pixels: Optional[Path] = typer.Option(None, "--pixels", metavar="FILE.csv", help="CSV with u_px, v_px columns."),
+    refraction: float = opt.refraction_option(),
+    out: Optional[Path] = opt.out_option("Write the results as CSV (one file)."),
+    force: bool = opt.force_option(),
+    json_out: bool = opt.json_option(),
 ) -> None:
     """Pixel -> latitude/longitude on the sea, distance and camera-to-object angle."""
-    cam = _pose_camera(load_camera(camera), position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = _pose_camera(opt.load_camera_option(camera), position, camera_attitude_deg, attitude_deg,
+                       body_attitude_deg, mount_deg, lever_arm_m, refraction)
     uv = _pixel_rows(pixel, pixels)
     if out is not None:
         check_writable(out, force)
@@ -178,29 +210,36 @@ def locate(
 
 @app.command("project")
 def project(
-    camera: str = typer.Option(..., "--camera", help="Built-in name or TOML file."),
-    position: str = _POSITION,
-    attitude_deg: Optional[str] = _ATTITUDE,
-    body_attitude_deg: Optional[str] = _BODY,
-    mount_deg: Optional[str] = _MOUNT,
-    lever_arm_m: Optional[str] = _ARM,
-    point: list[str] = typer.Option([], "--point", help="LAT,LON,ALT of a point; repeatable."),
-    points: Optional[Path] = typer.Option(None, "--points", help="CSV with lat_deg, lon_deg, alt_m."),
-    refraction: float = _REFRACTION,
-    out: Optional[Path] = typer.Option(None, "--out", help="Write the results as CSV."),
-    force: bool = typer.Option(False, "--force", help="Overwrite --out."),
-    json_out: bool = _JSON,
+    camera: str = opt.camera_option(),
+    position: str = opt.position_option(),
+    camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
+    attitude_deg: Optional[str] = opt.legacy_attitude_option(),
+    body_attitude_deg: Optional[str] = opt.body_attitude_option(),
+    mount_deg: Optional[str] = opt.mount_option(),
+    lever_arm_m: Optional[str] = opt.lever_arm_option(),
+    point: list[str] = typer.Option([], "--point", metavar="LAT,LON,ALT",
+                                    help="A point: degrees, degrees, metres above mean sea level; repeatable."),
+    points: Optional[Path] = typer.Option(None, "--points", metavar="FILE.csv",
+                                          help="CSV with lat_deg, lon_deg, alt_m (metres above mean sea level)."),
+    refraction: float = opt.refraction_option(),
+    out: Optional[Path] = opt.out_option("Write the results as CSV (one file)."),
+    force: bool = opt.force_option(),
+    json_out: bool = opt.json_option(),
 ) -> None:
     """Latitude/longitude/altitude -> pixel, or 'behind camera' / 'outside image'."""
-    cam = _pose_camera(load_camera(camera), position, attitude_deg, body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = _pose_camera(opt.load_camera_option(camera), position, camera_attitude_deg, attitude_deg,
+                       body_attitude_deg, mount_deg, lever_arm_m, refraction)
     rows = [parse_numbers("--point", text, 3) for text in point]
     if points is not None:
-        rows += [(r["lat_deg"], r["lon_deg"], r["alt_m"]) for r in read_csv_rows(points, ["lat_deg", "lon_deg", "alt_m"])]
+        rows += [(r["lat_deg"], r["lon_deg"], r["alt_m"])
+                 for r in read_csv_rows(points, ["lat_deg", "lon_deg", "alt_m"], option="--points")]
     if not rows:
         raise BadInputError("--point/--points", "give at least one point")
     lla = np.array(rows, dtype=float)
-    for lat in lla[:, 0]:
-        in_range("latitude", lat, -90, 90)
+    for lat, lon, alt in lla:
+        opt.check_number("--point latitude (lat_deg)", lat, -90.0, 90.0)
+        opt.check_number("--point longitude (lon_deg)", lon, -180.0, 360.0)
+        opt.check_number("--point altitude (alt_m)", alt, -opt.MAX_ALTITUDE_M, opt.MAX_ALTITUDE_M)
     if out is not None:
         check_writable(out, force)
     uv = cam.project_geodetic(lla[:, 0], lla[:, 1], lla[:, 2])
@@ -212,6 +251,13 @@ def project(
         records.append({"lat_deg": lat, "lon_deg": lon, "alt_m": alt, "status": status,
                         "u_px": uv[i, 0], "v_px": uv[i, 1]})
     _emit(records, out, json_out)
+
+
+def _check_finite(report: dict, keys, flag: str) -> None:
+    """Refuse a result whose ``keys`` are not finite (an input beyond what the maths carries)."""
+    for key in keys:
+        if not np.all(np.isfinite(np.asarray(report[key], dtype=float))):
+            raise BadInputError(flag, f"gives a non-finite {key}: the input is outside the range this computation holds")
 
 
 def _emit(records: list[dict], out: Optional[Path], json_out: bool) -> None:
@@ -242,23 +288,22 @@ def _cell(key: str, value, width: int) -> str:
 
 @app.command("resect")
 def resect_command(
-    camera: str = typer.Option(..., "--camera", help="Built-in name or TOML file."),
-    position: str = _POSITION,
-    gcps: Path = typer.Option(..., "--gcps", help="CSV: lat_deg, lon_deg, alt_m, u_px, v_px."),
-    fit: str = typer.Option("", "--fit", help="Also fit: focal, k1 (comma-separated)."),
-    refraction: float = _REFRACTION,
-    json_out: bool = _JSON,
+    camera: str = opt.camera_option(),
+    position: str = opt.position_option(),
+    gcps: Path = typer.Option(..., "--gcps", metavar="FILE.csv",
+                              help="Ground control points, CSV: lat_deg, lon_deg, alt_m (above mean sea level), u_px, v_px."),
+    fit: str = typer.Option("", "--fit", metavar="NAMES", help=f"Also fit, comma-separated: {', '.join(FITTABLE)}."),
+    refraction: float = opt.refraction_option(),
+    json_out: bool = opt.json_option(),
 ) -> None:
     """Camera attitude (and optionally focal length, k1) from ground control points."""
-    spec = load_camera(camera)
-    lat, lon, alt = parse_numbers("--position", position, 3)
-    in_range("--position latitude", lat, -90, 90)
-    positive("--position altitude", alt)
+    spec = opt.load_camera_option(camera)
+    lat, lon, alt = opt.parse_position(position)
     names = tuple(name.strip() for name in fit.split(",") if name.strip())
     for name in names:
         if name not in FITTABLE:
             raise BadInputError("--fit", f"unknown parameter {name!r} (choose from {', '.join(FITTABLE)})")
-    rows = read_csv_rows(gcps, ["lat_deg", "lon_deg", "alt_m", "u_px", "v_px"])
+    rows = read_csv_rows(gcps, ["lat_deg", "lon_deg", "alt_m", "u_px", "v_px"], option="--gcps")
     if len(rows) < 3:
         raise BadInputError("--gcps", f"need at least 3 ground control points, got {len(rows)}", str(gcps))
     cam = Camera.from_pose(spec, lat, lon, alt, camera_attitude(0.0, 0.0, 0.0), refraction)
@@ -268,6 +313,7 @@ def resect_command(
     pixels = np.array([(r["u_px"], r["v_px"]) for r in rows])
     result = resect(cam, points, pixels, fit=names)
     yaw, pitch, roll = result.attitude_deg
+    _check_finite({"attitude": (yaw, pitch, roll), "rmse_px": result.rmse_px}, ("attitude", "rmse_px"), "--gcps")
     report = {
         "yaw_deg": yaw, "pitch_deg": pitch, "roll_deg": roll,
         "fitted": result.fitted, "rmse_px": result.rmse_px, "converged": result.converged,

@@ -1,26 +1,68 @@
-"""What every command's options share: number lists, the DSM surface choice."""
+"""The options every command shares, written once (the rules: docs/cli.md).
+
+Each ``*_option()`` returns a ``typer.Option`` to use as a parameter default; the matching
+``parse_*``/``load_*`` turns its text into checked values, raising BadInputError that names
+the flag (the CLI prints it as one line and exits 2). A command adopts them like this::
+
+    from seacam.cli import options as opt
+
+    @app.command("locate")
+    def locate(camera: str = opt.camera_option(),
+               position: str = opt.position_option(),
+               camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
+               attitude_deg: Optional[str] = opt.legacy_attitude_option(),
+               refraction: float = opt.refraction_option(),
+               out: Optional[Path] = opt.out_option("CSV of the results."),
+               force: bool = opt.force_option(),
+               json_out: bool = opt.json_option()):
+        spec = opt.load_camera_option(camera)
+        lat, lon, alt = opt.parse_position(position)
+        roll, pitch, yaw = opt.pick_camera_attitude(camera_attitude_deg, attitude_deg)
+
+Numbers with a unit get :func:`number_option` (a checked closed range, shown in the help,
+NaN and infinities refused); an old spelling stays as a hidden alias through
+:func:`hidden_alias` and :func:`alias`.
+"""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import typer
 
 from seacam.errors import BadInputError
+from seacam.geometry import DEFAULT_REFRACTION
 
-__all__ = ["parse_numbers", "DSM_SURFACE_HELP", "dsm_surface_choice"]
+__all__ = [
+    "parse_numbers", "check_number", "number_option", "hidden_alias", "alias",
+    "DSM_SURFACE_HELP", "DSM_SURFACE_CHOICES", "dsm_surface_choice", "dsm_option", "dsm_surface_option",
+    "CAMERA_HELP", "camera_option", "load_camera_option",
+    "POSITION_HELP", "position_option", "parse_position", "MAX_ALTITUDE_M",
+    "refraction_option", "REFRACTION_RANGE",
+    "camera_attitude_option", "legacy_attitude_option", "body_attitude_option", "mount_option",
+    "lever_arm_option", "parse_attitude", "pick_camera_attitude", "parse_lever_arm",
+    "out_option", "out_dir_option", "plot_option", "force_option", "json_option", "seed_option",
+    "choice", "plot_path",
+]
 
+#: The highest camera (or body) position accepted, metres above mean sea level: above any
+#: aircraft or aerostat the thesis considers, low enough that the sea-level maths stays exact.
+MAX_ALTITUDE_M = 100_000.0
+#: Refraction coefficient k: the effective earth radius R / (1 - k) must stay finite.
+REFRACTION_RANGE = (-1.0, 0.99)
+
+DSM_SURFACE_CHOICES = ("auto", "area", "point", "bilinear")
 DSM_SURFACE_HELP = ("What the DSM's values are: auto (the file's AREA_OR_POINT tag; .hgt tiles: point), "
                     "area (cell means) or point (heights at cell centres), both drawn as a cubic spline, "
                     "or bilinear (drawn as stored, the thesis's way).")
+CAMERA_HELP = "Camera: a built-in name (seacam camera list) or a camera TOML file."
+POSITION_HELP = ("Camera LAT,LON,ALT: latitude and longitude in degrees (WGS84), altitude in metres "
+                 "above mean sea level.")
 
 
-def dsm_surface_choice(value: str) -> str:
-    """The ``--dsm-surface`` value, checked (auto, area, point or bilinear)."""
-    choices = ("auto", "area", "point", "bilinear")
-    if value not in choices:
-        raise BadInputError("--dsm-surface", f"must be one of {', '.join(choices)}, got {value!r}")
-    return value
-
-
+# ----------------------------------------------------------------------------- numbers
 def parse_numbers(option: str, text: str, count: int) -> tuple[float, ...]:
     """'1.5,2,3' -> (1.5, 2.0, 3.0); exactly ``count`` finite numbers or BadInputError."""
     parts = [p.strip() for p in str(text).split(",")]
@@ -36,3 +78,242 @@ def parse_numbers(option: str, text: str, count: int) -> tuple[float, ...]:
             raise BadInputError(option, f"must be finite, got {text!r}")
         values.append(value)
     return tuple(values)
+
+
+def check_number(flag: str, value, low: float | None = None, high: float | None = None,
+                 *, open_low: bool = False) -> Any:
+    """``value`` if it is a finite number in [low, high] (``(low, high]`` with ``open_low``);
+    None passes. BadInputError naming ``flag`` otherwise."""
+    if value is None:
+        return None
+    number = float(value)
+    if not math.isfinite(number):
+        raise BadInputError(flag, f"must be a finite number, got {value!r}")
+    if low is not None and (number < low or (open_low and number == low)):
+        bound = f"> {low:g}" if open_low else f">= {low:g}"
+        raise BadInputError(flag, f"must be {bound}, got {value!r}")
+    if high is not None and number > high:
+        raise BadInputError(flag, f"must be <= {high:g}, got {value!r}")
+    return value
+
+
+def _range_text(low, high, open_low) -> str:
+    left = "(" if open_low else "["
+    low_text = "-inf" if low is None else f"{low:g}"
+    high_text = "inf" if high is None else f"{high:g}"
+    return f"{left}{low_text}, {high_text}]"
+
+
+def number_option(default, flag: str, help: str, low: float | None = None, high: float | None = None,
+                  *, open_low: bool = False, hidden: bool = False, metavar: str | None = None):
+    """A number option checked into [low, high] (``(low, high]`` with ``open_low``); the
+    range is appended to ``help``. ``default`` ``...`` makes it required."""
+    def check(value):
+        return check_number(flag, value, low, high, open_low=open_low)
+
+    text = f"{help} Range {_range_text(low, high, open_low)}."
+    return typer.Option(default, flag, help=text, callback=check, hidden=hidden, metavar=metavar)
+
+
+def hidden_alias(flag: str, new_flag: str, low: float | None = None, high: float | None = None,
+                 *, open_low: bool = False, number: bool = True):
+    """The hidden old spelling ``flag`` of ``new_flag`` (same range); merge with :func:`alias`."""
+    if not number:
+        return typer.Option(None, flag, hidden=True, help=f"Old spelling of {new_flag}.")
+    return number_option(None, flag, f"Old spelling of {new_flag}.", low, high, open_low=open_low,
+                         hidden=True)
+
+
+def alias(value, old_value, flag: str, old_flag: str, default=None, required: bool = False):
+    """The value of ``flag`` or of its hidden old spelling ``old_flag`` (not both);
+    ``default`` if neither, BadInputError if neither and ``required``."""
+    if value is not None and old_value is not None:
+        raise BadInputError(flag, f"give {flag} or its old spelling {old_flag}, not both")
+    if value is None:
+        value = old_value
+    if value is None:
+        if required:
+            raise BadInputError(flag, "missing (required)")
+        return default
+    return value
+
+
+def choice(flag: str, value: str, choices) -> str:
+    """``value`` if it is one of ``choices``; BadInputError naming ``flag`` otherwise."""
+    if value not in choices:
+        raise BadInputError(flag, f"must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def seed_option(default: int = 0):
+    """``--seed``: the base of the seeded random generators (reproducible runs)."""
+    return number_option(default, "--seed", "Base seed of the random generators.", 0, 2**63 - 1)
+
+
+# ----------------------------------------------------------------------------- camera, DSM
+def camera_option(required: bool = True, help: str = CAMERA_HELP):
+    """``--camera NAME|FILE.toml``."""
+    return typer.Option(... if required else None, "--camera", help=help, metavar="NAME|FILE.toml")
+
+
+def load_camera_option(value: str, flag: str = "--camera"):
+    """The CameraSpec ``--camera`` names; every failure (unknown name, unreadable or
+    non-UTF-8 file, bad field) is a BadInputError naming the flag or the file field."""
+    from seacam.geometry import load_camera
+
+    try:
+        return load_camera(value)
+    except UnicodeDecodeError as error:
+        raise BadInputError(flag, f"{value} is not UTF-8 text (byte {error.start})") from None
+    except BadInputError as error:
+        if error.field == "camera":  # the library names its argument; the user typed the flag
+            raise BadInputError(flag, error.problem, error.where) from None
+        raise
+
+
+def dsm_option(required: bool = True):
+    """``--dsm FILE``: a GeoTIFF (any CRS) or an SRTM .hgt tile, heights in metres above
+    mean sea level."""
+    return typer.Option(... if required else None, "--dsm", metavar="FILE",
+                        help="DSM: GeoTIFF (any CRS) or SRTM .hgt tile, heights in metres above mean sea level.")
+
+
+def dsm_surface_choice(value: str) -> str:
+    """The ``--dsm-surface`` value, checked (auto, area, point or bilinear)."""
+    return choice("--dsm-surface", value, DSM_SURFACE_CHOICES)
+
+
+def dsm_surface_option():
+    """``--dsm-surface auto|area|point|bilinear`` (checked as it is parsed)."""
+    return typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP, callback=dsm_surface_choice,
+                        metavar="|".join(DSM_SURFACE_CHOICES))
+
+
+# ----------------------------------------------------------------------------- position
+def position_option(required: bool = True, help: str = POSITION_HELP):
+    """``--position LAT,LON,ALT`` (degrees, degrees, metres above mean sea level)."""
+    return typer.Option(... if required else None, "--position", help=help, metavar="LAT,LON,ALT")
+
+
+def parse_position(text: str, flag: str = "--position") -> tuple[float, float, float]:
+    """(lat_deg, lon_deg, alt_m) of ``LAT,LON,ALT``: latitude in [-90, 90], longitude in
+    [-180, 360], altitude above mean sea level in (0, MAX_ALTITUDE_M]."""
+    lat, lon, alt = parse_numbers(flag, text, 3)
+    check_number(f"{flag} latitude", lat, -90.0, 90.0)
+    check_number(f"{flag} longitude", lon, -180.0, 360.0)
+    check_number(f"{flag} altitude", alt, 0.0, MAX_ALTITUDE_M, open_low=True)
+    return lat, lon, alt
+
+
+def refraction_option():
+    """``--refraction K``: the atmospheric refraction coefficient."""
+    return number_option(DEFAULT_REFRACTION, "--refraction",
+                         "Refraction coefficient k (0: none; 0.13 is a standard atmosphere).",
+                         *REFRACTION_RANGE)
+
+
+# ----------------------------------------------------------------------------- attitudes
+def camera_attitude_option():
+    """``--camera-attitude-deg ROLL,PITCH,YAW`` (thesis eq. 3.7)."""
+    return typer.Option(None, "--camera-attitude-deg", metavar="ROLL,PITCH,YAW",
+                        help="Camera attitude ROLL,PITCH,YAW, degrees (eq. 3.7): roll about the optical "
+                             "axis, pitch of the optical axis (up +, nadir -90), yaw clockwise from north.")
+
+
+def legacy_attitude_option():
+    """The hidden old ``--attitude-deg YAW,PITCH,ROLL`` (its old order)."""
+    return typer.Option(None, "--attitude-deg", hidden=True,
+                        help="Old spelling: camera YAW,PITCH,ROLL (note the order).")
+
+
+def body_attitude_option():
+    """``--body-attitude-deg ROLL,PITCH,YAW`` of the aircraft in NED."""
+    return typer.Option(None, "--body-attitude-deg", metavar="ROLL,PITCH,YAW",
+                        help="Aircraft attitude ROLL,PITCH,YAW in NED, degrees.")
+
+
+def mount_option():
+    """``--mount-deg ROLL,PITCH,YAW`` of the camera relative to the body."""
+    return typer.Option(None, "--mount-deg", metavar="ROLL,PITCH,YAW",
+                        help="Camera mount ROLL,PITCH,YAW relative to the body, degrees (nadir: 0,-90,0).")
+
+
+def lever_arm_option():
+    """``--lever-arm-m X,Y,Z`` of the camera in body axes."""
+    return typer.Option(None, "--lever-arm-m", metavar="X,Y,Z",
+                        help="Camera position X,Y,Z in body axes (forward, right, down), metres; each within 100 m.")
+
+
+def parse_attitude(text: str, flag: str) -> tuple[float, float, float]:
+    """(roll_deg, pitch_deg, yaw_deg) of ``ROLL,PITCH,YAW``: pitch in [-90, 90], roll and
+    yaw in [-360, 360]."""
+    roll, pitch, yaw = parse_numbers(flag, text, 3)
+    check_number(f"{flag} roll", roll, -360.0, 360.0)
+    check_number(f"{flag} pitch", pitch, -90.0, 90.0)
+    check_number(f"{flag} yaw", yaw, -360.0, 360.0)
+    return roll, pitch, yaw
+
+
+def pick_camera_attitude(camera_attitude_deg: Optional[str], attitude_deg: Optional[str],
+                         required: bool = True) -> Optional[tuple[float, float, float]]:
+    """(roll_deg, pitch_deg, yaw_deg) from ``--camera-attitude-deg R,P,Y`` or its hidden old
+    spelling ``--attitude-deg Y,P,R`` (not both); None if neither and not ``required``."""
+    if camera_attitude_deg is not None and attitude_deg is not None:
+        raise BadInputError("--camera-attitude-deg", "give it or the old --attitude-deg, not both")
+    if camera_attitude_deg is not None:
+        return parse_attitude(camera_attitude_deg, "--camera-attitude-deg")
+    if attitude_deg is not None:
+        yaw, pitch, roll = parse_numbers("--attitude-deg", attitude_deg, 3)
+        return parse_attitude(f"{roll},{pitch},{yaw}", "--attitude-deg")
+    if required:
+        raise BadInputError("--camera-attitude-deg", "missing (required)")
+    return None
+
+
+def parse_lever_arm(text: Optional[str], flag: str = "--lever-arm-m") -> tuple[float, float, float]:
+    """(x_m, y_m, z_m) of ``X,Y,Z`` in body axes, each within 100 m; (0, 0, 0) for None."""
+    if text is None:
+        return 0.0, 0.0, 0.0
+    arm = parse_numbers(flag, text, 3)
+    for axis, value in zip("XYZ", arm):
+        check_number(f"{flag} {axis}", value, -100.0, 100.0)
+    return arm
+
+
+# ----------------------------------------------------------------------------- outputs
+def out_option(help: str, required: bool = False, flag: str = "--out"):
+    """``--out FILE`` of a command that writes one result."""
+    return typer.Option(... if required else None, flag, help=help, metavar="FILE", dir_okay=False)
+
+
+def out_dir_option(help: str, required: bool = False):
+    """``--out DIR`` of a command that writes several files into a folder."""
+    return typer.Option(... if required else None, "--out", help=help, metavar="DIR", file_okay=False)
+
+
+def plot_option(help: str = "Also draw the result as a PNG picture (one file)."):
+    """``--plot FILE.png``: always one picture file."""
+    return typer.Option(None, "--plot", help=help, metavar="FILE.png", dir_okay=False)
+
+
+def force_option():
+    """``--force``: overwrite existing outputs."""
+    return typer.Option(False, "--force", help="Overwrite existing outputs.")
+
+
+def json_option():
+    """``--json``: machine-readable output on stdout."""
+    return typer.Option(False, "--json", help="Print machine-readable JSON on stdout.")
+
+
+def plot_path(value: Optional[Path]) -> Optional[Path]:
+    """``--plot`` as given, with ``.png`` added when it has no suffix (``--plot fp`` writes
+    ``fp.png``, which is then what --force protects)."""
+    if value is None:
+        return None
+    value = Path(value)
+    if value.suffix.lower() != ".png":
+        if value.suffix:
+            raise BadInputError("--plot", f"must be a .png file, got {value.name}")
+        value = value.with_suffix(".png")
+    return value

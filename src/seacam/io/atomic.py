@@ -9,17 +9,43 @@ from pathlib import Path
 
 from seacam.errors import BadInputError
 
-__all__ = ["check_writable", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["check_writable", "check_writable_folder", "atomic_write_bytes", "atomic_write_text"]
 
 
 def check_writable(path: Path, force: bool, option: str = "--out") -> Path:
-    """Refuse to overwrite an existing output unless ``force``."""
+    """``path`` if an output can be written there: new, or existing and ``force``; never a
+    folder, never below a file. Creates the missing folders above it. Every refusal is a
+    BadInputError naming ``option``."""
     path = Path(path)
+    if path.is_dir():
+        raise BadInputError(option, f"{path} is a folder; give a file name")
     if path.exists() and not force:
         raise BadInputError(option, f"{path} exists (use --force to overwrite)")
-    if path.parent and not path.parent.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
+    _make_folder(path.parent, option)
     return path
+
+
+def check_writable_folder(path: Path, names, force: bool, option: str = "--out") -> Path:
+    """The folder ``path`` (created if missing) if each of ``names`` can be written in it."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise BadInputError(option, f"{path} is a file; give a folder")
+    for name in names:
+        check_writable(path / name, force, option)
+    _make_folder(path, option)
+    return path
+
+
+def _make_folder(folder: Path, option: str) -> None:
+    for above in (folder, *folder.parents):
+        if above.exists():
+            if not above.is_dir():
+                raise BadInputError(option, f"cannot make a folder below {above}: it is a file")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInputError(option, f"cannot make the folder {folder}: {error.strerror}") from None
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
