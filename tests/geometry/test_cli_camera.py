@@ -112,7 +112,7 @@ def test_old_spellings_are_hidden_aliases_with_their_old_order(capsys):
     from seacam.cli.main import command_tree
 
     params = {p.opts[0]: p for p in command_tree().commands["camera"].commands["footprint"].params if p.opts}
-    assert params["--altitude"].hidden and not params["--altitude-m"].hidden
+    assert "--altitude" not in params and not params["--altitude-m"].hidden
     assert "mean sea level" in params["--altitude-m"].help
 
 

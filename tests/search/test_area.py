@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from seacam.errors import BadInputError
+from seacam.geometry import load_camera
 from seacam.search.area import (IAMSAR_SIGMA_FRACTION, iamsar_table_a1, load_poc_map,
                                 poc_eq_a19, poc_normal, search_effort_m2, square_grid,
                                 square_side_m, sweep_width_from_camera, total_effort_m2)
@@ -71,7 +72,7 @@ def test_integrated_normal_reproduces_the_iamsar_table():
 
 def test_sweep_width_from_the_appendix_camera():
     # 640 px x 17 um / 7.5 mm at 400 m: 580.3 m across, 435.2 m along
-    width, radius = sweep_width_from_camera("ir-640x480-7.5mm", 400.0)
+    width, radius = sweep_width_from_camera(load_camera("ir-640x480-7.5mm"), 400.0)
     assert width == pytest.approx(400.0 * 640 * 17e-6 / 7.5e-3, rel=1e-9)
     assert radius == pytest.approx(0.5 * 400.0 * 480 * 17e-6 / 7.5e-3, rel=1e-9)
 

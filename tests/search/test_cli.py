@@ -6,7 +6,7 @@ import pytest
 
 from seacam.cli import main
 
-SMALL_AREA = ["--speed", "16", "--search-endurance-min", "8", "--sweep-width", "400"]
+SMALL_AREA = ["--speed-mps", "16", "--search-endurance-min", "8", "--sweep-width-m", "400"]
 FAST = ["--particles", "32", "--iterations", "4"]
 
 
@@ -16,20 +16,20 @@ def _json(capsys):
 
 
 def test_area_reproduces_the_thesis_area(capsys, tmp_path):
-    assert main(["search", "area", "--speed", "16", "--sweep-width", "400", "--json",
+    assert main(["search", "area", "--speed-mps", "16", "--sweep-width-m", "400", "--json",
                  "--out", str(tmp_path / "a")]) == 0
     report = _json(capsys)
     assert report["area_km2"] == pytest.approx(23.04)
     assert report["cells"] == [48, 48]
     assert (tmp_path / "a" / "poc.csv").exists() and (tmp_path / "a" / "poc.png").exists()
-    assert main(["search", "area", "--camera", "ir-640x480-7.5mm", "--altitude", "275.7",
+    assert main(["search", "area", "--camera", "ir-640x480-7.5mm", "--altitude-m", "275.7",
                  "--json"]) == 0
     assert _json(capsys)["sweep_width_m"] == pytest.approx(400.0, rel=1e-3)
 
 
 def test_pattern_writes_a_plan_and_refuses_to_overwrite(capsys, tmp_path):
     out = tmp_path / "sq.plan"
-    args = ["search", "pattern", "expanding-square", "--datum", "63.7,9.0", "--side", "2000",
+    args = ["search", "pattern", "--kind", "expanding-square", "--datum", "63.7,9.0", "--side-m", "2000",
             "--out", str(out), "--json"]
     assert main(args) == 0
     assert _json(capsys)["waypoints"] == 11
@@ -38,12 +38,12 @@ def test_pattern_writes_a_plan_and_refuses_to_overwrite(capsys, tmp_path):
     assert "exists" in capsys.readouterr().err
     assert main(args + ["--force"]) == 0
     for kind, name in (("sector", "s.geojson"), ("parallel", "p.plan")):
-        assert main(["search", "pattern", kind, "--out", str(tmp_path / name), "--json"]) == 0
+        assert main(["search", "pattern", "--kind", kind, "--out", str(tmp_path / name), "--json"]) == 0
 
 
 def test_simulate_writes_its_outputs(capsys, tmp_path):
     out = tmp_path / "sim"
-    assert main(["search", "simulate", "--uavs", "2", "--minutes", "0.5", *SMALL_AREA, *FAST,
+    assert main(["search", "simulate", "--uavs", "2", "--duration-min", "0.5", *SMALL_AREA, *FAST,
                  "--out", str(out), "--animate", "html", "--json"]) == 0
     report = _json(capsys)
     assert report["uavs"] == 2 and report["grid"] == [18, 18]
@@ -56,31 +56,44 @@ def test_simulate_writes_its_outputs(capsys, tmp_path):
 def test_simulate_with_a_user_poc_map(capsys, tmp_path):
     path = tmp_path / "poc.csv"
     path.write_text("\n".join(",".join("1" for _ in range(10)) for _ in range(10)) + "\n")
-    assert main(["search", "simulate", "--uavs", "1", "--minutes", "0.3", "--poc-map", str(path),
+    assert main(["search", "simulate", "--uavs", "1", "--duration-min", "0.3", "--poc-map", str(path),
                  *FAST, "--json"]) == 0
     assert _json(capsys)["grid"] == [10, 10]
 
 
 def test_compare_prints_a_table(capsys):
-    assert main(["search", "compare", "--uavs", "1,2", "--runs", "1", "--minutes", "0.5",
+    assert main(["search", "compare", "--uavs", "1,2", "--runs", "1", "--duration-min", "0.5",
                  *SMALL_AREA, *FAST, "--json"]) == 0
     report = _json(capsys)
     assert set(report["profiles"]) == {"MPC x1", "MPC x2", "expanding-square S=400 m"}
-    assert main(["search", "compare", "--uavs", "1", "--runs", "1", "--minutes", "0.3",
+    assert main(["search", "compare", "--uavs", "1", "--runs", "1", "--duration-min", "0.3",
                  *SMALL_AREA, *FAST]) == 0
     assert "t(50% POS)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("args, field", [
-    (["search", "area", "--speed", "0"], "speed"),
-    (["search", "area", "--speed", "-3"], "speed"),
-    (["search", "simulate", "--airspeed-min", "0"], "airspeed_min"),
-    (["search", "simulate", "--airspeed-max", "-5"], "airspeed_max"),
-    (["search", "simulate", "--roll-max-deg", "90"], "roll_max_deg"),
-    (["search", "simulate", "--wind", "9.9/45"], "wind"),
-    (["search", "simulate", "--wind", "15@0"], "wind"),
-    (["search", "pattern", "sector", "--datum", "95,0", "--out", "x.plan"], "datum"),
-    (["search", "compare", "--uavs", "a,b"], "uavs"),
+    (["search", "area", "--speed-mps", "0"], "--speed-mps"),
+    (["search", "area", "--speed", "-3"], "--speed-mps"),
+    (["search", "area", "--cell-m", "1e-3"], "--cell-m"),
+    (["search", "area", "--sweep-width-m", "nan"], "--sweep-width-m"),
+    (["search", "simulate", "--airspeed-min-mps", "0"], "--airspeed-min-mps"),
+    (["search", "simulate", "--airspeed-max", "-5"], "--airspeed-max-mps"),
+    (["search", "simulate", "--airspeed-min-mps", "20", "--airspeed-max-mps", "15"], "--airspeed-max-mps"),
+    (["search", "simulate", "--roll-max-deg", "90"], "--roll-max-deg"),
+    (["search", "simulate", "--wind", "9.9/45"], "--wind"),
+    (["search", "simulate", "--wind", "15@0"], "--wind"),
+    (["search", "simulate", "--wind-speed-mps", "15"], "--wind-speed-mps"),
+    (["search", "simulate", "--separation-m", "nan"], "--separation-m"),
+    (["search", "simulate", "--duration-min", "inf"], "--duration-min"),
+    (["search", "simulate", "--minutes", "inf"], "--duration-min"),
+    (["search", "simulate", "--seed", "-1"], "--seed"),
+    (["search", "simulate", "--cell-m", "1000"], "--sensor-radius-m"),
+    (["search", "pattern", "--kind", "sector", "--datum", "95,0", "--out", "x.plan"], "--datum"),
+    (["search", "pattern", "--kind", "expanding-square", "--spacing-m", "1e-3", "--out", "x.plan"], "--spacing-m"),
+    (["search", "pattern", "--kind", "parallel", "--side-m", "1e9", "--out", "x.plan"], "--side-m"),
+    (["search", "pattern", "--kind", "spiral", "--out", "x.plan"], "--kind"),
+    (["search", "compare", "--uavs", "a,b"], "--uavs"),
+    (["search", "compare", "--baseline", "zigzag"], "--baseline"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, args, field):
     assert main(args) == 2
@@ -93,4 +106,36 @@ def test_negative_poc_map_exits_2(capsys, tmp_path):
     path.write_text("1,2\n-1,0\n")
     assert main(["search", "simulate", "--poc-map", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "poc_map" in err[0] and ">= 0" in err[0]
+    assert len(err) == 1 and "--poc-map" in err[0] and ">= 0" in err[0]
+
+
+def test_wind_from_is_where_it_comes_from(capsys):
+    """--wind-from-deg 225 is the thesis's wind blowing to 45 deg (the old --wind 9.9@45)."""
+    base = ["search", "simulate", "--uavs", "1", "--duration-min", "0.4", *SMALL_AREA, *FAST, "--json"]
+    assert main([*base, "--wind-speed-mps", "9.9", "--wind-from-deg", "225"]) == 0
+    new = _json(capsys)
+    assert main([*base, "--wind", "9.9@45"]) == 0
+    old = _json(capsys)
+    assert main([*base, "--wind-speed-mps", "9.9", "--wind-from-deg", "45"]) == 0
+    opposite = _json(capsys)
+    assert new["pos_at_0.4min_runs"] == old["pos_at_0.4min_runs"]
+    assert new["mean_airspeed_mps"] == old["mean_airspeed_mps"]
+    assert opposite["mean_airspeed_mps"] != new["mean_airspeed_mps"]
+
+
+def test_a_grid_too_large_is_refused_with_its_size(capsys):
+    assert main(["search", "area", "--cell-m", "1e-3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--cell-m" in err[0] and "TiB" in err[0]
+
+
+def test_outputs_into_a_file_or_below_one_are_refused(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for out in (blocker, blocker / "sub"):
+        assert main(["search", "area", "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--out" in err[0]
+    assert main(["search", "pattern", "--kind", "sector", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]

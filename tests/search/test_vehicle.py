@@ -77,3 +77,11 @@ def test_limits_and_wind_validation():
     for bad in ("9.9", "a@b", "-1@0", "9.9@45@3"):
         with pytest.raises(BadInputError, match="wind"):
             parse_wind(bad)
+
+
+def test_wind_from_direction_is_the_opposite_of_where_it_blows():
+    wind = Wind.from_direction(5.0, 225.0)
+    assert wind.to_rad == pytest.approx(math.radians(45.0), abs=1e-15)
+    assert wind.from_deg == pytest.approx(225.0)
+    # a wind from the north (0 deg) pushes the aircraft south: negative north velocity
+    assert Wind.from_direction(5.0, 0.0).velocity_ne == pytest.approx([-5.0, 0.0], abs=1e-12)

@@ -108,14 +108,12 @@ def show(camera: Optional[str] = opt.camera_option(required=False),
 
 
 @app.command("footprint")
+@opt.old_spellings({"--altitude": "--altitude-m"})
 def footprint(
     camera: Optional[str] = opt.camera_option(required=False),
     camera_positional: Optional[str] = _CAMERA_ARGUMENT,
-    altitude_m: Optional[float] = opt.number_option(
-        None, "--altitude-m", "Camera altitude, metres above mean sea level (required).",
-        0.0, opt.MAX_ALTITUDE_M, open_low=True),
-    altitude: Optional[float] = opt.hidden_alias("--altitude", "--altitude-m", 0.0, opt.MAX_ALTITUDE_M,
-                                                 open_low=True),
+    altitude_m: float = opt.number_option(..., "--altitude-m", "Camera altitude, metres above mean sea level.",
+                                          0.0, opt.MAX_ALTITUDE_M, open_low=True),
     pitch_deg: float = opt.number_option(-90.0, "--pitch-deg", "Optical axis elevation, degrees (nadir -90).",
                                          -90.0, 90.0),
     roll_deg: float = opt.number_option(0.0, "--roll-deg", "Roll about the optical axis, degrees.",
@@ -128,7 +126,6 @@ def footprint(
 ) -> None:
     """Ground resolution, footprint on the sea, and pixels on a buoy, head, pallet and boat."""
     spec = _camera_spec(camera, camera_positional)
-    altitude_m = opt.alias(altitude_m, altitude, "--altitude-m", "--altitude", required=True)
     plot = opt.plot_path(plot)
     if plot is not None:
         check_writable(plot, force, "--plot")

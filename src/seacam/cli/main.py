@@ -119,8 +119,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(command, args: list[str]) -> tuple[int, str | None]:
     """(exit code, the one line to print or None)."""
+    from seacam.cli.options import respell
+
     try:
-        with command.make_context("seacam", args) as ctx:
+        with command.make_context("seacam", respell(command, args)) as ctx:
             command.invoke(ctx)
     except SeacamError as error:
         return 2, f"error: {_one_line(error)}"

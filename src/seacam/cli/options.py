@@ -20,8 +20,9 @@ the flag (the CLI prints it as one line and exits 2). A command adopts them like
         roll, pitch, yaw = opt.pick_camera_attitude(camera_attitude_deg, attitude_deg)
 
 Numbers with a unit get :func:`number_option` (a checked closed range, shown in the help,
-NaN and infinities refused); an old spelling stays as a hidden alias through
-:func:`hidden_alias` and :func:`alias`.
+NaN and infinities refused). An old spelling of the same meaning stays accepted, hidden,
+through the :func:`old_spellings` decorator of the command; one whose meaning differs
+(``--attitude-deg`` YAW,PITCH,ROLL) is a hidden option of its own, converted in code.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
 
 __all__ = [
-    "parse_numbers", "check_number", "number_option", "hidden_alias", "alias",
+    "parse_numbers", "check_number", "number_option", "old_spellings", "respell", "alias",
     "DSM_SURFACE_HELP", "DSM_SURFACE_CHOICES", "dsm_surface_choice", "dsm_option", "dsm_surface_option",
     "CAMERA_HELP", "camera_option", "load_camera_option",
     "POSITION_HELP", "position_option", "parse_position", "MAX_ALTITUDE_M",
@@ -115,13 +116,44 @@ def number_option(default, flag: str, help: str, low: float | None = None, high:
     return typer.Option(default, flag, help=text, callback=check, hidden=hidden, metavar=metavar)
 
 
-def hidden_alias(flag: str, new_flag: str, low: float | None = None, high: float | None = None,
-                 *, open_low: bool = False, number: bool = True):
-    """The hidden old spelling ``flag`` of ``new_flag`` (same range); merge with :func:`alias`."""
-    if not number:
-        return typer.Option(None, flag, hidden=True, help=f"Old spelling of {new_flag}.")
-    return number_option(None, flag, f"Old spelling of {new_flag}.", low, high, open_low=open_low,
-                         hidden=True)
+def old_spellings(mapping: dict[str, str]):
+    """Decorator of a command function: its hidden old option spellings, ``{old: new}``
+    (same meaning, e.g. ``{"--altitude": "--altitude-m"}``). :func:`respell` turns them
+    into the new ones before parsing, so they are accepted and never shown in --help."""
+    def mark(function):
+        function.old_spellings = dict(mapping)
+        return function
+    return mark
+
+
+def respell(root, args: list[str]) -> list[str]:
+    """``args`` with the old spellings of the command they invoke (:func:`old_spellings`)
+    replaced by the new ones (``--old VALUE`` and ``--old=VALUE``; nothing after ``--``)."""
+    node, start = root, 0
+    while getattr(node, "commands", None) and start < len(args):
+        token = args[start]
+        start += 1
+        if token.startswith("-"):
+            continue
+        node = node.commands.get(token)
+        if node is None:
+            return list(args)
+    callback = getattr(node, "callback", None)
+    mapping = getattr(callback, "old_spellings", None) or getattr(getattr(callback, "__wrapped__", None),
+                                                                  "old_spellings", None)
+    if not mapping:
+        return list(args)
+    out = list(args[:start])
+    rest = iter(args[start:])
+    for token in rest:
+        if token == "--":
+            out += [token, *rest]
+            break
+        name, equals, value = token.partition("=")
+        if name in mapping:
+            token = mapping[name] + equals + value
+        out.append(token)
+    return out
 
 
 def alias(value, old_value, flag: str, old_flag: str, default=None, required: bool = False):

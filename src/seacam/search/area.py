@@ -120,15 +120,14 @@ def square_side_m(total_effort_m2_: float) -> float:
     return math.sqrt(positive("total_effort_m2", total_effort_m2_))
 
 
-def sweep_width_from_camera(camera: str, altitude_m: float) -> tuple[float, float]:
-    """Sweep width W and sensor radius R_e (m) of a nadir camera at ``altitude_m``.
+def sweep_width_from_camera(camera, altitude_m: float) -> tuple[float, float]:
+    """Sweep width W and sensor radius R_e (m) of a nadir ``camera`` (a
+    :class:`~seacam.geometry.cameras.CameraSpec`) at ``altitude_m`` above the sea.
 
     W is the across-track footprint; R_e is the radius of the circle inscribed in the
     footprint (half its smaller side), as section A.4 defines the sensor radius.
     """
-    from seacam.geometry import load_camera
-
-    across_m, along_m = load_camera(camera).intrinsics.nadir_footprint_m(altitude_m)
+    across_m, along_m = camera.intrinsics.nadir_footprint_m(altitude_m)
     return across_m, 0.5 * min(across_m, along_m)
 
 

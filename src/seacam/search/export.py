@@ -2,25 +2,24 @@
 ``.plan`` missions. Positions are local north/east metres around a datum; geographic
 coordinates come from :class:`seacam.geometry.LocalFrame` (WGS84, pyproj).
 
-Writers are atomic (temporary file + ``os.replace``) and refuse to overwrite an existing
-file unless ``force``.
+Writers are atomic (:mod:`seacam.io.atomic`) and refuse to overwrite an existing file
+unless ``force``.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from seacam.errors import BadInputError
+from seacam.io.atomic import atomic_write_bytes, check_writable
+from seacam.io.jsonfile import dumps_json
 
-__all__ = ["parse_datum", "check_writable", "write_text", "write_json", "write_bytes",
+__all__ = ["parse_datum", "write_text", "write_json", "write_bytes",
            "pos_table_csv", "mission_geojson", "waypoints_geojson", "qgc_plan",
            "MAV_CMD_NAV_WAYPOINT", "MAV_FRAME_GLOBAL_RELATIVE_ALT"]
 
@@ -44,35 +43,20 @@ def parse_datum(text: str) -> tuple[float, float]:
     return lat, lon
 
 
-def check_writable(path: Path, force: bool) -> Path:
-    """Raise unless ``path`` is new or ``force``; create its folder."""
-    path = Path(path)
-    if path.exists() and not force:
-        raise BadInputError("out", f"{path} exists (use --force to overwrite)")
-    path.parent.mkdir(parents=True, exist_ok=True)
+def write_bytes(path: Path, data: bytes, force: bool = False, option: str = "--out") -> Path:
+    """Write ``data`` atomically (seacam.io), refusing to overwrite unless ``force``."""
+    path = check_writable(path, force, option)
+    atomic_write_bytes(path, data)
     return path
 
 
-def write_bytes(path: Path, data: bytes, force: bool = False) -> Path:
-    """Write ``data`` atomically (temp file in the same folder, then ``os.replace``)."""
-    path = check_writable(path, force)
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
-    return path
+def write_text(path: Path, text: str, force: bool = False, option: str = "--out") -> Path:
+    return write_bytes(path, text.encode("utf-8"), force, option)
 
 
-def write_text(path: Path, text: str, force: bool = False) -> Path:
-    return write_bytes(path, text.encode("utf-8"), force)
-
-
-def write_json(path: Path, obj, force: bool = False) -> Path:
-    return write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n", force)
+def write_json(path: Path, obj, force: bool = False, option: str = "--out") -> Path:
+    """JSON (indented, NaN written as null) written atomically."""
+    return write_text(path, dumps_json(obj) + "\n", force, option)
 
 
 def pos_table_csv(curves: dict[str, list], minutes: float, step_s: float = 10.0) -> str:

@@ -31,8 +31,11 @@ from seacam.search.cost import (CostContext, CostWeights, cover_reach_cells, cov
 from seacam.search.pso import PSOConfig, shift_warm_start, solve
 from seacam.search.vehicle import GRAVITY, VehicleLimits, Wind, step_nb
 
-__all__ = ["PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints",
+__all__ = ["MAX_MISSION_MIN", "PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints",
            "start_states", "time_to_pos_min", "pos_at_min", "effective_sweep_width_m"]
+
+#: The longest mission simulated, minutes (10 h: beyond any small UAV's endurance).
+MAX_MISSION_MIN = 600.0
 
 
 @dataclass(frozen=True)
@@ -58,9 +61,9 @@ class PlannerConfig:
             raise BadInputError("ts_s", f"must be > 0, got {self.ts_s}")
         if not self.sensor_radius_m > 0:
             raise BadInputError("sensor_radius_m", f"must be > 0, got {self.sensor_radius_m}")
-        if self.separation_m < 0:
-            raise BadInputError("separation_m", f"must be >= 0, got {self.separation_m}")
-        if self.separation_margin_m < 0:
+        if not 0 <= self.separation_m < math.inf:
+            raise BadInputError("separation_m", f"must be >= 0 and finite, got {self.separation_m}")
+        if not 0 <= self.separation_margin_m < math.inf:
             raise BadInputError("separation_margin_m", f"must be >= 0, got {self.separation_margin_m}")
 
     @property
@@ -85,8 +88,8 @@ class MissionConfig:
     def __post_init__(self):
         if not 1 <= int(self.n_uavs) <= 16:
             raise BadInputError("uavs", f"must be 1..16, got {self.n_uavs}")
-        if not self.minutes > 0:
-            raise BadInputError("minutes", f"must be > 0, got {self.minutes}")
+        if not 0 < self.minutes <= MAX_MISSION_MIN:  # also refuses NaN: the cycle loop is bounded
+            raise BadInputError("minutes", f"must be in (0, {MAX_MISSION_MIN:g}], got {self.minutes}")
         if not 0 <= self.delay_s < 1.0:
             raise BadInputError("delay_s", f"must be in [0, 1) s (below the plan step), got {self.delay_s}")
         if not self.sim_dt_s > 0:

@@ -13,7 +13,16 @@ import numpy as np
 from seacam.errors import BadInputError
 from seacam.validate import positive
 
-__all__ = ["expanding_square", "sector_search", "parallel_track", "PATTERNS"]
+__all__ = ["expanding_square", "sector_search", "parallel_track", "PATTERNS", "MAX_WAYPOINTS"]
+
+#: The most waypoints a pattern may have (QGroundControl and autopilots hold far fewer).
+MAX_WAYPOINTS = 20_000
+
+
+def _check_count(count: float, what: str) -> None:
+    if not count <= MAX_WAYPOINTS:
+        raise BadInputError("spacing_m", f"{what} would need {count:.3g} waypoints (at most "
+                            f"{MAX_WAYPOINTS:,}): use a wider spacing or a smaller area")
 
 
 def _unit(course_rad: float) -> np.ndarray:
@@ -31,6 +40,7 @@ def expanding_square(spacing_m: float, side_m: float, datum_ne=(0.0, 0.0),
     side = positive("side_m", side_m)
     if spacing > side:
         raise BadInputError("spacing_m", f"must be <= side_m ({side:g}), got {spacing:g}")
+    _check_count(2.0 * side / spacing + 1.0, f"an expanding square of side {side:g} m and spacing {spacing:g} m")
     points = [np.asarray(datum_ne, float)]
     course = first_course_rad
     leg = 1
@@ -50,8 +60,8 @@ def sector_search(radius_m: float, datum_ne=(0.0, 0.0), first_course_rad: float 
     Returns (W, 2) waypoints, starting and passing through the datum.
     """
     radius = positive("radius_m", radius_m)
-    if int(passes) < 1:
-        raise BadInputError("passes", f"must be >= 1, got {passes}")
+    if not 1 <= int(passes) <= MAX_WAYPOINTS // 9:
+        raise BadInputError("passes", f"must be in [1, {MAX_WAYPOINTS // 9}], got {passes}")
     datum = np.asarray(datum_ne, float)
     points = [datum]
     for p in range(int(passes)):
@@ -80,6 +90,7 @@ def parallel_track(spacing_m: float, origin_ne, size_m, start_corner: str = "se"
     if along not in ("north", "east"):
         raise BadInputError("along", f"must be 'north' or 'east', got {along!r}")
     across_len = width if along == "north" else height
+    _check_count(2.0 * math.ceil(across_len / spacing), f"parallel tracks {spacing:g} m apart over {across_len:g} m")
     lanes = max(1, int(math.ceil(across_len / spacing - 1e-9)))
     offsets = (np.arange(lanes) + 0.5) * spacing
     offsets = np.minimum(offsets, across_len - 0.5 * min(spacing, across_len))

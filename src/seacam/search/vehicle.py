@@ -33,6 +33,18 @@ class Wind:
             raise BadInputError("wind_speed_mps", f"must be >= 0, got {self.speed_mps!r}")
         finite("wind_to_rad", self.to_rad)
 
+    @classmethod
+    def from_direction(cls, speed_mps: float, from_deg: float) -> "Wind":
+        """The wind as weather reports give it: ``speed_mps`` from ``from_deg`` (clockwise
+        from north, where it comes FROM); it blows towards ``from_deg + 180``."""
+        finite("wind_from_deg", from_deg)
+        return cls(speed_mps, math.radians((from_deg + 180.0) % 360.0))
+
+    @property
+    def from_deg(self) -> float:
+        """Where the wind comes from, degrees clockwise from north in [0, 360)."""
+        return (math.degrees(self.to_rad) + 180.0) % 360.0
+
     @property
     def velocity_ne(self) -> np.ndarray:
         return self.speed_mps * np.array([math.cos(self.to_rad), math.sin(self.to_rad)])
