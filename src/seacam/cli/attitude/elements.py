@@ -11,12 +11,10 @@ from typing import Optional
 import numpy as np
 import typer
 
-from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
+from seacam.cli import options as opt
 from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, csv_text, dumps_json
-from seacam.geometry import DEFAULT_REFRACTION
-from seacam.validate import in_range, positive
 
-__all__ = ["register", "elements_csv", "write_elements_plot"]
+__all__ = ["register", "elements_csv", "write_elements_plot", "MAX_N_LINES"]
 
 CSV_HEADER = ["azimuth_deg", "elevation_deg", "distance_m", "height_m", "lat_deg", "lon_deg",
               "is_sea_horizon"]
@@ -74,33 +72,37 @@ def write_elements_plot(path: Path, dsm, elements) -> None:
     atomic_write_bytes(path, buffer.getvalue())
 
 
+#: The most profiles drawn: one every 0.01 deg (the default 2000 is one every 0.18 deg).
+MAX_N_LINES = 36_000
+
+
 def register(app: typer.Typer) -> None:
     @app.command("skyline-elements")
     def skyline_elements_command(
-        dsm: Path = typer.Option(..., "--dsm", help="DSM: GeoTIFF (any CRS) or SRTM .hgt tile."),
-        position: str = typer.Option(..., "--position", help="Camera LAT,LON,ALT (deg, deg, m above the sea)."),
-        out: Path = typer.Option(..., "--out", help="CSV of the skyline elements."),
-        n_lines: int = typer.Option(2000, "--n-lines", help="Number of profiles (true azimuths)."),
-        refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
-        max_distance_m: Optional[float] = typer.Option(None, "--max-distance-m", help="Drawing distance."),
-        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
-        json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
-        force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
-        plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
+        dsm: Path = opt.dsm_option(),
+        position: str = opt.position_option(),
+        out: Path = opt.out_option("CSV of the skyline elements (one file).", required=True),
+        n_lines: int = opt.number_option(2000, "--n-lines", "Number of profiles (true azimuths).", 1, MAX_N_LINES),
+        refraction: float = opt.refraction_option(),
+        max_distance_m: Optional[float] = opt.number_option(
+            None, "--max-distance-m", "Drawing distance, m (default: to the DSM's edge).", 0.0, 1_000_000.0,
+            open_low=True),
+        dsm_surface: str = opt.dsm_surface_option(),
+        json_out: bool = opt.json_option(),
+        force: bool = opt.force_option(),
+        plot: Optional[Path] = opt.plot_option("PNG of the skyline profile and map (.png is added if missing)."),
     ) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
         from seacam.terrain.dsm import read_dsm
         from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
-        lat, lon, alt = parse_numbers("--position", position, 3)
-        in_range("--position latitude", lat, -90.0, 90.0)
-        in_range("--position longitude", lon, -180.0, 360.0)
-        positive("--position altitude", alt)
+        lat, lon, alt = opt.parse_position(position)
         check_writable(out, force)
+        plot = opt.plot_path(plot)
         if plot is not None:
             check_writable(plot, force, "--plot")
         config = SkylineConfig(n_lines=n_lines, refraction=refraction, max_distance_m=max_distance_m)
-        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
+        grid = read_dsm(dsm, surface=dsm_surface)
         start = time.perf_counter()
         elements = skyline_elements(grid, lat, lon, alt, config)
         seconds = time.perf_counter() - start
