@@ -243,8 +243,10 @@ def load_poc_map(path: Path, cell_m: float | None = None) -> tuple[SearchGrid, t
         centre = (float(lat), float(lon))
         cell_m = float(res_x)
     elif suffix in (".csv", ".txt"):
-        try:
-            values = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64)
+        try:  # UTF-8, with or without the byte-order mark spreadsheets write
+            values = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64, encoding="utf-8-sig")
+        except UnicodeDecodeError as error:
+            raise BadInputError("poc_map", f"not UTF-8 text (byte {error.start})", str(path)) from None
         except ValueError as error:
             raise BadInputError("poc_map", f"not a numeric CSV grid: {error}", str(path)) from None
         if cell_m is None:
