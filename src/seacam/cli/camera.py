@@ -23,7 +23,7 @@ from seacam.geometry.resection import FITTABLE, resect
 app = typer.Typer(help="Camera geometry: fields of view, footprints, pixels <-> positions.",
                   no_args_is_help=True)
 
-_CAMERA_ARGUMENT = typer.Argument(None, hidden=True, metavar="[CAMERA]",
+_CAMERA_ARGUMENT = typer.Argument(None, hidden=True, metavar="CAMERA",
                                   help="Old form of --camera (the camera as a positional).")
 
 
