@@ -362,3 +362,10 @@ def test_generated_values_end_in_one_line(capsys, case, value):
         number = None
     if number is not None and not math.isfinite(number):
         assert flag in err
+
+
+@pytest.mark.parametrize("path", sorted(LEAVES), ids=" ".join)
+def test_every_option_has_a_help_text(path):
+    bare = [_flag(p) for p in LEAVES[path].params
+            if not getattr(p, "hidden", False) and not (getattr(p, "help", None) or "").strip()]
+    assert bare == []

@@ -60,3 +60,15 @@ def test_bad_pattern_input():
         expanding_square(0.0, 1000.0)
     with pytest.raises(BadInputError, match="start_corner"):
         parallel_track(100.0, (0, 0), (1000, 1000), start_corner="x")
+
+
+def test_patterns_beyond_the_waypoint_bound_are_refused_before_they_are_built():
+    from seacam.errors import BadInputError
+    from seacam.search.patterns import MAX_WAYPOINTS, expanding_square, parallel_track
+
+    with pytest.raises(BadInputError, match="waypoints"):
+        expanding_square(1e-3, 4800.0)
+    with pytest.raises(BadInputError, match="waypoints"):
+        parallel_track(1e-3, (0.0, 0.0), (4800.0, 4800.0))
+    # just inside the bound it is built, and has what the count promised
+    assert len(parallel_track(4800.0 / (MAX_WAYPOINTS // 2), (0.0, 0.0), (100.0, 4800.0))) <= MAX_WAYPOINTS
