@@ -17,7 +17,7 @@ from seacam.errors import BadInputError
 from seacam.geometry.camera import Camera
 from seacam.geometry.footprint import footprint_report
 from seacam.geometry.cameras import CameraSpec, camera_names
-from seacam.geometry.orientation import Mount, body_attitude, camera_attitude
+from seacam.geometry.orientation import camera_attitude
 from seacam.geometry.resection import FITTABLE, resect
 
 app = typer.Typer(help="Camera geometry: fields of view, footprints, pixels <-> positions.",
@@ -31,34 +31,6 @@ def _camera_spec(camera: Optional[str], positional: Optional[str]) -> CameraSpec
     """The --camera value, or the hidden old positional form (not both)."""
     return opt.load_camera_option(opt.alias(camera, positional, "--camera", "CAMERA (positional)",
                                             required=True))
-
-
-def _pose_camera(
-    spec: CameraSpec,
-    position: str,
-    camera_attitude_deg: Optional[str],
-    attitude_deg: Optional[str],
-    body_attitude_deg: Optional[str],
-    mount_deg: Optional[str],
-    lever_arm_m: Optional[str],
-    refraction: float,
-) -> Camera:
-    """The camera posed by --position and either --camera-attitude-deg (or its old
-    --attitude-deg) or --body-attitude-deg with --mount-deg and --lever-arm-m."""
-    lat, lon, alt = opt.parse_position(position)
-    camera_given = camera_attitude_deg is not None or attitude_deg is not None
-    if camera_given == (body_attitude_deg is not None):
-        raise BadInputError("--camera-attitude-deg/--body-attitude-deg", "give exactly one of the two")
-    if camera_given:
-        if mount_deg or lever_arm_m:
-            raise BadInputError("--mount-deg", "goes with --body-attitude-deg, not --camera-attitude-deg")
-        roll, pitch, yaw = opt.pick_camera_attitude(camera_attitude_deg, attitude_deg)
-        return Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
-    roll, pitch, yaw = opt.parse_attitude(body_attitude_deg, "--body-attitude-deg")
-    m_roll, m_pitch, m_yaw = opt.parse_attitude(mount_deg or "0,0,0", "--mount-deg")
-    arm = opt.parse_lever_arm(lever_arm_m)
-    mount = Mount.from_angles_deg(m_yaw, m_pitch, m_roll, arm)
-    return Camera.from_body_pose(spec, lat, lon, alt, body_attitude(roll, pitch, yaw), mount, refraction)
 
 
 @app.command("list")
@@ -167,14 +139,10 @@ def _pixel_rows(pixel: list[str], pixels: Optional[Path]) -> np.ndarray:
 
 
 @app.command("locate")
+@opt.pose_options
 def locate(
     camera: str = opt.camera_option(),
-    position: str = opt.position_option(),
-    camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
-    attitude_deg: Optional[str] = opt.legacy_attitude_option(),
-    body_attitude_deg: Optional[str] = opt.body_attitude_option(),
-    mount_deg: Optional[str] = opt.mount_option(),
-    lever_arm_m: Optional[str] = opt.lever_arm_option(),
+    pose: opt.PoseOptions = None,
     pixel: list[str] = typer.Option([], "--pixel", metavar="U,V",
                                     help="A pixel U,V (column, row; 0,0 is the centre of the top-left pixel); repeatable."),
     pixels: Optional[Path] = typer.Option(None, "--pixels", metavar="FILE.csv", help="CSV with u_px, v_px columns."),
@@ -184,8 +152,7 @@ def locate(
     json_out: bool = opt.json_option(),
 ) -> None:
     """Pixel -> latitude/longitude on the sea, distance and camera-to-object angle."""
-    cam = _pose_camera(opt.load_camera_option(camera), position, camera_attitude_deg, attitude_deg,
-                       body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = opt.posed_camera(opt.load_camera_option(camera), pose, refraction)
     uv = _pixel_rows(pixel, pixels)
     if out is not None:
         check_writable(out, force)
@@ -206,14 +173,10 @@ def locate(
 
 
 @app.command("project")
+@opt.pose_options
 def project(
     camera: str = opt.camera_option(),
-    position: str = opt.position_option(),
-    camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
-    attitude_deg: Optional[str] = opt.legacy_attitude_option(),
-    body_attitude_deg: Optional[str] = opt.body_attitude_option(),
-    mount_deg: Optional[str] = opt.mount_option(),
-    lever_arm_m: Optional[str] = opt.lever_arm_option(),
+    pose: opt.PoseOptions = None,
     point: list[str] = typer.Option([], "--point", metavar="LAT,LON,ALT",
                                     help="A point: degrees, degrees, metres above mean sea level; repeatable."),
     points: Optional[Path] = typer.Option(None, "--points", metavar="FILE.csv",
@@ -224,8 +187,7 @@ def project(
     json_out: bool = opt.json_option(),
 ) -> None:
     """Latitude/longitude/altitude -> pixel, or 'behind camera' / 'outside image'."""
-    cam = _pose_camera(opt.load_camera_option(camera), position, camera_attitude_deg, attitude_deg,
-                       body_attitude_deg, mount_deg, lever_arm_m, refraction)
+    cam = opt.posed_camera(opt.load_camera_option(camera), pose, refraction)
     rows = [parse_numbers("--point", text, 3) for text in point]
     if points is not None:
         rows += [(r["lat_deg"], r["lon_deg"], r["alt_m"])

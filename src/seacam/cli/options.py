@@ -27,9 +27,13 @@ through the :func:`old_spellings` decorator of the command; one whose meaning di
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
+import typing
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 import typer
 
@@ -45,7 +49,7 @@ __all__ = [
     "camera_attitude_option", "legacy_attitude_option", "body_attitude_option", "mount_option",
     "lever_arm_option", "parse_attitude", "pick_camera_attitude", "parse_lever_arm",
     "out_option", "out_dir_option", "plot_option", "force_option", "json_option", "seed_option",
-    "choice", "plot_path",
+    "choice", "plot_path", "option_group", "PoseOptions", "pose_options", "posed_camera",
 ]
 
 #: The highest camera (or body) position accepted, metres above mean sea level: above any
@@ -349,3 +353,88 @@ def plot_path(value: Optional[Path]) -> Optional[Path]:
             raise BadInputError("--plot", f"must be a .png file, got {value.name}")
         value = value.with_suffix(".png")
     return value
+
+
+# ----------------------------------------------------------------------------- option groups
+def option_group(name: str, record: type, options: dict):
+    """A decorator that gives a command the options ``{field: typer.Option}`` of the
+    dataclass ``record`` and passes their values as one ``record`` in the parameter
+    ``name`` (which the command declares, with any default, where the options go).
+
+    One block of options then stands once for every command that takes it (typer reads
+    the signature; this one is the command's with ``name`` replaced by the options).
+    """
+    names = [f.name for f in fields(record)]
+    if sorted(names) != sorted(options):
+        raise TypeError(f"option_group {name}: options {sorted(options)} differ from {record.__name__}'s fields")
+    hints = typing.get_type_hints(record)  # the fields' types, not their text
+
+    def decorate(function):
+        signature = inspect.signature(function)
+        if name not in signature.parameters:
+            raise TypeError(f"{function.__name__} has no parameter {name!r} for its {record.__name__}")
+        parameters = []
+        for parameter in signature.parameters.values():
+            if parameter.name == name:
+                parameters += [inspect.Parameter(field, inspect.Parameter.KEYWORD_ONLY, default=options[field],
+                                                 annotation=hints[field]) for field in names]
+            else:
+                parameters.append(parameter.replace(kind=inspect.Parameter.KEYWORD_ONLY))
+
+        @functools.wraps(function)
+        def command(**values):
+            group = record(**{field: values.pop(field) for field in names})
+            return function(**{name: group}, **values)
+
+        command.__signature__ = signature.replace(parameters=parameters)
+        return command
+
+    return decorate
+
+
+@dataclass(frozen=True)
+class PoseOptions:
+    """The pose options as typed: ``--position`` and either the camera's attitude or the
+    body's with its mount and lever arm (:func:`posed_camera` checks and combines them)."""
+
+    position: str
+    camera_attitude_deg: Optional[str] = None
+    attitude_deg: Optional[str] = None
+    body_attitude_deg: Optional[str] = None
+    mount_deg: Optional[str] = None
+    lever_arm_m: Optional[str] = None
+
+
+#: ``@pose_options`` on a command with a parameter ``pose: PoseOptions``: --position,
+#: --camera-attitude-deg (and the hidden --attitude-deg), --body-attitude-deg, --mount-deg,
+#: --lever-arm-m.
+pose_options = option_group("pose", PoseOptions, {
+    "position": position_option(),
+    "camera_attitude_deg": camera_attitude_option(),
+    "attitude_deg": legacy_attitude_option(),
+    "body_attitude_deg": body_attitude_option(),
+    "mount_deg": mount_option(),
+    "lever_arm_m": lever_arm_option(),
+})
+
+
+def posed_camera(spec, pose: PoseOptions, refraction: float):
+    """The Camera of ``spec`` at the pose the options give: --position and either
+    --camera-attitude-deg (or its old --attitude-deg) or --body-attitude-deg with
+    --mount-deg and --lever-arm-m. Errors name the flag."""
+    from seacam.geometry.camera import Camera
+    from seacam.geometry.orientation import Mount, body_attitude, camera_attitude
+
+    lat, lon, alt = parse_position(pose.position)
+    camera_given = pose.camera_attitude_deg is not None or pose.attitude_deg is not None
+    if camera_given == (pose.body_attitude_deg is not None):
+        raise BadInputError("--camera-attitude-deg/--body-attitude-deg", "give exactly one of the two")
+    if camera_given:
+        if pose.mount_deg or pose.lever_arm_m:
+            raise BadInputError("--mount-deg", "goes with --body-attitude-deg, not --camera-attitude-deg")
+        roll, pitch, yaw = pick_camera_attitude(pose.camera_attitude_deg, pose.attitude_deg)
+        return Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
+    roll, pitch, yaw = parse_attitude(pose.body_attitude_deg, "--body-attitude-deg")
+    m_roll, m_pitch, m_yaw = parse_attitude(pose.mount_deg or "0,0,0", "--mount-deg")
+    mount = Mount.from_angles_deg(m_yaw, m_pitch, m_roll, parse_lever_arm(pose.lever_arm_m))
+    return Camera.from_body_pose(spec, lat, lon, alt, body_attitude(roll, pitch, yaw), mount, refraction)

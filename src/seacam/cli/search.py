@@ -5,6 +5,7 @@ area, sweep and scenario are built by :mod:`seacam.search.scenario`."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -152,6 +153,45 @@ def _datum(text: str) -> tuple[float, float]:
 
     with _Flags():
         return parse_datum(text)
+
+
+@dataclass(frozen=True)
+class Flight:
+    """The options ``simulate`` and ``compare`` share: the area, the wind, the swarm and
+    the vehicle (as typed; checked by their ranges and by seacam.search.scenario)."""
+
+    duration_min: float
+    wind_speed_mps: float
+    wind_from_deg: float
+    wind: Optional[str]
+    speed_mps: float
+    endurance_min: Optional[float]
+    search_endurance_min: Optional[float]
+    sweep_width_m: Optional[float]
+    cell_m: float
+    particles: int
+    iterations: int
+    airspeed_min_mps: float
+    airspeed_max_mps: float
+    roll_max_deg: float
+
+    def wind_value(self):
+        return _wind(self.wind_speed_mps, self.wind_from_deg, self.wind)
+
+    def limits(self):
+        from seacam.search.vehicle import VehicleLimits
+
+        with _Flags():
+            return VehicleLimits(self.airspeed_min_mps, self.airspeed_max_mps, self.roll_max_deg)
+
+
+flight_options = opt.option_group("flight", Flight, {
+    "duration_min": _duration(), "wind_speed_mps": _wind_speed(), "wind_from_deg": _wind_from(),
+    "wind": _legacy_wind(), "speed_mps": _speed(), "endurance_min": _endurance(),
+    "search_endurance_min": _search_endurance(), "sweep_width_m": _sweep_width(), "cell_m": _cell(),
+    "particles": _particles(), "iterations": _iterations(), "airspeed_min_mps": _airspeed_min(),
+    "airspeed_max_mps": _airspeed_max(), "roll_max_deg": _roll_max(),
+})
 
 
 def _sweep(sweep_width_m, camera, altitude_m, sensor_radius_m=None):
@@ -311,12 +351,10 @@ def pattern_cmd(
 
 @app.command("simulate")
 @opt.old_spellings(_OLD)
+@flight_options
 def simulate_cmd(
     uavs: int = opt.number_option(3, "--uavs", "Number of UAVs.", 1, 16),
-    duration_min: float = _duration(),
-    wind_speed_mps: float = _wind_speed(),
-    wind_from_deg: float = _wind_from(),
-    wind: Optional[str] = _legacy_wind(),
+    flight: Flight = None,
     runs: int = _runs(1),
     seed: int = opt.seed_option(),
     out: Optional[Path] = opt.out_dir_option("Folder for pos.csv, pos.png, map.png, mission.geojson, summary.json."),
@@ -324,27 +362,17 @@ def simulate_cmd(
                               help="Datum LAT,LON for GeoJSON, degrees (WGS84)."),
     animate: Optional[str] = typer.Option(None, "--animate", metavar="gif|html",
                                           help="Also write mission.gif or mission.html."),
-    speed_mps: float = _speed(),
-    endurance_min: Optional[float] = _endurance(),
-    search_endurance_min: Optional[float] = _search_endurance(),
-    sweep_width_m: Optional[float] = _sweep_width(),
     camera: Optional[str] = opt.camera_option(False, "Camera (name or TOML) for W and R_e, at --altitude-m."),
     altitude_m: Optional[float] = _camera_altitude(),
     sensor_radius_m: Optional[float] = opt.number_option(None, "--sensor-radius-m",
                                                          "Sensor radius R_e, m (default W/2 or from the camera).",
                                                          0.0, 100_000.0, open_low=True),
-    cell_m: float = _cell(),
     poc_model: str = _poc_model(),
     poc_map: Optional[Path] = typer.Option(None, "--poc-map", metavar="FILE",
                                            help="User POC map (.csv with --cell-m, or a GeoTIFF in metres)."),
-    particles: int = _particles(),
-    iterations: int = _iterations(),
     time_budget_ms: Optional[float] = opt.number_option(None, "--time-budget-ms",
                                                         "Time-bounded PSO instead of fixed iterations, ms.",
                                                         0.0, 60_000.0, open_low=True),
-    airspeed_min_mps: float = _airspeed_min(),
-    airspeed_max_mps: float = _airspeed_max(),
-    roll_max_deg: float = _roll_max(),
     separation_m: float = opt.number_option(100.0, "--separation-m", "Separation r_c between UAVs, m.",
                                             0.0, 10_000.0),
     delay_s: float = opt.number_option(0.4, "--delay-s", "Solve + message delay compensated, s.", 0.0, 0.99),
@@ -354,16 +382,17 @@ def simulate_cmd(
     """Fly MPC-planned UAVs over the POC grid (progress bar); POS curve, map, GeoJSON."""
     from seacam.search.experiment import run_mpc, summarise
     from seacam.search.pso import PSOConfig
-    from seacam.search.vehicle import VehicleLimits
 
-    sweep_ = _sweep(sweep_width_m, camera, altitude_m, sensor_radius_m)
-    grid, figures, centre = _area(speed_mps, sweep_, endurance_min, search_endurance_min, cell_m, poc_model, poc_map)
+    duration_min = flight.duration_min
+    sweep_ = _sweep(flight.sweep_width_m, camera, altitude_m, sensor_radius_m)
+    grid, figures, centre = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
+                                  flight.cell_m, poc_model, poc_map)
     with _Flags():
         budget = None if time_budget_ms is None else time_budget_ms / 1000.0
-        scenario = setup.scenario(grid, sweep_, _wind(wind_speed_mps, wind_from_deg, wind), uavs, duration_min,
-                                  PSOConfig(particles=particles, iterations=iterations, time_budget_s=budget),
-                                  VehicleLimits(airspeed_min_mps, airspeed_max_mps, roll_max_deg),
-                                  separation_m, delay_s)
+        scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, duration_min,
+                                  PSOConfig(particles=flight.particles, iterations=flight.iterations,
+                                            time_budget_s=budget),
+                                  flight.limits(), separation_m, delay_s)
     lat, lon = centre if centre is not None else _datum(datum)
     names = ["pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json"]
     if animate is not None:
@@ -428,15 +457,13 @@ def _counts(text: str) -> list[int]:
 
 @app.command("compare")
 @opt.old_spellings(_OLD)
+@flight_options
 def compare_cmd(
     uavs: str = typer.Option("1,2,3", "--uavs", metavar="N,N,...", help="Comma-separated UAV counts, each 1..16."),
     baseline: str = typer.Option("expanding-square", "--baseline", metavar="KIND,...",
                                  help="Comma-separated patterns: expanding-square, sector, parallel."),
     runs: int = _runs(5),
-    duration_min: float = _duration(),
-    wind_speed_mps: float = _wind_speed(),
-    wind_from_deg: float = _wind_from(),
-    wind: Optional[str] = _legacy_wind(),
+    flight: Flight = None,
     seed: int = opt.seed_option(),
     spacing_m: Optional[float] = opt.number_option(None, "--spacing-m",
                                                    "Pattern track spacing, m (default: sweep width).",
@@ -444,16 +471,6 @@ def compare_cmd(
     pattern_airspeed_mps: Optional[float] = opt.number_option(None, "--pattern-airspeed-mps",
                                                               "Pattern airspeed, m/s (default: the MPC's mean).",
                                                               0.0, 100.0, open_low=True),
-    sweep_width_m: Optional[float] = _sweep_width(),
-    cell_m: float = _cell(),
-    speed_mps: float = _speed(),
-    endurance_min: Optional[float] = _endurance(),
-    search_endurance_min: Optional[float] = _search_endurance(),
-    particles: int = _particles(),
-    iterations: int = _iterations(),
-    airspeed_min_mps: float = _airspeed_min(),
-    airspeed_max_mps: float = _airspeed_max(),
-    roll_max_deg: float = _roll_max(),
     out: Optional[Path] = opt.out_dir_option("Folder for compare.csv, pos.png, summary.json."),
     force: bool = opt.force_option(),
     as_json: bool = opt.json_option(),
@@ -462,16 +479,17 @@ def compare_cmd(
     from seacam.io import csv_text
     from seacam.search.experiment import run_mpc, run_pattern, summarise
     from seacam.search.pso import PSOConfig
-    from seacam.search.vehicle import VehicleLimits
 
+    duration_min = flight.duration_min
     counts = _counts(uavs)
     kinds = [opt.choice("--baseline", k.strip(), PATTERNS) for k in baseline.split(",") if k.strip()]
-    sweep_ = _sweep(sweep_width_m, None, None)
-    grid, _, _ = _area(speed_mps, sweep_, endurance_min, search_endurance_min, cell_m, "a19")
+    sweep_ = _sweep(flight.sweep_width_m, None, None)
+    grid, _, _ = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
+                       flight.cell_m, "a19")
     with _Flags():
-        scenario = setup.scenario(grid, sweep_, _wind(wind_speed_mps, wind_from_deg, wind), max(counts),
-                                  duration_min, PSOConfig(particles=particles, iterations=iterations),
-                                  VehicleLimits(airspeed_min_mps, airspeed_max_mps, roll_max_deg))
+        scenario = setup.scenario(grid, sweep_, flight.wind_value(), max(counts), duration_min,
+                                  PSOConfig(particles=flight.particles, iterations=flight.iterations),
+                                  flight.limits())
     if out is not None:
         check_writable_folder(out, ("compare.csv", "pos.png", "summary.json"), force)
     curves, rows = {}, {}
