@@ -369,3 +369,26 @@ def test_every_option_has_a_help_text(path):
     bare = [_flag(p) for p in LEAVES[path].params
             if not getattr(p, "hidden", False) and not (getattr(p, "help", None) or "").strip()]
     assert bare == []
+
+
+def test_the_error_lines_in_docs_cli_md_are_what_seacam_prints(capsys):
+    import shlex
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    block = page.split("## Errors and exit codes", 1)[1].split("```", 2)[1]
+    lines = block.strip().splitlines()
+    pairs = [(lines[k][2:], lines[k + 1]) for k in range(len(lines) - 1) if lines[k].startswith("$ seacam ")]
+    assert len(pairs) == 3
+    for command, expected in pairs:
+        code, _, err = run(capsys, shlex.split(command)[1:])
+        assert code == 2 and err.strip() == expected
+
+
+def test_the_python_examples_in_docs_cli_md_run():
+    import re
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", page, re.S)
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "docs/cli.md", "exec"), {})
