@@ -116,6 +116,12 @@ def test_old_spellings_are_hidden_aliases_with_their_old_order(capsys):
     assert "mean sea level" in params["--altitude-m"].help
 
 
+def test_an_upside_down_camera_says_which_edge_is_above_the_horizon(capsys):
+    code, out, _ = run(capsys, "camera", "footprint", "--camera", "dji-fc350", "--altitude-m", "100",
+                       "--pitch-deg", "0", "--roll-deg", "180")
+    assert code == 0 and "bottom above the horizon, top " in out and " m wide" in out and "nan" not in out
+
+
 def test_camera_list_names_every_built_in_camera(capsys):
     from seacam.geometry import camera_names
 

@@ -102,8 +102,10 @@ def footprint(
     if plot is not None:
         check_writable(plot, force, "--plot")
     report = footprint_report(spec, altitude_m, pitch_deg, roll_deg, lat_deg)
-    _check_finite(report, ("footprint_area_km2", "footprint_farthest_m", "bottom_edge_width_m"),
-                  "--altitude-m")
+    if not report["image_centre_on_sea"] and not report["horizon_in_image"]:
+        raise BadInputError("--pitch-deg", f"at pitch {pitch_deg:g} deg and roll {roll_deg:g} deg the whole "
+                            "image is above the horizon: the camera sees no sea")
+    _check_finite(report, ("footprint_area_km2", "footprint_farthest_m"), "--altitude-m")
     if plot is not None:
         from seacam.geometry.plots import plot_footprint
 
@@ -116,9 +118,9 @@ def footprint(
     typer.echo(f"{spec.name} at {altitude_m:g} m, pitch {pitch_deg:g} deg, roll {roll_deg:g} deg")
     typer.echo(f"  footprint       {report['footprint_area_km2']:.4f} km^2, "
                f"{report['footprint_nearest_m']:.1f}-{report['footprint_farthest_m']:.1f} m from the foot")
-    top = report["top_edge_width_m"]
-    typer.echo(f"  image edges     bottom {report['bottom_edge_width_m']:.1f} m wide, top "
-               + (f"{top:.1f} m wide" if math.isfinite(top) else "above the horizon"))
+    edges = [f"{name} " + (f"{width:.1f} m wide" if math.isfinite(width) else "above the horizon")
+             for name, width in (("bottom", report["bottom_edge_width_m"]), ("top", report["top_edge_width_m"]))]
+    typer.echo(f"  image edges     {', '.join(edges)}")
     if not report["image_centre_on_sea"]:
         typer.echo("  image centre    above the horizon: no ground resolution there")
         return

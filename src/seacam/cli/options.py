@@ -91,7 +91,7 @@ def check_number(flag: str, value, low: float | None = None, high: float | None 
     None passes. BadInputError naming ``flag`` otherwise."""
     if value is None:
         return None
-    number = float(value)
+    number = value if isinstance(value, int) else float(value)  # ints compared exactly (seeds)
     if not math.isfinite(number):
         raise BadInputError(flag, f"must be a finite number, got {value!r}")
     if low is not None and (number < low or (open_low and number == low)):

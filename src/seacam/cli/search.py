@@ -44,7 +44,10 @@ _FLAGS = {"speed_mps": "--speed-mps", "sweep_width_m": "--sweep-width-m", "altit
           "airspeed_max_mps": "--airspeed-max-mps", "roll_max_deg": "--roll-max-deg", "wind": "--wind-speed-mps",
           "uavs": "--uavs", "runs": "--runs", "particles": "--particles", "iterations": "--iterations",
           "time_budget_s": "--time-budget-ms", "camera": "--camera", "poc_model": "--poc-model",
-          "datum": "--datum", "pattern": "--kind", "facilities": "--facilities", "poc_map": "--poc-map"}
+          "datum": "--datum", "pattern": "--kind", "facilities": "--facilities", "poc_map": "--poc-map",
+          "airspeed_mps": "--pattern-airspeed-mps",
+          "start": "--airspeed-min-mps/--airspeed-max-mps/--roll-max-deg",
+          "waypoints": "--pattern-airspeed-mps/--roll-max-deg"}
 
 
 class _Flags:
@@ -399,7 +402,7 @@ def simulate_cmd(
         names.append(f"mission.{opt.choice('--animate', animate, ('gif', 'html'))}")
     if out is not None:
         check_writable_folder(out, names, force)
-    with _progress() as bar:
+    with _Flags(), _progress() as bar:
         task = bar.add_task(f"{uavs} UAV(s), {runs} run(s)", total=1.0)
         results = run_mpc(scenario, uavs, runs, seed,
                           progress=lambda k, d, t: bar.update(task, completed=(k + d / t) / runs))
@@ -493,7 +496,7 @@ def compare_cmd(
     if out is not None:
         check_writable_folder(out, ("compare.csv", "pos.png", "summary.json"), force)
     curves, rows = {}, {}
-    with _progress() as bar:
+    with _Flags(), _progress() as bar:
         task = bar.add_task("MPC missions", total=sum(counts) * runs)
         done = 0
         for n in counts:

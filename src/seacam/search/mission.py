@@ -289,7 +289,8 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
             total = mission_s + (t_first if t_first is not None else config.max_approach_s)
             progress(min(t, total), total)
         if t_first is None and t > config.max_approach_s:
-            raise BadInputError("start", f"no reward collected within {config.max_approach_s:g} s")
+            raise BadInputError("start", f"no reward collected within {config.max_approach_s:g} s of launch: "
+                                "the vehicle limits do not bring the UAVs to the area")
         if t_first is not None and (t - t_first >= mission_s or
                                     (config.stop_at_pos is not None and collected >= config.stop_at_pos)):
             break
@@ -393,7 +394,8 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
         track.append((n, e, c, airspeed_mps, roll))
         points.append((n, e))
         if t_first is None and t > max_approach_s:
-            raise BadInputError("waypoints", f"no reward collected within {max_approach_s:g} s")
+            raise BadInputError("waypoints", f"no reward collected within {max_approach_s:g} s of launch: "
+                                "the vehicle limits do not bring the UAV to the area")
         if t_first is not None and (t - t_first >= minutes * 60.0 or
                                     (stop_at_pos is not None and collected >= stop_at_pos)):
             break

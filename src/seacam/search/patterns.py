@@ -39,7 +39,7 @@ def expanding_square(spacing_m: float, side_m: float, datum_ne=(0.0, 0.0),
     spacing = positive("spacing_m", spacing_m)
     side = positive("side_m", side_m)
     if spacing > side:
-        raise BadInputError("spacing_m", f"must be <= side_m ({side:g}), got {spacing:g}")
+        raise BadInputError("spacing_m", f"must be <= the side of the area ({side:g} m), got {spacing:g}")
     _check_count(2.0 * side / spacing + 1.0, f"an expanding square of side {side:g} m and spacing {spacing:g} m")
     points = [np.asarray(datum_ne, float)]
     course = first_course_rad
