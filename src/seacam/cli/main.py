@@ -38,6 +38,7 @@ def _root(
 
 
 from seacam.cli import attitude, camera, demo, search, sim  # noqa: E402  (the groups)
+from seacam.cli.options import respell  # noqa: E402
 
 app.add_typer(camera.app, name="camera")
 app.add_typer(sim.app, name="sim")
@@ -100,13 +101,16 @@ def main(argv: list[str] | None = None) -> int:
     0: done; 2: bad input or a usage error (one line ``seacam: error: ...`` on stderr
     naming the option, file field or command); 130: interrupted (Ctrl-C). Library
     warnings are held back while the command runs: after a success they follow the output
-    as ``seacam: warning:`` lines, after an error only the error line is printed; a
-    RuntimeWarning raised in seacam's own code (an overflow, a NaN) is an error.
+    as ``seacam: warning:`` lines (deprecation notices, meant for developers, are not
+    shown), after an error only the error line is printed; a RuntimeWarning raised in
+    seacam's own code (an overflow, a NaN) is an error.
     """
     args = sys.argv[1:] if argv is None else [str(a) for a in argv]
     command = command_tree()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        for developers_only in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+            warnings.simplefilter("ignore", developers_only)  # about libraries' futures, not the user's run
         warnings.filterwarnings("error", category=RuntimeWarning, module=r"seacam(\.|$)")
         code, message = _run(command, args)
     if message is not None:
@@ -119,8 +123,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(command, args: list[str]) -> tuple[int, str | None]:
     """(exit code, the one line to print or None)."""
-    from seacam.cli.options import respell
-
     try:
         with command.make_context("seacam", respell(command, args)) as ctx:
             command.invoke(ctx)
