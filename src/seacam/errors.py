@@ -18,7 +18,9 @@ class BadInputError(SeacamError, ValueError):
     Parameters
     ----------
     field : str
-        Name of the offending parameter or file field, e.g. ``"altitude_m"``.
+        What the user gave: at the command line the flag (``"--altitude-m"``,
+        ``"--position altitude"``), in a file its field (``"lat_deg"``), in the library the
+        parameter (``"altitude_m"``).
     problem : str
         What is wrong with it, including the bad value, e.g. ``"must be > 0, got -3"``.
     where : str, optional

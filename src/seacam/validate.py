@@ -8,7 +8,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["finite", "positive", "in_range", "points_array"]
+__all__ = ["finite", "positive", "in_range", "interval_text", "points_array"]
 
 
 def finite(name: str, value: float) -> float:
@@ -30,12 +30,21 @@ def positive(name: str, value: float) -> float:
     return number
 
 
-def in_range(name: str, value: float, low: float, high: float) -> float:
-    """Return ``float(value)`` or raise if it is outside the closed range [low, high]."""
-    number = finite(name, value)
-    if not low <= number <= high:
-        raise BadInputError(name, f"must be in [{low:g}, {high:g}], got {value!r}")
+def in_range(name: str, value: float, low: float | None, high: float | None, *,
+             open_low: bool = False) -> float:
+    """Return ``float(value)`` (an int stays an int, compared exactly) or raise if it is
+    outside [low, high] (``(low, high]`` with ``open_low``; None: no bound that side)."""
+    number = value if isinstance(value, int) and not isinstance(value, bool) else finite(name, value)
+    above = low is None or (number > low if open_low else number >= low)
+    below = high is None or number <= high
+    if not (above and below):
+        raise BadInputError(name, f"must be in {interval_text(low, high, open_low)}, got {value!r}")
     return number
+
+
+def interval_text(low: float | None, high: float | None, open_low: bool = False) -> str:
+    """``[low, high]`` (``(low, high]`` with ``open_low``; a missing bound is -inf or inf)."""
+    return f"{'(' if open_low else '['}{'-inf' if low is None else f'{low:g}'}, {'inf' if high is None else f'{high:g}'}]"
 
 
 def points_array(name: str, points, width: int) -> np.ndarray:

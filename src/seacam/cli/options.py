@@ -39,6 +39,7 @@ import typer
 
 from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
+from seacam.validate import in_range, interval_text
 
 __all__ = [
     "parse_numbers", "check_number", "number_option", "old_spellings", "respell", "alias",
@@ -88,25 +89,10 @@ def parse_numbers(option: str, text: str, count: int) -> tuple[float, ...]:
 def check_number(flag: str, value, low: float | None = None, high: float | None = None,
                  *, open_low: bool = False) -> Any:
     """``value`` if it is a finite number in [low, high] (``(low, high]`` with ``open_low``);
-    None passes. BadInputError naming ``flag`` otherwise."""
-    if value is None:
-        return None
-    number = value if isinstance(value, int) else float(value)  # ints compared exactly (seeds)
-    if not math.isfinite(number):
-        raise BadInputError(flag, f"must be a finite number, got {value!r}")
-    if low is not None and (number < low or (open_low and number == low)):
-        bound = f"> {low:g}" if open_low else f">= {low:g}"
-        raise BadInputError(flag, f"must be {bound}, got {value!r}")
-    if high is not None and number > high:
-        raise BadInputError(flag, f"must be <= {high:g}, got {value!r}")
+    None passes. BadInputError naming ``flag`` otherwise (:func:`seacam.validate.in_range`)."""
+    if value is not None:
+        in_range(flag, value, low, high, open_low=open_low)
     return value
-
-
-def _range_text(low, high, open_low) -> str:
-    left = "(" if open_low else "["
-    low_text = "-inf" if low is None else f"{low:g}"
-    high_text = "inf" if high is None else f"{high:g}"
-    return f"{left}{low_text}, {high_text}]"
 
 
 def number_option(default, flag: str, help: str, low: float | None = None, high: float | None = None,
@@ -116,7 +102,7 @@ def number_option(default, flag: str, help: str, low: float | None = None, high:
     def check(value):
         return check_number(flag, value, low, high, open_low=open_low)
 
-    text = f"{help} Range {_range_text(low, high, open_low)}."
+    text = f"{help} Range {interval_text(low, high, open_low)}."
     return typer.Option(default, flag, help=text, callback=check, hidden=hidden, metavar=metavar)
 
 
