@@ -4,7 +4,9 @@ The IAMSAR area and POC map (:mod:`~seacam.search.area`), the coordinated-turn m
 wind (:mod:`~seacam.search.vehicle`), the MPC cost (:mod:`~seacam.search.cost`) solved
 by PSO (:mod:`~seacam.search.pso`), cooperative missions (:mod:`~seacam.search.mission`),
 the IAMSAR patterns (:mod:`~seacam.search.patterns`) and the files and pictures made from
-them (:mod:`~seacam.search.export`, :mod:`~seacam.search.plots`). Guide: docs/search.md.
+them (:mod:`~seacam.search.export`, :mod:`~seacam.search.plots`); the experiment the
+commands build from an operator's figures (:mod:`~seacam.search.scenario`). Guide:
+docs/search.md.
 """
 
 from __future__ import annotations
