@@ -61,5 +61,9 @@ def test_csv_rows_accept_a_byte_order_mark_and_refuse_other_encodings(tmp_path):
     assert read_csv_rows(bom, ["u_px", "v_px"]) == [{"u_px": 1.0, "v_px": 2.0}]
     latin = tmp_path / "latin.csv"
     latin.write_bytes("u_px,v_px\n1,2\n\xe9,3\n".encode("latin-1"))
-    with pytest.raises(BadInputError, match="--pixels: not UTF-8 text"):
-        read_csv_rows(latin, ["u_px", "v_px"], option="--pixels")
+    with pytest.raises(BadInputError, match="latin.csv: not UTF-8 text"):
+        read_csv_rows(latin, ["u_px", "v_px"])
+    from seacam.cli.options import read_table
+
+    with pytest.raises(BadInputError, match="latin.csv: --pixels: not UTF-8 text"):
+        read_table(latin, "--pixels", ["u_px", "v_px"])

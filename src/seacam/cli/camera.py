@@ -12,7 +12,7 @@ import typer
 
 from seacam.cli import options as opt
 from seacam.cli.options import parse_numbers
-from seacam.io import atomic_write_text, check_writable, csv_text, dumps_json, read_csv_rows
+from seacam.io import atomic_write_text, check_writable, csv_text, dumps_json
 from seacam.errors import BadInputError
 from seacam.geometry.camera import Camera
 from seacam.geometry.footprint import footprint_report
@@ -134,7 +134,7 @@ def footprint(
 def _pixel_rows(pixel: list[str], pixels: Optional[Path]) -> np.ndarray:
     rows = [parse_numbers("--pixel", text, 2) for text in pixel]
     if pixels is not None:
-        rows += [(r["u_px"], r["v_px"]) for r in read_csv_rows(pixels, ["u_px", "v_px"], option="--pixels")]
+        rows += [(r["u_px"], r["v_px"]) for r in opt.read_table(pixels, "--pixels", ["u_px", "v_px"])]
     if not rows:
         raise BadInputError("--pixel/--pixels", "give at least one pixel")
     return np.array(rows, dtype=float)
@@ -193,7 +193,7 @@ def project(
     rows = [parse_numbers("--point", text, 3) for text in point]
     if points is not None:
         rows += [(r["lat_deg"], r["lon_deg"], r["alt_m"])
-                 for r in read_csv_rows(points, ["lat_deg", "lon_deg", "alt_m"], option="--points")]
+                 for r in opt.read_table(points, "--points", ["lat_deg", "lon_deg", "alt_m"])]
     if not rows:
         raise BadInputError("--point/--points", "give at least one point")
     lla = np.array(rows, dtype=float)
@@ -264,7 +264,7 @@ def resect_command(
     for name in names:
         if name not in FITTABLE:
             raise BadInputError("--fit", f"unknown parameter {name!r} (choose from {', '.join(FITTABLE)})")
-    rows = read_csv_rows(gcps, ["lat_deg", "lon_deg", "alt_m", "u_px", "v_px"], option="--gcps")
+    rows = opt.read_table(gcps, "--gcps", ["lat_deg", "lon_deg", "alt_m", "u_px", "v_px"])
     if len(rows) < 3:
         raise BadInputError("--gcps", f"need at least 3 ground control points, got {len(rows)}", str(gcps))
     cam = Camera.from_pose(spec, lat, lon, alt, camera_attitude(0.0, 0.0, 0.0), refraction)

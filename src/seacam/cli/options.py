@@ -50,7 +50,7 @@ __all__ = [
     "camera_attitude_option", "legacy_attitude_option", "body_attitude_option", "mount_option",
     "lever_arm_option", "parse_attitude", "pick_camera_attitude", "parse_lever_arm",
     "out_option", "out_dir_option", "plot_option", "force_option", "json_option", "seed_option",
-    "choice", "plot_path", "option_group", "PoseOptions", "pose_options", "posed_camera",
+    "choice", "plot_path", "read_table", "option_group", "PoseOptions", "pose_options", "posed_camera",
 ]
 
 #: The highest camera (or body) position accepted, metres above mean sea level: above any
@@ -339,6 +339,20 @@ def plot_path(value: Optional[Path]) -> Optional[Path]:
             raise BadInputError("--plot", f"must be a .png file, got {value.name}")
         value = value.with_suffix(".png")
     return value
+
+
+# ----------------------------------------------------------------------------- input tables
+def read_table(path: Path, flag: str, required: list[str], text: tuple[str, ...] = ()) -> list[dict]:
+    """:func:`seacam.io.read_csv_rows` of the CSV a flag names: a problem with the whole file
+    (missing, not UTF-8) names the flag, a bad cell its column, file and line."""
+    from seacam.io import read_csv_rows
+
+    try:
+        return read_csv_rows(path, required, text)
+    except BadInputError as error:
+        if error.field == str(path):
+            raise BadInputError(flag, error.problem, str(path)) from None
+        raise
 
 
 # ----------------------------------------------------------------------------- option groups
