@@ -394,37 +394,72 @@ def option_group(name: str, record: type, options: dict):
 
 @dataclass(frozen=True)
 class PoseOptions:
-    """The pose options as typed: ``--position`` and either the camera's attitude or the
-    body's with its mount and lever arm (:func:`posed_camera` checks and combines them)."""
+    """The pose options as typed: ``--position`` with either the camera's attitude or the
+    body's with its mount and lever arm, or a pose source (``--poses`` with ``--frame`` or
+    ``--time-s``, ``--ulog`` with ``--time-s``, ``--photo``); :func:`posed_camera` checks
+    and combines them."""
 
-    position: str
+    position: Optional[str] = None
     camera_attitude_deg: Optional[str] = None
     attitude_deg: Optional[str] = None
     body_attitude_deg: Optional[str] = None
     mount_deg: Optional[str] = None
     lever_arm_m: Optional[str] = None
+    poses: Optional[Path] = None
+    frame: Optional[str] = None
+    time_s: Optional[float] = None
+    ulog: Optional[Path] = None
+    photo: Optional[Path] = None
+
+    @property
+    def from_source(self) -> bool:
+        """Whether the pose comes from a pose table, a flight log or a photo."""
+        return self.poses is not None or self.ulog is not None or self.photo is not None
 
 
 #: ``@pose_options`` on a command with a parameter ``pose: PoseOptions``: --position,
 #: --camera-attitude-deg (and the hidden --attitude-deg), --body-attitude-deg, --mount-deg,
-#: --lever-arm-m.
+#: --lever-arm-m, and the pose sources --poses/--frame/--time-s, --ulog, --photo.
 pose_options = option_group("pose", PoseOptions, {
-    "position": position_option(),
+    "position": position_option(False, POSITION_HELP + " (Or the pose from --poses, --ulog or --photo.)"),
     "camera_attitude_deg": camera_attitude_option(),
     "attitude_deg": legacy_attitude_option(),
     "body_attitude_deg": body_attitude_option(),
     "mount_deg": mount_option(),
     "lever_arm_m": lever_arm_option(),
+    "poses": typer.Option(None, "--poses", metavar="FILE.csv",
+                          help="Per-frame pose CSV (docs/poses.md; alt_m above mean sea level)."),
+    "frame": typer.Option(None, "--frame", metavar="NAME", help="The frame (file name) to take from --poses."),
+    "time_s": number_option(None, "--time-s", "Time to interpolate --poses or --ulog at, seconds (the table's clock)."),
+    "ulog": typer.Option(None, "--ulog", metavar="FILE.ulg",
+                         help="PX4 flight log (.ulg) to take the pose from, with --time-s."),
+    "photo": typer.Option(None, "--photo", metavar="FILE.jpg", help="Drone photo whose EXIF/XMP tags give the pose."),
 })
 
 
 def posed_camera(spec, pose: PoseOptions, refraction: float):
-    """The Camera of ``spec`` at the pose the options give: --position and either
+    """The Camera of ``spec`` at the pose the options give: a pose source (--poses,
+    --ulog, --photo; seacam.geometry.poses), or --position and either
     --camera-attitude-deg (or its old --attitude-deg) or --body-attitude-deg with
     --mount-deg and --lever-arm-m. Errors name the flag."""
     from seacam.geometry.camera import Camera
     from seacam.geometry.orientation import Mount, body_attitude, camera_attitude
 
+    if pose.from_source:
+        from seacam.geometry.poses import camera_from_sources
+
+        for flag, value in (("--position", pose.position), ("--camera-attitude-deg", pose.camera_attitude_deg),
+                            ("--attitude-deg", pose.attitude_deg), ("--body-attitude-deg", pose.body_attitude_deg),
+                            ("--lever-arm-m", pose.lever_arm_m)):
+            if value is not None:
+                raise BadInputError(flag, "the pose comes from --poses/--ulog/--photo: leave it out")
+        mount = None if pose.mount_deg is None else parse_attitude(pose.mount_deg, "--mount-deg")
+        return camera_from_sources(spec, refraction, poses=pose.poses, frame=pose.frame, time_s=pose.time_s,
+                                   ulog=pose.ulog, mount_deg=mount, photo=pose.photo)
+    if pose.frame is not None or pose.time_s is not None:
+        raise BadInputError("--frame/--time-s", "go with --poses or --ulog")
+    if pose.position is None:
+        raise BadInputError("--position", "give the camera's position (or --poses, --ulog or --photo)")
     lat, lon, alt = parse_position(pose.position)
     camera_given = pose.camera_attitude_deg is not None or pose.attitude_deg is not None
     if camera_given == (pose.body_attitude_deg is not None):
