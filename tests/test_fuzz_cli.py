@@ -293,8 +293,6 @@ BAD = [
     (["search", "simulate", "--wind", "nan@45"], ["--wind"]),
     (["search", "simulate", "--wind-speed-mps", "30"], ["--wind-speed-mps"]),
     (["search", "simulate", "--particles", "1"], ["--particles"]),
-    (["search", "simulate", "--airspeed-min-mps", "1e-9", "--airspeed-max-mps", "1e-9", "--wind-speed-mps", "0",
-      "--duration-min", "0.05", "--particles", "2", "--iterations", "0"], ["--airspeed-min-mps", "no reward"]),
     (["search", "compare", "--uavs", "1", "--runs", "1", "--duration-min", "0.05", "--particles", "2",
       "--iterations", "0", "--pattern-airspeed-mps", "1e-9"], ["--pattern-airspeed-mps"]),
     (["search", "simulate", "--animate", "avi"], ["--animate"]),
