@@ -278,7 +278,7 @@ def run_python(block: Block) -> None:
         for one in [*earlier, block]:  # the page's earlier doctests define what this one uses
             test = doctest.DocTestParser().get_doctest(one.text, names, one.where, str(one.page), one.line)
             report = io.StringIO()
-            runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+            runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
             runner.run(test, out=report.write, clear_globs=False)
             names = test.globs
             assert runner.failures == 0, f"{one.where}: doctest failed:\n{report.getvalue()}"

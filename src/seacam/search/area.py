@@ -120,15 +120,14 @@ def square_side_m(total_effort_m2_: float) -> float:
     return math.sqrt(positive("total_effort_m2", total_effort_m2_))
 
 
-def sweep_width_from_camera(camera: str, altitude_m: float) -> tuple[float, float]:
-    """Sweep width W and sensor radius R_e (m) of a nadir camera at ``altitude_m``.
+def sweep_width_from_camera(camera, altitude_m: float) -> tuple[float, float]:
+    """Sweep width W and sensor radius R_e (m) of a nadir ``camera`` (a
+    :class:`~seacam.geometry.cameras.CameraSpec`) at ``altitude_m`` above the sea.
 
     W is the across-track footprint; R_e is the radius of the circle inscribed in the
     footprint (half its smaller side), as section A.4 defines the sensor radius.
     """
-    from seacam.geometry import load_camera
-
-    across_m, along_m = load_camera(camera).intrinsics.nadir_footprint_m(altitude_m)
+    across_m, along_m = camera.intrinsics.nadir_footprint_m(altitude_m)
     return across_m, 0.5 * min(across_m, along_m)
 
 
@@ -244,8 +243,10 @@ def load_poc_map(path: Path, cell_m: float | None = None) -> tuple[SearchGrid, t
         centre = (float(lat), float(lon))
         cell_m = float(res_x)
     elif suffix in (".csv", ".txt"):
-        try:
-            values = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64)
+        try:  # UTF-8, with or without the byte-order mark spreadsheets write
+            values = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64, encoding="utf-8-sig")
+        except UnicodeDecodeError as error:
+            raise BadInputError("poc_map", f"not UTF-8 text (byte {error.start})", str(path)) from None
         except ValueError as error:
             raise BadInputError("poc_map", f"not a numeric CSV grid: {error}", str(path)) from None
         if cell_m is None:

@@ -12,7 +12,8 @@ from typing import List, Optional
 
 import typer
 
-from seacam.cli.attitude.shared import SCHEDULER_HELP, WORKERS_HELP, batch_options, interruption_reported, parse_position
+from seacam.cli import options as opt
+from seacam.cli.attitude.shared import SCHEDULER_HELP, WORKERS_HELP, batch_options, interruption_reported
 from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice
 from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
@@ -46,7 +47,7 @@ def register(app: typer.Typer) -> None:
         from seacam.geometry import load_camera
         from seacam.terrain import read_dsm
 
-        where = parse_position(position)
+        where = opt.parse_position(position)
         options = batch_options(workers, scheduler, force, "skylines")
         report_path = report or out.with_suffix(".json")
         check_writable(out, force)

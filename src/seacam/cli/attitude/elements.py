@@ -10,26 +10,31 @@ from typing import Optional
 import numpy as np
 import typer
 
-from seacam.cli.attitude.shared import parse_position
-from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice
+from seacam.cli import options as opt
 from seacam.io import atomic_write_text, check_writable, dumps_json
-from seacam.geometry import DEFAULT_REFRACTION
 
-__all__ = ["register"]
+__all__ = ["register", "MAX_N_LINES"]
+
+
+#: The most profiles drawn: one every 0.01 deg (the default 2000 is one every 0.18 deg).
+MAX_N_LINES = 36_000
+
 
 def register(app: typer.Typer) -> None:
     @app.command("skyline-elements")
     def skyline_elements_command(
-        dsm: Path = typer.Option(..., "--dsm", help="DSM: GeoTIFF (any CRS) or SRTM .hgt tile."),
-        position: str = typer.Option(..., "--position", help="Camera LAT,LON,ALT (deg, deg, m above the sea)."),
-        out: Path = typer.Option(..., "--out", help="CSV of the skyline elements."),
-        n_lines: int = typer.Option(2000, "--n-lines", help="Number of profiles (true azimuths)."),
-        refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
-        max_distance_m: Optional[float] = typer.Option(None, "--max-distance-m", help="Drawing distance."),
-        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
-        json_out: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
-        force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
-        plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
+        dsm: Path = opt.dsm_option(),
+        position: str = opt.position_option(),
+        out: Path = opt.out_option("CSV of the skyline elements (one file).", required=True),
+        n_lines: int = opt.number_option(2000, "--n-lines", "Number of profiles (true azimuths).", 1, MAX_N_LINES),
+        refraction: float = opt.refraction_option(),
+        max_distance_m: Optional[float] = opt.number_option(
+            None, "--max-distance-m", "Drawing distance, m (default: to the DSM's edge).", 0.0, 1_000_000.0,
+            open_low=True),
+        dsm_surface: str = opt.dsm_surface_option(),
+        json_out: bool = opt.json_option(),
+        force: bool = opt.force_option(),
+        plot: Optional[Path] = opt.plot_option("PNG of the skyline profile and map (.png is added if missing)."),
     ) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
         from seacam.terrain import read_dsm
@@ -38,12 +43,13 @@ def register(app: typer.Typer) -> None:
         from seacam.attitude.plots import write_elements_plot
         from seacam.attitude.runs import elements_csv
 
-        lat, lon, alt = parse_position(position)
+        lat, lon, alt = opt.parse_position(position)
         check_writable(out, force)
+        plot = opt.plot_path(plot)
         if plot is not None:
             check_writable(plot, force, "--plot")
         config = SkylineConfig(n_lines=n_lines, refraction=refraction, max_distance_m=max_distance_m)
-        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
+        grid = read_dsm(dsm, surface=dsm_surface)
         start = time.perf_counter()
         elements = skyline_elements(grid, lat, lon, alt, config)
         seconds = time.perf_counter() - start
