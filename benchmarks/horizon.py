@@ -241,7 +241,7 @@ def figures() -> dict:
     figure.savefig(out / "horizon_ir.png")
     plt.close(figure)
 
-    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
     dsm = read_dsm(ROOT.parent / "shared" / "data" / "dem" / "N69E018.hgt")

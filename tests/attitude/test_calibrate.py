@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from seacam.attitude.calibration import CalibrationConfig, calibrate_sweep, ptu_from_camera
-from seacam.terrain.dsm import read_dsm
+from seacam.terrain import read_dsm
 from seacam.attitude.estimator.estimate import synthetic_skyline
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.errors import BadInputError

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from seacam.attitude.calibration import ptu_from_camera
-from seacam.terrain.dsm import read_dsm
+from seacam.terrain import read_dsm
 from seacam.cli import main
 from seacam.geometry import camera_attitude, load_camera, parse_camera
 from seacam.geometry.camera import Camera

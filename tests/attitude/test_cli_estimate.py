@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import rasterio
 
-from seacam.terrain.dsm import read_dsm
+from seacam.terrain import read_dsm
 from seacam.cli import main
 from seacam.geometry import camera_attitude, parse_camera
 from seacam.geometry.camera import Camera

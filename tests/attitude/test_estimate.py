@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from seacam.terrain.dsm import Dsm, read_dsm
+from seacam.terrain import Dsm, read_dsm
 from seacam.attitude.estimator.estimate import (
     AttitudeEstimator,
     AttitudeGuess,

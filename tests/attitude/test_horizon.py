@@ -164,7 +164,7 @@ def test_bad_image_arrays_and_config():
 # -------------------------------------------------------------------- a rendered photo
 def test_rendered_photo_of_real_dem_skyline_and_auto_picks_threshold(shared_data, rng):
     """seacam.sim's photo of the Tromso mountains (haze, noise, blur), its exact skyline."""
-    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
     dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")

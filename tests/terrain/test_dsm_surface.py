@@ -13,7 +13,7 @@ from scipy.special import erf
 
 from seacam.errors import BadInputError
 from seacam.terrain import Dsm, downsample, generate_dsm, read_dsm, write_dsm
-from seacam.terrain.dsm_surface import MAX_REFINED_CELLS, refine_dsm
+from seacam.terrain.dsm import MAX_REFINED_CELLS, refine_dsm
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
 CELL = 20.0
@@ -110,11 +110,11 @@ def test_refusals():
 
 
 def test_a_dsm_too_large_to_refine_is_drawn_at_its_cell_centres(monkeypatch):
-    import seacam.terrain.dsm_surface as dsm_surface
+    import seacam.terrain.dsm as dsm_module
 
     means, _ = _gaussian_hill(60, 40.0, 300.0, 100.0)
     dsm = Dsm(means.astype(np.float32), ORIGIN, "EPSG:25833", surface="area")
-    monkeypatch.setattr(dsm_surface, "MAX_REFINED_CELLS", 60 * 60 * 3)
+    monkeypatch.setattr(dsm_module, "MAX_REFINED_CELLS", 60 * 60 * 3)
     drawn = dsm.drawn()
     assert drawn.shape == dsm.shape and drawn.surface == "bilinear"
     # the spline's heights at the centres: the summit's four cells rise above their means

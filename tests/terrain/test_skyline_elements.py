@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from seacam.terrain.dsm import Dsm, read_dsm
+from seacam.terrain import Dsm, read_dsm
 from seacam.terrain.skyline_cache import SkylineElementsCache
 from seacam.terrain.skyline_elements import (
     SkylineConfig,

@@ -40,7 +40,7 @@ def demo_attitude(out_dir: Path, dem_path: Path | None = None, seed: int = 7) ->
     import cv2
 
     from seacam.cli.attitude.estimate import write_skyline_plot
-    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain import read_dsm
     from seacam.attitude.estimator.estimate import AttitudeEstimator, synthetic_skyline
     from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
     from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements

@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
         import cv2
         import numpy as np
 
-        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain import read_dsm
         from seacam.geometry import Distortion, camera_attitude, load_camera
         from seacam.geometry.camera import Camera
         from seacam.sim.sensor import SensorModel

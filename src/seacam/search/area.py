@@ -16,6 +16,7 @@ import numpy as np
 from scipy.special import erf
 
 from seacam.errors import BadInputError
+from seacam.terrain.raster_io import read_raster
 from seacam.validate import in_range, positive
 
 __all__ = [
@@ -223,26 +224,16 @@ def load_poc_map(path: Path, cell_m: float | None = None) -> tuple[SearchGrid, t
     suffix = path.suffix.lower()
     centre = None
     if suffix in (".tif", ".tiff"):
-        import rasterio
-        from rasterio.errors import RasterioIOError
-
-        try:
-            with rasterio.open(path) as src:
-                values = src.read(1, masked=True).astype(np.float64).filled(0.0)
-                res_x, res_y = src.res
-                crs = src.crs
-                cx, cy = src.xy(src.height / 2.0, src.width / 2.0, offset="ul")
-        except RasterioIOError as error:
-            raise BadInputError("poc_map", f"cannot read GeoTIFF: {error}", str(path)) from None
-        if crs is None or not crs.is_projected:
-            raise BadInputError("poc_map", "GeoTIFF must be in a projected CRS (metres)", str(path))
+        raster = read_raster(path, "poc_map")
+        values = raster.values.astype(np.float64).filled(0.0)
+        metres = raster.metres_per_unit
+        if metres is None:
+            raise BadInputError("poc_map", "GeoTIFF must be in a projected CRS (metres or feet)", str(path))
+        res_x, res_y = abs(raster.transform.a), abs(raster.transform.e)
         if not math.isclose(res_x, res_y, rel_tol=1e-6):
             raise BadInputError("poc_map", f"cells must be square, got {res_x} x {res_y}", str(path))
-        from seacam.geometry import crs_to_geodetic
-
-        lat, lon = crs_to_geodetic(cx, cy, crs)
-        centre = (float(lat), float(lon))
-        cell_m = float(res_x)
+        centre = raster.centre_lat_lon_deg()
+        cell_m = float(res_x) * metres  # cells in metres whatever the CRS unit (US survey feet)
     elif suffix in (".csv", ".txt"):
         try:
             values = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64)

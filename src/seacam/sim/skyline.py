@@ -4,10 +4,11 @@ Method (fast and exact for any roll, pitch and lens distortion):
 
 1. A panorama in (azimuth, elevation) covering the camera's field of view with a margin,
    at an angular step of ``SkylineScene.panorama_step_px`` times the pixel angle, is
-   rendered "voxel-space" style: along each azimuth the DSM is marched outward on the
-   exact geodesic (the profiles of :mod:`seacam.terrain.skyline_elements`, bilinear, half
-   a cell per step) keeping the running maximum elevation angle; each newly revealed band
-   of elevations takes the radiance of the terrain at that step (shaded, textured, faded
+   rendered "voxel-space" style: along each azimuth the DSM's drawn surface is marched
+   outward on the exact geodesic (the profiles of :mod:`seacam.terrain.skyline_elements`
+   and the ray march of :mod:`seacam.terrain.ray_march`, exact maxima of the bilinear
+   surface) keeping the running maximum elevation angle; each rise of it reveals a band
+   of elevations, which takes the radiance of the terrain there (shaded, textured, faded
    towards the haze colour with distance), the sea beyond the DSM's edge comes from the
    curved sea, and the sky (a gradient in elevation) lies above the final maximum. The
    sky/terrain boundary is antialiased exactly (coverage of the boundary's row).
@@ -29,21 +30,13 @@ import cv2
 import numpy as np
 from numba import njit
 
-from seacam.terrain.dsm import Dsm
-from seacam.terrain.skyline_elements import (
-    EXACT,
-    SKIP_CELLS,
-    SkylineConfig,
-    SkylineElements,
-    _advance,
-    _can_skip,
-    _one_minus_cos_and_sin,
-    profile_nodes,
-)
 from seacam.errors import BadInputError
 from seacam.geometry import GEOD, crs_to_geodetic, effective_radius_m, horizon_dip_rad
 from seacam.geometry.camera import Camera
 from seacam.sim.sensor import SensorModel
+from seacam.terrain.dsm import Dsm
+from seacam.terrain.ray_march import EXACT, HIDDEN_BEYOND, march_profile, new_rises
+from seacam.terrain.skyline_elements import SkylineConfig, SkylineElements, profile_nodes
 from seacam.validate import in_range
 
 __all__ = ["SkylineScene", "RenderedPhoto", "SkylineRenderer", "render_skyline_photo"]
@@ -113,7 +106,7 @@ class RenderedPhoto:
 @njit(cache=True, inline="always")
 def _bilinear_in_cell(grid, r0, c0, fr, fc):
     """Bilinear value of ``grid`` in cell (r0, c0) (corners r0..r0+1, c0..c0+1) at fractions
-    (fr, fc) in [0, 1]: the cell ``_advance`` took a height from, also on its far edges."""
+    (fr, fc) in [0, 1]: the cell the march took a height from, also on its far edges."""
     top = grid[r0, c0] + (grid[r0, c0 + 1] - grid[r0, c0]) * fc
     bottom = grid[r0 + 1, c0] + (grid[r0 + 1, c0 + 1] - grid[r0 + 1, c0]) * fc
     return top + (bottom - top) * fr
@@ -123,99 +116,44 @@ def _bilinear_in_cell(grid, r0, c0, fr, fc):
 def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist, step, alt, radius, h_max,
                      tan_rows, el_rows, el_step, sky_rows, sea_rows, haze_per_m, haze_value, sea_value,
                      pano, out_ratio, out_dist, out_height, out_row, out_col, out_sea):
-    """Fill ``pano`` (n_el, n_az; el index 0 = top) column by column, marching outward."""
-    rows, cols = heights.shape
-    n, m = node_row.shape
+    """Fill ``pano`` (n_el, n_az; el index 0 = top) column by column: each rise of the
+    column's profile (:func:`~seacam.terrain.ray_march.march_profile`, nearest first) takes
+    the rows of elevation it reveals."""
+    n = node_row.shape[0]
     n_el = tan_rows.shape[0]
-    rh = radius + h_max
-    g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     dip = math.atan(math.sqrt(alt * (2.0 * radius + alt)) / radius)
     group = 16  # columns rendered into a small buffer, then written to pano as a block
     col = np.empty((group, n_el), dtype=np.float32)
+    rises = new_rises()
     for i in range(n):
         q = i % group
-        best = -np.inf
-        best_d = np.nan
-        best_h = np.nan
-        best_r = np.nan
-        best_c = np.nan
+        n_rises, ended, rises = march_profile(heights, block_max, node_row[i], node_col[i], node_dist[i], step,
+                                              alt, radius, h_max, np.inf, EXACT, rises)
         k = n_el - 1  # lowest row not yet filled
-        stopped_early = False
-        reached_edge = False
-        counter = 0
-        t_start = 0.5  # as the skyline elements: not the camera's own cell
         last_value = sea_value
-        for j in range(m - 1):
-            r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
-            dr = node_row[i, j + 1] - r_a
-            dc = node_col[i, j + 1] - c_a
-            dd = node_dist[i, j + 1] - d_a
-            seg = math.sqrt(dr * dr + dc * dc)
-            if seg <= 0.0:
-                continue
-            ur, uc, ud = dr / seg, dc / seg, dd / seg
-            t = t_start
-            t_check = t
-            while t < seg:
-                if t >= t_check:
-                    if _can_skip(block_max, r_a + ur * t, c_a + uc * t, d_a + ud * t,
-                                 d_a + ud * (t + SKIP_CELLS), alt, radius, best):
-                        t += SKIP_CELLS
-                        t_check = t
-                        continue
-                    t_check = t + SKIP_CELLS
-                t_new, t1, h1, t2, h2 = _advance(heights, r_a, c_a, ur, uc, t, seg, 0.5, EXACT)
-                if t_new < 0.0:
-                    reached_edge = True
-                    break
-                for which in range(2):
-                    ts = t1 if which == 0 else t2
-                    h = h1 if which == 0 else h2
-                    if ts != ts or h != h:
-                        continue
-                    d = d_a + ud * ts
-                    g = d / radius
-                    c1, s = _one_minus_cos_and_sin(g)
-                    ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
-                    if ratio > best:
-                        r = r_a + ur * ts
-                        c = c_a + uc * ts
-                        best = ratio
-                        best_d = d
-                        best_h = h
-                        best_r = r
-                        best_c = c
-                        if k >= 0 and ratio >= tan_rows[k]:
-                            transmit = math.exp(-haze_per_m * d)
-                            # the radiance of the cell the height came from: a sample on a row or
-                            # column of centres (most maxima) sits on the edge of two cells, and the
-                            # next one may be nodata (NaN, e.g. beyond a reprojected tile's edge)
-                            probe = t + 1e-7  # as _advance picks the cell
-                            cr = int(r_a + ur * probe)
-                            cc = int(c_a + uc * probe)
-                            albedo = _bilinear_in_cell(radiance, cr, cc, r - cr, c - cc)
-                            value = albedo * transmit + haze_value * (1.0 - transmit)
-                            while k >= 0 and ratio >= tan_rows[k]:
-                                col[q, k] = value
-                                k -= 1
-                            last_value = value
-                    counter += 1
-                    if counter >= 32:
-                        counter = 0
-                        if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
-                            stopped_early = True
-                            break
-                if stopped_early:
-                    break
-                t = t_new
-            if stopped_early or reached_edge:
-                break
-            t_start = t - seg
-        if not stopped_early:
-            reached_edge = True
+        for j in range(n_rises):
+            ratio = rises[j, 0]
+            if k >= 0 and ratio >= tan_rows[k]:
+                d = rises[j, 1]
+                transmit = math.exp(-haze_per_m * d)
+                # the radiance of the cell the height came from: a sample on a row or column of
+                # centres (most maxima) sits on the edge of two cells, and the next one may be
+                # nodata (NaN, e.g. beyond a reprojected tile's edge)
+                cr = int(rises[j, 5])
+                cc = int(rises[j, 6])
+                albedo = _bilinear_in_cell(radiance, cr, cc, rises[j, 3] - cr, rises[j, 4] - cc)
+                value = albedo * transmit + haze_value * (1.0 - transmit)
+                while k >= 0 and ratio >= tan_rows[k]:
+                    col[q, k] = value
+                    k -= 1
+                last_value = value
+        if n_rises > 0:
+            best, best_h = rises[n_rises - 1, 0], rises[n_rises - 1, 2]
+        else:
+            best, best_h = -np.inf, np.nan
         sea = not (best > math.tan(-dip)) or not (best_h > 0.0)
         boundary = math.atan(best) if not sea else -dip
-        if reached_edge and sea:
+        if ended != HIDDEN_BEYOND and sea:
             # the curved sea beyond the DSM, up to its horizon
             while k >= 0 and el_rows[k] < -dip:
                 last_value = sea_rows[k]
@@ -236,10 +174,16 @@ def _render_panorama(heights, block_max, radiance, node_row, node_col, node_dist
                 cov = (boundary - lower) / el_step
                 col[q, top_filled - 1] = cov * last_value + (1.0 - cov) * sky_rows[top_filled - 1]
         out_ratio[i] = best
-        out_dist[i] = best_d
-        out_height[i] = best_h
-        out_row[i] = best_r
-        out_col[i] = best_c
+        if n_rises > 0:
+            out_dist[i] = rises[n_rises - 1, 1]
+            out_height[i] = best_h
+            out_row[i] = rises[n_rises - 1, 3]
+            out_col[i] = rises[n_rises - 1, 4]
+        else:
+            out_dist[i] = np.nan
+            out_height[i] = np.nan
+            out_row[i] = np.nan
+            out_col[i] = np.nan
         out_sea[i] = sea
         if q == group - 1 or i == n - 1:
             first = i - q

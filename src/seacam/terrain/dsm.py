@@ -1,37 +1,36 @@
-"""Digital Surface Models: a height grid in a projected CRS, read from GeoTIFFs or SRTM tiles.
+"""The Digital Surface Model record: a height grid in a metric projected CRS, and its drawn surface.
 
 A :class:`Dsm` is a (rows, cols) float32 height grid (metres above the sea, NaN where the
-source had no data) with its rasterio ``transform`` (cell edges) and a projected ``crs``.
-Geographic sources (SRTM ``.hgt`` tiles, lat/lon GeoTIFFs) are reprojected on load to the
-local UTM zone, bilinear, with square cells as fine as the finer native spacing, so every
-DSM seacam works with is metric. I/O lives only in :func:`read_dsm` and :func:`write_dsm`.
+source had no data) with its rasterio ``transform`` (cell edges) and a projected ``crs``
+in metres. Files are read and written by :mod:`seacam.terrain.raster_io` (geographic or
+non-metric sources are reprojected there, so every DSM seacam works with is metric),
+resampled coarser or into another CRS by :mod:`seacam.terrain.resample`; the terrain the
+values stand for is :meth:`Dsm.drawn` (:func:`refine_dsm`, on the spline maths of
+:mod:`seacam.terrain.dsm_surface`).
 """
 
 from __future__ import annotations
 
 import math
-import os
-import re
-import tempfile
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import affine
 import numpy as np
 import pyproj
-import rasterio
-from numba import njit
+from scipy import ndimage
 
 from seacam.errors import BadInputError
-from seacam.geometry import geodetic_to_crs, utm_crs_for
+from seacam.geometry import geodetic_to_crs
+from seacam.terrain.dsm_surface import SURFACES, bilinear_at, refined_grid
 from seacam.validate import finite
 
-__all__ = ["Dsm", "read_dsm", "write_dsm", "downsample", "reproject_dsm", "SURFACES"]
+__all__ = ["Dsm", "refine_dsm", "edge_xy", "MAX_REFINED_CELLS"]
 
-SURFACES = ("area", "point", "bilinear")
-_SURFACE_TAG = "SEACAM_SURFACE"
-_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})$", re.IGNORECASE)
+# The refined grid is 4 bytes a cell (kept, cached on the DSM); making it needs ~50 bytes a
+# coarse cell more for a while (float64 coefficients and filter passes, nodata indices):
+# at the limit, 0.6 GB kept and ~2 GB at the peak.
+MAX_REFINED_CELLS = 150_000_000
 
 
 @dataclass(frozen=True)
@@ -46,7 +45,7 @@ class Dsm:
     transform : affine.Affine
         Grid (col, row) of cell *edges* -> (x, y) in ``crs``, metres.
     crs : pyproj.CRS
-        A projected CRS (UTM etc.).
+        A projected CRS in metres (UTM etc.).
     source : str
         Where the grid came from (file name or generator description).
     surface : "area" | "point" | "bilinear"
@@ -75,12 +74,19 @@ class Dsm:
         crs = pyproj.CRS.from_user_input(self.crs)
         if not crs.is_projected:
             raise BadInputError("crs", f"must be projected (metres), got {crs.to_string()}", self.source)
+        unit = crs.axis_info[0]
+        if unit.unit_conversion_factor != 1.0:
+            raise BadInputError("crs", f"must be in metres, got {unit.unit_name} ({crs.to_string()}; "
+                                "read_dsm reprojects such grids)", self.source)
         object.__setattr__(self, "crs", crs)
         if self.surface not in SURFACES:
             raise BadInputError("surface", f"must be one of {', '.join(SURFACES)}, got {self.surface!r}",
                                 self.source)
+        coefficients = tuple(self.transform)[:6]
         if self.transform.b != 0 or self.transform.d != 0:
-            raise BadInputError("transform", f"must be north-up (no rotation), got {tuple(self.transform)[:6]}",
+            raise BadInputError("transform", f"must be north-up (no rotation), got {coefficients}", self.source)
+        if not (all(map(math.isfinite, coefficients)) and self.transform.a != 0 and self.transform.e != 0):
+            raise BadInputError("transform", f"must be finite with cells of non-zero size, got {coefficients}",
                                 self.source)
 
     # ------------------------------------------------------------------ geometry
@@ -102,8 +108,8 @@ class Dsm:
     def bounds(self) -> tuple[float, float, float, float]:
         """(left, bottom, right, top) of the grid's outer cell edges in ``crs``."""
         rows, cols = self.shape
-        x0, y0 = _corner(self.transform, 0, 0)
-        x1, y1 = _corner(self.transform, cols, rows)
+        x0, y0 = edge_xy(self.transform, 0, 0)
+        x1, y1 = edge_xy(self.transform, cols, rows)
         return min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)
 
     def xy_of(self, row, col) -> tuple[np.ndarray, np.ndarray]:
@@ -128,7 +134,7 @@ class Dsm:
         row, col = self.rowcol_of(x, y)
         shape = np.broadcast(row, col).shape
         row, col = np.broadcast_arrays(row, col)
-        out = _bilinear_many(self.heights_m, np.ravel(row).astype(np.float64),
+        out = bilinear_at(self.heights_m, np.ravel(row).astype(np.float64),
                              np.ravel(col).astype(np.float64))
         return out.reshape(shape)
 
@@ -154,14 +160,12 @@ class Dsm:
         within 7 cells of a block bounds its surroundings. Cached on the object."""
         cached = self.__dict__.get("_block_max")
         if cached is None:
-            from scipy.ndimage import maximum_filter
-
             rows, cols = self.shape
             nbr, nbc = -(-rows // 8), -(-cols // 8)
             padded = np.full((nbr * 8, nbc * 8), -np.inf, dtype=np.float32)
             padded[:rows, :cols] = np.where(np.isfinite(self.heights_m), self.heights_m, -np.inf)
             blocks = padded.reshape(nbr, 8, nbc, 8).max(axis=(1, 3))
-            cached = maximum_filter(blocks, size=3, mode="constant", cval=-np.inf)
+            cached = ndimage.maximum_filter(blocks, size=3, mode="constant", cval=-np.inf)
             object.__setattr__(self, "_block_max", cached)
         return cached
 
@@ -201,15 +205,13 @@ class Dsm:
     def drawn(self) -> "Dsm":
         """The DSM whose bilinear surface is the terrain: itself when ``surface`` is
         "bilinear", else its cubic-spline reconstruction sampled twice as finely
-        (:func:`seacam.terrain.dsm_surface.refine_dsm`), or at its own cell centres when
-        twice as finely would exceed ``MAX_REFINED_CELLS``. Cached on the object, so
-        ``heights_m`` must not be changed in place afterwards."""
+        (:func:`refine_dsm`), or at its own cell centres when twice as finely would exceed
+        ``MAX_REFINED_CELLS``. Cached on the object, so ``heights_m`` must not be changed
+        in place afterwards."""
         if self.surface == "bilinear":
             return self
         cached = self.__dict__.get("_drawn")
         if cached is None:
-            from seacam.terrain.dsm_surface import MAX_REFINED_CELLS, refine_dsm
-
             rows, cols = self.shape
             cached = refine_dsm(self, 2 if 4 * rows * cols <= MAX_REFINED_CELLS else 1)
             object.__setattr__(self, "_drawn", cached)
@@ -220,221 +222,47 @@ class Dsm:
         return Dsm(self.heights_m, self.transform, self.crs, self.source, surface=surface)
 
 
-def _corner(transform: affine.Affine, col: float, row: float) -> tuple[float, float]:
-    """(x, y) of a (col, row) position in cell-edge coordinates of a north-up transform."""
+def edge_xy(transform: affine.Affine, col, row) -> tuple:
+    """(x, y) of (col, row) positions in cell-edge coordinates (0, 0 = the grid's outer
+    corner) of a grid ``transform``; scalars or arrays."""
     return transform.c + col * transform.a + row * transform.b, transform.f + col * transform.d + row * transform.e
 
 
-@njit(cache=True)
-def _bilinear_many(grid, row, col):
-    out = np.empty(row.shape[0], dtype=np.float64)
-    rows, cols = grid.shape
-    for i in range(row.shape[0]):
-        r, c = row[i], col[i]
-        if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
-            out[i] = np.nan
-            continue
-        r0 = min(int(r), rows - 2)
-        c0 = min(int(c), cols - 2)
-        fr, fc = r - r0, c - c0
-        top = grid[r0, c0] * (1.0 - fc) + grid[r0, c0 + 1] * fc
-        bottom = grid[r0 + 1, c0] * (1.0 - fc) + grid[r0 + 1, c0 + 1] * fc
-        out[i] = top * (1.0 - fr) + bottom * fr
-    return out
+def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
+    """A DSM ``factor`` times finer sampling the cubic-spline surface of ``dsm``
+    (:func:`seacam.terrain.dsm_surface.refined_grid`).
 
+    Parameters
+    ----------
+    dsm : Dsm
+    factor : int
+        Fine cells per coarse cell along each axis (1: the surface at the cell centres,
+        i.e. the values themselves for point heights).
+    surface : "area" | "point" | None
+        What the values are (:class:`Dsm`); None: ``dsm.surface``. A "bilinear" DSM is
+        returned unchanged (its bilinear surface is already the terrain).
 
-# ---------------------------------------------------------------------- reading
-def read_dsm(path: str | os.PathLike, target_crs=None, surface: str | None = None) -> Dsm:
-    """Read a DSM: a GeoTIFF in any CRS (nodata -> NaN) or an SRTM ``.hgt`` tile.
-
-    Geographic grids are reprojected to the local UTM zone of their centre (or to
-    ``target_crs``), bilinear, with square cells of the finer native spacing.
-    ``surface`` (:class:`Dsm`): what the values are; None or "auto": the file's
-    ``AREA_OR_POINT`` (and seacam's own tag), "point" for ``.hgt`` tiles.
-
-    Raises
-    ------
-    BadInputError
-        The file is missing or unreadable, or has no CRS.
+    Returns
+    -------
+    Dsm
+        Same CRS and outer edges, cells ``factor`` times smaller, ``surface="bilinear"``.
     """
-    path = Path(path)
-    if surface == "auto":
-        surface = None
-    if surface is not None and surface not in SURFACES:
-        raise BadInputError("dsm surface", f"must be auto or one of {', '.join(SURFACES)}, got {surface!r}")
-    override = surface
-    if not path.is_file():
-        raise BadInputError("dsm", f"no such file: {str(path)!r}")
-    if path.suffix.lower() == ".hgt":
-        heights, transform, crs = _read_hgt(path)
-        surface = "point"  # SRTM heights are posted on the grid lines
-    else:
-        try:
-            with rasterio.open(path) as src:
-                if src.crs is None:
-                    raise BadInputError("crs", "missing: the DSM has no coordinate reference system "
-                                        "(georeference it, e.g. gdal_edit.py -a_srs EPSG:25833)", str(path))
-                band = src.read(1, masked=True)
-                heights = np.ma.filled(band.astype(np.float32), np.nan)
-                transform, crs = src.transform, pyproj.CRS.from_user_input(src.crs.to_wkt())
-                tags = src.tags()
-                surface = "point" if str(tags.get("AREA_OR_POINT", "Area")).lower() == "point" else "area"
-                # seacam's own tag only adds what AREA_OR_POINT cannot say ("bilinear" is
-                # written as Point), so an AREA_OR_POINT edited later still counts
-                if surface == "point" and tags.get(_SURFACE_TAG) == "bilinear":
-                    surface = "bilinear"
-        except rasterio.errors.RasterioIOError as error:
-            raise BadInputError("dsm", f"cannot read {str(path)!r}: {error}") from None
-    surface = override or surface
-    if target_crs is None and not crs.is_projected:
-        left, top = _corner(transform, 0, 0)
-        right, bottom = _corner(transform, heights.shape[1], heights.shape[0])
-        target_crs = utm_crs_for((top + bottom) / 2.0, (left + right) / 2.0)
-    if target_crs is not None and pyproj.CRS.from_user_input(target_crs) != crs:
-        return reproject_dsm(heights, transform, crs, target_crs, source=str(path), surface=surface)
-    return Dsm(heights, transform, crs, str(path), surface=surface)
-
-
-def _read_hgt(path: Path):
-    """SRTM tile: square big-endian int16, samples on the grid lines, row 0 north."""
-    match = _HGT_NAME.match(path.stem)
-    if not match:
-        raise BadInputError("dsm", f"an .hgt file is named like N69E018.hgt, got {path.name!r}")
-    lat0 = int(match.group(2)) * (1 if match.group(1).upper() == "N" else -1)
-    lon0 = int(match.group(4)) * (1 if match.group(3).upper() == "E" else -1)
-    raw = np.fromfile(path, dtype=">i2")
-    n = int(round(math.sqrt(raw.size)))
-    if n * n != raw.size or n < 2:
-        raise BadInputError("dsm", f"not a square int16 grid ({raw.size} samples)", str(path))
-    heights = raw.reshape(n, n).astype(np.float32)
-    heights[raw.reshape(n, n) == -32768] = np.nan  # SRTM voids
-    step = 1.0 / (n - 1)
-    # Samples sit on the grid lines: sample (0, 0) is the NW corner, so cell edges are
-    # half a step outside the tile.
-    transform = affine.Affine(step, 0.0, lon0 - step / 2, 0.0, -step, lat0 + 1 + step / 2)
-    return heights, transform, pyproj.CRS.from_epsg(4326)
-
-
-def reproject_dsm(heights, transform, crs, target_crs, source: str = "<memory>",
-                  cell_m: float | None = None, surface: str = "area") -> Dsm:
-    """Reproject a height grid to ``target_crs`` (on its drawn surface; NaN outside / nodata).
-
-    ``cell_m``: the square output cell; default the finer of the two native spacings
-    measured on the ground at the grid's centre. ``surface``: the source's (:class:`Dsm`).
-    Sources of cell means or point heights are resampled on their cubic spline
-    (:class:`seacam.terrain.dsm_surface.SplineSampler`: the surface seacam draws for them)
-    and give point heights; a "bilinear" source is resampled bilinear and stays so.
-    """
-    crs = pyproj.CRS.from_user_input(crs)
-    target = pyproj.CRS.from_user_input(target_crs)
-    rows, cols = heights.shape
-    if cell_m is None:
-        cx, cy = _corner(transform, cols / 2, rows / 2)
-        to_target = pyproj.Transformer.from_crs(crs, target, always_xy=True)
-        x0, y0 = to_target.transform(cx, cy)
-        xa, ya = to_target.transform(cx + transform.a, cy)
-        xb, yb = to_target.transform(cx, cy + transform.e)
-        cell_m = min(math.hypot(xa - x0, ya - y0), math.hypot(xb - x0, yb - y0))
-    # output grid: the source's outline (densified) in the target CRS, snapped to cell_m
-    edge = np.linspace(0.0, 1.0, 101)
-    outline_c = np.concatenate([edge * cols, np.full(101, cols), edge * cols, np.zeros(101)])
-    outline_r = np.concatenate([np.zeros(101), edge * rows, np.full(101, rows), edge * rows])
-    ox, oy = _corner(transform, outline_c, outline_r)
-    tx, ty = pyproj.Transformer.from_crs(crs, target, always_xy=True).transform(ox, oy)
-    x_min = math.floor(np.min(tx) / cell_m) * cell_m
-    y_max = math.ceil(np.max(ty) / cell_m) * cell_m
-    width = int(math.ceil((np.max(tx) - x_min) / cell_m))
-    height = int(math.ceil((y_max - np.min(ty)) / cell_m))
-    dst_transform = affine.Affine(cell_m, 0.0, x_min, 0.0, -cell_m, y_max)
-    # The source's drawn surface at each output cell centre (exactly; GDAL's warper widens
-    # its kernel where the grids are rotated against each other, which smooths the terrain).
-    cols_out = dst_transform.c + (np.arange(width) + 0.5) * dst_transform.a
-    rows_out = dst_transform.f + (np.arange(height) + 0.5) * dst_transform.e
-    to_source = pyproj.Transformer.from_crs(target, crs, always_xy=True)
-    out = np.empty((height, width), dtype=np.float32)
-    src = np.ascontiguousarray(heights, dtype=np.float32)
-    sample = None
-    if surface in ("area", "point"):
-        # resample the terrain the values stand for (their cubic spline), not the bilinear
-        # facets between them: the output holds its heights at the new centres
-        from seacam.terrain.dsm_surface import SplineSampler
-
-        sample = SplineSampler(src, surface, source)
-    for start in range(0, height, 512):  # in bands: bounded memory for large grids
-        ys = rows_out[start:start + 512]
-        xx, yy = np.meshgrid(cols_out, ys)
-        sx, sy = to_source.transform(xx.ravel(), yy.ravel())
-        col = (np.asarray(sx) - transform.c) / transform.a - 0.5
-        row = (np.asarray(sy) - transform.f) / transform.e - 0.5
-        values = _bilinear_many(src, row, col) if sample is None else sample(row, col)
-        out[start:start + len(ys)] = values.reshape(len(ys), width)
-    return Dsm(out, dst_transform, target, source, surface="bilinear" if surface == "bilinear" else "point")
-
-
-def write_dsm(dsm: Dsm, path: str | os.PathLike, force: bool = False) -> Path:
-    """Write a DSM as a tiled, compressed float32 GeoTIFF (nodata NaN), atomically."""
-    path = Path(path)
-    if path.exists() and not force:
-        raise BadInputError("out", f"{str(path)!r} exists (use --force to overwrite)")
-    rows, cols = dsm.shape
-    fd, tmp = tempfile.mkstemp(suffix=".tif", dir=path.parent or ".")
-    os.close(fd)
-    try:
-        with rasterio.open(tmp, "w", driver="GTiff", width=cols, height=rows, count=1, dtype="float32",
-                           crs=dsm.crs.to_wkt(), transform=dsm.transform, nodata=np.nan,
-                           compress="deflate", predictor=3, tiled=cols >= 256 and rows >= 256) as dst:
-            dst.write(dsm.heights_m, 1)
-            dst.update_tags(**{"AREA_OR_POINT": "Area" if dsm.surface == "area" else "Point",
-                               _SURFACE_TAG: dsm.surface})
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
-def downsample(dsm: Dsm, factor: int, method: str = "mean") -> Dsm:
-    """A coarser DSM, ``factor`` x ``factor`` cells per new cell.
-
-    method:
-      "mean": block means (NaN if a block has none); cells left over at the right/bottom
-          edges are dropped. Lowers sharp summits (a skyline sinks a little).
-      "decimate": every ``factor``-th cell, the new cells centred on kept original cell
-          centres, so the surface passes through the original heights there.
-      "max": block maxima (an upper bound of the surface; a skyline rises a little).
-    """
-    factor = int(factor)
-    if factor < 1:
+    if int(factor) != factor or factor < 1:
         raise BadInputError("factor", f"must be a positive integer, got {factor!r}")
-    if method not in ("mean", "decimate", "max"):
-        raise BadInputError("method", f"must be 'mean', 'decimate' or 'max', got {method!r}")
-    if factor == 1:
-        return dsm
+    factor = int(factor)
+    surface = dsm.surface if surface is None else surface
+    if surface not in SURFACES:
+        raise BadInputError("surface", f"must be one of {', '.join(SURFACES)}, got {surface!r}")
+    if surface == "bilinear" or (factor == 1 and surface == "point"):
+        return dsm if dsm.surface == "bilinear" else dsm.with_surface("bilinear")
+    rows, cols = dsm.shape
+    n_fine = rows * cols * factor * factor
+    if factor > 1 and n_fine > MAX_REFINED_CELLS:
+        raise BadInputError("dsm", f"{rows} x {cols} cells refined {factor} x would be {n_fine:,} cells "
+                            f"(at most {MAX_REFINED_CELLS:,}): crop it to the area in view, or draw it "
+                            "bilinear (--dsm-surface bilinear)", dsm.source)
+    fine = refined_grid(dsm.heights_m, surface, factor, dsm.source)
     t = dsm.transform
-    if method == "decimate":
-        offset = (factor - 1) // 2
-        heights = np.ascontiguousarray(dsm.heights_m[offset::factor, offset::factor])
-        # new cell centres = old centres of (offset + factor * i)
-        x0 = t.c + (offset + 0.5) * t.a - 0.5 * factor * t.a
-        y0 = t.f + (offset + 0.5) * t.e - 0.5 * factor * t.e
-        transform = affine.Affine(t.a * factor, 0.0, x0, 0.0, t.e * factor, y0)
-        # kept cells are samples at the new centres, whatever the source's cells were
-        return Dsm(heights, transform, dsm.crs, f"{dsm.source} (every {factor})",
-                   surface="bilinear" if dsm.surface == "bilinear" else "point")
-    rows, cols = dsm.shape[0] // factor, dsm.shape[1] // factor
-    blocks = dsm.heights_m[: rows * factor, : cols * factor].reshape(rows, factor, cols, factor)
-    valid = np.isfinite(blocks)
-    if method == "max":
-        with np.errstate(invalid="ignore"):
-            heights = np.where(valid.any(axis=(1, 3)), np.where(valid, blocks, -np.inf).max(axis=(1, 3)),
-                               np.nan).astype(np.float32)
-    else:
-        total = np.where(valid, blocks, 0.0).sum(axis=(1, 3), dtype=np.float64)
-        count = valid.sum(axis=(1, 3))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            heights = np.where(count > 0, total / count, np.nan).astype(np.float32)
-    transform = affine.Affine(t.a * factor, 0.0, t.c, 0.0, t.e * factor, t.f)
-    # a block mean is an area mean whatever the source was; a block maximum is meant as an
-    # upper bound drawn as it is
-    return Dsm(heights, transform, dsm.crs, f"{dsm.source} (1/{factor} {method})",
-               surface="area" if method == "mean" else "bilinear")
+    transform = affine.Affine(t.a / factor, 0.0, t.c, 0.0, t.e / factor, t.f)
+    return Dsm(fine, transform, dsm.crs, f"{dsm.source} (cubic {surface} surface, x{factor})",
+               surface="bilinear")

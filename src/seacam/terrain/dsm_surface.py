@@ -7,10 +7,12 @@ every summit is already lowered by the averaging. On a 20 m DSM made by averagin
 one the two together sank the skylines of the attitude benchmark by 0.02-0.10 deg, most
 on the near ridges, which tilts the skyline and shows up as roll.
 
-:func:`refine_dsm` reconstructs the surface as a C2 cubic B-spline s(x, y) and samples it
-at the cell centres of a grid ``factor`` times finer, so that the exact bilinear skyline
-kernel then follows it closely (its own lowering of a summit shrinks with the square of
-the cell size). What the values are is the DSM's ``surface``:
+:func:`refined_grid` reconstructs the surface as a C2 cubic B-spline s(x, y) and samples it
+at the cell centres of a grid ``factor`` times finer, so that the exact bilinear ray march
+then follows it closely (its own lowering of a summit shrinks with the square of the cell
+size); :class:`SplineSampler` draws the same surface at scattered points, and
+:func:`bilinear_at` the bilinear one. What the values are (``SURFACES``) is the DSM's
+``surface``:
 
 ``"point"``  heights at the cell centres: s interpolates them (classical cubic-spline
     interpolation; the B-spline prefilter of order 3).
@@ -25,23 +27,23 @@ where the four coarse values around a fine cell are all at or below the sea (<= 
 fine cell keeps the bilinear value, and the spline is never let below the sea where the
 data are not (a cliff's undershoot). The spline's cell means equal the values exactly; the
 drawn grid departs from them where the limiter acts (next to steps and the sea).
+
+Everything here works on arrays (heights, fractional indices), so that the record
+(:mod:`seacam.terrain.dsm`) can draw itself with it and nothing here needs the record.
 """
 
 from __future__ import annotations
 
-import affine
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from seacam.errors import BadInputError
-from seacam.terrain.dsm import SURFACES, Dsm
 
-__all__ = ["refine_dsm", "SplineSampler", "MAX_REFINED_CELLS"]
+__all__ = ["SURFACES", "refined_grid", "SplineSampler", "bilinear_at", "spline_coefficients"]
 
-# The refined grid is 4 bytes a cell (kept, cached on the DSM); making it needs ~50 bytes a
-# coarse cell more for a while (float64 coefficients and filter passes, nodata indices):
-# at the limit, 0.6 GB kept and ~2 GB at the peak.
-MAX_REFINED_CELLS = 150_000_000
+#: What a DSM's values are, i.e. how the terrain between them is drawn (:class:`~seacam.terrain.dsm.Dsm`).
+SURFACES = ("area", "point", "bilinear")
 _BAND_ROWS = 1024  # fine rows post-processed at a time (bounded temporaries)
 
 
@@ -79,39 +81,28 @@ def _fill_nodata(heights: np.ndarray, source: str) -> tuple[np.ndarray, np.ndarr
     return heights[tuple(nearest)], missing
 
 
-def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
-    """A DSM ``factor`` times finer sampling the cubic-spline surface of ``dsm``.
+def refined_grid(heights: np.ndarray, surface: str, factor: int, source: str = "<memory>") -> np.ndarray:
+    """The limited cubic-spline surface of a height grid sampled ``factor`` times finer.
 
     Parameters
     ----------
-    dsm : Dsm
+    heights : (rows, cols) float32
+        Heights, metres; NaN where there is no data.
+    surface : "area" | "point"
+        What the values are (module docstring).
     factor : int
-        Fine cells per coarse cell along each axis (1: the surface at the cell centres,
-        i.e. the values themselves for point heights).
-    surface : "area" | "point" | None
-        What the values are (module docstring); None: ``dsm.surface``. A "bilinear" DSM
-        is returned unchanged (its bilinear surface is already the terrain).
+        Fine cells per coarse cell along each axis (>= 1).
+    source : str
+        Named in errors.
 
     Returns
     -------
-    Dsm
-        Same CRS and outer edges, cells ``factor`` times smaller, ``surface="bilinear"``.
+    (rows * factor, cols * factor) float32
+        The surface at the fine cell centres: fine cell ``factor * k + p`` is centred at
+        coarse index ``k + (p + 0.5) / factor - 0.5`` along each axis.
     """
-    if int(factor) != factor or factor < 1:
-        raise BadInputError("factor", f"must be a positive integer, got {factor!r}")
-    factor = int(factor)
-    surface = dsm.surface if surface is None else surface
-    if surface not in SURFACES:
-        raise BadInputError("surface", f"must be one of {', '.join(SURFACES)}, got {surface!r}")
-    if surface == "bilinear" or (factor == 1 and surface == "point"):
-        return dsm if dsm.surface == "bilinear" else dsm.with_surface("bilinear")
-    rows, cols = dsm.shape
-    n_fine = rows * cols * factor * factor
-    if factor > 1 and n_fine > MAX_REFINED_CELLS:
-        raise BadInputError("dsm", f"{rows} x {cols} cells refined {factor} x would be {n_fine:,} cells "
-                            f"(at most {MAX_REFINED_CELLS:,}): crop it to the area in view, or draw it "
-                            "bilinear (--dsm-surface bilinear)", dsm.source)
-    surface_of = SplineSampler(dsm.heights_m, surface, dsm.source)
+    rows, cols = heights.shape
+    surface_of = SplineSampler(heights, surface, source)
     weights = _phase_weights(factor)
     fine = np.empty((rows * factor, cols * factor), dtype=np.float32)
     for p_row in range(factor):
@@ -126,10 +117,7 @@ def refine_dsm(dsm: Dsm, factor: int = 2, surface: str | None = None) -> Dsm:
         stop = min(rows * factor, start + _BAND_ROWS)
         r0, fr = _lower_neighbour(rows, factor, start, stop)
         fine[start:stop] = surface_of.limit(fine[start:stop], r0[:, None], fr[:, None], c0[None, :], fc[None, :])
-    t = dsm.transform
-    transform = affine.Affine(t.a / factor, 0.0, t.c, 0.0, t.e / factor, t.f)
-    return Dsm(fine, transform, dsm.crs, f"{dsm.source} (cubic {surface} surface, x{factor})",
-               surface="bilinear")
+    return fine
 
 
 def _extrema(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,7 +179,7 @@ def _limited(spline, values, is_max, is_min, missing, r0, fr, c0, fc) -> np.ndar
 
 class SplineSampler:
     """The limited cubic-spline surface of a height grid (``surface`` "area" or "point",
-    as :func:`refine_dsm` draws it) at scattered fractional (row, col) indices, cell
+    as :func:`refined_grid` draws it) at scattered fractional (row, col) indices, cell
     centres at integers; NaN outside the grid of centres and next to nodata."""
 
     def __init__(self, heights: np.ndarray, surface: str, source: str = "<memory>"):
@@ -231,3 +219,24 @@ def _lower_neighbour(n: int, factor: int, start: int = 0, stop: int | None = Non
     x = np.clip((np.arange(start, stop) + 0.5) / factor - 0.5, 0.0, n - 1)
     lower = np.minimum(np.floor(x).astype(np.intp), n - 2)
     return lower, (x - lower).astype(np.float32)
+
+
+@njit(cache=True)
+def bilinear_at(grid, row, col):
+    """(n,) float64: ``grid`` (rows, cols) bilinear between cell centres at fractional
+    indices ``row``, ``col`` ((n,) float64, centres at integers); NaN outside the grid of
+    centres and where a neighbouring value is NaN."""
+    out = np.empty(row.shape[0], dtype=np.float64)
+    rows, cols = grid.shape
+    for i in range(row.shape[0]):
+        r, c = row[i], col[i]
+        if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
+            out[i] = np.nan
+            continue
+        r0 = min(int(r), rows - 2)
+        c0 = min(int(c), cols - 2)
+        fr, fc = r - r0, c - c0
+        top = grid[r0, c0] * (1.0 - fc) + grid[r0, c0 + 1] * fc
+        bottom = grid[r0 + 1, c0] * (1.0 - fc) + grid[r0 + 1, c0 + 1] * fc
+        out[i] = top * (1.0 - fr) + bottom * fr
+    return out

@@ -5,7 +5,8 @@ drawing distance) in equally spaced TRUE azimuths. Each profile follows the DSM'
 surface (:meth:`seacam.terrain.dsm.Dsm.drawn`: the cubic-spline reconstruction of its
 cell means or point heights, sampled twice as finely, or the grid itself for a "bilinear"
 DSM) bilinearly between cell centres and keeps its point of greatest apparent elevation
-angle.
+angle: the last rise of the ray march (:func:`seacam.terrain.ray_march.march_profile`,
+shared with the skyline renderer of :mod:`seacam.sim.skyline`).
 By default that maximum is found exactly: along a line the bilinear surface is quadratic
 within each cell, so the profile is evaluated where it crosses each row and column of
 cell centres and at the vertex of each concave piece (an exact equivalent of a Bresenham
@@ -47,7 +48,6 @@ import numpy as np
 import pyproj
 from numba import njit
 
-from seacam.terrain.dsm import Dsm
 from seacam.errors import BadInputError
 from seacam.geometry import (
     DEFAULT_REFRACTION,
@@ -58,9 +58,11 @@ from seacam.geometry import (
     local_radius_m,
 )
 from seacam.geometry.geodesy import transformer
+from seacam.terrain.dsm import Dsm
+from seacam.terrain.ray_march import BILINEAR, EXACT, NEAREST, march_profile, new_rises
 from seacam.validate import finite, in_range, positive
 
-_MODES = {"exact": 0, "bilinear": 1, "nearest": 2}
+_MODES = {"exact": EXACT, "bilinear": BILINEAR, "nearest": NEAREST}
 
 __all__ = ["SkylineConfig", "SkylineElements", "skyline_elements", "profile_nodes"]
 
@@ -215,188 +217,27 @@ def profile_nodes(dsm: Dsm, lat_deg: float, lon_deg: float, azimuth_rad: np.ndar
 
 
 # ----------------------------------------------------------------------- kernel
-@njit(cache=True, inline="always")
-def _one_minus_cos_and_sin(g):
-    if g < 0.05:
-        g2 = g * g
-        c1 = g2 * (0.5 - g2 * (1.0 / 24.0 - g2 * (1.0 / 720.0)))
-        s = g * (1.0 - g2 * (1.0 / 6.0 - g2 * (1.0 / 120.0)))
-        return c1, s
-    return 1.0 - math.cos(g), math.sin(g)
-
-
-@njit(cache=True, inline="always")
-def _sample(grid, r, c, nearest):
-    rows, cols = grid.shape
-    if nearest:
-        return grid[int(r + 0.5), int(c + 0.5)]
-    r0 = min(int(r), rows - 2)
-    c0 = min(int(c), cols - 2)
-    fr = r - r0
-    fc = c - c0
-    top = grid[r0, c0] + (grid[r0, c0 + 1] - grid[r0, c0]) * fc
-    bottom = grid[r0 + 1, c0] + (grid[r0 + 1, c0 + 1] - grid[r0 + 1, c0]) * fc
-    return top + (bottom - top) * fr
-
-
-EXACT, BILINEAR, NEAREST = 0, 1, 2  # sampling modes of the kernels
-SKIP_CELLS = 7.0  # empty-space skip length; block_max covers 7 cells plus a neighbour
-
-
-@njit(cache=True, inline="always")
-def _advance(grid, r_a, c_a, ur, uc, t, seg, step, mode):
-    """One step along a straight piece of profile from index-space distance ``t``.
-
-    Returns (t_new, t1, h1, t2, h2): where to continue and up to two samples (NaN t1 when
-    there is none); t_new < 0 when the profile has left the grid.
-
-    EXACT: the bilinear surface along a line is quadratic inside each cell, so its maximum
-    lies where the line crosses a row or column of cell centres, or at the vertex of a
-    concave piece: both are returned (the vertex's elevation differs from the piece's
-    true maximum elevation only to second order in its ~1 % change of distance).
-    BILINEAR / NEAREST: one sample at ``t``, then ``step`` further.
-    """
-    rows, cols = grid.shape
-    if mode != EXACT:
-        r = r_a + ur * t
-        c = c_a + uc * t
-        if not (r >= 0.0 and c >= 0.0 and r <= rows - 1 and c <= cols - 1):
-            return -1.0, np.nan, np.nan, t, np.nan
-        return t + step, np.nan, np.nan, t, _sample(grid, r, c, mode == NEAREST)
-    probe = t + 1e-7
-    rm = r_a + ur * probe
-    cm = c_a + uc * probe
-    if not (rm >= 0.0 and cm >= 0.0 and rm < rows - 1 and cm < cols - 1):
-        return -1.0, np.nan, np.nan, t, np.nan
-    r0 = int(rm)
-    c0 = int(cm)
-    t_end = seg
-    if ur > 0.0:
-        t_end = min(t_end, (r0 + 1 - r_a) / ur)
-    elif ur < 0.0:
-        t_end = min(t_end, (r0 - r_a) / ur)
-    if uc > 0.0:
-        t_end = min(t_end, (c0 + 1 - c_a) / uc)
-    elif uc < 0.0:
-        t_end = min(t_end, (c0 - c_a) / uc)
-    if t_end <= t:
-        t_end = t + 1e-6
-    h00 = grid[r0, c0]
-    ar = grid[r0 + 1, c0] - h00
-    ac = grid[r0, c0 + 1] - h00
-    q = grid[r0 + 1, c0 + 1] - h00 - ar - ac
-    fr0 = r_a - r0
-    fc0 = c_a - c0
-    fr = fr0 + ur * t_end
-    fc = fc0 + uc * t_end
-    h_end = h00 + ar * fr + ac * fc + q * fr * fc
-    t_v = np.nan
-    h_v = np.nan
-    curvature = q * ur * uc
-    if curvature < 0.0:
-        vertex = -(ar * ur + ac * uc + q * (ur * fc0 + uc * fr0)) / (2.0 * curvature)
-        if t < vertex < t_end:
-            fr = fr0 + ur * vertex
-            fc = fc0 + uc * vertex
-            t_v = vertex
-            h_v = h00 + ar * fr + ac * fc + q * fr * fc
-    return t_end, t_v, h_v, t_end, h_end
-
-
-@njit(cache=True, inline="always")
-def _can_skip(block_max, r, c, d_near, d_far, alt, radius, best):
-    """True if no height within SKIP_CELLS of (r, c) can beat tan(elevation) ``best``.
-
-    Heights are bounded by the dilated block maximum hb; tan(elevation) of a point of
-    height h at distance d is at most (h - alt) / ((R + h) sin(d / R)) (the curvature drop
-    only lowers it), which for hb >= alt is largest at the near end, else at the far end.
-    """
-    rows = block_max.shape[0] * 8
-    cols = block_max.shape[1] * 8
-    if not (r >= 0.0 and c >= 0.0 and r < rows and c < cols):
-        return False
-    hb = block_max[int(r) >> 3, int(c) >> 3]
-    d_ref = d_near if hb >= alt else d_far
-    s_ref = _one_minus_cos_and_sin(d_ref / radius)[1]
-    return s_ref > 0.0 and (hb - alt) / ((radius + hb) * s_ref) <= best
-
-
 @njit(cache=True)
 def _skyline_kernel(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
                     mode, out_ratio, out_dist, out_height, out_row, out_col):
-    """Per profile, the sample with the greatest tan(elevation); -inf where none."""
-    n, m = node_row.shape
-    rh = radius + h_max
-    skip = SKIP_CELLS if mode == EXACT else max(1, int(SKIP_CELLS / step)) * step
-    # beyond the central angle g0 the best conceivable element (height h_max) only sinks
-    g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
-    for i in range(n):
-        best = -np.inf
-        best_d = np.nan
-        best_h = np.nan
-        best_r = np.nan
-        best_c = np.nan
-        done = False
-        counter = 0
-        t_start = 0.5  # half a cell out: not the camera's own cell
-        for j in range(m - 1):
-            r_a, c_a, d_a = node_row[i, j], node_col[i, j], node_dist[i, j]
-            dr = node_row[i, j + 1] - r_a
-            dc = node_col[i, j + 1] - c_a
-            dd = node_dist[i, j + 1] - d_a
-            seg = math.sqrt(dr * dr + dc * dc)
-            if seg <= 0.0:
-                continue
-            ur, uc, ud = dr / seg, dc / seg, dd / seg
-            t = t_start
-            t_check = t
-            while t < seg:
-                if t >= t_check:
-                    if _can_skip(block_max, r_a + ur * t, c_a + uc * t, d_a + ud * t,
-                                 d_a + ud * (t + skip), alt, radius, best):
-                        t += skip
-                        t_check = t
-                        continue
-                    t_check = t + skip
-                t_new, t1, h1, t2, h2 = _advance(grid, r_a, c_a, ur, uc, t, seg, step, mode)
-                if t_new < 0.0:
-                    done = True
-                    break
-                for which in range(2):
-                    ts = t1 if which == 0 else t2
-                    h = h1 if which == 0 else h2
-                    if ts != ts or h != h:  # no sample, or nodata
-                        continue
-                    d = d_a + ud * ts
-                    if d > max_dist:
-                        done = True
-                        break
-                    g = d / radius
-                    c1, s = _one_minus_cos_and_sin(g)
-                    ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
-                    if ratio > best:
-                        best = ratio
-                        best_d = d
-                        best_h = h
-                        best_r = r_a + ur * ts
-                        best_c = c_a + uc * ts
-                    counter += 1
-                    if counter >= 32:
-                        counter = 0
-                        if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
-                            done = True
-                            break
-                if done:
-                    break
-                t = t_new
-            if done:
-                break
-            t_start = t - seg  # carry the step across the node
-        out_ratio[i] = best
-        out_dist[i] = best_d
-        out_height[i] = best_h
-        out_row[i] = best_r
-        out_col[i] = best_c
+    """Per profile, its last rise (:func:`~seacam.terrain.ray_march.march_profile`): the
+    sample with the greatest tan(elevation); -inf where none."""
+    rises = new_rises()
+    for i in range(node_row.shape[0]):
+        n, _, rises = march_profile(grid, block_max, node_row[i], node_col[i], node_dist[i], step, alt,
+                                    radius, h_max, max_dist, mode, rises)
+        if n == 0:
+            out_ratio[i] = -np.inf
+            out_dist[i] = np.nan
+            out_height[i] = np.nan
+            out_row[i] = np.nan
+            out_col[i] = np.nan
+            continue
+        out_ratio[i] = rises[n - 1, 0]
+        out_dist[i] = rises[n - 1, 1]
+        out_height[i] = rises[n - 1, 2]
+        out_row[i] = rises[n - 1, 3]
+        out_col[i] = rises[n - 1, 4]
 
 
 # ------------------------------------------------------------------------ public

@@ -89,7 +89,7 @@ def register(app: typer.Typer) -> None:
         plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the skyline profile and map."),
     ) -> None:
         """The DSM elements forming the skyline seen from a position (thesis 3.2.1)."""
-        from seacam.terrain.dsm import read_dsm
+        from seacam.terrain import read_dsm
         from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
         lat, lon, alt = parse_numbers("--position", position, 3)

@@ -38,7 +38,7 @@ def setup_scene(dsm_path: Path, camera_name: str, position: str, n_lines: int, r
                 dsm_surface: str = "auto"):
     """(dsm, spec, camera with zero attitude, skyline elements) for a fixed position;
     ``dsm_surface``: what the DSM's values are (``--dsm-surface``)."""
-    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain import read_dsm
     from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 
     lat, lon, alt = parse_numbers("--position", position, 3)
