@@ -186,13 +186,30 @@ def march_profile(grid, block_max, node_row, node_col, node_dist, step, alt, rad
     ended : REACHED_END | HIDDEN_BEYOND | MAX_DISTANCE
     rises : the buffer (the one given unless it had to grow)
     """
+    n, ended = _march(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
+                      mode, rises)
+    if n > rises.shape[0]:  # rare: march again into a buffer that holds them all (same rises)
+        rises = new_rises(max(n, 2 * rises.shape[0]))
+        n, ended = _march(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist,
+                          mode, rises)
+    return n, ended, rises
+
+
+@njit(cache=True)
+def _march(grid, block_max, node_row, node_col, node_dist, step, alt, radius, h_max, max_dist, mode, rises):
+    """:func:`march_profile` into ``rises`` as far as it holds them; returns (n, ended), n
+    counting all rises, also those it had no room for. (Growing the buffer inside the loop
+    made the march 1.6 x slower.)"""
     m = node_row.shape[0]
+    capacity = rises.shape[0]
     rh = radius + h_max
     skip = SKIP_CELLS if mode == EXACT else max(1, int(SKIP_CELLS / step)) * step
     # beyond the central angle g0 the best conceivable element (height h_max) only sinks
     g0 = math.acos(rh / (radius + alt)) if alt > h_max else 0.0
     best = -np.inf
     n = 0
+    ended = REACHED_END
+    done = False
     counter = 0
     t_start = 0.5  # half a cell out: not the camera's own cell
     for j in range(m - 1):
@@ -216,7 +233,8 @@ def march_profile(grid, block_max, node_row, node_col, node_dist, step, alt, rad
                 t_check = t + skip
             t_new, t1, h1, t2, h2 = _advance(grid, r_a, c_a, ur, uc, t, seg, step, mode)
             if t_new < 0.0:
-                return n, REACHED_END, rises
+                done = True
+                break
             for which in range(2):
                 ts = t1 if which == 0 else t2
                 h = h1 if which == 0 else h2
@@ -224,30 +242,35 @@ def march_profile(grid, block_max, node_row, node_col, node_dist, step, alt, rad
                     continue
                 d = d_a + ud * ts
                 if d > max_dist:
-                    return n, MAX_DISTANCE, rises
+                    done = True
+                    ended = MAX_DISTANCE
+                    break
                 g = d / radius
                 c1, s = _one_minus_cos_and_sin(g)
                 ratio = ((h - alt) - (radius + h) * c1) / ((radius + h) * s)
                 if ratio > best:
                     best = ratio
-                    if n == rises.shape[0]:
-                        grown = np.empty((2 * n, rises.shape[1]), dtype=np.float64)
-                        grown[:n] = rises
-                        rises = grown
-                    rises[n, 0] = ratio
-                    rises[n, 1] = d
-                    rises[n, 2] = h
-                    rises[n, 3] = r_a + ur * ts
-                    rises[n, 4] = c_a + uc * ts
-                    probe = t + 1e-7  # as _advance picks the cell
-                    rises[n, 5] = int(r_a + ur * probe)
-                    rises[n, 6] = int(c_a + uc * probe)
+                    if n < capacity:
+                        rises[n, 0] = ratio
+                        rises[n, 1] = d
+                        rises[n, 2] = h
+                        rises[n, 3] = r_a + ur * ts
+                        rises[n, 4] = c_a + uc * ts
+                        probe = t + 1e-7  # as _advance picks the cell
+                        rises[n, 5] = int(r_a + ur * probe)
+                        rises[n, 6] = int(c_a + uc * probe)
                     n += 1
                 counter += 1
                 if counter >= _CHECK_EVERY:
                     counter = 0
                     if g > g0 and ((h_max - alt) - rh * c1) / (rh * s) < best:
-                        return n, HIDDEN_BEYOND, rises
+                        done = True
+                        ended = HIDDEN_BEYOND
+                        break
+            if done:
+                break
             t = t_new
+        if done:
+            break
         t_start = t - seg  # carry the step across the node
-    return n, REACHED_END, rises
+    return n, ended
