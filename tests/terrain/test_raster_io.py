@@ -4,6 +4,7 @@ headers, non-finite or rotated transforms, no data; for DSMs and for search's PO
 from __future__ import annotations
 
 import os
+import warnings
 
 import affine
 import numpy as np
@@ -192,3 +193,31 @@ def test_write_dsm_is_atomic_with_the_usual_permissions(tmp_path):
     np.testing.assert_array_equal(read_dsm(path).heights_m, dsm.heights_m)
     with pytest.raises(BadInputError, match="exists"):
         write_dsm(dsm, path)
+
+
+def test_a_raster_without_georeference_is_refused_without_a_warning(tmp_path):
+    path = tmp_path / "plain.tif"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # rasterio warns on writing it too
+        with rasterio.open(path, "w", driver="GTiff", width=30, height=30, count=1, dtype="float32") as dst:
+            dst.write(np.ones((30, 30), np.float32), 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning would print before the CLI's one line
+        with pytest.raises(BadInputError, match=r"plain\.tif: dsm: has no geotransform"):
+            read_dsm(path)
+        with pytest.raises(BadInputError, match=r"poc_map: has no geotransform"):
+            load_poc_map(path)
+
+
+def test_bad_rasters_on_the_command_line_exit_2_with_one_line(tmp_path, capsys):
+    from seacam.cli import main
+
+    not_a_tiff = tmp_path / "text.tif"
+    not_a_tiff.write_text("not a GeoTIFF\n")
+    for path, problem in ((_sparse_geotiff(tmp_path / "huge.tif", 100_000), "its header claims"),
+                          (not_a_tiff, "not recognized as being in a supported file format")):
+        code = main(["attitude", "skyline-elements", "--dsm", str(path), "--position", "69.4,15.0,100",
+                     "--out", str(tmp_path / "elements.csv")])
+        err = capsys.readouterr().err
+        assert code == 2 and problem in err and err.count("\n") == 1, err
+        assert not (tmp_path / "elements.csv").exists()

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -121,27 +122,35 @@ def read_raster(path: str | os.PathLike, field: str, max_cells: int = MAX_RASTER
     Raises
     ------
     BadInputError
-        The file is missing or unreadable, claims more than ``max_cells`` cells, has a
-        non-finite, zero-sized, rotated or off-Earth transform, or no data at all.
+        The file is missing or unreadable, claims more than ``max_cells`` cells, has no
+        geotransform or a non-finite, zero-sized, rotated or off-Earth one, or no data at all.
     """
     path = Path(path)
     where = str(path)
     if not path.is_file():
         raise BadInputError(field, f"no such file: {where!r}")
     try:
-        with rasterio.open(path) as src:
+        with warnings.catch_warnings():
+            # a file without a georeference is refused below, with the reason, not warned about
+            warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+            src = rasterio.open(path)
+        with src:
             rows, cols = src.height, src.width
             if not rows * cols <= max_cells:
                 raise BadInputError(field, f"its header claims {cols:,} x {rows:,} cells (at most {max_cells:,}): "
                                     "crop it to the area needed", where)
             transform = src.transform
+            if transform.is_identity and not src.gcps[0]:
+                raise BadInputError(field, "has no geotransform: it is not georeferenced (e.g. gdal_edit.py "
+                                    "-a_ullr ULX ULY LRX LRY -a_srs EPSG:25833)", where)
             crs = None if src.crs is None else pyproj.CRS.from_user_input(src.crs.to_wkt())
             _check_transform(transform, crs, rows, cols, field, where)
             values = src.read(1, masked=True)
             tags = src.tags()
             units = (src.units[0] or "") if src.units else ""
     except rasterio.errors.RasterioError as error:
-        raise BadInputError(field, f"cannot read {where!r}: {error}") from None
+        reason = error.__cause__ or error  # GDAL's own message, where rasterio points to it
+        raise BadInputError(field, f"cannot read {where!r}: {reason}") from None
     valid = ~np.ma.getmaskarray(values)
     if values.dtype.kind == "f":
         valid &= np.isfinite(values.data)
