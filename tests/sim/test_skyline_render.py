@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from seacam.terrain import Dsm, generate_dsm, write_dsm
+from seacam.terrain import generate_dsm, write_dsm
 from seacam.terrain.skyline_elements import SkylineConfig, skyline_elements
 from seacam.cli import main
 from seacam.errors import BadInputError

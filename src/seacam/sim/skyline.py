@@ -31,12 +31,12 @@ import numpy as np
 from numba import njit
 
 from seacam.errors import BadInputError
-from seacam.geometry import GEOD, crs_to_geodetic, effective_radius_m, horizon_dip_rad
+from seacam.geometry import effective_radius_m
 from seacam.geometry.camera import Camera
 from seacam.sim.sensor import SensorModel
 from seacam.terrain.dsm import Dsm
 from seacam.terrain.ray_march import EXACT, HIDDEN_BEYOND, march_profile, new_rises
-from seacam.terrain.skyline_elements import SkylineConfig, SkylineElements, profile_nodes
+from seacam.terrain.skyline_elements import SkylineConfig, SkylineElements, elements_of_maxima, profile_nodes
 from seacam.validate import in_range
 
 __all__ = ["SkylineScene", "RenderedPhoto", "SkylineRenderer", "render_skyline_photo"]
@@ -352,27 +352,11 @@ class SkylineRenderer:
         radiance = self._buffer("image", (height, width))
         _resample(pano, map_az.astype(np.float64), map_el.astype(np.float64), block, radiance)
         image = sensor.apply(radiance, rng)
-        elements = _panorama_elements(self.dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt,
-                                      prow, pcol, sea)
+        elements = elements_of_maxima(self.dsm, lat, lon, alt, azimuth, ratio, dist, hgt, prow, pcol,
+                                      camera.radius_m, camera.refraction, sea)
         rows = skyline_rows(camera, elements)
         return RenderedPhoto(image, rows, camera, elements, time.perf_counter() - start,
                              radiance.copy() if keep_radiance else None)
-
-
-def _panorama_elements(dsm, lat, lon, alt, camera, azimuth, ratio, dist, hgt, prow, pcol, sea):
-    dip = horizon_dip_rad(alt, camera.radius_m, camera.refraction)
-    r_eff = effective_radius_m(camera.radius_m, camera.refraction)
-    elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, ratio)))
-    dist = np.where(sea, r_eff * dip, dist)
-    x, y = dsm.xy_of(np.where(sea, 0.0, prow), np.where(sea, 0.0, pcol))
-    e_lat, e_lon = (np.array(a, dtype=np.float64) for a in crs_to_geodetic(x, y, dsm.crs))
-    if sea.any():
-        lon_h, lat_h, _ = GEOD.fwd(np.full(sea.sum(), lon), np.full(sea.sum(), lat),
-                                   np.degrees(azimuth[sea]), dist[sea])
-        e_lat[sea], e_lon[sea] = lat_h, lon_h
-    return SkylineElements(azimuth, elevation, dist, np.where(sea, 0.0, hgt), sea, e_lat, e_lon,
-                           float(lat), float(lon), float(alt), float(camera.refraction),
-                           float(camera.radius_m))
 
 
 def skyline_rows(camera: Camera, elements: SkylineElements) -> np.ndarray:

@@ -42,7 +42,7 @@ laying the profile on the grid are offered:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pyproj
@@ -64,7 +64,7 @@ from seacam.validate import finite, in_range, positive
 
 _MODES = {"exact": EXACT, "bilinear": BILINEAR, "nearest": NEAREST}
 
-__all__ = ["SkylineConfig", "SkylineElements", "skyline_elements", "profile_nodes"]
+__all__ = ["SkylineConfig", "SkylineElements", "skyline_elements", "profile_nodes", "elements_of_maxima"]
 
 
 @dataclass(frozen=True)
@@ -285,25 +285,47 @@ def skyline_elements(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float,
                     np.ascontiguousarray(node_dist), float(config.step_cells), alt, r_eff,
                     dsm.max_height_m(), max_dist, _MODES[config.sampling],
                     ratio, dist, height, row, col)
-    dip = horizon_dip_rad(alt, radius, config.refraction)
-    # a sea-level sample never rises above the sea horizon (it can only touch it)
-    sea = ~(ratio > math.tan(-dip)) | ~(height > 0.0)
-    elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, ratio)))
-    horizon_distance = r_eff * dip
-    dist = np.where(sea, horizon_distance, dist)
-    height = np.where(sea, 0.0, height)
+    elements = elements_of_maxima(dsm, lat_deg, lon_deg, alt, azimuth, ratio, dist, height, row, col, radius,
+                                  config.refraction)
+    # the relief of the given grid (before its refinement) at each element
+    sea = elements.is_sea_horizon
     x, y = dsm.xy_of(np.where(sea, 0.0, row), np.where(sea, 0.0, col))
     given_row, given_col = given.rowcol_of(x, y)
     rows_given, cols_given = given.shape
     roughness = given.roughness_at_m(np.clip(np.rint(given_row), 0, rows_given - 1),
                                      np.clip(np.rint(given_col), 0, cols_given - 1))
-    roughness = np.where(sea, 0.0, roughness)
-    lat, lon = crs_to_geodetic(x, y, dsm.crs)
-    lat, lon = np.array(lat, dtype=np.float64), np.array(lon, dtype=np.float64)
+    return replace(elements, max_distance_m=config.max_distance_m, dsm_cell_m=given.cell_size_m,
+                   dsm_roughness_m=np.where(sea, 0.0, roughness))
+
+
+def elements_of_maxima(dsm: Dsm, lat_deg: float, lon_deg: float, alt_m: float, azimuth_rad: np.ndarray,
+                       tan_elevation: np.ndarray, distance_m: np.ndarray, height_m: np.ndarray,
+                       row: np.ndarray, col: np.ndarray, radius_m: float, refraction: float,
+                       sea: np.ndarray | None = None) -> SkylineElements:
+    """Skyline elements from each profile's last rise (:func:`~seacam.terrain.ray_march.march_profile`).
+
+    Parameters
+    ----------
+    dsm : Dsm
+        The drawn grid the profiles were marched on (``row``, ``col`` index it).
+    lat_deg, lon_deg, alt_m : the camera (WGS84 degrees, metres above the sea).
+    azimuth_rad, tan_elevation, distance_m, height_m, row, col : (n,) float
+        Per profile its true azimuth and last rise (-inf / NaN where it has none).
+    radius_m, refraction : the earth radius used and the refraction coefficient.
+    sea : (n,) bool, optional
+        Where the element is the sea horizon; default: where nothing rises above it (a
+        sea-level sample never does: it can only touch it).
+    """
+    dip = horizon_dip_rad(alt_m, radius_m, refraction)
+    if sea is None:
+        sea = ~(tan_elevation > math.tan(-dip)) | ~(height_m > 0.0)
+    elevation = np.where(sea, -dip, np.arctan(np.where(sea, 0.0, tan_elevation)))
+    dist = np.where(sea, effective_radius_m(radius_m, refraction) * dip, distance_m)
+    x, y = dsm.xy_of(np.where(sea, 0.0, row), np.where(sea, 0.0, col))
+    lat, lon = (np.array(v, dtype=np.float64) for v in crs_to_geodetic(x, y, dsm.crs))
     if sea.any():
         lon_h, lat_h, _ = GEOD.fwd(np.full(sea.sum(), lon_deg), np.full(sea.sum(), lat_deg),
-                                   np.degrees(azimuth[sea]), np.full(sea.sum(), horizon_distance))
+                                   np.degrees(azimuth_rad[sea]), dist[sea])
         lat[sea], lon[sea] = lat_h, lon_h
-    return SkylineElements(azimuth, elevation, dist, height, sea, lat, lon, float(lat_deg),
-                           float(lon_deg), alt, float(config.refraction), radius,
-                           config.max_distance_m, given.cell_size_m, roughness)
+    return SkylineElements(azimuth_rad, elevation, dist, np.where(sea, 0.0, height_m), sea, lat, lon,
+                           float(lat_deg), float(lon_deg), float(alt_m), float(refraction), float(radius_m))
