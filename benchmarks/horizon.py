@@ -242,7 +242,7 @@ def figures() -> dict:
     figure.savefig(out / "horizon_ir.png")
     plt.close(figure)
 
-    from seacam.terrain.dsm import read_dsm
+    from seacam.terrain import read_dsm
     from seacam.sim.skyline import render_skyline_photo
 
     dsm = read_dsm(data_dir() / "dem" / "N69E018.hgt")

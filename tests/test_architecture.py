@@ -77,11 +77,7 @@ def test_a_new_sub_package_must_be_given_a_floor(tmp_path):
 # which sees modules only; a part uses another part through its public names.
 # Known crossings, being removed by issue 8 item 2 (one ray march for terrain and sim): the
 # test fails when one of them is gone too, so delete it from here then.
-KNOWN_PRIVATE_CROSSINGS = {
-    ("seacam.sim.skyline", "seacam.terrain.skyline_elements", "_advance"),
-    ("seacam.sim.skyline", "seacam.terrain.skyline_elements", "_can_skip"),
-    ("seacam.sim.skyline", "seacam.terrain.skyline_elements", "_one_minus_cos_and_sin"),
-}
+KNOWN_PRIVATE_CROSSINGS: set[tuple[str, str, str]] = set()
 
 
 def private_names_imported_across_parts(src: Path) -> set[tuple[str, str, str]]:
