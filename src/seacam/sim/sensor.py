@@ -1,8 +1,11 @@
-"""A simple, reusable camera sensor model: optics blur, read noise, quantisation.
+"""The one camera sensor and optics model of every renderer.
 
 The renderers produce a noise-free image of scene radiance as floats in [0, 1] (with
-any lens distortion already applied geometrically, see :attr:`SensorModel.distortion`);
-:meth:`SensorModel.apply` turns it into what the camera would record.
+any lens distortion already applied geometrically, see :attr:`SensorModel.distortion`,
+and small objects drawn with their exact sub-pixel coverage, :func:`pixel_coverage`);
+:meth:`SensorModel.apply` turns it into what the camera would record: motion blur along
+the image path of the exposure (:func:`motion_kernel`, thesis 2.2.2), optical blur
+(Gaussian point spread), rolling-shutter row shifts, shot and read noise, quantisation.
 """
 
 from __future__ import annotations
@@ -11,23 +14,29 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+import shapely
 from numba import njit
 
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion
 from seacam.validate import in_range
 
-__all__ = ["SensorModel"]
+__all__ = ["SensorModel", "pixel_coverage", "motion_kernel"]
 
 
 @njit(cache=True)
-def _quantise(signal, noise, full_scale, noise_scale, out):
-    """out = round(clip(signal * full_scale + noise * noise_scale, 0, full_scale)), one pass."""
+def _quantise(signal, noise, full_scale, noise_scale, shot_scale, out):
+    """out = round(clip(signal * full_scale + noise * std, 0, full_scale)), one pass; std is
+    the read noise ``noise_scale`` with shot noise of variance ``signal * shot_scale`` added."""
     with_noise = noise.shape[0] == signal.shape[0]
+    read2 = noise_scale * noise_scale
     for i in range(signal.shape[0]):
         value = signal[i] * full_scale + 0.5
         if with_noise:
-            value += noise[i] * noise_scale
+            if shot_scale > 0.0 and signal[i] > 0.0:
+                value += noise[i] * np.sqrt(read2 + signal[i] * shot_scale)
+            else:
+                value += noise[i] * noise_scale
         if value < 0.0:
             value = 0.0
         elif value > full_scale:
@@ -50,16 +59,30 @@ class SensorModel:
         It overrides the camera spec's own distortion while rendering.
     bit_depth : int
         8 gives uint8; 9-16 give uint16 with full scale 2**bit_depth - 1.
+    full_well_e : float
+        Electrons at full scale: shot noise has variance ``signal * full_well_e`` electrons
+        (Poisson, drawn as its Gaussian limit); 0 = no shot noise.
+    exposure_s : float
+        Integration time; the renderers turn the camera's motion during it into the
+        ``motion_px`` path given to :meth:`apply`.
+    rolling_shutter_s : float
+        Readout time from the first row to the last (0 = global shutter).
     """
 
     noise_std: float = 2.0
     blur_sigma_px: float = 0.8
     distortion: Distortion | None = None
     bit_depth: int = 8
+    full_well_e: float = 0.0
+    exposure_s: float = 0.0
+    rolling_shutter_s: float = 0.0
 
     def __post_init__(self):
         in_range("noise_std", self.noise_std, 0.0, 255.0)
         in_range("blur_sigma_px", self.blur_sigma_px, 0.0, 50.0)
+        in_range("full_well_e", self.full_well_e, 0.0, 1e9)
+        in_range("exposure_s", self.exposure_s, 0.0, 10.0)
+        in_range("rolling_shutter_s", self.rolling_shutter_s, 0.0, 1.0)
         if int(self.bit_depth) != self.bit_depth or not 8 <= self.bit_depth <= 16:
             raise BadInputError("bit_depth", f"must be an integer in [8, 16], got {self.bit_depth!r}")
 
@@ -71,16 +94,25 @@ class SensorModel:
     def dtype(self):
         return np.uint8 if self.bit_depth == 8 else np.uint16
 
-    def apply(self, image_float: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def apply(self, image_float: np.ndarray, rng: np.random.Generator, motion_px: np.ndarray | None = None,
+              row_shift_px: np.ndarray | None = None) -> np.ndarray:
         """Ideal radiance (H, W) or (H, W, C) floats in [0, 1] -> recorded integer image.
 
-        Blur, then additive Gaussian noise, then rounding and clipping to the bit depth.
-        Deterministic for a given ``rng`` state.
+        Motion blur along ``motion_px`` ((K, 2) image displacements (du, dv) of the scene
+        at K even instants of the exposure, pixels), rolling-shutter shifts ``row_shift_px``
+        ((H, 2): (du, dv) of each row's readout instant), optical blur, then shot and read
+        noise, then rounding and clipping to the bit depth. Deterministic for a given ``rng``.
         """
         image = np.asarray(image_float)
         if image.ndim not in (2, 3):
             raise BadInputError("image_float", f"must be (H, W) or (H, W, C), got {image.shape}")
         work = image.astype(np.float32, copy=False)
+        if motion_px is not None:
+            kernel, anchor = motion_kernel(motion_px)
+            if kernel.size > 1:
+                work = cv2.filter2D(work, -1, kernel, anchor=anchor, borderType=cv2.BORDER_REFLECT)
+        if row_shift_px is not None:
+            work = _shift_rows(work, np.asarray(row_shift_px, np.float32))
         if self.blur_sigma_px > 0:
             # kernel out to 3.5 sigma; BORDER_REFLECT keeps the edges unbiased
             size = 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
@@ -90,9 +122,92 @@ class SensorModel:
             work = work.copy()
         out = np.empty(work.shape, dtype=self.dtype)
         noise_scale = self.noise_std * self.full_scale / 255.0
-        if self.noise_std > 0:
+        if self.noise_std > 0 or self.full_well_e > 0:
             noise = rng.standard_normal(work.size, dtype=np.float32)
         else:
             noise = np.zeros(1, dtype=np.float32)
-        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, out.reshape(-1))
+        # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
+        shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
+        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
         return out
+
+
+def _shift_rows(image: np.ndarray, shift_px: np.ndarray) -> np.ndarray:
+    """Each row v resampled at (u + du_v, v + dv_v): a rolling shutter's per-row pose."""
+    height, width = image.shape[:2]
+    map_u = np.arange(width, dtype=np.float32)[None, :] + shift_px[:, 0:1]
+    map_v = np.arange(height, dtype=np.float32)[:, None] + shift_px[:, 1:2] + np.zeros((1, width), np.float32)
+    fixed_a, fixed_b = cv2.convertMaps(map_u.astype(np.float32) + np.zeros_like(map_v, np.float32),
+                                       map_v.astype(np.float32), cv2.CV_16SC2)
+    return cv2.remap(image, fixed_a, fixed_b, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+
+
+def motion_kernel(path_px: np.ndarray, oversample: int = 8) -> tuple[np.ndarray, tuple[int, int]]:
+    """Blur kernel of a scene moving along ``path_px`` during the exposure.
+
+    ``path_px`` (K, 2): displacement (du, dv) of the image at K even instants, pixels.
+    The kernel is the time each displacement is held, splatted bilinearly along the
+    path drawn ``oversample`` times finer; it sums to 1. Returns (kernel, anchor) for
+    ``cv2.filter2D`` (which correlates: the kernel is flipped so that the output at x
+    averages the ideal image at x - d(t)).
+    """
+    path = np.asarray(path_px, np.float64).reshape(-1, 2)
+    if len(path) < 2:
+        return np.ones((1, 1), np.float32), (0, 0)
+    t = np.linspace(0.0, 1.0, len(path))
+    fine = np.linspace(0.0, 1.0, (len(path) - 1) * oversample + 1)
+    # the image point seen at x came from x - d: correlate with the reflected path
+    du, dv = -np.interp(fine, t, path[:, 0]), -np.interp(fine, t, path[:, 1])
+    u0, v0 = int(np.floor(du.min())), int(np.floor(dv.min()))
+    width, height = int(np.floor(du.max())) - u0 + 2, int(np.floor(dv.max())) - v0 + 2
+    kernel = np.zeros((height, width), np.float64)
+    fu, fv = du - u0, dv - v0
+    iu, iv = np.floor(fu).astype(int), np.floor(fv).astype(int)
+    au, av = fu - iu, fv - iv
+    for weight, ru, rv in (((1 - au) * (1 - av), 0, 0), (au * (1 - av), 1, 0), ((1 - au) * av, 0, 1), (au * av, 1, 1)):
+        np.add.at(kernel, (iv + rv, iu + ru), weight)
+    kernel /= kernel.sum()
+    keep_r, keep_c = np.flatnonzero(kernel.sum(1) > 1e-12), np.flatnonzero(kernel.sum(0) > 1e-12)
+    kernel = kernel[keep_r[0]:keep_r[-1] + 1, keep_c[0]:keep_c[-1] + 1]
+    # anchor: the kernel element for zero displacement
+    anchor = (-u0 - int(keep_c[0]), -v0 - int(keep_r[0]))
+    if not (0 <= anchor[0] < kernel.shape[1] and 0 <= anchor[1] < kernel.shape[0]):
+        # a path that never passes through zero: pad the kernel so that the anchor is inside
+        pad_l, pad_t = max(0, -anchor[0]), max(0, -anchor[1])
+        pad_r = max(0, anchor[0] - kernel.shape[1] + 1)
+        pad_b = max(0, anchor[1] - kernel.shape[0] + 1)
+        kernel = np.pad(kernel, ((pad_t, pad_b), (pad_l, pad_r)))
+        anchor = (anchor[0] + pad_l, anchor[1] + pad_t)
+    return kernel.astype(np.float32), anchor
+
+
+def pixel_coverage(polygon_px: np.ndarray, width: int, height: int):
+    """Exact fraction of each pixel covered by a polygon (the area of their intersection).
+
+    ``polygon_px`` (M, 2) vertices (u, v), or a shapely (multi)polygon in pixels; pixel
+    (u, v) is the unit square centred on it. Returns (row0, col0, coverage) with coverage
+    a float32 (rows, cols) window of the image holding the polygon (empty when it lies
+    outside the image).
+    """
+    if isinstance(polygon_px, shapely.Geometry):
+        polygon = polygon_px
+    else:
+        polygon = shapely.Polygon(np.asarray(polygon_px, np.float64))
+    if not polygon.is_valid:
+        polygon = polygon.buffer(0)
+    if polygon.is_empty or polygon.area <= 0:
+        return 0, 0, np.zeros((0, 0), np.float32)
+    umin, vmin, umax, vmax = polygon.bounds
+    c0, r0 = max(0, int(np.floor(umin + 0.5))), max(0, int(np.floor(vmin + 0.5)))
+    c1, r1 = min(width - 1, int(np.floor(umax + 0.5))), min(height - 1, int(np.floor(vmax + 0.5)))
+    if c1 < c0 or r1 < r0:
+        return 0, 0, np.zeros((0, 0), np.float32)
+    uu, vv = np.meshgrid(np.arange(c0, c1 + 1, dtype=np.float64), np.arange(r0, r1 + 1, dtype=np.float64))
+    boxes = shapely.box(uu.ravel() - 0.5, vv.ravel() - 0.5, uu.ravel() + 0.5, vv.ravel() + 0.5)
+    shapely.prepare(polygon)
+    area = np.zeros(boxes.shape, np.float64)
+    inside = shapely.contains(polygon, boxes)
+    area[inside] = 1.0
+    edge = ~inside & shapely.intersects(polygon, boxes)
+    area[edge] = shapely.area(shapely.intersection(boxes[edge], polygon))
+    return r0, c0, area.reshape(uu.shape).astype(np.float32)

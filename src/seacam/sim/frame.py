@@ -1,0 +1,236 @@
+"""What both sea renderers share for one frame: the rays, the horizon, the objects'
+silhouettes and coverage, the label mask, and the image motion during the exposure.
+
+All geometry goes through :class:`seacam.geometry.Camera` (its public methods): rays
+from ``pixel_rays_ned`` on a coarse grid (smooth, interpolated by the kernels), the
+horizon from ``horizon_pixels``, silhouettes from ``project_ned``, so the rendered image
+and its truth agree with what geometry says the camera sees.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from seacam.geometry import Camera
+from seacam.sim.scene import Part, SceneObject, SeaScene, object_parts, sea_point_ned
+from seacam.sim.sensor import pixel_coverage
+
+__all__ = ["LABELS", "FrameGeometry", "frame_geometry", "ObjectView", "object_views", "motion_path_px",
+           "composite", "RAY_STEP_PX"]
+
+LABELS = {"sky": 0, "land": 1, "sea": 2, "ice": 3, "object": 4}
+RAY_STEP_PX = 8
+
+
+@dataclass
+class FrameGeometry:
+    """Rays on a coarse grid (every ``step`` px, (Hc, Wc, 3) NED), the horizon row of each
+    column (W,) (NaN: not in that column), and whether a column without a horizon is all
+    sea (``below``) or all sky."""
+
+    camera: Camera
+    rays_coarse: np.ndarray
+    step: int
+    horizon_v: np.ndarray
+    all_sea: bool
+    altitude_m: float
+
+
+def frame_geometry(camera: Camera, step: int = RAY_STEP_PX) -> FrameGeometry:
+    k = camera.intrinsics
+    us = np.arange(0, k.width + step, step, dtype=np.float64)
+    vs = np.arange(0, k.height + step, step, dtype=np.float64)
+    uu, vv = np.meshgrid(us, vs)
+    rays = camera.pixel_rays_ned(np.column_stack([uu.ravel(), vv.ravel()])).reshape(len(vs), len(us), 3)
+    horizon = camera.horizon_pixels(n_points=7200, margin_px=2.0 * step)
+    columns = np.arange(k.width, dtype=np.float64)
+    horizon_v = np.full(k.width, np.nan)
+    if len(horizon) >= 2:
+        # the horizon seen from above: its sky side is where the rays point above it
+        inside = (columns >= horizon[0, 0]) & (columns <= horizon[-1, 0])
+        horizon_v[inside] = np.interp(columns[inside], horizon[:, 0], horizon[:, 1])
+    centre = camera.back_project_sea(np.array([[k.cx, k.cy]]))
+    all_sea = bool(np.isfinite(centre[0, 0])) and not np.isfinite(horizon_v).any()
+    if not np.isfinite(horizon_v).any() and not all_sea:
+        corners = camera.back_project_sea(np.array([[0, 0], [k.width - 1, 0], [0, k.height - 1],
+                                                    [k.width - 1, k.height - 1]], float))
+        all_sea = bool(np.isfinite(corners[:, 0]).all())
+    return FrameGeometry(camera, rays.astype(np.float64), step, horizon_v, all_sea, camera.altitude_m)
+
+
+def sea_coverage(geometry: FrameGeometry) -> np.ndarray:
+    """Fraction of each pixel below the horizon (H, W) float32 — a pixel is cut by the
+    horizon line, taken straight across the pixel at its column's row, with the sky
+    above (rays above the horizon) as for an upright camera."""
+    k = geometry.camera.intrinsics
+    v = np.arange(k.height, dtype=np.float32)[:, None]
+    h = geometry.horizon_v.astype(np.float32)[None, :]
+    up = _sky_is_up(geometry)
+    with np.errstate(invalid="ignore"):
+        below = np.clip(v + 0.5 - h, 0.0, 1.0) if up else np.clip(h - v + 0.5, 0.0, 1.0)
+    fill = np.float32(1.0 if geometry.all_sea else 0.0)
+    return np.where(np.isnan(h), fill, below).astype(np.float32)
+
+
+def _sky_is_up(geometry: FrameGeometry) -> bool:
+    """True when the sky lies at smaller rows than the horizon (the camera is not upside down)."""
+    r = geometry.rays_coarse
+    return bool(r[0, r.shape[1] // 2, 2] <= r[-1, r.shape[1] // 2, 2])
+
+
+@dataclass
+class ObjectView:
+    """One object in one frame: parts' silhouettes (shapely, pixels) and their union."""
+
+    index: int
+    obj: SceneObject
+    foot_ned: np.ndarray
+    parts: list
+    part_polygons: list
+    outline: object  # shapely geometry, pixels
+    world_outline_ne: np.ndarray
+
+
+def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, densify=6):
+    """The exact silhouette of a vertical prism: union of its bottom, its top and its sides."""
+    closed = np.vstack([outline_ne, outline_ne[:1]])
+    s = np.linspace(0.0, 1.0, densify, endpoint=False)
+    dense = np.vstack([a + s[:, None] * (b - a) for a, b in zip(closed[:-1], closed[1:])])
+    bottom = np.column_stack([foot_ned[0] + dense[:, 0], foot_ned[1] + dense[:, 1],
+                              np.full(len(dense), foot_ned[2])])
+    top = bottom - [0.0, 0.0, height_m]
+    pb, pt = camera.project_ned(bottom), camera.project_ned(top)
+    if not (np.isfinite(pb).all() and np.isfinite(pt).all()):
+        return None
+    pieces = [shapely.Polygon(pb).buffer(0)]
+    if height_m > 0:
+        pieces.append(shapely.Polygon(pt).buffer(0))
+        nb, nt = np.roll(pb, -1, axis=0), np.roll(pt, -1, axis=0)
+        quads = [shapely.Polygon([pb[i], nb[i], nt[i], pt[i]]).buffer(0) for i in range(len(pb))]
+        pieces += quads
+    return shapely.union_all(pieces)
+
+
+def _sphere_silhouette(camera: Camera, centre_ned, radius_m, sea_down_m, n=48):
+    """Silhouette of the part of a sphere above the sea (sea level at ``sea_down_m``)."""
+    lat, lon = np.meshgrid(np.linspace(-math.pi / 2, math.pi / 2, n // 2 + 1),
+                           np.linspace(0, 2 * math.pi, n, endpoint=False))
+    local = radius_m * np.column_stack([(np.cos(lat) * np.cos(lon)).ravel(), (np.cos(lat) * np.sin(lon)).ravel(),
+                                        np.sin(lat).ravel()])
+    points = centre_ned + local
+    depth = sea_down_m - centre_ned[2]  # centre's height above the sea
+    if depth < radius_m:  # the waterline circle, and nothing below it
+        a = np.linspace(0, 2 * math.pi, 4 * n, endpoint=False)
+        r = math.sqrt(radius_m**2 - depth**2) if depth > -radius_m else 0.0
+        ring = np.column_stack([centre_ned[0] + r * np.cos(a), centre_ned[1] + r * np.sin(a),
+                                np.full(len(a), sea_down_m)])
+        points = np.vstack([points[points[:, 2] <= sea_down_m], ring])
+    pixels = camera.project_ned(points)
+    if not np.isfinite(pixels).all():
+        return None
+    return shapely.MultiPoint(pixels).convex_hull
+
+
+def object_views(scene: SeaScene, camera: Camera, time_s: float) -> list[ObjectView]:
+    """Every object in front of the camera, with its parts' silhouettes in pixels."""
+    views = []
+    for index, obj in enumerate(scene.objects):
+        north, east = obj.foot_ne(time_s)
+        foot = sea_point_ned(north, east, 0.0, scene.radius_m)
+        parts = object_parts(obj, time_s)
+        polygons, kept = [], []
+        world = []
+        for part in parts:
+            if part.kind == "sphere":
+                centre = foot + [part.outline_m[0, 0], part.outline_m[0, 1], -part.height_m]
+                poly = _sphere_silhouette(camera, centre, part.radius_m, foot[2])
+                a = np.linspace(0, 2 * math.pi, 24, endpoint=False)
+                r_water = math.sqrt(max(part.radius_m**2 - part.height_m**2, 0.0)) if part.height_m < part.radius_m \
+                    else part.radius_m
+                world.append(np.column_stack([north + part.outline_m[0, 0] + r_water * np.cos(a),
+                                              east + part.outline_m[0, 1] + r_water * np.sin(a)]))
+            else:
+                offsets = part.outline_m if obj.cls not in ("ice", "polygon") else part.outline_m - [0, 0]
+                if obj.cls in ("ice", "polygon"):
+                    dn, de = north - obj.north_m, east - obj.east_m  # drift only
+                    outline_ne = offsets + [dn, de]
+                    poly = _prism_silhouette(camera, np.array([0.0, 0.0, foot[2]]), outline_ne, part.height_m, 0)
+                    world.append(outline_ne)
+                else:
+                    poly = _prism_silhouette(camera, foot, offsets, part.height_m, 0)
+                    world.append(offsets + [north, east])
+            if poly is None or poly.is_empty:
+                polygons = None
+                break
+            polygons.append(poly)
+            kept.append(part)
+        if not polygons:
+            continue
+        outline = shapely.union_all(polygons)
+        k = camera.intrinsics
+        if not outline.intersects(shapely.box(-0.5, -0.5, k.width - 0.5, k.height - 0.5)):
+            continue
+        world_union = shapely.union_all([shapely.Polygon(w).buffer(0) for w in world])
+        world_outline = np.asarray(shapely.convex_hull(world_union).exterior.coords)[:-1] if obj.cls not in (
+            "ice", "polygon") else np.asarray(world[0])
+        views.append(ObjectView(index, obj, foot, kept, polygons, outline, world_outline))
+    return views
+
+
+def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, height: int,
+              labels: np.ndarray | None = None, label: int = LABELS["object"]):
+    """Draw an object's parts into ``image`` (H, W[, C]) with their exact coverage.
+
+    The object covers each pixel by its union silhouette's area; inside, parts are mixed
+    painter-wise in the order given (lower first). ``colours`` one value (C,) or scalar
+    per part. Returns the union's (row0, col0, coverage) window.
+    """
+    r0, c0, union = pixel_coverage(view.outline, width, height)
+    if union.size == 0:
+        return r0, c0, union
+    rows, cols = slice(r0, r0 + union.shape[0]), slice(c0, c0 + union.shape[1])
+    channels = image.shape[2:] if image.ndim == 3 else ()
+    layer = np.zeros(union.shape + channels, np.float32)
+    acc = np.zeros(union.shape, np.float32)
+    for poly, colour in zip(view.part_polygons, colours):
+        pr, pc, cov = pixel_coverage(poly, width, height)
+        if cov.size == 0:
+            continue
+        sub = (slice(pr - r0, pr - r0 + cov.shape[0]), slice(pc - c0, pc - c0 + cov.shape[1]))
+        c = cov[(...,) + ((None,) * len(channels))] if channels else cov
+        layer[sub] = layer[sub] * (1.0 - c) + np.asarray(colour, np.float32) * c
+        acc[sub] = acc[sub] * (1.0 - cov) + cov
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mix = np.where((acc > 0)[(...,) + ((None,) * len(channels))], layer / np.maximum(acc, 1e-12)[
+            (...,) + ((None,) * len(channels))], 0.0)
+    u = union[(...,) + ((None,) * len(channels))] if channels else union
+    image[rows, cols] = image[rows, cols] * (1.0 - u) + mix * u
+    if labels is not None:
+        window = labels[rows, cols]
+        window[union >= 0.5] = label
+    return r0, c0, union
+
+
+def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: int = 33,
+                   index: int | None = None) -> np.ndarray | None:
+    """Image displacement (K, 2) of the scene point at the image centre during the
+    exposure, relative to mid-exposure (from the camera poses at K instants)."""
+    from seacam.sim.scene import Track
+
+    if exposure_s <= 0 or not isinstance(scene.path, Track):
+        return None  # a pose table gives one pose per frame, no motion within it
+    mid = scene.camera_at(time_s)
+    k = mid.intrinsics
+    centre = np.array([[k.cx, k.cy]])
+    point = mid.back_project_sea(centre)[0]
+    if not np.isfinite(point).all():  # looking at the sky: a far point along the ray
+        point = mid.position_ned + 1e5 * mid.pixel_rays_ned(centre)[0]
+    times = time_s + exposure_s * (np.linspace(0.0, 1.0, samples) - 0.5)
+    path = np.array([scene.camera_at(t).project_ned(point[None])[0] for t in times])
+    if not np.isfinite(path).all():
+        return None
+    return path - path[samples // 2]

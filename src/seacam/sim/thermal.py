@@ -1,0 +1,215 @@
+"""Thermal (LWIR, 8-14 um) frames of a sea scene: 16-bit raw counts like a FLIR Tau2.
+
+Radiance: each wave facet emits epsilon(theta) B(T_sea) and reflects (1 - epsilon) of
+the sky in its mirror direction (Fresnel with water's complex LWIR index 1.22 + 0.05i,
+so the emissivity falls off towards grazing views). The reflected sky is either clear
+(cold, its emissivity growing towards the horizon) or broken cloud (warm), seen through
+the wave slopes: the two modes of thesis chapter 6 ("the radiance reflected from the
+sky, and the heat emitted from the sea"). Objects are warmer than the sea per class and
+part (a person's head ~15 K, a boat's engine ~25 K). The camera adds a fixed
+low-frequency pattern across the frame (thesis figure 6.3), an offset that drifts and
+jumps back at each flat-field correction (FFC), and temporal noise (NETD).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+from numba import njit
+
+from seacam.geometry.earth import horizon_distance_m
+from seacam.sim.frame import LABELS, _sky_is_up, composite, frame_geometry, motion_path_px, object_views, sea_coverage
+from seacam.sim.scene import SeaScene
+from seacam.sim.shading import fresnel_lut, lut_reflectance, pixel_ray, sea_hit, wave_sample, wave_tiles
+from seacam.sim.visible import RenderedFrame
+
+__all__ = ["band_radiance", "render_thermal", "ThermalCamera", "fixed_pattern"]
+
+_C1, _C2 = 1.191042972e-16, 1.438776877e-2  # 2 h c^2 (W m^2 / sr), h c / k (m K)
+_LUT_T = np.linspace(180.0, 420.0, 2401)
+
+
+def band_radiance(temperature_k, band_um=(8.0, 14.0)) -> np.ndarray:
+    """Planck radiance integrated over the band, W m^-2 sr^-1."""
+    wavelength = np.linspace(band_um[0], band_um[1], 601)[:, None] * 1e-6
+    t = np.atleast_1d(np.asarray(temperature_k, np.float64))[None, :]
+    spectral = _C1 / wavelength**5 / np.expm1(_C2 / (wavelength * t))
+    return np.trapezoid(spectral, wavelength[:, 0], axis=0).reshape(np.shape(temperature_k))
+
+
+_LUT_L = band_radiance(_LUT_T)
+_WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
+
+
+def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
+    """A periodic smooth random field, normalised to zero mean and unit std."""
+    rng = np.random.default_rng([seed, 3571])
+    white = rng.standard_normal((n, n))
+    k = np.fft.fftfreq(n)
+    kk = np.hypot(*np.meshgrid(k, k, indexing="ij"))
+    field = np.fft.ifft2(np.fft.fft2(white) * np.exp(-(kk * n / 6.0) ** 2)).real
+    return ((field - field.mean()) / field.std()).astype(np.float32)
+
+
+@njit(cache=True, inline="always")
+def _sky_radiance(rn, re, rd, base_n, base_e, clear_zenith_eps, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
+                  cloud_threshold):
+    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e)."""
+    up = -rd
+    if up < 0.02:
+        up = 0.02
+    clear = air_l * (1.0 - (1.0 - clear_zenith_eps) ** (1.0 / up))
+    if cloud_threshold > 50.0:
+        return clear
+    s = cloud_height / up
+    x = (base_e + s * re) / cloud_cell
+    y = (base_n + s * rn) / cloud_cell
+    n = cloud_tile.shape[0]
+    x0, y0 = math.floor(x), math.floor(y)
+    fx, fy = x - x0, y - y0
+    j0 = int(x0 - n * math.floor(x0 / n))
+    i0 = int(y0 - n * math.floor(y0 / n))
+    j1 = j0 + 1 if j0 + 1 < n else 0
+    i1 = i0 + 1 if i0 + 1 < n else 0
+    value = ((1 - fy) * ((1 - fx) * cloud_tile[i0, j0] + fx * cloud_tile[i0, j1])
+             + fy * ((1 - fx) * cloud_tile[i1, j0] + fx * cloud_tile[i1, j1]))
+    cover = min(max((value - cloud_threshold) / 0.15, 0.0), 1.0)
+    return clear * (1.0 - cover) + cloud_l * cover
+
+
+@njit(cache=True)
+def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
+           tiles, cells, variances, sea_l, clear_zenith_eps, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
+           cloud_threshold):
+    height, width = out.shape
+    for v in range(height):
+        for u in range(width):
+            dn, de, dd = pixel_ray(rays, step, u, v)
+            hv = horizon_v[u]
+            if math.isnan(hv):
+                cover = 1.0 if all_sea else 0.0
+            elif sky_up:
+                cover = min(max(v + 0.5 - hv, 0.0), 1.0)
+            else:
+                cover = min(max(hv - v + 0.5, 0.0), 1.0)
+            sky = 0.0
+            if cover < 1.0:
+                sky = _sky_radiance(dn, de, dd, cam_n, cam_e, clear_zenith_eps, air_l, cloud_l, cloud_tile,
+                                    cloud_cell, cloud_height + altitude, cloud_threshold)
+            if cover <= 0.0:
+                out[v, u] = sky
+                continue
+            t = sea_hit(dd, altitude, max_distance)
+            north, east = cam_n + t * dn, cam_e + t * de
+            footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
+            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, cells, variances, north, east, footprint)
+            nn, ne, nd = -sn, -se, -1.0
+            norm = math.sqrt(nn * nn + ne * ne + nd * nd)
+            nn, ne, nd = nn / norm, ne / norm, nd / norm
+            cos_i = -(dn * nn + de * ne + dd * nd)
+            if cos_i < 0.02:
+                cos_i = 0.02
+            reflectance = lut_reflectance(lut, cos_i)
+            # the clouds' reflection: the short waves of a pixel blur it, the long ones move it
+            mn, me, md = -sn0, -se0, -1.0
+            mnorm = math.sqrt(mn * mn + me * me + md * md)
+            mn, me, md = mn / mnorm, me / mnorm, md / mnorm
+            cos_m = -(dn * mn + de * me + dd * md)
+            if cos_m < 0.02:
+                cos_m = 0.02
+            rn, re, rd = dn + 2 * cos_m * mn, de + 2 * cos_m * me, dd + 2 * cos_m * md
+            reflected = _sky_radiance(rn, re, rd, north, east, clear_zenith_eps, air_l, cloud_l, cloud_tile,
+                                      cloud_cell, cloud_height, cloud_threshold)
+            sea = (1.0 - reflectance) * sea_l + reflectance * reflected
+            out[v, u] = cover * sea + (1.0 - cover) * sky
+
+
+def fixed_pattern(width: int, height: int, seed: int) -> np.ndarray:
+    """The camera's fixed low-frequency pattern (H, W), zero mean, peak-to-peak 2: a
+    vignetting-like radial term with an off-centre tilt, as in thesis figure 6.3."""
+    rng = np.random.default_rng([seed, 6661])
+    x = (np.arange(width) - width / 2) / (width / 2)
+    y = (np.arange(height) - height / 2) / (width / 2)
+    xx, yy = np.meshgrid(x, y)
+    cx, cy = rng.uniform(-0.3, 0.3, 2)
+    radial = -((xx - cx) ** 2 + (yy - cy) ** 2)
+    tilt = rng.uniform(-0.5, 0.5, 3)
+    pattern = radial + tilt[0] * xx + tilt[1] * yy + tilt[2] * xx * yy
+    pattern -= pattern.mean()
+    return (2.0 * pattern / np.ptp(pattern)).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class ThermalCamera:
+    """How radiance becomes counts: ``counts_per_k`` at the sea's temperature around
+    ``offset_counts``; the fixed pattern's amplitude and the FFC drift in kelvin."""
+
+    counts_per_k: float
+    offset_counts: float = 8192.0
+    fixed_pattern_k: float = 0.6
+    ffc_interval_s: float = 90.0
+    drift_k_per_ffc: float = 0.8
+    netd_k: float = 0.05
+
+    def offset_k(self, time_s: float, seed: int) -> float:
+        """The offset, kelvin: a drift since the last FFC plus that FFC's residual."""
+        if self.ffc_interval_s <= 0:
+            return 0.0
+        index = int(time_s // self.ffc_interval_s)
+        since = time_s - index * self.ffc_interval_s
+        residual = np.random.default_rng([seed, 4409, index]).normal(0.0, 0.15)
+        return float(residual + self.drift_k_per_ffc * since / self.ffc_interval_s)
+
+
+def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
+                   pattern: np.ndarray | None = None, clouds: np.ndarray | None = None) -> RenderedFrame:
+    """Frame ``index`` of a thermal scene: uint16 raw counts and its truth."""
+    time_s = scene.frame_time_s(index)
+    camera = scene.camera_at(time_s, index)
+    k = camera.intrinsics
+    geometry = frame_geometry(camera, step=8)
+    tiles, cells, variances = wave_tiles(waves, time_s)
+    t_sea = scene.sea.temperature_c + 273.15
+    sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
+    air_l = sea_l
+    clear_l = float(np.interp(scene.sky.clear_sky_temperature_c + 273.15, _LUT_T, _LUT_L))
+    clear_zenith_eps = min(clear_l / air_l, 0.999)
+    cloud_l = float(np.interp(scene.sky.cloud_temperature_c + 273.15, _LUT_T, _LUT_L))
+    if clouds is None:
+        clouds = _cloud_tile(scene.seed)
+    fraction = scene.sky.cloud_fraction
+    threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
+    radiance = np.empty((k.height, k.width), np.float32)
+    _shade(radiance, _WATER_LWIR_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v,
+           _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]),
+           geometry.altitude_m, horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction),
+           float(k.fy), tiles, cells, variances, sea_l, clear_zenith_eps, air_l, cloud_l, clouds,
+           scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold)
+    labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
+    views = object_views(scene, camera, time_s)
+    views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
+    coverage = []
+    for view in views:
+        # emissivity 0.95; the rest reflects a sky of the clear zenith's radiance
+        colours = [0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l for p in view.parts]
+        label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
+        coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label))
+    model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,
+                          ffc_interval_s=scene.ffc_interval_s, netd_k=scene.netd_k)
+    if pattern is None:
+        pattern = fixed_pattern(k.width, k.height, scene.seed)
+    dl_dt = float(np.interp(t_sea + 0.5, _LUT_T, _LUT_L) - np.interp(t_sea - 0.5, _LUT_T, _LUT_L))
+    offset_k = model.offset_k(time_s, scene.seed)
+    counts = (model.offset_counts + model.counts_per_k * ((radiance - sea_l) / dl_dt + offset_k
+                                                          + model.fixed_pattern_k * pattern))
+    full = 65535.0
+    sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0,
+                     noise_std=min(model.netd_k * model.counts_per_k * 255.0 / full, 255.0))
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
+    raw = sensor.apply((counts / full).astype(np.float32), rng, motion_px=path)
+    extra = {"offset_k": offset_k, "ffc_index": int(time_s // model.ffc_interval_s) if model.ffc_interval_s > 0 else 0,
+             "sea_temperature_k": t_sea, "counts_per_k": model.counts_per_k, "offset_counts": model.offset_counts}
+    return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, extra)

@@ -1,0 +1,189 @@
+"""Visible RGB frames of a sea scene (8 bit).
+
+Sky: a gradient from the horizon's colour to the zenith's with the sun's halo. Sea
+(below geometry's dipped, refracted horizon): each pixel's wave facet (FFT slopes,
+:mod:`seacam.sim.waves`) reflects the sky by Fresnel (n = 1.34) and shows the water's
+body colour, brighter in green and blue than red (thesis 5.3); sun glint from the
+unresolved slopes' Cox-Munk distribution; whitecaps on the highest crests covering
+Monahan's fraction for the wind; Koschmieder haze with distance. Objects are drawn with
+their exact pixel coverage; ice bright with darker wet edges. The linear radiance goes
+through an sRGB-like tone curve, then :class:`~seacam.sim.sensor.SensorModel`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.special import ndtri
+
+from seacam.geometry.earth import horizon_distance_m
+from seacam.sim.frame import LABELS, composite, frame_geometry, motion_path_px, object_views, sea_coverage
+from seacam.sim.scene import SeaScene
+from seacam.sim.shading import fresnel_lut, lut_reflectance, pixel_ray, sea_hit, wave_sample, wave_tiles
+from seacam.sim.sun import sun_direction_ned
+from seacam.sim.waves import unresolved_slope_variance, whitecap_fraction
+
+__all__ = ["render_visible", "WATER_RGB"]
+
+WATER_RGB = np.array([0.012, 0.045, 0.06])  # upwelling body colour under full sun, linear
+_WATER_LUT = fresnel_lut(1.34)
+FOAM_RGB = np.array([0.75, 0.78, 0.8])
+SUN_RGB = np.array([1.0, 0.95, 0.85])
+
+
+@njit(cache=True, inline="always")
+def _sky(dn, de, dd, zenith, horizon, sun, out):
+    up = -dd
+    w = 1.0 - math.exp(-max(up, 0.0) / 0.12)
+    cs = dn * sun[0] + de * sun[1] + dd * sun[2]
+    halo = 0.0
+    if cs > 0.6:
+        halo = 0.35 * math.exp((cs - 1.0) / 0.004) + 0.08 * math.exp((cs - 1.0) / 0.08)
+    for c in range(3):
+        base = horizon[c] * (1.0 - w) + zenith[c] * w
+        if up < 0.0:
+            base = horizon[c] * 0.85
+        out[c] = base + halo * (1.0 if c == 0 else (0.97 if c == 1 else 0.9))
+
+
+@njit(cache=True)
+def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
+           tiles, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
+           foam_soft, extinction, haze):
+    height, width = out.shape[0], out.shape[1]
+    sky = np.empty(3)
+    refl = np.empty(3)
+    for v in range(height):
+        for u in range(width):
+            dn, de, dd = pixel_ray(rays, step, u, v)
+            hv = horizon_v[u]
+            if math.isnan(hv):
+                cover = 1.0 if all_sea else 0.0
+            elif sky_up:
+                cover = min(max(v + 0.5 - hv, 0.0), 1.0)
+            else:
+                cover = min(max(hv - v + 0.5, 0.0), 1.0)
+            _sky(dn, de, dd, zenith, horizon, sun, sky)
+            if cover <= 0.0:
+                for c in range(3):
+                    out[v, u, c] = sky[c]
+                continue
+            t = sea_hit(dd, altitude, max_distance)
+            north, east = cam_n + t * dn, cam_e + t * de
+            footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
+            h0, sn, se, resolved, _, _ = wave_sample(tiles, cells, variances, north, east, footprint)
+            sigma2 = max(slope_total - resolved, 0.002)
+            nn, ne, nd = -sn, -se, -1.0
+            norm = math.sqrt(nn * nn + ne * ne + nd * nd)
+            nn, ne, nd = nn / norm, ne / norm, nd / norm
+            cos_i = -(dn * nn + de * ne + dd * nd)
+            if cos_i < 0.02:
+                cos_i = 0.02
+            rn, re, rd = dn + 2 * cos_i * nn, de + 2 * cos_i * ne, dd + 2 * cos_i * nd
+            reflectance = lut_reflectance(lut, cos_i)
+            _sky(rn, re, rd, zenith, horizon, sun, refl)
+            # glint: the unresolved facets that mirror the sun into the camera (Cox & Munk)
+            hn, he, hd = sun[0] - dn, sun[1] - de, sun[2] - dd
+            hnorm = math.sqrt(hn * hn + he * he + hd * hd)
+            hn, he, hd = hn / hnorm, he / hnorm, hd / hnorm
+            ch = hn * nn + he * ne + hd * nd
+            glint = 0.0
+            if ch > 0.05 and sun_irr > 0.0:
+                tan2 = (1.0 - ch * ch) / (ch * ch)
+                p = math.exp(-tan2 / sigma2) / (math.pi * sigma2)
+                cos_sun = hn * sun[0] + he * sun[1] + hd * sun[2]
+                glint = min(sun_irr * lut_reflectance(lut, cos_sun) * p / (4.0 * cos_i * ch ** 4)
+                            * 0.05, 4.0)
+            foam = 0.0
+            if foam_soft > 0.0:
+                foam = min(max((h0 - foam_threshold) / foam_soft, 0.0), 1.0)
+            transmission = math.exp(-extinction * t)
+            for c in range(3):
+                sea = reflectance * refl[c] + (1.0 - reflectance) * water[c] + glint
+                sea = sea * (1.0 - foam) + foam * foam_rgb[c]
+                sea = sea * transmission + haze[c] * (1.0 - transmission)
+                out[v, u, c] = cover * sea + (1.0 - cover) * sky[c]
+
+
+@dataclass
+class RenderedFrame:
+    """An image and what is true about it."""
+
+    image: np.ndarray
+    labels: np.ndarray  # (H, W) uint8, LABELS
+    camera: object
+    time_s: float
+    views: list
+    coverage: list  # per view: (row0, col0, coverage window)
+    horizon_v: np.ndarray
+    motion_px: np.ndarray | None
+    extra: dict
+
+
+def _tone(linear: np.ndarray) -> np.ndarray:
+    """sRGB-like encoding (gamma 1/2.2) of linear radiance, clipped to [0, 1]."""
+    return np.power(np.clip(linear, 0.0, 1.0), 1.0 / 2.2, dtype=np.float32)
+
+
+def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:
+    """Frame ``index`` of a visible scene."""
+    time_s = scene.frame_time_s(index)
+    camera = scene.camera_at(time_s, index)
+    k = camera.intrinsics
+    geometry = frame_geometry(camera)
+    tiles, cells, variances = wave_tiles(waves, time_s)
+    sun = sun_direction_ned(scene.sun_elevation_deg, scene.sun_azimuth_deg)
+    sun_up = max(math.sin(math.radians(scene.sun_elevation_deg)), 0.0)
+    light = 0.3 + 0.9 * sun_up
+    sea = scene.sea
+    wc = whitecap_fraction(sea.wind_speed_mps) if sea.whitecaps else 0.0
+    sigma_h = float(np.std(tiles[0, 0]))
+    threshold = sigma_h * float(ndtri(1.0 - wc)) if wc > 0 else 0.0
+    image = np.empty((k.height, k.width, 3), np.float32)
+    from seacam.sim.frame import _sky_is_up
+
+    _shade(image, _WATER_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v, _sky_is_up(geometry),
+           geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]), geometry.altitude_m,
+           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy),
+           tiles, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
+           np.asarray(scene.sky.zenith_rgb, float), np.asarray(scene.sky.horizon_rgb, float), sun, sun_up,
+           WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
+           3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))
+    labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
+    views = object_views(scene, camera, time_s)
+    # far objects first, so that near ones cover them
+    views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
+    coverage = []
+    extinction = 3.912 / (scene.haze.visibility_km * 1000.0)
+    haze = np.asarray(_rgb(scene.haze.rgb), np.float32)
+    for view in views:
+        distance = float(np.linalg.norm(view.foot_ned - camera.position_ned))
+        transmission = math.exp(-extinction * distance)
+        colours = [np.asarray(p.rgb) * light * transmission + haze * (1 - transmission) for p in view.parts]
+        label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
+        coverage.append(composite(image, view, colours, k.width, k.height, labels, label))
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
+    shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
+    raw = scene.sensor.apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
+    return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, {})
+
+
+def _rgb(value):
+    from seacam.sim.scene import COLOURS
+
+    return COLOURS[value] if isinstance(value, str) else value
+
+
+def _rolling_shifts(scene: SeaScene, time_s: float, height: int) -> np.ndarray:
+    """(H, 2) shifts of each row: the image displacement at its readout instant."""
+    readout = scene.sensor.rolling_shutter_s
+    path = motion_path_px(scene, time_s, readout, samples=9)
+    if path is None:
+        return None
+    rows = np.linspace(0.0, 1.0, len(path))
+    fraction = np.arange(height) / max(height - 1, 1)
+    # the ideal image moved by d is seen at x + d: sample the ideal image at x - d
+    return -np.column_stack([np.interp(fraction, rows, path[:, 0]), np.interp(fraction, rows, path[:, 1])])
