@@ -110,4 +110,74 @@ def register(app: typer.Typer) -> None:
                        f"{photo.seconds:.2f} s")
 
 
+def register_sea(app: typer.Typer) -> None:
+    @app.command("scenes")
+    def scenes_command(json_out: bool = typer.Option(False, "--json", help="Print the list as JSON.")) -> None:
+        """List the built-in sea scenes (the thesis set-ups)."""
+        from seacam.sim.scene import load_scene, scene_names
+
+        rows = []
+        for name in scene_names():
+            scene = load_scene(name)
+            k = scene.camera.intrinsics
+            rows.append({"name": name, "kind": scene.kind, "frames": scene.frames, "camera": scene.camera.name,
+                         "size_px": [k.width, k.height], "description": scene.description})
+        if json_out:
+            typer.echo(dumps_json(rows))
+            return
+        for row in rows:
+            typer.echo(f"{row['name']:<16} {row['kind']:<8} {row['frames']:>5} frames  {row['description']}")
+
+    @app.command("render")
+    def render_command(
+        scene: str = typer.Argument(..., help="A built-in scene name (seacam sim scenes) or a scene TOML file."),
+        out: Path = typer.Option(..., "--out", help="Folder for the frames, their truth, coco.json and the manifest."),
+        frames: int = typer.Option(None, "--frames", help="Render only the first N frames (the scene's short form)."),
+        seed: int = typer.Option(None, "--seed", help="Seed of every random draw (default: the scene's); "
+                                 "the same seed gives the same bytes."),
+        force: bool = typer.Option(False, "--force", help="Overwrite a folder holding another scene's or seed's render."),
+        video: Path = typer.Option(None, "--video", help="Also write an MP4 of the frames."),
+        json_out: bool = typer.Option(False, "--json", help="Print a summary as JSON."),
+    ) -> None:
+        """Render a sea scene (visible or thermal by its camera) with exact truth; resumes a stopped render."""
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        from seacam.sim.scene import load_scene
+        from seacam.sim.sequence import render_sequence, write_video
+
+        if frames is not None:
+            in_range("--frames", frames, 1, 10**7)
+        if seed is not None:
+            in_range("--seed", seed, 0, 2**63 - 1)
+        if video is not None:
+            if video.suffix.lower() != ".mp4":
+                raise BadInputError("--video", f"must be an .mp4 file, got {str(video)!r}")
+            check_writable(video, force, "--video")
+        loaded = load_scene(scene)
+        total = loaded.frames if frames is None else min(frames, loaded.frames)
+        counts = {"rendered": 0, "skipped": 0}
+        console = Console(stderr=True)
+        with Progress(TextColumn(loaded.name), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                      console=console, transient=True) as bar:
+            task = bar.add_task("render", total=total)
+
+            def progress(done, _total, skipped):
+                counts["skipped" if skipped else "rendered"] += 1
+                bar.update(task, completed=done)
+
+            manifest = render_sequence(loaded, out, total, seed, force, progress)
+        if video is not None:
+            write_video(out, total, video, loaded.frame_rate_hz)
+        summary = {"scene": loaded.name, "kind": loaded.kind, "out": str(out), "frames": total,
+                   "rendered": counts["rendered"], "skipped": counts["skipped"], "seed": manifest["seed"],
+                   "video": str(video) if video else None}
+        if json_out:
+            typer.echo(dumps_json(summary))
+        else:
+            typer.echo(f"{out}: {total} {loaded.kind} frames of {loaded.name} ({counts['rendered']} rendered, "
+                       f"{counts['skipped']} already there); truth beside each, coco.json, manifest.json")
+
+
 register(app)
+register_sea(app)
