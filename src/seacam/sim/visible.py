@@ -43,9 +43,7 @@ def _sky(dn, de, dd, zenith, horizon, sun, out):
     if cs > 0.6:
         halo = 0.35 * math.exp((cs - 1.0) / 0.004) + 0.08 * math.exp((cs - 1.0) / 0.08)
     for c in range(3):
-        base = horizon[c] * (1.0 - w) + zenith[c] * w
-        if up < 0.0:
-            base = horizon[c] * 0.85
+        base = horizon[c] * (1.0 - w) + zenith[c] * w  # below the horizontal: the horizon's colour
         out[c] = base + halo * (1.0 if c == 0 else (0.97 if c == 1 else 0.9))
 
 

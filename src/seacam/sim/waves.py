@@ -159,8 +159,10 @@ class _Cascade:
         variance[(k < k_min) | (k >= k_max)] = 0.0
         self.variance_m2 = float(variance.sum())
         # Tessendorf: h(k, t) = h0(k) e^{i w t} + conj(h0(-k)) e^{-i w t}; E|h0|^2 = F dk^2 / 2
+        # random phases, amplitudes at their expected value: the drawn surface holds the
+        # spectrum's variance, not one random sample of it (a peaked JONSWAP has few modes)
         amplitude = np.sqrt(variance / 2.0)
-        self.h0 = amplitude * (rng.standard_normal(k.shape) + 1j * rng.standard_normal(k.shape)) / math.sqrt(2.0)
+        self.h0 = amplitude * np.exp(2j * math.pi * rng.random(k.shape))
         self.h0_minus_conj = np.conj(self.h0[(-np.arange(self.n)) % self.n][:, (-np.arange(self.n)) % self.n])
         self.omega = np.sqrt(G * k)
 
