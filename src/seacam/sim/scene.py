@@ -315,7 +315,17 @@ def _class_parts(obj: SceneObject, time_s: float) -> list[Part]:
                                                                                           else "grey"))
     height = (size or (0, 0, 0.3 if obj.cls == "ice" else 0.5))[2]
     delta = obj.delta_t_k if obj.delta_t_k is not None else (-3.0 if obj.cls == "ice" else 3.0)
-    return [Part(obj.cls, "prism", np.asarray(obj.outline_m, float), height, colour, delta)]
+    outline = np.asarray(obj.outline_m, float)
+    if obj.cls != "ice":
+        return [Part(obj.cls, "prism", outline, height, colour, delta)]
+    # a floe: its wet, darker rim (awash, melting) around the dry top, 0.6 m in from the edge
+    import shapely
+
+    dry = shapely.Polygon(outline).buffer(-0.6, join_style="mitre")
+    parts = [Part("wet edge", "prism", outline, height, tuple(0.55 * c for c in colour), delta + 1.5)]
+    if isinstance(dry, shapely.Polygon) and not dry.is_empty:
+        parts.append(Part("ice", "prism", np.asarray(dry.exterior.coords)[:-1], height * 1.01, colour, delta))
+    return parts
 
 
 def object_parts(obj: SceneObject, time_s: float) -> list[Part]:
