@@ -95,23 +95,28 @@ class ObjectView:
     world_outline_ne: np.ndarray
 
 
-def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, densify=6):
-    """The exact silhouette of a vertical prism: union of its bottom, its top and its sides."""
+def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, densify=6, convex=False):
+    """The exact silhouette of a vertical prism: union of its bottom, its top and its sides
+    (for a convex footprint and no lens distortion: the hull of the corners' images)."""
     closed = np.vstack([outline_ne, outline_ne[:1]])
     s = np.linspace(0.0, 1.0, densify, endpoint=False)
     dense = np.vstack([a + s[:, None] * (b - a) for a, b in zip(closed[:-1], closed[1:])])
     bottom = np.column_stack([foot_ned[0] + dense[:, 0], foot_ned[1] + dense[:, 1],
                               np.full(len(dense), foot_ned[2])])
     top = bottom - [0.0, 0.0, height_m]
-    pb, pt = camera.project_ned(bottom), camera.project_ned(top)
-    if not (np.isfinite(pb).all() and np.isfinite(pt).all()):
+    both = camera.project_ned(np.vstack([bottom, top]))
+    pb, pt = both[:len(bottom)], both[len(bottom):]
+    if not np.isfinite(both).all():
         return None
+    if convex and camera.distortion.k1 == 0 and camera.distortion.k2 == 0 and camera.distortion.k3 == 0:
+        # a convex prism seen by a pinhole: its silhouette is the hull of its corners' images
+        return shapely.MultiPoint(both).convex_hull
     pieces = [shapely.Polygon(pb).buffer(0)]
     if height_m > 0:
         pieces.append(shapely.Polygon(pt).buffer(0))
         nb, nt = np.roll(pb, -1, axis=0), np.roll(pt, -1, axis=0)
-        quads = [shapely.Polygon([pb[i], nb[i], nt[i], pt[i]]).buffer(0) for i in range(len(pb))]
-        pieces += quads
+        quads = shapely.polygons(np.stack([pb, nb, nt, pt, pb], axis=1))
+        pieces += list(shapely.make_valid(quads))
     return shapely.union_all(pieces)
 
 
@@ -133,6 +138,13 @@ def _sphere_silhouette(camera: Camera, centre_ned, radius_m, sea_down_m, n=48):
     if not np.isfinite(pixels).all():
         return None
     return shapely.MultiPoint(pixels).convex_hull
+
+
+def _is_convex(outline: np.ndarray) -> bool:
+    """Whether a polygon (M, 2) turns the same way at every vertex."""
+    edges = np.roll(outline, -1, axis=0) - outline
+    cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
 
 
 def object_views(scene: SeaScene, camera: Camera, time_s: float) -> list[ObjectView]:
@@ -161,7 +173,7 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float) -> list[ObjectV
                     poly = _prism_silhouette(camera, np.array([0.0, 0.0, foot[2]]), outline_ne, part.height_m, 0)
                     world.append(outline_ne)
                 else:
-                    poly = _prism_silhouette(camera, foot, offsets, part.height_m, 0)
+                    poly = _prism_silhouette(camera, foot, offsets, part.height_m, 0, convex=_is_convex(offsets))
                     world.append(offsets + [north, east])
             if poly is None or poly.is_empty:
                 polygons = None
@@ -215,7 +227,7 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
     return r0, c0, union
 
 
-def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: int = 33,
+def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: int | None = None,
                    index: int | None = None) -> np.ndarray | None:
     """Image displacement (K, 2) of the scene point at the image centre during the
     exposure, relative to mid-exposure (from the camera poses at K instants)."""
@@ -223,6 +235,10 @@ def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: i
 
     if exposure_s <= 0 or not isinstance(scene.path, Track):
         return None  # a pose table gives one pose per frame, no motion within it
+    if samples is None:
+        # a vibration needs its period resolved (8 samples a period); smooth motion 5 in all
+        periods = max((v.frequency_hz * exposure_s for v in scene.path.vibration), default=0.0)
+        samples = int(min(65, max(5, 8 * np.ceil(periods) + 1)))
     mid = scene.camera_at(time_s)
     k = mid.intrinsics
     centre = np.array([[k.cx, k.cy]])
@@ -233,4 +249,4 @@ def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: i
     path = np.array([scene.camera_at(t).project_ned(point[None])[0] for t in times])
     if not np.isfinite(path).all():
         return None
-    return path - path[samples // 2]
+    return path - path[samples // 2] if samples % 2 else path - path.mean(axis=0)

@@ -12,27 +12,15 @@ __all__ = ["pixel_ray", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut"
 
 
 def wave_tiles(waves, time_s: float):
-    """The wave field's tiles at a time as kernel inputs: (C, 3, n, n) float32 tiles,
+    """The wave field's tiles at a time as kernel inputs: (C, 5, n, n) float32 tiles,
     (C, 3) cell sizes and the cosine and sine of each tile's turn, (C,) slope variances."""
     waves.at(time_s)
-    # channels 3, 4: the coarse tile's slopes of the long waves only (blurred over ~8
-    # cells, periodic): what moves the reflection of a cloud across a pixel's footprint
-    coarse = waves._tiles[0]
-    long_n = _wrap_blur(coarse[1])
-    long_e = _wrap_blur(coarse[2])
-    zeros = np.zeros_like(coarse[0])
-    tiles = np.stack([np.stack([*t, long_n if i == 0 else zeros, long_e if i == 0 else zeros])
-                      for i, t in enumerate(waves._tiles)]).astype(np.float32)
+    # channels 3, 4: the coarse tile's long-wave slopes (zeros in the finer tiles)
+    zeros = np.zeros_like(waves._tiles[0][0])
+    tiles = np.stack([np.stack(list(t) + [zeros] * (5 - len(t))) for t in waves._tiles]).astype(np.float32)
     cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad)] for c in waves.cascades])
     variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in waves._tiles], np.float64)
     return tiles, cells, variances
-
-
-def _wrap_blur(tile: np.ndarray, sigma_cells: float = 6.0) -> np.ndarray:
-    """Gaussian low-pass of a periodic tile (in the Fourier domain: exact wrap-around)."""
-    k = np.fft.fftfreq(tile.shape[0])
-    kk2 = k[:, None] ** 2 + k[None, :] ** 2
-    return np.fft.ifft2(np.fft.fft2(tile) * np.exp(-2.0 * (np.pi * sigma_cells) ** 2 * kk2)).real.astype(np.float32)
 
 
 @njit(cache=True, inline="always")

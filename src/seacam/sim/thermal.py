@@ -55,13 +55,13 @@ def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _sky_radiance(rn, re, rd, base_n, base_e, clear_zenith_eps, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
+def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
                   cloud_threshold):
     """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e)."""
     up = -rd
     if up < 0.02:
         up = 0.02
-    clear = air_l * (1.0 - (1.0 - clear_zenith_eps) ** (1.0 / up))
+    clear = air_l * (1.0 - math.exp(log_clear / up))  # log_clear = log(1 - eps_zenith)
     if cloud_threshold > 50.0:
         return clear
     s = cloud_height / up
@@ -82,7 +82,7 @@ def _sky_radiance(rn, re, rd, base_n, base_e, clear_zenith_eps, air_l, cloud_l, 
 
 @njit(cache=True)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, cells, variances, sea_l, clear_zenith_eps, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
+           tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
            cloud_threshold):
     height, width = out.shape
     for v in range(height):
@@ -97,7 +97,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
                 cover = min(max(hv - v + 0.5, 0.0), 1.0)
             sky = 0.0
             if cover < 1.0:
-                sky = _sky_radiance(dn, de, dd, cam_n, cam_e, clear_zenith_eps, air_l, cloud_l, cloud_tile,
+                sky = _sky_radiance(dn, de, dd, cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
                                     cloud_cell, cloud_height + altitude, cloud_threshold)
             if cover <= 0.0:
                 out[v, u] = sky
@@ -121,7 +121,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             if cos_m < 0.02:
                 cos_m = 0.02
             rn, re, rd = dn + 2 * cos_m * mn, de + 2 * cos_m * me, dd + 2 * cos_m * md
-            reflected = _sky_radiance(rn, re, rd, north, east, clear_zenith_eps, air_l, cloud_l, cloud_tile,
+            reflected = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
                                       cloud_cell, cloud_height, cloud_threshold)
             sea = (1.0 - reflectance) * sea_l + reflectance * reflected
             out[v, u] = cover * sea + (1.0 - cover) * sky
@@ -176,7 +176,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     air_l = sea_l
     clear_l = float(np.interp(scene.sky.clear_sky_temperature_c + 273.15, _LUT_T, _LUT_L))
-    clear_zenith_eps = min(clear_l / air_l, 0.999)
+    log_clear = math.log(1.0 - min(clear_l / air_l, 0.999))  # the kernels take log(1 - eps)
     cloud_l = float(np.interp(scene.sky.cloud_temperature_c + 273.15, _LUT_T, _LUT_L))
     if clouds is None:
         clouds = _cloud_tile(scene.seed)
@@ -186,7 +186,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     _shade(radiance, _WATER_LWIR_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v,
            _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]),
            geometry.altitude_m, horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction),
-           float(k.fy), tiles, cells, variances, sea_l, clear_zenith_eps, air_l, cloud_l, clouds,
+           float(k.fy), tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold)
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
     views = object_views(scene, camera, time_s)

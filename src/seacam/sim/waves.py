@@ -165,14 +165,19 @@ class _Cascade:
         self.h0 = amplitude * np.exp(2j * math.pi * rng.random(k.shape))
         self.h0_minus_conj = np.conj(self.h0[(-np.arange(self.n)) % self.n][:, (-np.arange(self.n)) % self.n])
         self.omega = np.sqrt(G * k)
+        self.long_pass = None
 
     def fields(self, time_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(height, d height/d x, d height/d y) on the tile's grid (its own axes: rows x,
-        columns y, turned by ``rotation_rad`` from north/east), float32 (n, n)."""
+        """(height, d height/d x, d height/d y[, the long waves' d/dx, d/dy]) on the tile's
+        grid (its own axes: rows x, columns y, turned by ``rotation_rad`` from north/east),
+        float32 (n, n)."""
         phase = np.exp(1j * self.omega * time_s)
         h = self.h0 * phase + self.h0_minus_conj * np.conj(phase)
         n2 = self.n * self.n  # numpy's ifft divides by n^2; the sum of modes wants none
-        spectra = np.stack([h, 1j * self.kn * h, 1j * self.ke * h]).astype(np.complex64)
+        layers = [h, 1j * self.kn * h, 1j * self.ke * h]
+        if self.long_pass is not None:  # the long waves' slopes alone (see WaveField)
+            layers += [layers[1] * self.long_pass, layers[2] * self.long_pass]
+        spectra = np.stack(layers).astype(np.complex64)
         out = scipy.fft.ifft2(spectra, axes=(1, 2), workers=1).real * n2
         return tuple(out.astype(np.float32))
 
@@ -196,6 +201,10 @@ class WaveField:
         size = 8.0 * spectrum.peak_wavelength_m()
         cell = size / n
         self.cascades = [_Cascade(spectrum, size, n, 0.0, math.pi / cell, rng)]
+        # the coarse tile also gives the slopes of its long waves alone (a Gaussian low-pass
+        # of 6 cells): what moves a cloud's reflection, while the short waves blur it
+        coarse = self.cascades[0]
+        coarse.long_pass = np.exp(-0.5 * (6.0 * coarse.cell_m) ** 2 * (coarse.kn**2 + coarse.ke**2))
         # finer tiles, each 8 times finer than the one before, down to fine_cell_m; each takes
         # over the wavenumbers above the previous one's Nyquist, turned by the golden angle
         while cell > fine_cell_m * 1.01:

@@ -1,0 +1,117 @@
+"""Sea-scene rendering speed on one core: thermal frames (FLIR Tau2, 640 x 512) and
+visible frames (DJI FC350, 3840 x 2160), each with the four thesis objects in view, from
+the built-in scenes; the time split into the sea/sky kernel, objects and truth, sensor.
+
+    python benchmarks/sim.py [--quick]
+
+Last line: JSON with thermal_fps and visible_fps (aims: 50 and 2), the per-stage
+milliseconds, and the sensor model alone on the same image sizes as a baseline.
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from seacam.sim import thermal, visible  # noqa: E402
+from seacam.sim.render import SceneRenderer  # noqa: E402
+from seacam.sim.scene import load_scene  # noqa: E402
+from seacam.sim.truth import frame_truth  # noqa: E402
+
+cv2.setNumThreads(1)
+
+
+def frames_with_objects(scene, renderer, wanted, start, stop, step):
+    """Frame indices in [start, stop) whose view holds at least ``wanted`` objects."""
+    from seacam.sim.frame import object_views
+
+    found = []
+    for index in range(start, stop, step):
+        t = scene.frame_time_s(index)
+        if len(object_views(scene, scene.camera_at(t), t)) >= wanted:
+            found.append(index)
+    return found
+
+
+def time_render(renderer, module, indices, scene):
+    """Mean seconds per frame, and per stage (kernel, the rest of the frame, truth)."""
+    kernel = {"s": 0.0}
+    original = module._shade
+
+    def timed(*args):
+        start = time.perf_counter()
+        original(*args)
+        kernel["s"] += time.perf_counter() - start
+
+    module._shade = timed
+    try:
+        truth_s, objects = 0.0, []
+        start = time.perf_counter()
+        for index in indices:
+            frame = renderer.render(index)
+            t0 = time.perf_counter()
+            frame_truth(scene, index, frame, "x.png", "x_labels.png")
+            truth_s += time.perf_counter() - t0
+            objects.append(len(frame.views))
+        total = time.perf_counter() - start
+    finally:
+        module._shade = original
+    n = len(indices)
+    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects))
+
+
+def sensor_alone(scene, shape, repeats):
+    image = np.random.default_rng(0).random(shape, dtype=np.float32)
+    rng = np.random.default_rng(1)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        scene.sensor.apply(image, rng)
+    return (time.perf_counter() - start) / repeats
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer frames")
+    args = parser.parse_args()
+    n_thermal, n_visible = (10, 2) if args.quick else (60, 6)
+
+    scene_t = load_scene("thermal-flight")
+    renderer_t = SceneRenderer(scene_t)
+    pass_t = frames_with_objects(scene_t, renderer_t, 4, 0, 120, 1)
+    indices_t = [pass_t[i % len(pass_t)] for i in range(n_thermal)]
+    renderer_t.render(indices_t[0])  # compile / warm up
+    t_frame, t_kernel, t_truth, t_objects = time_render(renderer_t, thermal, indices_t, scene_t)
+
+    scene_v = load_scene("visible-flight")
+    renderer_v = SceneRenderer(scene_v)
+    pass_v = frames_with_objects(scene_v, renderer_v, 4, 1500, 2000, 50)
+    indices_v = [pass_v[i % len(pass_v)] for i in range(n_visible)]
+    renderer_v.render(indices_v[0])
+    v_frame, v_kernel, v_truth, v_objects = time_render(renderer_v, visible, indices_v, scene_v)
+
+    sensor_t = sensor_alone(scene_t, (512, 640), 10)
+    sensor_v = sensor_alone(scene_v, (2160, 3840, 3), 2)
+    print(f"thermal 640 x 512: {1 / t_frame:6.1f} fps ({t_frame * 1e3:.1f} ms: kernel {t_kernel * 1e3:.1f}, "
+          f"truth {t_truth * 1e3:.1f}; sensor alone {sensor_t * 1e3:.1f} ms), {t_objects:.1f} objects")
+    print(f"visible 3840 x 2160: {1 / v_frame:6.2f} fps ({v_frame * 1e3:.0f} ms: kernel {v_kernel * 1e3:.0f}, "
+          f"truth {v_truth * 1e3:.0f}; sensor alone {sensor_v * 1e3:.0f} ms), {v_objects:.1f} objects")
+    print(json.dumps({
+        "thermal_fps": round(1 / t_frame, 2), "visible_fps": round(1 / v_frame, 3),
+        "thermal_ms": round(t_frame * 1e3, 2), "thermal_kernel_ms": round(t_kernel * 1e3, 2),
+        "thermal_truth_ms": round(t_truth * 1e3, 2), "thermal_sensor_alone_ms": round(sensor_t * 1e3, 2),
+        "thermal_objects": t_objects,
+        "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
+        "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
+        "visible_objects": v_objects, "frames": [n_thermal, n_visible],
+    }))
+
+
+if __name__ == "__main__":
+    main()
