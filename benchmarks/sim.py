@@ -2,7 +2,10 @@
 visible frames (DJI FC350, 3840 x 2160), each with the four thesis objects in view, from
 the built-in scenes; the time split into the sea/sky kernel, objects and truth, sensor.
 
-    python benchmarks/sim.py [--quick]
+    python benchmarks/sim.py [--quick] [--figures DIR]
+
+``--figures DIR`` also writes the sample frames of docs/sim.md (each built-in scene, and a
+simulated thermal frame beside real LWIR sea and UAV frames from shared/data).
 
 Last line: JSON with thermal_fps and visible_fps (aims: 50 and 2), the per-stage
 milliseconds, and the sensor model alone on the same image sizes as a baseline.
@@ -76,10 +79,64 @@ def sensor_alone(scene, shape, repeats):
     return (time.perf_counter() - start) / repeats
 
 
+def _stretch(image):
+    """16-bit or 8-bit grey/RGB -> 8-bit BGR for a picture (0.5-99.5 % stretch for grey)."""
+    if image.ndim == 2:
+        lo, hi = np.percentile(image, [0.5, 99.5])
+        grey = np.clip((image.astype(np.float32) - lo) / max(hi - lo, 1.0) * 255, 0, 255).astype(np.uint8)
+        return cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
+    return np.ascontiguousarray(image[:, :, ::-1])
+
+
+def _fit(image, width):
+    return cv2.resize(image, (width, int(round(image.shape[0] * width / image.shape[1]))),
+                      interpolation=cv2.INTER_AREA)
+
+
+def write_figures(folder):
+    """Sample frames of every built-in scene, and sim thermal next to real thermal frames."""
+    from pathlib import Path
+
+    from seacam.io import data_dir
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    picks = {"visible-flight": 1900, "thermal-flight": None, "aerostat-ice": 0, "vibration-5um": 0,
+             "vibration-40um": 0}
+    thermal_frame = None
+    for name, index in picks.items():
+        scene = load_scene(name)
+        renderer = SceneRenderer(scene)
+        if index is None:
+            index = frames_with_objects(scene, renderer, 4, 0, 120, 1)[0]
+        frame = renderer.render(index)
+        picture = _stretch(frame.image)
+        if name.startswith("vibration"):  # the boat, enlarged: the blur is a few pixels
+            u0, v0, u1, v1 = (int(x) for x in next(v for v in frame.views if v.obj.cls == "boat").outline.bounds)
+            crop = picture[max(v0 - 40, 0):v1 + 40, max(u0 - 40, 0):u1 + 40]
+            picture = cv2.resize(crop, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST)
+        else:
+            picture = _fit(picture, 960)
+        cv2.imwrite(str(folder / f"sim_{name}.png"), picture)
+        if name == "thermal-flight":
+            thermal_frame = frame.image
+    real_ir = sorted((data_dir() / "ir-horizon" / "images").glob("*.png"))
+    real_uav = sorted((data_dir() / "hit-uav" / "images").glob("1_1*_90_*.jpg"))
+    panels = [_fit(_stretch(thermal_frame), 480)]
+    for path in (real_ir[:1] + real_uav[:1]):
+        panels.append(_fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480))
+    height = max(p.shape[0] for p in panels)
+    row = np.hstack([np.pad(p, ((0, height - p.shape[0]), (0, 8), (0, 0)), constant_values=255) for p in panels])
+    cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames")
+    parser.add_argument("--figures", help="also write the docs' sample frames into this folder")
     args = parser.parse_args()
+    if args.figures:
+        write_figures(args.figures)
     n_thermal, n_visible = (10, 2) if args.quick else (60, 6)
 
     scene_t = load_scene("thermal-flight")

@@ -231,3 +231,52 @@ def test_thermal_sea_background_has_two_modes_sky_reflected_and_emitted():
             assert separation > 3.0 and weight.min() > 0.1
         else:
             assert separation < 2.0 or weight.min() < 0.02
+
+
+# ---------------------------------------------------------------------------- waves hide objects
+def test_waves_hide_a_low_object_at_a_grazing_angle_but_not_from_above():
+    grazing = f"""
+frames = 40
+frame_rate_hz = 2.0
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+[path]
+altitude_m = 6.0
+camera_attitude_deg = [0.0, -2.0, 0.0]
+[sea]
+wind_speed_mps = 12.0
+[[objects]]
+class = "person"
+pose = "upright"
+north_m = 150.0
+east_m = 0.0
+"""
+    from seacam.sim.truth import frame_truth
+
+    scene = quiet(parse_scene(grazing))
+    renderer = SceneRenderer(scene)
+    fractions = []
+    for i in range(0, 40, 4):
+        frame = renderer.render(i, motion=False)
+        fractions += [o["visible_fraction"] for o in frame_truth(scene, i, frame, "x", "y")["objects"]]
+    assert min(fractions) < 0.5  # behind a crest (12 m/s: Hs 3 m) for some of the time
+    above = quiet(parse_scene(THERMAL.replace("wind_speed_mps = 3.0", "wind_speed_mps = 12.0")
+                              + "[[objects]]\nclass = 'person'\npose = 'upright'\nnorth_m = 0.0\neast_m = 0.0\n"))
+    frame = SceneRenderer(above).render(0, motion=False)
+    assert frame_truth(above, 0, frame, "x", "y")["objects"][0]["visible_fraction"] == pytest.approx(1.0)
+
+
+def test_window_rle_is_the_full_masks_rle():
+    from seacam.sim.truth import rle_encode, rle_encode_window
+
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        height, width = rng.integers(3, 30, 2)
+        r0, c0 = rng.integers(0, height), rng.integers(0, width)
+        h, w = rng.integers(1, height - r0 + 1), rng.integers(1, width - c0 + 1)
+        window = rng.random((h, w)) < 0.5
+        full = np.zeros((height, width), bool)
+        full[r0:r0 + h, c0:c0 + w] = window
+        assert rle_encode_window(window, r0, c0, height, width) == rle_encode(full)
+        assert (rle_decode(rle_encode(full)) == full).all()

@@ -93,6 +93,7 @@ class ObjectView:
     part_polygons: list
     outline: object  # shapely geometry, pixels
     world_outline_ne: np.ndarray
+    lift_m: float = 0.0  # the wave height the object rides on
 
 
 def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, densify=6, convex=False):
@@ -147,12 +148,19 @@ def _is_convex(outline: np.ndarray) -> bool:
     return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
 
 
-def object_views(scene: SeaScene, camera: Camera, time_s: float) -> list[ObjectView]:
-    """Every object in front of the camera, with its parts' silhouettes in pixels."""
+def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> list[ObjectView]:
+    """Every object in front of the camera, with its parts' silhouettes in pixels.
+
+    With ``waves`` (evaluated at ``time_s``) each object rides the wave height at its foot
+    (ice and user polygons, large and rigid, stay at the mean level).
+    """
     views = []
     for index, obj in enumerate(scene.objects):
         north, east = obj.foot_ne(time_s)
-        foot = sea_point_ned(north, east, 0.0, scene.radius_m)
+        lift = 0.0
+        if waves is not None and obj.cls not in ("ice", "polygon"):
+            lift = float(waves.sample(np.array([north]), np.array([east]), 0.0)[0][0])
+        foot = sea_point_ned(north, east, lift, scene.radius_m)
         parts = object_parts(obj, time_s)
         polygons, kept = [], []
         world = []
@@ -189,12 +197,39 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float) -> list[ObjectV
         world_union = shapely.union_all([shapely.Polygon(w).buffer(0) for w in world])
         world_outline = np.asarray(shapely.convex_hull(world_union).exterior.coords)[:-1] if obj.cls not in (
             "ice", "polygon") else np.asarray(world[0])
-        views.append(ObjectView(index, obj, foot, kept, polygons, outline, world_outline))
+        views.append(ObjectView(index, obj, foot, kept, polygons, outline, world_outline, lift))
     return views
 
 
+def wave_visibility(camera: Camera, waves, view: ObjectView, row0: int, col0: int, shape) -> np.ndarray:
+    """Which pixels of an object's window the waves in front leave visible (H, W) 0/1.
+
+    Along each pixel's line of sight, at 0.25-32 m before the object, a crest higher than
+    the line hides it; only points outside the object's own outline count, so a camera
+    looking down sees over the waves and one at a grazing angle loses low objects behind
+    them.
+    """
+    rows, cols = np.mgrid[row0:row0 + shape[0], col0:col0 + shape[1]]
+    pixels = np.column_stack([cols.ravel(), rows.ravel()]).astype(np.float64)
+    rays = camera.pixel_rays_ned(pixels)
+    foot = view.foot_ned
+    to_object = float(np.linalg.norm(foot - camera.position_ned))
+    back = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
+    t = np.clip(to_object - back, 0.0, None)
+    points = camera.position_ned[None, None, :] + t[None, :, None] * rays[:, None, :]
+    mean_sea_down = foot[2] + view.lift_m  # the foot rides the wave, lift_m above the mean sea
+    height_above_sea = mean_sea_down - points[..., 2]
+    footprint = to_object / camera.intrinsics.fy
+    eta = waves.sample(points[..., 0].ravel(), points[..., 1].ravel(), footprint)[0].reshape(points.shape[:2])
+    outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
+    outside = ~shapely.contains_xy(outline, points[..., 0], points[..., 1]) if outline is not None \
+        else np.ones(points.shape[:2], bool)
+    hidden = np.any(outside & (eta > height_above_sea), axis=1)
+    return (~hidden).reshape(shape).astype(np.float32)
+
+
 def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, height: int,
-              labels: np.ndarray | None = None, label: int = LABELS["object"]):
+              labels: np.ndarray | None = None, label: int = LABELS["object"], waves=None, camera=None):
     """Draw an object's parts into ``image`` (H, W[, C]) with their exact coverage.
 
     The object covers each pixel by its union silhouette's area; inside, parts are mixed
@@ -205,6 +240,10 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
     if union.size == 0:
         return r0, c0, union
     rows, cols = slice(r0, r0 + union.shape[0]), slice(c0, c0 + union.shape[1])
+    visible = None
+    if waves is not None and view.obj.cls not in ("ice", "polygon"):
+        visible = wave_visibility(camera, waves, view, r0, c0, union.shape)
+        union = union * visible
     channels = image.shape[2:] if image.ndim == 3 else ()
     layer = np.zeros(union.shape + channels, np.float32)
     acc = np.zeros(union.shape, np.float32)
@@ -213,6 +252,8 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
         if cov.size == 0:
             continue
         sub = (slice(pr - r0, pr - r0 + cov.shape[0]), slice(pc - c0, pc - c0 + cov.shape[1]))
+        if visible is not None:
+            cov = cov * visible[sub]
         c = cov[(...,) + ((None,) * len(channels))] if channels else cov
         layer[sub] = layer[sub] * (1.0 - c) + np.asarray(colour, np.float32) * c
         acc[sub] = acc[sub] * (1.0 - cov) + cov

@@ -189,14 +189,14 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            float(k.fy), tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold)
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
-    views = object_views(scene, camera, time_s)
+    views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
     coverage = []
     for view in views:
         # emissivity 0.95; the rest reflects a sky of the clear zenith's radiance
         colours = [0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l for p in view.parts]
         label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
-        coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label))
+        coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,
                           ffc_interval_s=scene.ffc_interval_s, netd_k=scene.netd_k)
     if pattern is None:

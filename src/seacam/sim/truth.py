@@ -24,7 +24,7 @@ from seacam.geometry.objects import convex_widths
 from seacam.io import dumps_json
 from seacam.sim.frame import LABELS
 
-__all__ = ["frame_truth", "frame_names", "coco_dataset", "read_frame_truth", "read_coco", "rle_encode", "rle_decode",
+__all__ = ["frame_truth", "frame_names", "coco_dataset", "read_frame_truth", "read_coco", "rle_encode", "rle_encode_window", "rle_decode",
            "FrameTruth", "ObjectTruth"]
 
 CATEGORIES = ["boat", "pallet", "person", "buoy", "ice", "polygon"]
@@ -45,6 +45,33 @@ def rle_encode(mask: np.ndarray) -> dict:
     if counts.size and counts[-1] == 0:
         counts = counts[:-1]
     return {"size": [int(mask.shape[0]), int(mask.shape[1])], "counts": [int(c) for c in counts]}
+
+
+def rle_encode_window(window: np.ndarray, row0: int, col0: int, height: int, width: int) -> dict:
+    """:func:`rle_encode` of a full (height, width) mask that is ``window`` at (row0, col0)
+    and False elsewhere, without building the full mask."""
+    w = np.asarray(window, bool)
+    padded = np.zeros((w.shape[0] + 2, w.shape[1]), np.int8)
+    padded[1:-1] = w
+    step = np.diff(padded, axis=0)  # +1: a run starts, -1: it ends (row index in the window)
+    cols_s, rows_s = np.nonzero(step.T == 1)
+    cols_e, rows_e = np.nonzero(step.T == -1)
+    starts = (col0 + cols_s) * height + row0 + rows_s
+    ends = (col0 + cols_e) * height + row0 + rows_e
+    # runs of adjacent columns touching the window's edges stay separate: merge them
+    boundaries = np.empty(2 * len(starts), np.int64)
+    boundaries[0::2], boundaries[1::2] = starts, ends
+    if len(boundaries) > 2:
+        touching = np.flatnonzero(boundaries[2::2] == boundaries[1:-1:2])
+        keep = np.ones(len(boundaries), bool)
+        keep[1 + 2 * touching] = False
+        keep[2 + 2 * touching] = False
+        boundaries = boundaries[keep]
+    edges = np.concatenate([[0], boundaries, [height * width]])
+    counts = np.diff(edges)
+    if counts.size and counts[-1] == 0:
+        counts = counts[:-1]
+    return {"size": [int(height), int(width)], "counts": [int(c) for c in counts]}
 
 
 def rle_decode(rle: dict) -> np.ndarray:
@@ -75,8 +102,6 @@ def frame_truth(scene, index: int, frame, image_name: str, labels_name: str) -> 
     for view, (r0, c0, cov) in zip(frame.views, frame.coverage):
         if cov.size == 0:
             continue
-        mask = np.zeros((k.height, k.width), bool)
-        mask[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]] = cov >= 0.5
         outline = _outline_px(view.outline)
         umin, vmin, umax, vmax = view.outline.bounds
         foot = view.foot_ned
@@ -91,7 +116,9 @@ def frame_truth(scene, index: int, frame, image_name: str, labels_name: str) -> 
             "outline_px": outline,
             "box_px": [umin, vmin, umax, vmax],
             "area_px": float(cov.sum()),
-            "mask_rle": rle_encode(mask),
+            "visible_fraction": float(cov.sum() / max(view.outline.intersection(
+                shapely.box(-0.5, -0.5, k.width - 0.5, k.height - 0.5)).area, 1e-12)),
+            "mask_rle": rle_encode_window(cov >= 0.5, r0, c0, k.height, k.width),
             "distance_m": float(np.linalg.norm(foot - camera.position_ned)),
             "camera_to_object_angle_deg": float(np.degrees(camera.camera_to_object_angle_rad(foot[None])[0])),
             "smallest_dimension_px": smallest, "largest_dimension_px": largest,

@@ -7,7 +7,7 @@ body colour, brighter in green and blue than red (thesis 5.3); sun glint from th
 unresolved slopes' Cox-Munk distribution; whitecaps on the highest crests covering
 Monahan's fraction for the wind; Koschmieder haze with distance. Objects are drawn with
 their exact pixel coverage; ice bright with darker wet edges. The linear radiance goes
-through an sRGB-like tone curve, then :class:`~seacam.sim.sensor.SensorModel`.
+through a gamma-1/2 tone curve, then :class:`~seacam.sim.sensor.SensorModel`.
 """
 
 from __future__ import annotations
@@ -122,8 +122,9 @@ class RenderedFrame:
 
 
 def _tone(linear: np.ndarray) -> np.ndarray:
-    """sRGB-like encoding (gamma 1/2.2) of linear radiance, clipped to [0, 1]."""
-    return np.power(np.clip(linear, 0.0, 1.0), 1.0 / 2.2, dtype=np.float32)
+    """The camera's tone curve: gamma 1/2 (near sRGB's 1/2.2, and a square root is cheap)
+    of linear radiance clipped to [0, 1]."""
+    return np.sqrt(np.clip(linear, 0.0, 1.0, out=linear))
 
 
 def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:
@@ -151,7 +152,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
            3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
-    views = object_views(scene, camera, time_s)
+    views = object_views(scene, camera, time_s, waves)
     # far objects first, so that near ones cover them
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
     coverage = []
@@ -162,7 +163,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         transmission = math.exp(-extinction * distance)
         colours = [np.asarray(p.rgb) * light * transmission + haze * (1 - transmission) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
-        coverage.append(composite(image, view, colours, k.width, k.height, labels, label))
+        coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
     raw = scene.sensor.apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)

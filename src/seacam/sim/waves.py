@@ -253,9 +253,13 @@ class WaveField:
             if np.all(weight == 0):
                 continue
             shape = x.shape
-            xr, yr = x.reshape(shape[0], -1) if x.ndim > 1 else x[None], y.reshape(shape[0], -1) if y.ndim > 1 else y[None]
-            values = [cv2.remap(tile, xr, yr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP).reshape(shape)
-                      for tile in tiles]
+            # cv2.remap wants maps under 32767 a side: lay the points out in rows of 4096
+            size = x.size
+            padded = -(-size // 4096) * 4096
+            xr = np.pad(x.ravel(), (0, padded - size)).reshape(-1, 4096)
+            yr = np.pad(y.ravel(), (0, padded - size)).reshape(-1, 4096)
+            values = [cv2.remap(tile, xr, yr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP).ravel()[:size]
+                      .reshape(shape) for tile in tiles]
             height += values[0] * weight
             # slopes from the tile's axes back to north/east
             slope_n += (c * values[1] - s * values[2]) * weight
