@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["pixel_ray", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
+__all__ = ["pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
 
 
 def wave_tiles(waves, time_s: float):
@@ -39,6 +39,37 @@ def pixel_ray(rays, step, u, v):
     z = w00 * rays[i, j, 2] + w01 * rays[i, j + 1, 2] + w10 * rays[i + 1, j, 2] + w11 * rays[i + 1, j + 1, 2]
     norm = math.sqrt(x * x + y * y + z * z)
     return x / norm, y / norm, z / norm
+
+
+@njit(cache=True, inline="always")
+def sea_cover(horizon_v, sky_up, all_sea, u, v):
+    """Fraction of pixel (u, v) below the horizon (the row of its column, NaN: none there)."""
+    hv = horizon_v[u]
+    if math.isnan(hv):
+        return 1.0 if all_sea else 0.0
+    if sky_up:
+        return min(max(v + 0.5 - hv, 0.0), 1.0)
+    return min(max(hv - v + 0.5, 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
+def mirror(dn, de, dd, slope_n, slope_e):
+    """A ray's incidence cosine on a facet of these slopes and its mirror direction."""
+    nn, ne, nd = -slope_n, -slope_e, -1.0  # the facet's upward normal, NED
+    norm = math.sqrt(nn * nn + ne * ne + nd * nd)
+    nn, ne, nd = nn / norm, ne / norm, nd / norm
+    cos_i = -(dn * nn + de * ne + dd * nd)
+    if cos_i < 0.02:
+        cos_i = 0.02
+    return cos_i, dn + 2 * cos_i * nn, de + 2 * cos_i * ne, dd + 2 * cos_i * nd, nn, ne, nd
+
+
+@njit(cache=True, inline="always")
+def bilinear_wrap(tile, x, y):
+    """A periodic (n, n) tile at column x, row y (in cells), bilinear."""
+    i0, i1, j0, j1, fx, fy = _corners(tile.shape[0], x, y)
+    return ((1 - fy) * ((1 - fx) * tile[i0, j0] + fx * tile[i0, j1])
+            + fy * ((1 - fx) * tile[i1, j0] + fx * tile[i1, j1]))
 
 
 @njit(cache=True, inline="always")

@@ -23,7 +23,8 @@ from numba import njit
 from seacam.geometry.earth import horizon_distance_m
 from seacam.sim.frame import LABELS, _sky_is_up, composite, frame_geometry, motion_path_px, object_views, sea_coverage
 from seacam.sim.scene import SeaScene
-from seacam.sim.shading import fresnel_lut, lut_reflectance, pixel_ray, sea_hit, wave_sample, wave_tiles
+from seacam.sim.shading import (bilinear_wrap, fresnel_lut, lut_reflectance, mirror, pixel_ray, sea_cover, sea_hit,
+                                 wave_sample, wave_tiles)
 from seacam.sim.visible import RenderedFrame
 
 __all__ = ["band_radiance", "render_thermal", "ThermalCamera", "fixed_pattern"]
@@ -67,15 +68,7 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
     s = cloud_height / up
     x = (base_e + s * re) / cloud_cell
     y = (base_n + s * rn) / cloud_cell
-    n = cloud_tile.shape[0]
-    x0, y0 = math.floor(x), math.floor(y)
-    fx, fy = x - x0, y - y0
-    j0 = int(x0 - n * math.floor(x0 / n))
-    i0 = int(y0 - n * math.floor(y0 / n))
-    j1 = j0 + 1 if j0 + 1 < n else 0
-    i1 = i0 + 1 if i0 + 1 < n else 0
-    value = ((1 - fy) * ((1 - fx) * cloud_tile[i0, j0] + fx * cloud_tile[i0, j1])
-             + fy * ((1 - fx) * cloud_tile[i1, j0] + fx * cloud_tile[i1, j1]))
+    value = bilinear_wrap(cloud_tile, x, y)
     cover = min(max((value - cloud_threshold) / 0.15, 0.0), 1.0)
     return clear * (1.0 - cover) + cloud_l * cover
 
@@ -88,13 +81,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
     for v in range(height):
         for u in range(width):
             dn, de, dd = pixel_ray(rays, step, u, v)
-            hv = horizon_v[u]
-            if math.isnan(hv):
-                cover = 1.0 if all_sea else 0.0
-            elif sky_up:
-                cover = min(max(v + 0.5 - hv, 0.0), 1.0)
-            else:
-                cover = min(max(hv - v + 0.5, 0.0), 1.0)
+            cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
             sky = 0.0
             if cover < 1.0:
                 sky = _sky_radiance(dn, de, dd, cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
@@ -106,21 +93,10 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             north, east = cam_n + t * dn, cam_e + t * de
             footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
             h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, cells, variances, north, east, footprint)
-            nn, ne, nd = -sn, -se, -1.0
-            norm = math.sqrt(nn * nn + ne * ne + nd * nd)
-            nn, ne, nd = nn / norm, ne / norm, nd / norm
-            cos_i = -(dn * nn + de * ne + dd * nd)
-            if cos_i < 0.02:
-                cos_i = 0.02
+            cos_i = mirror(dn, de, dd, sn, se)[0]
             reflectance = lut_reflectance(lut, cos_i)
             # the clouds' reflection: the short waves of a pixel blur it, the long ones move it
-            mn, me, md = -sn0, -se0, -1.0
-            mnorm = math.sqrt(mn * mn + me * me + md * md)
-            mn, me, md = mn / mnorm, me / mnorm, md / mnorm
-            cos_m = -(dn * mn + de * me + dd * md)
-            if cos_m < 0.02:
-                cos_m = 0.02
-            rn, re, rd = dn + 2 * cos_m * mn, de + 2 * cos_m * me, dd + 2 * cos_m * md
+            _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
             reflected = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
                                       cloud_cell, cloud_height, cloud_threshold)
             sea = (1.0 - reflectance) * sea_l + reflectance * reflected

@@ -22,7 +22,7 @@ from scipy.special import ndtri
 from seacam.geometry.earth import horizon_distance_m
 from seacam.sim.frame import LABELS, composite, frame_geometry, motion_path_px, object_views, sea_coverage
 from seacam.sim.scene import SeaScene
-from seacam.sim.shading import fresnel_lut, lut_reflectance, pixel_ray, sea_hit, wave_sample, wave_tiles
+from seacam.sim.shading import fresnel_lut, lut_reflectance, mirror, pixel_ray, sea_cover, sea_hit, wave_sample, wave_tiles
 from seacam.sim.sun import sun_direction_ned
 from seacam.sim.waves import unresolved_slope_variance, whitecap_fraction
 
@@ -57,13 +57,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
     for v in range(height):
         for u in range(width):
             dn, de, dd = pixel_ray(rays, step, u, v)
-            hv = horizon_v[u]
-            if math.isnan(hv):
-                cover = 1.0 if all_sea else 0.0
-            elif sky_up:
-                cover = min(max(v + 0.5 - hv, 0.0), 1.0)
-            else:
-                cover = min(max(hv - v + 0.5, 0.0), 1.0)
+            cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
             _sky(dn, de, dd, zenith, horizon, sun, sky)
             if cover <= 0.0:
                 for c in range(3):
@@ -74,13 +68,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
             h0, sn, se, resolved, _, _ = wave_sample(tiles, cells, variances, north, east, footprint)
             sigma2 = max(slope_total - resolved, 0.002)
-            nn, ne, nd = -sn, -se, -1.0
-            norm = math.sqrt(nn * nn + ne * ne + nd * nd)
-            nn, ne, nd = nn / norm, ne / norm, nd / norm
-            cos_i = -(dn * nn + de * ne + dd * nd)
-            if cos_i < 0.02:
-                cos_i = 0.02
-            rn, re, rd = dn + 2 * cos_i * nn, de + 2 * cos_i * ne, dd + 2 * cos_i * nd
+            cos_i, rn, re, rd, nn, ne, nd = mirror(dn, de, dd, sn, se)
             reflectance = lut_reflectance(lut, cos_i)
             _sky(rn, re, rd, zenith, horizon, sun, refl)
             # glint: the unresolved facets that mirror the sun into the camera (Cox & Munk)
