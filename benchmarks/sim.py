@@ -4,7 +4,10 @@ the built-in scenes; the time split into the sea/sky kernel, objects and truth, 
 
     python benchmarks/sim.py [--quick] [--figures DIR]
 
-``--figures DIR`` also writes the sample frames of docs/sim.md (each built-in scene, and a
+``--realism`` also puts real and simulated infrared sea frames through the same horizon
+detector (seacam.attitude's detect_skyline) against their truths, and compares the sea
+background's spatial power-spectrum slope and grey-level spread (real: shared/data
+ir-horizon; simulated: the thermal scenes). ``--figures DIR`` also writes the sample frames of docs/sim.md (each built-in scene, and a
 simulated thermal frame beside real LWIR sea and UAV frames from shared/data).
 
 Last line: JSON with thermal_fps and visible_fps (aims: 50 and 2), the per-stage
@@ -130,11 +133,115 @@ def write_figures(folder):
     cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
 
 
+REALISM_SCENE = """
+name = "ir-horizon-like"
+frames = 24
+frame_rate_hz = 2.0
+seed = 11
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+[path]
+altitude_m = 25.0
+speed_mps = 3.0
+camera_attitude_deg = [0.0, -4.0, 0.0]
+attitude_noise_deg = [1.5, 2.5, 1.0]
+[sea]
+wind_speed_mps = 8.0
+[sky]
+cloud_fraction = 0.0
+"""  # a clear sky like most of the InfML-HDD frames
+
+
+def _radial_slope(patch):
+    """Log-log slope of the radially averaged power spectrum of a patch (mean removed)."""
+    patch = patch.astype(np.float64) - patch.mean()
+    power = np.abs(np.fft.fftshift(np.fft.fft2(patch * np.hanning(patch.shape[0])[:, None]
+                                               * np.hanning(patch.shape[1])[None, :]))) ** 2
+    cy, cx = np.array(power.shape) // 2
+    yy, xx = np.indices(power.shape)
+    radius = np.hypot(yy - cy, xx - cx).astype(int)
+    sums = np.bincount(radius.ravel(), power.ravel())
+    counts = np.bincount(radius.ravel())
+    radial = sums[1:min(cy, cx)] / counts[1:min(cy, cx)]
+    k = np.arange(1, len(radial) + 1)
+    keep = (k >= 2) & (k <= len(radial) // 2)
+    return float(np.polyfit(np.log(k[keep]), np.log(radial[keep]), 1)[0])
+
+
+def realism():
+    """Horizon-detection error and background statistics, real against simulated."""
+    from seacam.attitude.skyline.detect import detect_skyline
+    from seacam.errors import SeacamError
+    from seacam.io import data_dir
+    from seacam.sim.scene import parse_scene
+
+    folder = data_dir() / "ir-horizon"
+    real_errors, real_slopes, real_spread = [], [], []
+    for line in (folder / "horizon_truth.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        image = cv2.imread(str(folder / record["image"]), cv2.IMREAD_GRAYSCALE)
+        truth = np.interp(np.arange(image.shape[1]), record["x"], record["y"])
+        try:
+            found = detect_skyline(image)
+            real_errors.append(float(np.median(np.abs(np.interp(np.arange(image.shape[1]), found.columns,
+                                                                  found.rows) - truth))))
+        except SeacamError:
+            real_errors.append(float("inf"))
+        below = int(truth.max()) + 8
+        patch = image[below:below + 64, :256] if image.shape[0] - below >= 64 else None
+        if patch is not None:
+            real_slopes.append(_radial_slope(patch))
+            real_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
+    scene = parse_scene(REALISM_SCENE)
+    renderer = SceneRenderer(scene)
+    sim_errors, sim_slopes, sim_spread = [], [], []
+    for index in range(scene.frames):
+        frame = renderer.render(index)
+        image = _stretch(frame.image)[:, :, 0]
+        truth_columns = np.flatnonzero(np.isfinite(frame.horizon_v))
+        if len(truth_columns) < image.shape[1] // 2:
+            continue
+        try:
+            found = detect_skyline(image)
+            rows = np.interp(truth_columns, found.columns, found.rows)
+            sim_errors.append(float(np.median(np.abs(rows - frame.horizon_v[truth_columns]))))
+        except SeacamError:
+            sim_errors.append(float("inf"))
+        below = int(np.nanmax(frame.horizon_v)) + 8
+        if image.shape[0] - below >= 64:
+            patch = image[below:below + 64, :256]
+            sim_slopes.append(_radial_slope(patch))
+            sim_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
+    nadir = load_scene("thermal-flight")
+    nadir_frame = SceneRenderer(nadir).render(60)
+    sea = _stretch(nadir_frame.image)[:, :, 0]
+    nadir_slope = _radial_slope(sea[128:384, 192:448])
+
+    def within(errors, px):
+        return float(np.mean(np.asarray(errors) <= px)) if errors else None
+
+    return {
+        "real_horizon_median_error_px": float(np.median(real_errors)), "real_within_2px": within(real_errors, 2),
+        "sim_horizon_median_error_px": float(np.median(sim_errors)) if sim_errors else None,
+        "sim_within_2px": within(sim_errors, 2), "real_images": len(real_errors), "sim_images": len(sim_errors),
+        "real_sea_spectrum_slope": float(np.median(real_slopes)), "sim_sea_spectrum_slope": float(np.median(sim_slopes)),
+        "sim_nadir_sea_spectrum_slope": nadir_slope,
+        "real_sea_relative_std": float(np.median(real_spread)), "sim_sea_relative_std": float(np.median(sim_spread)),
+    }
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames")
     parser.add_argument("--figures", help="also write the docs' sample frames into this folder")
+    parser.add_argument("--realism", action="store_true", help="also compare with real infrared sea frames")
     args = parser.parse_args()
+    extra = {}
+    if args.realism:
+        extra = realism()
+        print("realism: " + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                                      for k, v in extra.items()))
     if args.figures:
         write_figures(args.figures)
     n_thermal, n_visible = (10, 2) if args.quick else (60, 6)
@@ -166,7 +273,7 @@ def main():
         "thermal_objects": t_objects,
         "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
         "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
-        "visible_objects": v_objects, "frames": [n_thermal, n_visible],
+        "visible_objects": v_objects, "frames": [n_thermal, n_visible], **extra,
     }))
 
 

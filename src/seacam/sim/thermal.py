@@ -57,8 +57,12 @@ def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
 
 @njit(cache=True, inline="always")
 def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
-                  cloud_threshold):
-    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e)."""
+                  cloud_threshold, cloud_fraction):
+    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e).
+
+    Towards the horizon (below ~11 deg) single clouds blend into their mean cover: a
+    pixel's line of sight there sweeps more cloud than one cloud.
+    """
     up = -rd
     if up < 0.02:
         up = 0.02
@@ -70,13 +74,15 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
     y = (base_n + s * rn) / cloud_cell
     value = bilinear_wrap(cloud_tile, x, y)
     cover = min(max((value - cloud_threshold) / 0.15, 0.0), 1.0)
+    sharp = min(max((up - 0.05) / 0.15, 0.0), 1.0)
+    cover = cloud_fraction + (cover - cloud_fraction) * sharp
     return clear * (1.0 - cover) + cloud_l * cover
 
 
 @njit(cache=True)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
            tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
-           cloud_threshold):
+           cloud_threshold, cloud_fraction):
     height, width = out.shape
     for v in range(height):
         for u in range(width):
@@ -85,7 +91,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             sky = 0.0
             if cover < 1.0:
                 sky = _sky_radiance(dn, de, dd, cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
-                                    cloud_cell, cloud_height + altitude, cloud_threshold)
+                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
             if cover <= 0.0:
                 out[v, u] = sky
                 continue
@@ -98,7 +104,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             # the clouds' reflection: the short waves of a pixel blur it, the long ones move it
             _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
             reflected = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
-                                      cloud_cell, cloud_height, cloud_threshold)
+                                      cloud_cell, cloud_height, cloud_threshold, cloud_fraction)
             sea = (1.0 - reflectance) * sea_l + reflectance * reflected
             out[v, u] = cover * sea + (1.0 - cover) * sky
 
@@ -150,7 +156,9 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     tiles, cells, variances = wave_tiles(waves, time_s)
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
-    air_l = sea_l
+    t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
+             else scene.sea.temperature_c - 3.0) + 273.15
+    air_l = float(np.interp(t_air, _LUT_T, _LUT_L))  # the sky's radiance at the horizon
     clear_l = float(np.interp(scene.sky.clear_sky_temperature_c + 273.15, _LUT_T, _LUT_L))
     log_clear = math.log(1.0 - min(clear_l / air_l, 0.999))  # the kernels take log(1 - eps)
     cloud_l = float(np.interp(scene.sky.cloud_temperature_c + 273.15, _LUT_T, _LUT_L))
@@ -163,7 +171,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]),
            geometry.altitude_m, horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction),
            float(k.fy), tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, clouds,
-           scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold)
+           scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)))
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
