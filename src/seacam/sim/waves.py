@@ -167,18 +167,24 @@ class _Cascade:
         self.omega = np.sqrt(G * k)
         self.long_pass = None
 
-    def fields(self, time_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def fields(self, time_s: float) -> tuple[np.ndarray, ...]:
         """(height, d height/d x, d height/d y[, the long waves' d/dx, d/dy]) on the tile's
         grid (its own axes: rows x, columns y, turned by ``rotation_rad`` from north/east),
         float32 (n, n)."""
-        phase = np.exp(1j * self.omega * time_s)
-        h = self.h0 * phase + self.h0_minus_conj * np.conj(phase)
-        n2 = self.n * self.n  # numpy's ifft divides by n^2; the sum of modes wants none
-        layers = [h, 1j * self.kn * h, 1j * self.ke * h]
-        if self.long_pass is not None:  # the long waves' slopes alone (see WaveField)
-            layers += [layers[1] * self.long_pass, layers[2] * self.long_pass]
+        half = self.n // 2 + 1  # the fields are real: the half spectrum holds them (irfft2)
+        if not hasattr(self, "_half"):
+            cut = (slice(None), slice(0, half))
+            self._half = (self.h0[cut], self.h0_minus_conj[cut], self.omega[cut], 1j * self.kn[cut],
+                          1j * self.ke[cut], None if self.long_pass is None else self.long_pass[cut])
+        h0, h0_minus_conj, omega, ikn, ike, long_pass = self._half
+        phase = np.exp(1j * omega * time_s)
+        h = h0 * phase + h0_minus_conj * np.conj(phase)
+        layers = [h, ikn * h, ike * h]
+        if long_pass is not None:  # the long waves' slopes alone (see WaveField)
+            layers += [layers[1] * long_pass, layers[2] * long_pass]
+        n2 = self.n * self.n  # numpy's inverse FFT divides by n^2; the sum of modes wants none
         spectra = np.stack(layers).astype(np.complex64)
-        out = scipy.fft.ifft2(spectra, axes=(1, 2), workers=1).real * n2
+        out = scipy.fft.irfft2(spectra, s=(self.n, self.n), axes=(1, 2), workers=1) * n2
         return tuple(out.astype(np.float32))
 
 
