@@ -235,7 +235,7 @@ def test_thermal_sea_background_has_two_modes_sky_reflected_and_emitted():
 
 # ---------------------------------------------------------------------------- waves hide objects
 def test_waves_hide_a_low_object_at_a_grazing_angle_but_not_from_above():
-    grazing = f"""
+    grazing = """
 frames = 40
 frame_rate_hz = 2.0
 [camera]

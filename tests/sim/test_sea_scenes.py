@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from seacam.cli import main
 from seacam.errors import BadInputError
 from seacam.sim.scene import load_scene, parse_scene, scene_names

@@ -8,9 +8,9 @@ from pathlib import Path
 import typer
 
 from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
-from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, dumps_json
 from seacam.errors import BadInputError
 from seacam.geometry import DEFAULT_REFRACTION
+from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, dumps_json
 from seacam.validate import in_range, positive
 
 __all__ = ["register", "photo_sidecar"]
@@ -65,11 +65,11 @@ def register(app: typer.Typer) -> None:
         import cv2
         import numpy as np
 
-        from seacam.terrain.dsm import read_dsm
         from seacam.geometry import Distortion, camera_attitude, load_camera
         from seacam.geometry.camera import Camera
         from seacam.sim.sensor import SensorModel
         from seacam.sim.skyline import SkylineRenderer, SkylineScene
+        from seacam.terrain.dsm import read_dsm
 
         lat, lon, alt = parse_numbers("--position", position, 3)
         in_range("--position latitude", lat, -90.0, 90.0)
@@ -141,7 +141,13 @@ def register_sea(app: typer.Typer) -> None:
     ) -> None:
         """Render a sea scene (visible or thermal by its camera) with exact truth; resumes a stopped render."""
         from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeRemainingColumn,
+        )
 
         from seacam.sim.scene import load_scene
         from seacam.sim.sequence import render_sequence, write_video

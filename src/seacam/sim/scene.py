@@ -24,7 +24,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from seacam.errors import BadInputError
-from seacam.geometry import Camera, CameraSpec, LocalFrame, camera_attitude, load_camera, sphere_point_ned
+from seacam.geometry import (
+    Camera,
+    CameraSpec,
+    LocalFrame,
+    camera_attitude,
+    load_camera,
+    sphere_point_ned,
+)
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
 from seacam.sim.sensor import SensorModel
@@ -231,10 +238,9 @@ class SeaScene:
         if noise.any():
             freqs, phases = _noise_terms(self.seed)
             # five sinusoids per axis; the sum has the asked std
-            for axis, (std_index) in (("roll", 0), ("pitch", 1), ("yaw", 2)):
-                i = axis_index[axis]
-                terms = np.sin(2 * math.pi * freqs[std_index] * time_s + phases[std_index])
-                angles[i] += noise[std_index] * math.sqrt(2.0 / len(terms)) * terms.sum()
+            for j, axis in enumerate(("roll", "pitch", "yaw")):  # the order of attitude_noise_deg
+                terms = np.sin(2 * math.pi * freqs[j] * time_s + phases[j])
+                angles[axis_index[axis]] += noise[j] * math.sqrt(2.0 / len(terms)) * terms.sum()
         for v in track.vibration:
             angles[axis_index[v.axis]] += v.amplitude_rad * math.sin(2 * math.pi * v.frequency_hz * time_s + v.phase_rad)
         return Rotation.from_rotvec(angles)

@@ -16,15 +16,31 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 from numba import njit
 
 from seacam.geometry.earth import horizon_distance_m
-from seacam.sim.frame import LABELS, _sky_is_up, composite, frame_geometry, motion_path_px, object_views, sea_coverage
+from seacam.sim.frame import (
+    LABELS,
+    _sky_is_up,
+    composite,
+    frame_geometry,
+    motion_path_px,
+    object_views,
+    sea_coverage,
+)
 from seacam.sim.scene import SeaScene
-from seacam.sim.shading import (bilinear_wrap, fresnel_lut, lut_reflectance, mirror, pixel_ray, sea_cover, sea_hit,
-                                 wave_sample, wave_tiles)
+from seacam.sim.shading import (
+    bilinear_wrap,
+    fresnel_lut,
+    lut_reflectance,
+    mirror,
+    pixel_ray,
+    sea_cover,
+    sea_hit,
+    wave_sample,
+    wave_tiles,
+)
 from seacam.sim.visible import RenderedFrame
 
 __all__ = ["band_radiance", "render_thermal", "ThermalCamera", "fixed_pattern"]

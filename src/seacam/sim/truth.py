@@ -21,7 +21,6 @@ import shapely
 
 from seacam.errors import BadInputError
 from seacam.geometry.objects import convex_widths
-from seacam.io import dumps_json
 from seacam.sim.frame import LABELS
 
 __all__ = ["frame_truth", "frame_names", "coco_dataset", "read_frame_truth", "read_coco", "rle_encode", "rle_encode_window", "rle_decode",
@@ -238,7 +237,4 @@ def read_coco(path: Path) -> dict:
             raise BadInputError(key, "missing from the COCO file", str(path))
     return record
 
-
-def dumps_truth(truth: dict) -> str:
-    return dumps_json(truth, indent=1)
 

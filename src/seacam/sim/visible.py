@@ -20,9 +20,25 @@ from numba import njit
 from scipy.special import ndtri
 
 from seacam.geometry.earth import horizon_distance_m
-from seacam.sim.frame import LABELS, composite, frame_geometry, motion_path_px, object_views, sea_coverage
+from seacam.sim.frame import (
+    LABELS,
+    composite,
+    frame_geometry,
+    motion_path_px,
+    object_views,
+    sea_coverage,
+)
 from seacam.sim.scene import SeaScene
-from seacam.sim.shading import fresnel_lut, lut_reflectance, mirror, pixel_ray, sea_cover, sea_hit, wave_sample, wave_tiles
+from seacam.sim.shading import (
+    fresnel_lut,
+    lut_reflectance,
+    mirror,
+    pixel_ray,
+    sea_cover,
+    sea_hit,
+    wave_sample,
+    wave_tiles,
+)
 from seacam.sim.sun import sun_direction_ned
 from seacam.sim.waves import unresolved_slope_variance, whitecap_fraction
 
