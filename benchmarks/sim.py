@@ -1,0 +1,281 @@
+"""Sea-scene rendering speed on one core: thermal frames (FLIR Tau2, 640 x 512) and
+visible frames (DJI FC350, 3840 x 2160), each with the four thesis objects in view, from
+the built-in scenes; the time split into the sea/sky kernel, objects and truth, sensor.
+
+    python benchmarks/sim.py [--quick] [--figures DIR]
+
+``--realism`` also puts real and simulated infrared sea frames through the same horizon
+detector (seacam.attitude's detect_skyline) against their truths, and compares the sea
+background's spatial power-spectrum slope and grey-level spread (real: shared/data
+ir-horizon; simulated: the thermal scenes). ``--figures DIR`` also writes the sample frames of docs/sim.md (each built-in scene, and a
+simulated thermal frame beside real LWIR sea and UAV frames from shared/data).
+
+Last line: JSON with thermal_fps and visible_fps (aims: 50 and 2), the per-stage
+milliseconds, and the sensor model alone on the same image sizes as a baseline.
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from seacam.sim import thermal, visible  # noqa: E402
+from seacam.sim.render import SceneRenderer  # noqa: E402
+from seacam.sim.scene import load_scene  # noqa: E402
+from seacam.sim.truth import frame_truth  # noqa: E402
+
+cv2.setNumThreads(1)
+
+
+def frames_with_objects(scene, renderer, wanted, start, stop, step):
+    """Frame indices in [start, stop) whose view holds at least ``wanted`` objects."""
+    from seacam.sim.frame import object_views
+
+    found = []
+    for index in range(start, stop, step):
+        t = scene.frame_time_s(index)
+        if len(object_views(scene, scene.camera_at(t), t)) >= wanted:
+            found.append(index)
+    return found
+
+
+def time_render(renderer, module, indices, scene):
+    """Mean seconds per frame, and per stage (kernel, the rest of the frame, truth)."""
+    kernel = {"s": 0.0}
+    original = module._shade
+
+    def timed(*args):
+        start = time.perf_counter()
+        original(*args)
+        kernel["s"] += time.perf_counter() - start
+
+    module._shade = timed
+    try:
+        truth_s, objects = 0.0, []
+        start = time.perf_counter()
+        for index in indices:
+            frame = renderer.render(index)
+            t0 = time.perf_counter()
+            frame_truth(scene, index, frame, "x.png", "x_labels.png")
+            truth_s += time.perf_counter() - t0
+            objects.append(len(frame.views))
+        total = time.perf_counter() - start
+    finally:
+        module._shade = original
+    n = len(indices)
+    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects))
+
+
+def sensor_alone(scene, shape, repeats):
+    image = np.random.default_rng(0).random(shape, dtype=np.float32)
+    rng = np.random.default_rng(1)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        scene.sensor.apply(image, rng)
+    return (time.perf_counter() - start) / repeats
+
+
+def _stretch(image):
+    """16-bit or 8-bit grey/RGB -> 8-bit BGR for a picture (0.5-99.5 % stretch for grey)."""
+    if image.ndim == 2:
+        lo, hi = np.percentile(image, [0.5, 99.5])
+        grey = np.clip((image.astype(np.float32) - lo) / max(hi - lo, 1.0) * 255, 0, 255).astype(np.uint8)
+        return cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
+    return np.ascontiguousarray(image[:, :, ::-1])
+
+
+def _fit(image, width):
+    return cv2.resize(image, (width, int(round(image.shape[0] * width / image.shape[1]))),
+                      interpolation=cv2.INTER_AREA)
+
+
+def write_figures(folder):
+    """Sample frames of every built-in scene, and sim thermal next to real thermal frames."""
+    from pathlib import Path
+
+    from seacam.io import data_dir
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    picks = {"visible-flight": 1900, "thermal-flight": None, "aerostat-ice": 0, "vibration-5um": 0,
+             "vibration-40um": 0}
+    thermal_frame = None
+    for name, index in picks.items():
+        scene = load_scene(name)
+        renderer = SceneRenderer(scene)
+        if index is None:
+            index = frames_with_objects(scene, renderer, 4, 0, 120, 1)[0]
+        frame = renderer.render(index)
+        picture = _stretch(frame.image)
+        if name.startswith("vibration"):  # the boat, enlarged: the blur is a few pixels
+            u0, v0, u1, v1 = (int(x) for x in next(v for v in frame.views if v.obj.cls == "boat").outline.bounds)
+            crop = picture[max(v0 - 40, 0):v1 + 40, max(u0 - 40, 0):u1 + 40]
+            picture = cv2.resize(crop, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST)
+        else:
+            picture = _fit(picture, 960)
+        cv2.imwrite(str(folder / f"sim_{name}.png"), picture)
+        if name == "thermal-flight":
+            thermal_frame = frame.image
+    real_ir = sorted((data_dir() / "ir-horizon" / "images").glob("*.png"))
+    real_uav = sorted((data_dir() / "hit-uav" / "images").glob("1_1*_90_*.jpg"))
+    panels = [_fit(_stretch(thermal_frame), 480)]
+    for path in (real_ir[:1] + real_uav[:1]):
+        panels.append(_fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480))
+    height = max(p.shape[0] for p in panels)
+    row = np.hstack([np.pad(p, ((0, height - p.shape[0]), (0, 8), (0, 0)), constant_values=255) for p in panels])
+    cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
+
+
+REALISM_SCENE = """
+name = "ir-horizon-like"
+frames = 24
+frame_rate_hz = 2.0
+seed = 11
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+[path]
+altitude_m = 25.0
+speed_mps = 3.0
+camera_attitude_deg = [0.0, -4.0, 0.0]
+attitude_noise_deg = [1.5, 2.5, 1.0]
+[sea]
+wind_speed_mps = 8.0
+[sky]
+cloud_fraction = 0.0
+"""  # a clear sky like most of the InfML-HDD frames
+
+
+def _radial_slope(patch):
+    """Log-log slope of the radially averaged power spectrum of a patch (mean removed)."""
+    patch = patch.astype(np.float64) - patch.mean()
+    power = np.abs(np.fft.fftshift(np.fft.fft2(patch * np.hanning(patch.shape[0])[:, None]
+                                               * np.hanning(patch.shape[1])[None, :]))) ** 2
+    cy, cx = np.array(power.shape) // 2
+    yy, xx = np.indices(power.shape)
+    radius = np.hypot(yy - cy, xx - cx).astype(int)
+    sums = np.bincount(radius.ravel(), power.ravel())
+    counts = np.bincount(radius.ravel())
+    radial = sums[1:min(cy, cx)] / counts[1:min(cy, cx)]
+    k = np.arange(1, len(radial) + 1)
+    keep = (k >= 2) & (k <= len(radial) // 2)
+    return float(np.polyfit(np.log(k[keep]), np.log(radial[keep]), 1)[0])
+
+
+def realism():
+    """Horizon-detection error and background statistics, real against simulated."""
+    from seacam.attitude.skyline.detect import detect_skyline
+    from seacam.errors import SeacamError
+    from seacam.io import data_dir
+    from seacam.sim.scene import parse_scene
+
+    folder = data_dir() / "ir-horizon"
+    real_errors, real_slopes, real_spread = [], [], []
+    for line in (folder / "horizon_truth.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        image = cv2.imread(str(folder / record["image"]), cv2.IMREAD_GRAYSCALE)
+        truth = np.interp(np.arange(image.shape[1]), record["x"], record["y"])
+        try:
+            found = detect_skyline(image)
+            real_errors.append(float(np.median(np.abs(np.interp(np.arange(image.shape[1]), found.columns,
+                                                                  found.rows) - truth))))
+        except SeacamError:
+            real_errors.append(float("inf"))
+        below = int(truth.max()) + 8
+        patch = image[below:below + 64, :256] if image.shape[0] - below >= 64 else None
+        if patch is not None:
+            real_slopes.append(_radial_slope(patch))
+            real_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
+    scene = parse_scene(REALISM_SCENE)
+    renderer = SceneRenderer(scene)
+    sim_errors, sim_slopes, sim_spread = [], [], []
+    for index in range(scene.frames):
+        frame = renderer.render(index)
+        image = _stretch(frame.image)[:, :, 0]
+        truth_columns = np.flatnonzero(np.isfinite(frame.horizon_v))
+        if len(truth_columns) < image.shape[1] // 2:
+            continue
+        try:
+            found = detect_skyline(image)
+            rows = np.interp(truth_columns, found.columns, found.rows)
+            sim_errors.append(float(np.median(np.abs(rows - frame.horizon_v[truth_columns]))))
+        except SeacamError:
+            sim_errors.append(float("inf"))
+        below = int(np.nanmax(frame.horizon_v)) + 8
+        if image.shape[0] - below >= 64:
+            patch = image[below:below + 64, :256]
+            sim_slopes.append(_radial_slope(patch))
+            sim_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
+    nadir = load_scene("thermal-flight")
+    nadir_frame = SceneRenderer(nadir).render(60)
+    sea = _stretch(nadir_frame.image)[:, :, 0]
+    nadir_slope = _radial_slope(sea[128:384, 192:448])
+
+    def within(errors, px):
+        return float(np.mean(np.asarray(errors) <= px)) if errors else None
+
+    return {
+        "real_horizon_median_error_px": float(np.median(real_errors)), "real_within_2px": within(real_errors, 2),
+        "sim_horizon_median_error_px": float(np.median(sim_errors)) if sim_errors else None,
+        "sim_within_2px": within(sim_errors, 2), "real_images": len(real_errors), "sim_images": len(sim_errors),
+        "real_sea_spectrum_slope": float(np.median(real_slopes)), "sim_sea_spectrum_slope": float(np.median(sim_slopes)),
+        "sim_nadir_sea_spectrum_slope": nadir_slope,
+        "real_sea_relative_std": float(np.median(real_spread)), "sim_sea_relative_std": float(np.median(sim_spread)),
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer frames")
+    parser.add_argument("--figures", help="also write the docs' sample frames into this folder")
+    parser.add_argument("--realism", action="store_true", help="also compare with real infrared sea frames")
+    args = parser.parse_args()
+    extra = {}
+    if args.realism:
+        extra = realism()
+        print("realism: " + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                                      for k, v in extra.items()))
+    if args.figures:
+        write_figures(args.figures)
+    n_thermal, n_visible = (10, 2) if args.quick else (60, 6)
+
+    scene_t = load_scene("thermal-flight")
+    renderer_t = SceneRenderer(scene_t)
+    pass_t = frames_with_objects(scene_t, renderer_t, 4, 0, 120, 1)
+    indices_t = [pass_t[i % len(pass_t)] for i in range(n_thermal)]
+    renderer_t.render(indices_t[0])  # compile / warm up
+    t_frame, t_kernel, t_truth, t_objects = time_render(renderer_t, thermal, indices_t, scene_t)
+
+    scene_v = load_scene("visible-flight")
+    renderer_v = SceneRenderer(scene_v)
+    pass_v = frames_with_objects(scene_v, renderer_v, 4, 1500, 2000, 50)
+    indices_v = [pass_v[i % len(pass_v)] for i in range(n_visible)]
+    renderer_v.render(indices_v[0])
+    v_frame, v_kernel, v_truth, v_objects = time_render(renderer_v, visible, indices_v, scene_v)
+
+    sensor_t = sensor_alone(scene_t, (512, 640), 10)
+    sensor_v = sensor_alone(scene_v, (2160, 3840, 3), 2)
+    print(f"thermal 640 x 512: {1 / t_frame:6.1f} fps ({t_frame * 1e3:.1f} ms: kernel {t_kernel * 1e3:.1f}, "
+          f"truth {t_truth * 1e3:.1f}; sensor alone {sensor_t * 1e3:.1f} ms), {t_objects:.1f} objects")
+    print(f"visible 3840 x 2160: {1 / v_frame:6.2f} fps ({v_frame * 1e3:.0f} ms: kernel {v_kernel * 1e3:.0f}, "
+          f"truth {v_truth * 1e3:.0f}; sensor alone {sensor_v * 1e3:.0f} ms), {v_objects:.1f} objects")
+    print(json.dumps({
+        "thermal_fps": round(1 / t_frame, 2), "visible_fps": round(1 / v_frame, 3),
+        "thermal_ms": round(t_frame * 1e3, 2), "thermal_kernel_ms": round(t_kernel * 1e3, 2),
+        "thermal_truth_ms": round(t_truth * 1e3, 2), "thermal_sensor_alone_ms": round(sensor_t * 1e3, 2),
+        "thermal_objects": t_objects,
+        "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
+        "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
+        "visible_objects": v_objects, "frames": [n_thermal, n_visible], **extra,
+    }))
+
+
+if __name__ == "__main__":
+    main()
