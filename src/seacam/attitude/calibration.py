@@ -28,10 +28,10 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from seacam.attitude.estimator.estimate import AttitudeEstimator, AttitudeGuess, EstimateConfig
-from seacam.attitude.estimator.yaw_search import _field_r2
 from seacam.errors import BadInputError
 from seacam.geometry import Distortion, Intrinsics, camera_attitude, camera_attitude_deg
 from seacam.geometry.orientation import NED_FROM_ZERO_CAMERA
+from seacam.geometry.projection import LENS_SIZE, field_r2, project_camera_frame
 
 __all__ = ["CalibrationConfig", "CalibrationResult", "ptu_from_camera", "calibrate_sweep"]
 
@@ -104,19 +104,11 @@ def _project(directions_cam: np.ndarray, p: np.ndarray, r2_max: float) -> tuple[
     """Camera-frame directions (N, 3) -> distorted pixels with intrinsics p = (fx, fy, cx, cy,
     skew, k1, k2, p1, p2, k3); only within ``r2_max`` (squared normalised radius), where the
     lens polynomial does not fold back."""
-    fx, fy, cx, cy, skew, k1, k2, p1, p2, k3 = p
-    z = directions_cam[:, 2]
-    front = z > 1e-6
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.where(front, directions_cam[:, 0] / z, np.nan)
-        y = np.where(front, directions_cam[:, 1] / z, np.nan)
-    r2 = x * x + y * y
-    with np.errstate(invalid="ignore"):
-        front &= r2 < r2_max
-    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-    yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-    return fx * xd + skew * yd + cx, fy * yd + cy, front
+    lens = np.empty(LENS_SIZE)
+    lens[:10] = p
+    lens[10] = r2_max
+    pixels = project_camera_frame(directions_cam, lens)
+    return pixels[:, 0], pixels[:, 1], np.isfinite(pixels[:, 0])
 
 
 def calibrate_sweep(skylines, pan_deg, tilt_deg, elements, camera,
@@ -169,7 +161,7 @@ def calibrate_sweep(skylines, pan_deg, tilt_deg, elements, camera,
     base = np.array([k.fx, k.fy, k.cx, k.cy, k.skew, *d.coefficients], dtype=np.float64)
     directions = np.asarray(elements.directions_ned(), dtype=np.float64)
     relative_matrices = np.stack([r.as_matrix() for r in relative])  # ptu_from_camera
-    r2_max = 2.0 * _field_r2(k)
+    r2_max = 2.0 * field_r2(k)
 
     def unpack(x):
         mount = Rotation.from_rotvec(x[:3]) * mount_start

@@ -24,14 +24,16 @@ from seacam.geometry.earth import (
     refract_ned,
     sphere_coordinates,
     sphere_point_ned,
-    unrefract_ned,
 )
 from seacam.geometry.geodesy import LocalFrame
 from seacam.geometry.intrinsics import Distortion, Intrinsics
 from seacam.geometry.orientation import Mount, camera_attitude_deg
+from seacam.geometry.projection import back_project_kernel, lens_array, project_kernel, rays_kernel
 from seacam.validate import finite, in_range, points_array
 
 __all__ = ["Camera", "SeaLocation"]
+
+_ORIGIN = np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,8 @@ class Camera:
     refraction: float = DEFAULT_REFRACTION
     radius_m: float = field(init=False)
     _camera_from_ned: np.ndarray = field(init=False, repr=False, compare=False)
+    _ned_from_camera: np.ndarray = field(init=False, repr=False, compare=False)
+    _lens: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         position = points_array("position_ned", self.position_ned, 3)[0]
@@ -83,7 +87,10 @@ class Camera:
         in_range("refraction", self.refraction, -1.0, 0.99)
         object.__setattr__(self, "position_ned", position)
         object.__setattr__(self, "radius_m", local_radius_m(self.frame.lat_deg))
-        object.__setattr__(self, "_camera_from_ned", self.ned_from_camera.as_matrix().T.copy())
+        matrix = self.ned_from_camera.as_matrix()
+        object.__setattr__(self, "_camera_from_ned", np.ascontiguousarray(matrix.T))
+        object.__setattr__(self, "_ned_from_camera", np.ascontiguousarray(matrix))
+        object.__setattr__(self, "_lens", lens_array(self.spec.intrinsics, self.spec.distortion))
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -155,23 +162,21 @@ class Camera:
     # ------------------------------------------------------------------- projection
     def project_directions(self, directions_ned: np.ndarray) -> np.ndarray:
         """Lines of sight (N, 3) NED (any length) -> observed pixels (N, 2); NaN behind."""
-        directions = points_array("directions_ned", directions_ned, 3)
-        in_camera = directions @ self._camera_from_ned.T
-        z = in_camera[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            normalized = in_camera[:, :2] / z[:, None]
-        normalized[~(z > 0)] = np.nan
-        return self.distortion.distort(normalized, self.intrinsics)
+        directions = np.ascontiguousarray(points_array("directions_ned", directions_ned, 3))
+        out = np.empty((len(directions), 2))
+        project_kernel(directions, self._camera_from_ned, _ORIGIN, 1.0, 1.0, False, self._lens, out)
+        return out
 
     def project_ned(self, points_ned: np.ndarray) -> np.ndarray:
         """World points (N, 3) in the local NED frame -> observed pixels (N, 2), eq. 3.2.
 
         Refraction makes distant low points appear higher; points behind the camera give NaN.
         """
-        points = points_array("points_ned", points_ned, 3)
-        apparent = refract_ned(points, self.radius_m, self.refraction)
-        camera = refract_ned(self.position_ned, self.radius_m, self.refraction)
-        return self.project_directions(apparent - camera)
+        points = np.ascontiguousarray(points_array("points_ned", points_ned, 3))
+        out = np.empty((len(points), 2))
+        project_kernel(points, self._camera_from_ned, self._apparent_position(), self.radius_m,
+                       self.effective_radius_m, self.refraction != 0.0, self._lens, out)
+        return out
 
     def project_geodetic(self, lat_deg, lon_deg, alt_m) -> np.ndarray:
         """WGS84 positions (arrays of shape (N,)) -> observed pixels (N, 2)."""
@@ -180,9 +185,10 @@ class Camera:
 
     def pixel_rays_ned(self, pixels: np.ndarray) -> np.ndarray:
         """Observed pixels (N, 2) -> unit apparent lines of sight (N, 3) in NED."""
-        normalized = self.distortion.undistort(points_array("pixels", pixels, 2), self.intrinsics)
-        rays = np.column_stack([normalized, np.ones(len(normalized))]) @ self._camera_from_ned
-        return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+        pixels = np.ascontiguousarray(points_array("pixels", pixels, 2))
+        out = np.empty((len(pixels), 3))
+        rays_kernel(pixels, self._ned_from_camera, self._lens, out)
+        return out
 
     def back_project_sea(self, pixels: np.ndarray, height_m: float = 0.0) -> np.ndarray:
         """Observed pixels (N, 2) -> their points on the sea (N, 3) NED, true positions.
@@ -190,21 +196,16 @@ class Camera:
         The sea is the sphere of the local radius (raised by ``height_m``); rays at or
         above the apparent horizon give NaN.
         """
-        rays = self.pixel_rays_ned(pixels)
-        r = self.effective_radius_m + finite("height_m", height_m)
-        camera = refract_ned(self.position_ned, self.radius_m, self.refraction)
-        n, e, d = camera
-        # |camera + t ray - (0, 0, r)|^2 = r^2, written to avoid cancellation of r^2 terms
-        b = rays @ camera - rays[:, 2] * r
-        c = n * n + e * e + d * d - 2.0 * d * r
-        disc = b * b - c
-        with np.errstate(invalid="ignore", divide="ignore"):
-            far = -b + np.sqrt(disc)
-            t = c / far
-        hit = (disc > 0) & (far > 0) & (t > 0) & (c > 0)
-        points = camera + t[:, None] * rays
-        points[~hit] = np.nan
-        return unrefract_ned(points, self.radius_m, self.refraction) if self.refraction else points
+        pixels = np.ascontiguousarray(points_array("pixels", pixels, 2))
+        out = np.empty((len(pixels), 3))
+        sphere = self.effective_radius_m + finite("height_m", height_m)
+        back_project_kernel(pixels, self._ned_from_camera, self._apparent_position(), sphere, self.radius_m,
+                            self.effective_radius_m, self.refraction != 0.0, self._lens, out)
+        return out
+
+    def _apparent_position(self) -> np.ndarray:
+        """The camera centre where it appears over the effective earth, NED (3,)."""
+        return np.ascontiguousarray(refract_ned(self.position_ned, self.radius_m, self.refraction), dtype=np.float64)
 
     def locate(self, pixels: np.ndarray, height_m: float = 0.0) -> SeaLocation:
         """Pixels (N, 2) -> geodetic position, distances and angle of their sea points."""

@@ -9,17 +9,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from seacam.errors import BadInputError
+from seacam.geometry.projection import distort_kernel, lens_array, undistort_kernel
 from seacam.validate import finite, positive, points_array
 
 __all__ = ["Intrinsics", "Distortion"]
-
-# Iterating to convergence: OpenCV's default of 5 fixed iterations leaves pixel-level
-# errors towards the corners of a strongly distorted lens.
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-13)  # normalised units
 
 
 @dataclass(frozen=True)
@@ -112,17 +108,11 @@ class Intrinsics:
 
     def pixels_to_normalized(self, pixels: np.ndarray) -> np.ndarray:
         """Undistorted pixels (N, 2) -> normalised coordinates (N, 2), inverse of K."""
-        pixels = points_array("pixels", pixels, 2)
-        y = (pixels[:, 1] - self.cy) / self.fy
-        x = (pixels[:, 0] - self.cx - self.skew * y) / self.fx
-        return np.column_stack([x, y])
+        return _NO_DISTORTION.undistort(pixels, self)
 
     def normalized_to_pixels(self, normalized: np.ndarray) -> np.ndarray:
         """Normalised coordinates (N, 2) -> undistorted pixels (N, 2)."""
-        normalized = points_array("normalized", normalized, 2)
-        u = self.fx * normalized[:, 0] + self.skew * normalized[:, 1] + self.cx
-        v = self.fy * normalized[:, 1] + self.cy
-        return np.column_stack([u, v])
+        return _NO_DISTORTION.distort(normalized, self)
 
     def contains(self, pixels: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """True where a pixel (N, 2) lies on the sensor (edges at -0.5 and size - 0.5)."""
@@ -171,45 +161,27 @@ class Distortion:
     def distort(self, normalized: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
         """Ideal normalised coordinates (N, 2) -> observed (distorted) pixels (N, 2).
 
-        OpenCV's model evaluated in closed form with numpy: cv2.projectPoints computes the
-        same polynomial (pinned to 1e-9 px by a test) but is ~15x slower on many points.
-        Rays beyond the fold of the radial polynomial give NaN.
+        OpenCV's model (pinned to cv2.projectPoints by a test) in the compiled lens kernel
+        (:mod:`seacam.geometry.projection`). Rays beyond the fold of the radial polynomial
+        give NaN.
         """
-        normalized = points_array("normalized", normalized, 2)
-        if self.is_zero:
-            return intrinsics.normalized_to_pixels(normalized)
-        x, y = normalized[:, 0], normalized[:, 1]
-        r2 = x * x + y * y
-        with np.errstate(invalid="ignore"):
-            radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
-            xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
-            yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
-            beyond = ~(r2 < self.max_radius**2)
-        distorted = np.column_stack([xd, yd])
-        distorted[beyond] = np.nan
-        return intrinsics.normalized_to_pixels(distorted)
+        normalized = np.ascontiguousarray(points_array("normalized", normalized, 2))
+        out = np.empty_like(normalized)
+        distort_kernel(normalized, lens_array(intrinsics, self), out)
+        return out
 
     def undistort(self, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-13.
+        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), by Newton's
+        method to convergence (1e-14 in normalised units).
 
         A pixel no ray of the lens model reaches (beyond the fold of a strong barrel
-        distortion) gives NaN: the result is checked by distorting it back, and kept only
-        if that lands within 1e-3 px (typically 1e-7 px; slower convergence near a fold).
+        distortion) gives NaN: a point that has not converged is kept only if distorting
+        it back lands within 1e-3 px, and only inside the fold.
         """
-        pixels = points_array("pixels", pixels, 2)
-        if self.is_zero:
-            return intrinsics.pixels_to_normalized(pixels)
-        good = np.isfinite(pixels).all(axis=1)
-        out = np.full_like(pixels, np.nan)
-        if good.any():
-            # K applied by hand (OpenCV's point functions ignore the skew K[0, 1])
-            distorted = intrinsics.pixels_to_normalized(pixels[good])
-            ideal = cv2.undistortPoints(
-                distorted.reshape(-1, 1, 2), np.eye(3), self.coefficients, criteria=_UNDISTORT_CRITERIA
-            )
-            out[good] = ideal.reshape(-1, 2)
-            check = self.distort(out, intrinsics)
-            with np.errstate(invalid="ignore"):
-                wrong = ~(np.linalg.norm(check - pixels, axis=1) < 1e-3)
-            out[wrong] = np.nan
+        pixels = np.ascontiguousarray(points_array("pixels", pixels, 2))
+        out = np.empty_like(pixels)
+        undistort_kernel(pixels, lens_array(intrinsics, self), out)
         return out
+
+
+_NO_DISTORTION = Distortion()

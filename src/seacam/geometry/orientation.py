@@ -7,7 +7,8 @@ Camera attitude: yaw = heading of the optical axis, clockwise from north; pitch 
 elevation of the optical axis, positive up (nadir is -90 deg); roll = rotation about the
 optical axis, positive when the image's right side goes down. Eq. 3.7,
 ``wRc = Ry(yaw) Rx(pitch) Rz(roll)``, is written in the thesis's world frame (x east,
-y down, z north), which coincides with the camera frame at zero attitude.
+y down, z north), which coincides with the camera frame at zero attitude
+(:func:`w_from_ned`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from seacam.validate import finite, in_range, points_array
 
 __all__ = [
     "NED_FROM_ZERO_CAMERA",
+    "w_from_ned",
     "camera_attitude",
     "camera_attitude_deg",
     "body_attitude",
@@ -34,6 +36,12 @@ __all__ = [
 # down = down. The same matrix maps a zero-mounted camera into body axes (x fwd, y right,
 # z down).
 NED_FROM_ZERO_CAMERA = Rotation.from_matrix([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def w_from_ned(vectors_ned: np.ndarray) -> np.ndarray:
+    """NED vectors (..., 3) -> the thesis's world frame w (east, down, north), eq. 3.7."""
+    d = np.asarray(vectors_ned, dtype=np.float64)
+    return np.stack([d[..., 1], d[..., 2], d[..., 0]], axis=-1)
 
 
 def camera_attitude(yaw_deg: float, pitch_deg: float, roll_deg: float) -> Rotation:

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from seacam.attitude.estimator.yaw_search import project_w, residual_jacobian, valid_r2
+from seacam.attitude.estimator.yaw_search import project_w, residual_jacobian
+from seacam.geometry.projection import trusted_r2
 
 __all__ = ["RefinementMixin"]
 
@@ -50,7 +51,7 @@ class RefinementMixin:
         Levenberg safeguard; r_i = v_detected(u_i) - v_i. Returns the free angles."""
         p = x.copy()
         points = np.ascontiguousarray(w[0])
-        r2_max = valid_r2(self.intrinsics, self.distortion)
+        r2_max = trusted_r2(self.intrinsics, self.distortion)
 
         def standardised(point):
             r, jac, good = residual_jacobian(points, point, free, table, self.intrinsics, self.distortion,

@@ -6,11 +6,12 @@ directions, compares them with the detected skyline and updates every candidate'
 and pitch (eqs. 3.9-3.11). :mod:`seacam.attitude.estimator.estimate` builds the coarse-to-fine
 yaw search and the least-squares refinement on top of it.
 
-Frames: the thesis's world frame ``w`` (x east, y down, z north) coincides with the camera
-frame at zero attitude, so ``ned_from_camera = N0 Ry(yaw) Rx(pitch) Rz(roll)`` (eq. 3.7,
-``N0`` = ``NED_FROM_ZERO_CAMERA``) and a camera-frame direction is
-``Rz(roll)^T Rx(pitch)^T Ry(yaw)^T w``, written out below as sines and cosines so that
-a whole grid of angles is a handful of array operations.
+Frames: the thesis's world frame ``w`` (x east, y down, z north,
+:func:`seacam.geometry.orientation.w_from_ned`) coincides with the camera frame at zero
+attitude, so ``ned_from_camera = N0 Ry(yaw) Rx(pitch) Rz(roll)`` (eq. 3.7, ``N0`` =
+``NED_FROM_ZERO_CAMERA``). The projection of a direction is the geometry's lens kernel
+(:mod:`seacam.geometry.projection`: eq. 3.7's matrix, pinhole and distortion), called
+inside the compiled loops below.
 
 The residual of one element is ``v_detected(u) - v``: the detected skyline's row,
 linearly interpolated at the synthetic point's column ``u``, minus the synthetic row
@@ -21,12 +22,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
 from seacam.geometry.intrinsics import Distortion, Intrinsics
+from seacam.geometry.orientation import w_from_ned
+from seacam.geometry.projection import (
+    camera_from_w_into,
+    camera_to_pixel,
+    lens_array,
+    project_w_kernel,
+    trusted_r2,
+)
 
 # Largest roll or pitch change of one update (eqs. 3.10-3.11), radians.
 _MAX_STEP_RAD = math.radians(5.0)
@@ -91,12 +99,6 @@ class SkylineTable:
         weights = np.where(finite, self.weights[i] * (1 - t) + self.weights[np.minimum(i + 1, self.width - 1)] * t, 0.0)
         slopes = np.where(finite, self.slopes[i], np.nan)
         return rows, weights, slopes
-
-
-def w_from_ned(directions_ned: np.ndarray) -> np.ndarray:
-    """NED vectors (..., 3) -> thesis world frame (east, down, north)."""
-    d = np.asarray(directions_ned, dtype=np.float64)
-    return np.stack([d[..., 1], d[..., 2], d[..., 0]], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,15 @@ class PreparedElements:
         return idx, mask
 
 
+# Directions this close to the camera's image plane are behind it (unit vectors).
+_Z_MIN = 1e-6
+
+
+def lens_for_search(intrinsics: Intrinsics, distortion: Distortion) -> np.ndarray:
+    """The lens array of the search: trusted out to :func:`trusted_r2`."""
+    return lens_array(intrinsics, distortion, trusted_r2(intrinsics, distortion))
+
+
 def project_w(
     w: np.ndarray,
     yaw: np.ndarray,
@@ -182,49 +193,13 @@ def project_w(
     """Project thesis-frame directions ``w`` (K, W, 3) with K attitudes (radians, (K,)) to
     distorted pixels (eqs. 3.2, 3.7). Returns u, v (K, W) and ``front`` (K, W): in front of
     the camera and within the lens model's valid field (elsewhere u, v are NaN)."""
-    yaw = np.asarray(yaw, dtype=np.float64)[:, None]
-    pitch = np.asarray(pitch, dtype=np.float64)[:, None]
-    roll = np.asarray(roll, dtype=np.float64)[:, None]
-    wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
-    cy_, sy_ = np.cos(yaw), np.sin(yaw)
-    ax = cy_ * wx - sy_ * wz
-    az = sy_ * wx + cy_ * wz
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    by = cp * wy + sp * az
-    bz = cp * az - sp * wy
-    front = bz > 1e-6
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(front, 1.0 / bz, np.nan)
-    xb, yb = ax * inv, by * inv
-    cr, sr = np.cos(roll), np.sin(roll)
-    x = cr * xb + sr * yb
-    y = cr * yb - sr * xb
-    if not distortion.is_zero:
-        k1, k2, p1, p2, k3 = distortion.coefficients
-        r2 = x * x + y * y
-        # A polynomial lens model folds back far outside the field it was fitted on.
-        front &= r2 < valid_r2(intrinsics, distortion)
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        x, y = (x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
-                y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)
-    u = intrinsics.fx * x + intrinsics.skew * y + intrinsics.cx
-    v = intrinsics.fy * y + intrinsics.cy
-    return u, v, front
-
-
-def _field_r2(intrinsics: Intrinsics) -> float:
-    """Squared normalised radius of the image's farthest corner."""
-    x = max(intrinsics.cx + 0.5, intrinsics.width - 0.5 - intrinsics.cx) / intrinsics.fx
-    y = max(intrinsics.cy + 0.5, intrinsics.height - 0.5 - intrinsics.cy) / intrinsics.fy
-    return x * x + y * y
-
-
-@lru_cache(maxsize=64)
-def valid_r2(intrinsics: Intrinsics, distortion: Distortion) -> float:
-    """Largest squared normalised radius the lens model is trusted at: twice the corner's
-    radius, and never past the fold of the radial polynomial (``Distortion.max_radius``:
-    beyond it far-off directions would fold back into the image)."""
-    return float(min(4.0 * _field_r2(intrinsics), distortion.max_radius**2))
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    u = np.empty(w.shape[:2])
+    v = np.empty(w.shape[:2])
+    project_w_kernel(w, np.asarray(yaw, dtype=np.float64).ravel(), np.asarray(pitch, dtype=np.float64).ravel(),
+                     np.asarray(roll, dtype=np.float64).ravel(), lens_for_search(intrinsics, distortion), _Z_MIN,
+                     u, v)
+    return u, v, np.isfinite(u)
 
 
 def masked_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -253,26 +228,11 @@ class Candidates:
 
 
 @njit(cache=True, inline="always")
-def _project_one(wx, wy, wz, cyaw, syaw, cp, sp, cr, sr, fx, fy, cx, cy, skew, dist, has_dist, r2_max):
-    ax = cyaw * wx - syaw * wz
-    az = syaw * wx + cyaw * wz
-    by = cp * wy + sp * az
-    bz = cp * az - sp * wy
-    if bz <= 1e-6:
-        return np.nan, np.nan
-    xb = ax / bz
-    yb = by / bz
-    x = cr * xb + sr * yb
-    y = cr * yb - sr * xb
-    if has_dist:
-        r2 = x * x + y * y
-        if r2 >= r2_max:
-            return np.nan, np.nan
-        radial = 1.0 + r2 * (dist[0] + r2 * (dist[1] + r2 * dist[4]))
-        xd = x * radial + 2.0 * dist[2] * x * y + dist[3] * (r2 + 2.0 * x * x)
-        y = y * radial + dist[2] * (r2 + 2.0 * y * y) + 2.0 * dist[3] * x * y
-        x = xd
-    return fx * x + skew * y + cx, fy * y + cy
+def _project_one(w, e, m, lens):
+    """Pixel of element ``e`` of ``w`` (n, 3) seen with ``camera_from_w`` = ``m``."""
+    wx, wy, wz = w[e, 0], w[e, 1], w[e, 2]
+    return camera_to_pixel(m[0, 0] * wx + m[0, 1] * wy + m[0, 2] * wz, m[1, 0] * wx + m[1, 1] * wy + m[1, 2] * wz,
+                           m[2, 0] * wx + m[2, 1] * wy + m[2, 2] * wz, lens, _Z_MIN)
 
 
 @njit(cache=True, inline="always")
@@ -286,9 +246,8 @@ def _lookup_one(table, u):
 
 
 @njit(cache=True)
-def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, skew, width, height,
-                     dist, has_dist, r2_max, clip, min_points, n_iterations, max_step,
-                     out_pitch, out_roll, out_cost, out_n):
+def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, lens, width, height,
+                     clip, min_points, n_iterations, max_step, out_pitch, out_roll, out_cost, out_n):
     n_el = w.shape[0]
     k_max = yaw.size
     wmax = 1
@@ -299,21 +258,21 @@ def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, s
     ds = np.empty(wmax)
     scratch = np.empty(wmax)
     scratch2 = np.empty(wmax)
+    m_w = np.empty((3, 3))
+    fy = lens[1]
     for k in range(k_max):
-        cyaw, syaw = math.cos(yaw[k]), math.sin(yaw[k])
         p, r = pitch[k], roll[k]
         m = 0
         counted = 0
         total = 0.0
         for it in range(n_iterations + 1):
-            cp, sp, cr, sr = math.cos(p), math.sin(p), math.cos(r), math.sin(r)
+            camera_from_w_into(yaw[k], p, r, m_w)
             m = 0
             counted = 0
             total = 0.0
             for j in range(count[k]):
                 e = (start[k] + j) % n_el
-                u, v = _project_one(w[e, 0], w[e, 1], w[e, 2], cyaw, syaw, cp, sp, cr, sr,
-                                    fx, fy, cx, cy, skew, dist, has_dist, r2_max)
+                u, v = _project_one(w, e, m_w, lens)
                 if not (u >= 0.0 and u <= width - 1):
                     continue
                 d = _lookup_one(table, u)
@@ -365,15 +324,14 @@ def _evaluate_kernel(w, start, count, yaw, pitch, roll, table, fx, fy, cx, cy, s
 
 
 @njit(cache=True)
-def _residual_jacobian_kernel(w, angles, free, table, fx, fy, cx, cy, skew, dist, has_dist, r2_max, h,
-                              out_r, out_j, out_good):
+def _residual_jacobian_kernel(w, angles, free, table, lens, h, out_r, out_j, out_good):
     m = w.shape[0]
     n_free = 0
     for a in range(3):
         if free[a]:
             n_free += 1
     base_y, base_p, base_r = angles[0], angles[1], angles[2]
-    trig = np.empty((1 + n_free, 8))
+    matrices = np.empty((1 + n_free, 3, 3))
     col = 0
     for k in range(1 + n_free):
         y, p, r = base_y, base_p, base_r
@@ -387,13 +345,10 @@ def _residual_jacobian_kernel(w, angles, free, table, fx, fy, cx, cy, skew, dist
             else:
                 r += h
             col += 1
-        trig[k, 0], trig[k, 1] = math.cos(y), math.sin(y)
-        trig[k, 2], trig[k, 3] = math.cos(p), math.sin(p)
-        trig[k, 4], trig[k, 5] = math.cos(r), math.sin(r)
+        camera_from_w_into(y, p, r, matrices[k])
     width = table.size
     for i in range(m):
-        u0, v0 = _project_one(w[i, 0], w[i, 1], w[i, 2], trig[0, 0], trig[0, 1], trig[0, 2], trig[0, 3],
-                              trig[0, 4], trig[0, 5], fx, fy, cx, cy, skew, dist, has_dist, r2_max)
+        u0, v0 = _project_one(w, i, matrices[0], lens)
         d = _lookup_one(table, u0)
         if not (d == d) or not (u0 >= 0.0 and u0 <= width - 1):
             out_good[i] = False
@@ -408,9 +363,7 @@ def _residual_jacobian_kernel(w, angles, free, table, fx, fy, cx, cy, skew, dist
         out_good[i] = True
         out_r[i] = d - v0
         for k in range(n_free):
-            u1, v1 = _project_one(w[i, 0], w[i, 1], w[i, 2], trig[k + 1, 0], trig[k + 1, 1], trig[k + 1, 2],
-                                  trig[k + 1, 3], trig[k + 1, 4], trig[k + 1, 5], fx, fy, cx, cy, skew, dist,
-                                  has_dist, r2_max)
+            u1, v1 = _project_one(w, i, matrices[k + 1], lens)
             if u1 == u1:
                 out_j[i, k] = (slope * (u1 - u0) - (v1 - v0)) / h
             else:
@@ -426,11 +379,11 @@ def residual_jacobian(w: np.ndarray, angles: np.ndarray, free: np.ndarray, table
     m = w.shape[0]
     n_free = int(np.count_nonzero(free))
     r, j, good = np.empty(m), np.empty((m, n_free)), np.empty(m, dtype=np.bool_)
+    lens = lens_for_search(intrinsics, distortion)
+    if r2_max is not None:
+        lens[10] = r2_max
     _residual_jacobian_kernel(np.ascontiguousarray(w), np.asarray(angles, np.float64),
-                              np.asarray(free, np.bool_), table.rows, intrinsics.fx, intrinsics.fy,
-                              intrinsics.cx, intrinsics.cy, intrinsics.skew, distortion.coefficients,
-                              not distortion.is_zero,
-                              valid_r2(intrinsics, distortion) if r2_max is None else r2_max, h, r, j, good)
+                              np.asarray(free, np.bool_), table.rows, lens, h, r, j, good)
     return r, j, good
 
 
@@ -465,8 +418,7 @@ def evaluate(
     _evaluate_kernel(prepared.w, start, count, yaw,
                      np.ascontiguousarray(cand.pitch, dtype=np.float64),
                      np.ascontiguousarray(cand.roll, dtype=np.float64), table.rows,
-                     intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
-                     float(intrinsics.width), float(intrinsics.height), distortion.coefficients,
-                     not distortion.is_zero, valid_r2(intrinsics, distortion), float(clip_px),
-                     int(min_points), int(n_iterations), _MAX_STEP_RAD, out_pitch, out_roll, out_cost, out_n)
+                     lens_for_search(intrinsics, distortion), float(intrinsics.width), float(intrinsics.height),
+                     float(clip_px), int(min_points), int(n_iterations), _MAX_STEP_RAD, out_pitch, out_roll,
+                     out_cost, out_n)
     return Candidates(yaw.copy(), out_pitch, out_roll, out_cost, out_n)

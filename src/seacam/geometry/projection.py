@@ -1,0 +1,418 @@
+"""The camera and lens kernel: pinhole + OpenCV distortion and the curved, refracting sea,
+compiled by numba. Every projection in seacam goes through these functions.
+
+The lens is one float64 array (:func:`lens_array`): ``fx, fy, cx, cy, skew`` (K of eq. 3.3,
+pixels), ``k1, k2, p1, p2, k3`` (OpenCV's order) and ``r2_max``, the squared normalised
+radius beyond which the lens is not trusted (a point there is not imaged: NaN). Rotations
+are built by scipy (:class:`Camera`) and passed in as 3 x 3 matrices; only the yaw search's
+inner loop, which turns thousands of candidate attitudes, builds eq. 3.7's matrix here
+(:func:`camera_from_w_into`, pinned to scipy by a test).
+
+Scalar kernels (``@njit``, called from other kernels): :func:`distort`, :func:`undistort`,
+:func:`camera_to_pixel`, :func:`pixel_to_normalized`. Array kernels (``*_kernel``) fill
+preallocated outputs; each is one fused loop that LLVM vectorises (no transcendental
+function in the common path: refraction maps a point between two spheres with short
+series for the arc angle, exact to rounding for arcs up to 1/8 rad, about 800 km; longer
+arcs and slowly converging pixels are redone by a scalar pass with libm and up to 100
+Newton steps).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "LENS_SIZE",
+    "lens_array",
+    "field_r2",
+    "trusted_r2",
+    "distort",
+    "undistort",
+    "camera_to_pixel",
+    "pixel_to_normalized",
+    "camera_from_w_into",
+    "distort_kernel",
+    "undistort_kernel",
+    "project_kernel",
+    "rays_kernel",
+    "back_project_kernel",
+    "project_w_kernel",
+    "project_camera_frame",
+]
+
+LENS_SIZE = 11
+_SERIES_LIMIT2 = 1.0 / 64.0  # (1/8 rad)^2: the series below are exact to rounding inside it
+_CONVERGED = 1e-14  # normalised units: 4e-11 px on a 4000 px focal length
+_NEWTON_STEPS = 100
+
+
+def lens_array(intrinsics, distortion, r2_max: float | None = None) -> np.ndarray:
+    """The lens as the kernels take it, shape (11,): fx, fy, cx, cy, skew, k1, k2, p1, p2,
+    k3, r2_max. ``r2_max`` defaults to the fold of the radial polynomial
+    (``Distortion.max_radius`` squared; inf for a lens that never folds)."""
+    limit = distortion.max_radius**2 if r2_max is None else r2_max
+    k = intrinsics
+    return np.array([k.fx, k.fy, k.cx, k.cy, k.skew, *distortion.coefficients, limit], dtype=np.float64)
+
+
+def field_r2(intrinsics) -> float:
+    """Squared normalised radius of the image's farthest corner (pinhole)."""
+    x = max(intrinsics.cx + 0.5, intrinsics.width - 0.5 - intrinsics.cx) / intrinsics.fx
+    y = max(intrinsics.cy + 0.5, intrinsics.height - 0.5 - intrinsics.cy) / intrinsics.fy
+    return x * x + y * y
+
+
+def trusted_r2(intrinsics, distortion) -> float:
+    """Largest squared normalised radius a fitted lens polynomial is trusted at: twice the
+    corner's radius, never past the fold (beyond it far-off directions would fold back
+    into the image); inf for a pinhole, which has no fold."""
+    if distortion.is_zero:
+        return math.inf
+    return float(min(4.0 * field_r2(intrinsics), distortion.max_radius**2))
+
+
+# ----------------------------------------------------------------- scalar kernels
+@njit(cache=True, error_model="numpy")
+def distort(x, y, k1, k2, p1, p2, k3):
+    """Ideal normalised (x, y) -> distorted normalised (OpenCV's Brown-Conrady model)."""
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+    return xd, yd
+
+
+@njit(cache=True, error_model="numpy")
+def _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3):
+    """One Newton step of distort(x, y) = (xd, yd); returns the new (x, y) and the residual
+    (L1, normalised) at the old one."""
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    slope = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)  # d radial / d r2
+    fx = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd
+    fy = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd
+    j11 = radial + 2.0 * x * x * slope + 2.0 * p1 * y + 6.0 * p2 * x
+    j12 = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y
+    j22 = radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x
+    inv = 1.0 / (j11 * j22 - j12 * j12)
+    return x - (j22 * fx - j12 * fy) * inv, y - (j11 * fy - j12 * fx) * inv, abs(fx) + abs(fy)
+
+
+@njit(cache=True, error_model="numpy")
+def undistort(xd, yd, k1, k2, p1, p2, k3):
+    """Distorted normalised (xd, yd) -> ideal, by Newton's method to convergence (at most
+    100 steps); also returns the final residual (L1, normalised) so the caller can refuse
+    a point no ray reaches."""
+    x, y = xd, yd
+    residual = math.inf
+    for _ in range(_NEWTON_STEPS):
+        nx, ny, residual = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+        if not residual > _CONVERGED:  # converged (or NaN): keep the evaluated point
+            break
+        x, y = nx, ny
+    return x, y, residual
+
+
+@njit(cache=True, error_model="numpy")
+def camera_to_pixel(X, Y, Z, lens, z_min):
+    """A camera-frame direction (x right, y down, z forward) -> observed pixel (u, v), eq.
+    3.2; NaN unless Z > z_min and the normalised radius is within ``lens[10]``."""
+    if not Z > z_min:
+        return np.nan, np.nan
+    x = X / Z
+    y = Y / Z
+    if not x * x + y * y < lens[10]:
+        return np.nan, np.nan
+    xd, yd = distort(x, y, lens[5], lens[6], lens[7], lens[8], lens[9])
+    return lens[0] * xd + lens[4] * yd + lens[2], lens[1] * yd + lens[3]
+
+
+@njit(cache=True, error_model="numpy")
+def pixel_to_normalized(u, v, lens):
+    """Observed pixel -> ideal normalised (x, y); NaN where no ray within ``lens[10]``
+    distorts to within 1e-3 px of it (beyond the fold of a strong barrel lens)."""
+    yd = (v - lens[3]) / lens[1]
+    xd = (u - lens[2] - lens[4] * yd) / lens[0]
+    x, y, residual = undistort(xd, yd, lens[5], lens[6], lens[7], lens[8], lens[9])
+    if residual > _CONVERGED:
+        ex, ey = distort(x, y, lens[5], lens[6], lens[7], lens[8], lens[9])
+        du = lens[0] * (ex - xd) + lens[4] * (ey - yd)
+        dv = lens[1] * (ey - yd)
+        if not du * du + dv * dv < 1e-6:
+            return np.nan, np.nan
+    if not x * x + y * y < lens[10]:
+        return np.nan, np.nan
+    return x, y
+
+
+@njit(cache=True, error_model="numpy")
+def camera_from_w_into(yaw, pitch, roll, out):
+    """Write ``camera_from_w`` (3, 3) of a camera attitude (radians) into ``out``: the
+    transpose of eq. 3.7's ``wRc = Ry(yaw) Rx(pitch) Rz(roll)`` in the thesis frame w."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cr, sr = math.cos(roll), math.sin(roll)
+    # rows of Rz(roll)^T Rx(pitch)^T Ry(yaw)^T
+    out[0, 0] = cr * cy + sr * sp * sy
+    out[0, 1] = sr * cp
+    out[0, 2] = -cr * sy + sr * sp * cy
+    out[1, 0] = -sr * cy + cr * sp * sy
+    out[1, 1] = cr * cp
+    out[1, 2] = sr * sy + cr * sp * cy
+    out[2, 0] = cp * sy
+    out[2, 1] = -sp
+    out[2, 2] = cp * cy
+
+
+# -------------------------------------------------- the sea's two spheres (refraction)
+@njit(cache=True, error_model="numpy", inline="always")
+def _rescale_series(n, e, d, r_from, r_to):
+    """A point given by NED (n, e, d) over a sphere of radius ``r_from`` (centre (0, 0,
+    r_from)) -> the point at the same arc distance, azimuth and height over a sphere of
+    radius ``r_to``. Series in the arc angle; ``ok`` False where they are not exact."""
+    h2 = n * n + e * e
+    vertical = r_from - d
+    inv = 1.0 / vertical
+    t2 = h2 * inv * inv  # tan^2 of the arc angle at the centre
+    # atan(t) / t
+    a = -1.0 / 19.0
+    a = a * t2 + 1.0 / 17.0
+    a = a * t2 - 1.0 / 15.0
+    a = a * t2 + 1.0 / 13.0
+    a = a * t2 - 1.0 / 11.0
+    a = a * t2 + 1.0 / 9.0
+    a = a * t2 - 1.0 / 7.0
+    a = a * t2 + 1.0 / 5.0
+    a = a * t2 - 1.0 / 3.0
+    a = a * t2 + 1.0
+    ratio = r_from / r_to
+    x2 = ratio * ratio * t2 * a * a  # (arc angle on the new sphere)^2
+    # sin(x) / x and (1 - cos(x)) / x^2
+    s = 1.0 / 6227020800.0
+    s = s * x2 - 1.0 / 39916800.0
+    s = s * x2 + 1.0 / 362880.0
+    s = s * x2 - 1.0 / 5040.0
+    s = s * x2 + 1.0 / 120.0
+    s = s * x2 - 1.0 / 6.0
+    s = s * x2 + 1.0
+    c = 1.0 / 87178291200.0
+    c = c * x2 - 1.0 / 479001600.0
+    c = c * x2 + 1.0 / 3628800.0
+    c = c * x2 - 1.0 / 40320.0
+    c = c * x2 + 1.0 / 720.0
+    c = c * x2 - 1.0 / 24.0
+    c = c * x2 + 0.5
+    height = math.sqrt(h2 + vertical * vertical) - r_from
+    arm = r_to + height
+    scale = arm * s * ratio * a * inv  # new horizontal distance / old one
+    one_minus_cos = x2 * c
+    ok = not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0)
+    return n * scale, e * scale, r_to * one_minus_cos - height * (1.0 - one_minus_cos), ok
+
+
+@njit(cache=True, error_model="numpy")
+def _rescale_exact(n, e, d, r_from, r_to):
+    """:func:`_rescale_series` for any arc, with libm."""
+    horizontal = math.sqrt(n * n + e * e)
+    vertical = r_from - d
+    gamma = math.atan2(horizontal, vertical) * (r_from / r_to)
+    arm = r_to + math.sqrt(horizontal * horizontal + vertical * vertical) - r_from
+    new_horizontal = arm * math.sin(gamma)
+    down = r_to - arm * math.cos(gamma)
+    if horizontal > 0.0:
+        return n * new_horizontal / horizontal, e * new_horizontal / horizontal, down
+    return 0.0, 0.0, down
+
+
+# ------------------------------------------------------------------ array kernels
+@njit(cache=True, error_model="numpy")
+def distort_kernel(normalized, lens, out):
+    """Ideal normalised (N, 2) -> observed pixels (N, 2) into ``out``; NaN beyond r2_max."""
+    fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
+    k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
+    for i in range(normalized.shape[0]):
+        x, y = normalized[i, 0], normalized[i, 1]
+        xd, yd = distort(x, y, k1, k2, p1, p2, k3)
+        keep = x * x + y * y < r2_max
+        out[i, 0] = fx * xd + skew * yd + cx if keep else np.nan
+        out[i, 1] = fy * yd + cy if keep else np.nan
+
+
+@njit(cache=True, error_model="numpy")
+def undistort_kernel(pixels, lens, out):
+    """Observed pixels (N, 2) -> ideal normalised (N, 2) into ``out``; NaN where no ray."""
+    for i in range(pixels.shape[0]):
+        out[i, 0], out[i, 1] = pixel_to_normalized(pixels[i, 0], pixels[i, 1], lens)
+
+
+@njit(cache=True, error_model="numpy")
+def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m, refract, lens, out):
+    """World points (N, 3) NED -> observed pixels (N, 2) into ``out`` (eq. 3.2).
+
+    With ``refract`` each point first moves to where it appears over the effective earth
+    (same arc distance, azimuth and height on the sphere of ``effective_radius_m``);
+    ``origin`` (3,) is the camera's apparent position. NaN behind the camera or beyond
+    the lens's trusted radius.
+    """
+    fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
+    k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
+    m = camera_from_ned
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = (
+        m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+    o0, o1, o2 = origin[0], origin[1], origin[2]
+    n_slow = 0
+    flat = points.reshape(-1)
+    uv = out.reshape(-1)
+    for i in range(points.shape[0]):
+        n, e, d = flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]
+        if refract:
+            n, e, d, ok = _rescale_series(n, e, d, radius_m, effective_radius_m)
+            n_slow += not ok
+        qn, qe, qd = n - o0, e - o1, d - o2
+        X = m00 * qn + m01 * qe + m02 * qd
+        Y = m10 * qn + m11 * qe + m12 * qd
+        Z = m20 * qn + m21 * qe + m22 * qd
+        inv = 1.0 / Z
+        x, y = X * inv, Y * inv
+        xd, yd = distort(x, y, k1, k2, p1, p2, k3)
+        keep = (Z > 0.0) & (x * x + y * y < r2_max)
+        uv[2 * i] = fx * xd + skew * yd + cx if keep else np.nan
+        uv[2 * i + 1] = fy * yd + cy if keep else np.nan
+    if n_slow:
+        for i in range(points.shape[0]):
+            n, e, d, ok = _rescale_series(points[i, 0], points[i, 1], points[i, 2], radius_m, effective_radius_m)
+            if ok:
+                continue
+            n, e, d = _rescale_exact(points[i, 0], points[i, 1], points[i, 2], radius_m, effective_radius_m)
+            qn, qe, qd = n - o0, e - o1, d - o2
+            out[i, 0], out[i, 1] = camera_to_pixel(m00 * qn + m01 * qe + m02 * qd, m10 * qn + m11 * qe + m12 * qd,
+                                                   m20 * qn + m21 * qe + m22 * qd, lens, 0.0)
+    return n_slow
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _fast_normalized(u, v, fx, fy, cx, cy, skew, k1, k2, p1, p2, k3):
+    """:func:`pixel_to_normalized` with a fixed number of Newton steps (vectorisable);
+    ``ok`` False where they did not converge and the scalar pass must redo the pixel."""
+    yd = (v - cy) / fy
+    xd = (u - cx - skew * yd) / fx
+    x, y, _ = _newton_step(xd, yd, xd, yd, k1, k2, p1, p2, k3)
+    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+    ex, ey = distort(x, y, k1, k2, p1, p2, k3)
+    residual = abs(ex - xd) + abs(ey - yd)
+    return x, y, not residual > _CONVERGED
+
+
+@njit(cache=True, error_model="numpy")
+def rays_kernel(pixels, ned_from_camera, lens, out):
+    """Observed pixels (N, 2) -> unit lines of sight (N, 3) NED into ``out``; NaN where
+    no ray of the lens reaches the pixel."""
+    m = ned_from_camera
+    for i in range(pixels.shape[0]):
+        x, y = pixel_to_normalized(pixels[i, 0], pixels[i, 1], lens)
+        rn = m[0, 0] * x + m[0, 1] * y + m[0, 2]
+        re = m[1, 0] * x + m[1, 1] * y + m[1, 2]
+        rd = m[2, 0] * x + m[2, 1] * y + m[2, 2]
+        inv = 1.0 / math.sqrt(rn * rn + re * re + rd * rd)
+        out[i, 0], out[i, 1], out[i, 2] = rn * inv, re * inv, rd * inv
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sea_point(x, y, m, o0, o1, o2, c, sphere_r):
+    """Where the ray of ideal normalised (x, y) from the apparent camera position
+    (o0, o1, o2) meets the sphere of radius ``sphere_r`` centred at (0, 0, sphere_r);
+    ``m`` = ned_from_camera as a tuple of 9, ``c`` = |origin|^2 - 2 o2 sphere_r."""
+    rn = m[0] * x + m[1] * y + m[2]
+    re = m[3] * x + m[4] * y + m[5]
+    rd = m[6] * x + m[7] * y + m[8]
+    inv = 1.0 / math.sqrt(rn * rn + re * re + rd * rd)
+    rn, re, rd = rn * inv, re * inv, rd * inv
+    # |origin + t ray - (0, 0, r)|^2 = r^2, written to avoid cancellation of r^2 terms
+    b = rn * o0 + re * o1 + rd * o2 - rd * sphere_r
+    disc = b * b - c
+    far = -b + math.sqrt(disc)
+    t = c / far
+    hit = (disc > 0.0) & (far > 0.0) & (t > 0.0) & (c > 0.0)
+    return o0 + t * rn, o1 + t * re, o2 + t * rd, hit
+
+
+@njit(cache=True, error_model="numpy")
+def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius_m, effective_radius_m,
+                        refract, lens, out):
+    """Observed pixels (N, 2) -> their points on the sea (N, 3) NED into ``out``.
+
+    The apparent ray from ``origin`` (the camera's apparent position) meets the sphere of
+    ``sphere_radius_m``; with ``refract`` the point then moves back from the effective
+    earth to the true one. NaN where the ray misses the sea or no ray reaches the pixel.
+    """
+    r = ned_from_camera
+    m = (r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2])
+    o0, o1, o2 = origin[0], origin[1], origin[2]
+    c = o0 * o0 + o1 * o1 + o2 * o2 - 2.0 * o2 * sphere_radius_m
+    fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
+    k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
+    uv = pixels.reshape(-1)
+    ned = out.reshape(-1)
+    n_slow = 0
+    for i in range(pixels.shape[0]):
+        x, y, ok = _fast_normalized(uv[2 * i], uv[2 * i + 1], fx, fy, cx, cy, skew, k1, k2, p1, p2, k3)
+        pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
+        if refract:
+            pn, pe, pd, near = _rescale_series(pn, pe, pd, effective_radius_m, radius_m)
+            ok = ok & (near | (not hit))
+        n_slow += not ok
+        hit = hit & (x * x + y * y < r2_max)
+        ned[3 * i] = pn if hit else np.nan
+        ned[3 * i + 1] = pe if hit else np.nan
+        ned[3 * i + 2] = pd if hit else np.nan
+    if n_slow:
+        for i in range(pixels.shape[0]):
+            x, y, ok = _fast_normalized(uv[2 * i], uv[2 * i + 1], fx, fy, cx, cy, skew, k1, k2, p1, p2, k3)
+            pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
+            if refract:
+                _, _, _, near = _rescale_series(pn, pe, pd, effective_radius_m, radius_m)
+                ok = ok & (near | (not hit))
+            if ok:
+                continue
+            x, y = pixel_to_normalized(uv[2 * i], uv[2 * i + 1], lens)
+            pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
+            if refract and hit:
+                pn, pe, pd = _rescale_exact(pn, pe, pd, effective_radius_m, radius_m)
+            out[i, 0] = pn if hit else np.nan
+            out[i, 1] = pe if hit else np.nan
+            out[i, 2] = pd if hit else np.nan
+    return n_slow
+
+
+@njit(cache=True, error_model="numpy")
+def project_w_kernel(w, yaw, pitch, roll, lens, z_min, out_u, out_v):
+    """Thesis-frame directions ``w`` (K, W, 3) seen with K attitudes (radians) -> pixels
+    (K, W) into ``out_u``, ``out_v``; NaN behind (Z <= z_min) or beyond r2_max."""
+    m = np.empty((3, 3))
+    for k in range(w.shape[0]):
+        camera_from_w_into(yaw[k], pitch[k], roll[k], m)
+        for j in range(w.shape[1]):
+            wx, wy, wz = w[k, j, 0], w[k, j, 1], w[k, j, 2]
+            out_u[k, j], out_v[k, j] = camera_to_pixel(
+                m[0, 0] * wx + m[0, 1] * wy + m[0, 2] * wz, m[1, 0] * wx + m[1, 1] * wy + m[1, 2] * wz,
+                m[2, 0] * wx + m[2, 1] * wy + m[2, 2] * wz, lens, z_min)
+
+
+# ------------------------------------------------------------ numpy-level helpers
+def project_camera_frame(directions_camera: np.ndarray, lens: np.ndarray) -> np.ndarray:
+    """Camera-frame directions (N, 3) -> observed pixels (N, 2); NaN behind the camera
+    or beyond the lens's trusted radius ``lens[10]``."""
+    directions = np.ascontiguousarray(directions_camera, dtype=np.float64)
+    out = np.empty((len(directions), 2))
+    project_kernel(directions, _IDENTITY, _ZERO, 1.0, 1.0, False, lens, out)
+    return out
+
+
+_IDENTITY = np.eye(3)
+_ZERO = np.zeros(3)
