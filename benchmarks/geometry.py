@@ -1,14 +1,32 @@
-"""Projection and back-projection throughput on one core, for a 4608 x 3464 image's worth
-of points (the table 3.1 camera), with and without lens distortion.
+"""Projection and back-projection throughput on one core, over every pixel of a
+4608 x 3464 image (the table 3.1 camera, 16 M points), against CameraTransform measured in
+the same run.
 
     python benchmarks/geometry.py [--quick]
 
-Last line: JSON with project_points_per_s and backproject_pixels_per_s.
+seacam's figures include everything it models: lens distortion (k1, k2, p1, p2), the
+curved sea and refraction (k = 0.13); ``*_pinhole`` are the same without distortion. The
+peer is CameraTransform's ``imageFromSpace`` and ``spaceFromImage(Z=0)`` on a flat plane
+without distortion (its rectilinear camera; the harder comparison for seacam), on the
+same pixels in the same chunks. Both run single-threaded (numba's kernels are serial;
+BLAS/OpenMP/OpenCV threads set to 1).
+
+The peer is optional (``pip install -e .[bench]`` installs only what does not conflict).
+CameraTransform's own requirements pull ``opencv-python``, which would shadow the
+``opencv-contrib-python-headless`` seacam needs (cv2.bgsegm), so install it without them:
+
+    pip install --no-deps cameratransform
+
+Without it the peer's figures and ratios are null.
+
+Last line: JSON with project_points_per_s, backproject_pixels_per_s,
+peer_project_points_per_s, peer_backproject_pixels_per_s, project_ratio,
+backproject_ratio and round_trip_max_err_px (over all points).
 """
 
 import os
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
@@ -23,6 +41,9 @@ from seacam.geometry import Camera, Distortion, camera_attitude, load_camera  # 
 
 cv2.setNumThreads(1)
 CHUNK = 1 << 20
+LAT, LON, ALT_M = 69.6, 18.9, 120.0
+YAW_DEG, PITCH_DEG, ROLL_DEG = 30.0, -35.0, 1.0
+LENS = Distortion(-0.05, 0.01, 0.0005, -0.0005, 0.0)
 
 
 def pixel_grid(width, height, step):
@@ -30,14 +51,50 @@ def pixel_grid(width, height, step):
     return np.column_stack([u.ravel(), v.ravel()])
 
 
-def rate(function, items, repeats=1):
+def chunked(function, items):
+    return np.vstack([function(items[i : i + CHUNK]) for i in range(0, len(items), CHUNK)])
+
+
+def rate(function, items, repeats):
+    """Items per CPU second of this process, the best of ``repeats`` passes over ``items``
+    in chunks (CPU time: other load on a shared machine does not count)."""
     best = np.inf
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         for i in range(0, len(items), CHUNK):
             function(items[i : i + CHUNK])
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return len(items) / best
+
+
+def seacam_figures(spec, distortion, pixels, repeats):
+    camera = Camera.from_pose(replace(spec, distortion=distortion), LAT, LON, ALT_M,
+                              camera_attitude(YAW_DEG, PITCH_DEG, ROLL_DEG))
+    camera.project_ned(camera.back_project_sea(pixels[:16]))  # compile outside the timing
+    points = chunked(camera.back_project_sea, pixels)
+    back = rate(camera.back_project_sea, pixels, repeats)
+    forward = rate(camera.project_ned, points, repeats)
+    error = np.abs(chunked(camera.project_ned, points) - pixels).max(axis=1)
+    finite = np.isfinite(error)
+    return forward, back, float(error[finite].max()), int(finite.sum())
+
+
+def peer_figures(spec, pixels, repeats):
+    """CameraTransform on the same pixels, or None when it is not installed."""
+    try:
+        import cameratransform as ct
+    except ImportError:
+        return None
+    k = spec.intrinsics
+    camera = ct.Camera(
+        ct.RectilinearProjection(focallength_x_px=k.fx, focallength_y_px=k.fy, center_x_px=k.cx,
+                                 center_y_px=k.cy, image=(k.width, k.height)),
+        ct.SpatialOrientation(elevation_m=ALT_M, tilt_deg=90.0 + PITCH_DEG, heading_deg=YAW_DEG, roll_deg=ROLL_DEG),
+    )
+    back = rate(lambda p: camera.spaceFromImage(p, Z=0), pixels, repeats)
+    points = chunked(lambda p: camera.spaceFromImage(p, Z=0), pixels)
+    forward = rate(camera.imageFromSpace, points, repeats)
+    return forward, back, ct.__version__
 
 
 def main():
@@ -46,21 +103,36 @@ def main():
     args = parser.parse_args()
     spec = load_camera("lumix-gf6-45mm")
     step = 2 if args.quick else 1
+    repeats = 2
     pixels = pixel_grid(spec.intrinsics.width, spec.intrinsics.height, step)
+    k = spec.intrinsics
+    print(f"{len(pixels):,} points ({k.width} x {k.height} px / {step}^2), one core; "
+          f"camera {ALT_M:g} m up, pitch {PITCH_DEG:g} deg, curved sea, refraction 0.13")
     figures = {"n_points": len(pixels)}
-    print(f"{len(pixels):,} points ({spec.intrinsics.width} x {spec.intrinsics.height} px / {step}^2), one core")
-    for label, distortion in (("", Distortion()), ("_distorted", Distortion(-0.05, 0.01, 0.0005, -0.0005, 0.0))):
-        camera = Camera.from_pose(replace(spec, distortion=distortion), 69.6, 18.9, 120.0, camera_attitude(30.0, -35.0, 1.0))
-        points = np.vstack([camera.back_project_sea(pixels[i : i + CHUNK]) for i in range(0, len(pixels), CHUNK)])
-        back = rate(camera.back_project_sea, pixels)
-        forward = rate(camera.project_ned, points)
-        error = np.nanmax(np.abs(camera.project_ned(points[:CHUNK]) - pixels[:CHUNK]))
+    for label, distortion in (("", LENS), ("_pinhole", Distortion())):
+        forward, back, error, n_finite = seacam_figures(spec, distortion, pixels, repeats)
         figures[f"project_points_per_s{label}"] = forward
         figures[f"backproject_pixels_per_s{label}"] = back
-        figures[f"round_trip_max_err_px{label}"] = float(error)
-        name = "with distortion" if label else "no distortion"
-        print(f"  {name:<16} project {forward / 1e6:6.2f} M points/s   back-project {back / 1e6:6.2f} M pixels/s"
-              f"   round trip max error {error:.2e} px")
+        figures[f"round_trip_max_err_px{label}"] = error
+        figures[f"round_trip_n_points{label}"] = n_finite
+        name = "seacam, pinhole" if label else "seacam, distorted"
+        print(f"  {name:<22} project {forward / 1e6:7.2f} M points/s   back-project {back / 1e6:7.2f} M pixels/s"
+              f"   round trip max error {error:.2e} px over {n_finite:,} points")
+    peer = peer_figures(spec, pixels, repeats)
+    if peer is None:
+        print("  CameraTransform not installed (pip install --no-deps cameratransform): no peer figures")
+        figures.update(peer_project_points_per_s=None, peer_backproject_pixels_per_s=None,
+                       project_ratio=None, backproject_ratio=None, peer=None)
+    else:
+        forward, back, version = peer
+        figures.update(peer_project_points_per_s=forward, peer_backproject_pixels_per_s=back,
+                       project_ratio=figures["project_points_per_s"] / forward,
+                       backproject_ratio=figures["backproject_pixels_per_s"] / back,
+                       peer=f"cameratransform {version}")
+        print(f"  {'CameraTransform ' + version:<22} project {forward / 1e6:7.2f} M points/s   "
+              f"back-project {back / 1e6:7.2f} M pixels/s   (flat plane, no distortion)")
+        print(f"  seacam / peer: project {figures['project_ratio']:.1f}x, "
+              f"back-project {figures['backproject_ratio']:.1f}x")
     print(json.dumps(figures))
 
 

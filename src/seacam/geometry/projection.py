@@ -12,7 +12,7 @@ Scalar kernels (``@njit``, called from other kernels): :func:`distort`, :func:`u
 :func:`camera_to_pixel`, :func:`pixel_to_normalized`. Array kernels (``*_kernel``) fill
 preallocated outputs; each is one fused loop that LLVM vectorises (no transcendental
 function in the common path: refraction maps a point between two spheres with short
-series for the arc angle, exact to rounding for arcs up to 1/8 rad, about 800 km; longer
+series for the arc angle, exact to rounding for arcs up to 1/16 rad, 400 km; longer
 arcs and slowly converging pixels are redone by a scalar pass with libm and up to 100
 Newton steps).
 """
@@ -44,9 +44,13 @@ __all__ = [
 ]
 
 LENS_SIZE = 11
-_SERIES_LIMIT2 = 1.0 / 64.0  # (1/8 rad)^2: the series below are exact to rounding inside it
+# Fused multiply-add only (one rounding instead of two: never less exact); no other
+# fast-math licence (NaN, infinities, order of operations all kept).
+_FMA = {"contract"}
+_SERIES_LIMIT2 = 1.0 / 256.0  # (1/16 rad, 400 km)^2: the series below are exact to rounding inside it
 _CONVERGED = 1e-14  # normalised units: 4e-11 px on a 4000 px focal length
 _NEWTON_STEPS = 100
+_BLOCK = 256  # points per block: the kernels' column buffers stay in L1
 
 
 def lens_array(intrinsics, distortion, r2_max: float | None = None) -> np.ndarray:
@@ -75,7 +79,7 @@ def trusted_r2(intrinsics, distortion) -> float:
 
 
 # ----------------------------------------------------------------- scalar kernels
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def distort(x, y, k1, k2, p1, p2, k3):
     """Ideal normalised (x, y) -> distorted normalised (OpenCV's Brown-Conrady model)."""
     r2 = x * x + y * y
@@ -85,7 +89,7 @@ def distort(x, y, k1, k2, p1, p2, k3):
     return xd, yd
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3):
     """One Newton step of distort(x, y) = (xd, yd); returns the new (x, y) and the residual
     (L1, normalised) at the old one."""
@@ -101,7 +105,7 @@ def _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3):
     return x - (j22 * fx - j12 * fy) * inv, y - (j11 * fy - j12 * fx) * inv, abs(fx) + abs(fy)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def undistort(xd, yd, k1, k2, p1, p2, k3):
     """Distorted normalised (xd, yd) -> ideal, by Newton's method to convergence (at most
     100 steps); also returns the final residual (L1, normalised) so the caller can refuse
@@ -116,7 +120,7 @@ def undistort(xd, yd, k1, k2, p1, p2, k3):
     return x, y, residual
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def camera_to_pixel(X, Y, Z, lens, z_min):
     """A camera-frame direction (x right, y down, z forward) -> observed pixel (u, v), eq.
     3.2; NaN unless Z > z_min and the normalised radius is within ``lens[10]``."""
@@ -130,7 +134,7 @@ def camera_to_pixel(X, Y, Z, lens, z_min):
     return lens[0] * xd + lens[4] * yd + lens[2], lens[1] * yd + lens[3]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def pixel_to_normalized(u, v, lens):
     """Observed pixel -> ideal normalised (x, y); NaN where no ray within ``lens[10]``
     distorts to within 1e-3 px of it (beyond the fold of a strong barrel lens)."""
@@ -148,7 +152,7 @@ def pixel_to_normalized(u, v, lens):
     return x, y
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def camera_from_w_into(yaw, pitch, roll, out):
     """Write ``camera_from_w`` (3, 3) of a camera attitude (radians) into ``out``: the
     transpose of eq. 3.7's ``wRc = Ry(yaw) Rx(pitch) Rz(roll)`` in the thesis frame w."""
@@ -168,54 +172,66 @@ def camera_from_w_into(yaw, pitch, roll, out):
 
 
 # -------------------------------------------------- the sea's two spheres (refraction)
-@njit(cache=True, error_model="numpy", inline="always")
-def _rescale_series(n, e, d, r_from, r_to):
-    """A point given by NED (n, e, d) over a sphere of radius ``r_from`` (centre (0, 0,
-    r_from)) -> the point at the same arc distance, azimuth and height over a sphere of
-    radius ``r_to``. Series in the arc angle; ``ok`` False where they are not exact."""
-    h2 = n * n + e * e
-    vertical = r_from - d
-    inv = 1.0 / vertical
-    t2 = h2 * inv * inv  # tan^2 of the arc angle at the centre
-    # atan(t) / t
-    a = -1.0 / 19.0
-    a = a * t2 + 1.0 / 17.0
-    a = a * t2 - 1.0 / 15.0
-    a = a * t2 + 1.0 / 13.0
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
+def _atan_ratio(t2):
+    """atan(t) / t from t^2, exact to rounding for t <= 1/16."""
+    a = 1.0 / 13.0
     a = a * t2 - 1.0 / 11.0
     a = a * t2 + 1.0 / 9.0
     a = a * t2 - 1.0 / 7.0
     a = a * t2 + 1.0 / 5.0
     a = a * t2 - 1.0 / 3.0
-    a = a * t2 + 1.0
-    ratio = r_from / r_to
-    x2 = ratio * ratio * t2 * a * a  # (arc angle on the new sphere)^2
-    # sin(x) / x and (1 - cos(x)) / x^2
-    s = 1.0 / 6227020800.0
-    s = s * x2 - 1.0 / 39916800.0
-    s = s * x2 + 1.0 / 362880.0
+    return a * t2 + 1.0
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
+def _sin_cos_ratios(x2):
+    """sin(x) / x and (1 - cos(x)) / x^2 from x^2, exact to rounding for x <= 1/16."""
+    s = 1.0 / 362880.0
     s = s * x2 - 1.0 / 5040.0
     s = s * x2 + 1.0 / 120.0
     s = s * x2 - 1.0 / 6.0
-    s = s * x2 + 1.0
-    c = 1.0 / 87178291200.0
-    c = c * x2 - 1.0 / 479001600.0
-    c = c * x2 + 1.0 / 3628800.0
+    c = 1.0 / 3628800.0
     c = c * x2 - 1.0 / 40320.0
     c = c * x2 + 1.0 / 720.0
     c = c * x2 - 1.0 / 24.0
-    c = c * x2 + 0.5
-    height = math.sqrt(h2 + vertical * vertical) - r_from
-    arm = r_to + height
-    scale = arm * s * ratio * a * inv  # new horizontal distance / old one
-    one_minus_cos = x2 * c
-    ok = not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0)
-    return n * scale, e * scale, r_to * one_minus_cos - height * (1.0 - one_minus_cos), ok
+    return s * x2 + 1.0, c * x2 + 0.5
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
+def _rescale_block(bn, be, bd, size, r_from, r_to, ok, x2_, a_, height_):
+    """Points (columns ``bn``, ``be``, ``bd``: NED over a sphere of radius ``r_from``
+    centred at (0, 0, r_from)) -> in place, the points at the same arc distance, azimuth
+    and height over a sphere of radius ``r_to``: refraction as the effective earth (see
+    :mod:`seacam.geometry.earth`). Short series in the arc angle, no libm; ``ok`` is
+    ANDed with where they are exact (arcs up to 1/16 rad, above the centre), elsewhere
+    the caller uses :func:`_rescale_exact`. Two short loops (the arc angle, then its sine
+    and cosine) so that the processor overlaps many points' polynomial chains; ``x2_``,
+    ``a_``, ``height_`` are scratch columns."""
+    ratio = r_from / r_to
+    for j in range(size):
+        n, e, d = bn[j], be[j], bd[j]
+        h2 = n * n + e * e
+        vertical = r_from - d
+        inv = 1.0 / vertical
+        t2 = h2 * inv * inv  # tan^2 of the arc angle
+        a = _atan_ratio(t2)
+        x2 = ratio * ratio * t2 * a * a  # (the arc angle on the new sphere)^2
+        x2_[j], a_[j] = x2, ratio * a * inv  # new arc angle / old horizontal distance
+        height_[j] = math.sqrt(h2 + vertical * vertical) - r_from
+        ok[j] = ok[j] & (not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0))
+    for j in range(size):
+        x2, height = x2_[j], height_[j]
+        s, c = _sin_cos_ratios(x2)
+        scale = (r_to + height) * s * a_[j]  # new horizontal distance / old one
+        one_minus_cos = x2 * c
+        bn[j], be[j] = bn[j] * scale, be[j] * scale
+        bd[j] = r_to * one_minus_cos - height * (1.0 - one_minus_cos)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def _rescale_exact(n, e, d, r_from, r_to):
-    """:func:`_rescale_series` for any arc, with libm."""
+    """One point of :func:`_rescale_block` for any arc, with libm."""
     horizontal = math.sqrt(n * n + e * e)
     vertical = r_from - d
     gamma = math.atan2(horizontal, vertical) * (r_from / r_to)
@@ -228,7 +244,7 @@ def _rescale_exact(n, e, d, r_from, r_to):
 
 
 # ------------------------------------------------------------------ array kernels
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def distort_kernel(normalized, lens, out):
     """Ideal normalised (N, 2) -> observed pixels (N, 2) into ``out``; NaN beyond r2_max."""
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
@@ -241,21 +257,21 @@ def distort_kernel(normalized, lens, out):
         out[i, 1] = fy * yd + cy if keep else np.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def undistort_kernel(pixels, lens, out):
     """Observed pixels (N, 2) -> ideal normalised (N, 2) into ``out``; NaN where no ray."""
     for i in range(pixels.shape[0]):
         out[i, 0], out[i, 1] = pixel_to_normalized(pixels[i, 0], pixels[i, 1], lens)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m, refract, lens, out):
     """World points (N, 3) NED -> observed pixels (N, 2) into ``out`` (eq. 3.2).
 
     With ``refract`` each point first moves to where it appears over the effective earth
     (same arc distance, azimuth and height on the sphere of ``effective_radius_m``);
     ``origin`` (3,) is the camera's apparent position. NaN behind the camera or beyond
-    the lens's trusted radius.
+    the lens's trusted radius. Returns how many points the scalar pass redid.
     """
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
@@ -263,53 +279,92 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
     m00, m01, m02, m10, m11, m12, m20, m21, m22 = (
         m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
     o0, o1, o2 = origin[0], origin[1], origin[2]
+    an, ae, ad = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    s1, s2, s3 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    bu, bv = np.empty(_BLOCK), np.empty(_BLOCK)
+    fine = np.empty(_BLOCK, dtype=np.bool_)
     n_slow = 0
-    flat = points.reshape(-1)
-    uv = out.reshape(-1)
-    for i in range(points.shape[0]):
-        n, e, d = flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]
+    n_points = points.shape[0]
+    for start in range(0, n_points, _BLOCK):
+        size = min(_BLOCK, n_points - start)
+        for j in range(size):  # rows -> columns, so that the loops below vectorise
+            an[j], ae[j], ad[j], fine[j] = points[start + j, 0], points[start + j, 1], points[start + j, 2], True
         if refract:
-            n, e, d, ok = _rescale_series(n, e, d, radius_m, effective_radius_m)
-            n_slow += not ok
-        qn, qe, qd = n - o0, e - o1, d - o2
-        X = m00 * qn + m01 * qe + m02 * qd
-        Y = m10 * qn + m11 * qe + m12 * qd
-        Z = m20 * qn + m21 * qe + m22 * qd
-        inv = 1.0 / Z
-        x, y = X * inv, Y * inv
-        xd, yd = distort(x, y, k1, k2, p1, p2, k3)
-        keep = (Z > 0.0) & (x * x + y * y < r2_max)
-        uv[2 * i] = fx * xd + skew * yd + cx if keep else np.nan
-        uv[2 * i + 1] = fy * yd + cy if keep else np.nan
-    if n_slow:
-        for i in range(points.shape[0]):
-            n, e, d, ok = _rescale_series(points[i, 0], points[i, 1], points[i, 2], radius_m, effective_radius_m)
-            if ok:
+            _rescale_block(an, ae, ad, size, radius_m, effective_radius_m, fine, s1, s2, s3)
+        for j in range(size):
+            qn, qe, qd = an[j] - o0, ae[j] - o1, ad[j] - o2
+            X = m00 * qn + m01 * qe + m02 * qd
+            Y = m10 * qn + m11 * qe + m12 * qd
+            Z = m20 * qn + m21 * qe + m22 * qd
+            inv = 1.0 / Z
+            x, y = X * inv, Y * inv
+            xd, yd = distort(x, y, k1, k2, p1, p2, k3)
+            keep = (Z > 0.0) & (x * x + y * y < r2_max)
+            bu[j] = fx * xd + skew * yd + cx if keep else np.nan
+            bv[j] = fy * yd + cy if keep else np.nan
+        for j in range(size):
+            if fine[j]:
                 continue
+            n_slow += 1
+            i = start + j
             n, e, d = _rescale_exact(points[i, 0], points[i, 1], points[i, 2], radius_m, effective_radius_m)
             qn, qe, qd = n - o0, e - o1, d - o2
-            out[i, 0], out[i, 1] = camera_to_pixel(m00 * qn + m01 * qe + m02 * qd, m10 * qn + m11 * qe + m12 * qd,
-                                                   m20 * qn + m21 * qe + m22 * qd, lens, 0.0)
+            bu[j], bv[j] = camera_to_pixel(m00 * qn + m01 * qe + m02 * qd, m10 * qn + m11 * qe + m12 * qd,
+                                           m20 * qn + m21 * qe + m22 * qd, lens, 0.0)
+        for j in range(size):
+            out[start + j, 0], out[start + j, 1] = bu[j], bv[j]
     return n_slow
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _fast_normalized(u, v, fx, fy, cx, cy, skew, k1, k2, p1, p2, k3):
-    """:func:`pixel_to_normalized` with a fixed number of Newton steps (vectorisable);
-    ``ok`` False where they did not converge and the scalar pass must redo the pixel."""
-    yd = (v - cy) / fy
-    xd = (u - cx - skew * yd) / fx
-    x, y, _ = _newton_step(xd, yd, xd, yd, k1, k2, p1, p2, k3)
-    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
-    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
-    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
-    x, y, _ = _newton_step(x, y, xd, yd, k1, k2, p1, p2, k3)
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
+def _chord_step(x, y, xd, yd, i11, i12, i22, k1, k2, p1, p2, k3):
+    """One step of the chord method (Newton with the Jacobian's inverse ``i`` kept from
+    the start) and the residual (L1) at the point it started from."""
     ex, ey = distort(x, y, k1, k2, p1, p2, k3)
-    residual = abs(ex - xd) + abs(ey - yd)
-    return x, y, not residual > _CONVERGED
+    fx, fy = ex - xd, ey - yd
+    return x - (i11 * fx + i12 * fy), y - (i12 * fx + i22 * fy), abs(fx) + abs(fy)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
+def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22_):
+    """:func:`pixel_to_normalized` for ``size`` pixels (columns ``bu``, ``bv``) in a fixed
+    number of steps, into ``bx``, ``by``: start at xd - (distort(xd) - xd), then three
+    chord steps (Newton with the Jacobian kept from the start). ``fine`` False where the
+    residual before the last step is above 1e-14: the caller redoes those pixels with
+    Newton's method. One short loop per step, so that the processor overlaps many pixels
+    (``xd_`` ... ``i22_`` are scratch columns)."""
+    ifx, ify, cx, cy, skew = 1.0 / lens[0], 1.0 / lens[1], lens[2], lens[3], lens[4]
+    k1, k2, p1, p2, k3 = lens[5], lens[6], lens[7], lens[8], lens[9]
+    if k1 == 0.0 and k2 == 0.0 and p1 == 0.0 and p2 == 0.0 and k3 == 0.0:  # a pinhole: K^-1 only
+        for j in range(size):
+            by[j] = (bv[j] - cy) * ify
+            bx[j] = (bu[j] - cx - skew * by[j]) * ifx
+            fine[j] = True
+        return
+    for j in range(size):
+        yd = (bv[j] - cy) * ify
+        xd = (bu[j] - cx - skew * yd) * ifx
+        ex, ey = distort(xd, yd, k1, k2, p1, p2, k3)
+        x, y = 2.0 * xd - ex, 2.0 * yd - ey
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        slope = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
+        j11 = radial + 2.0 * x * x * slope + 2.0 * p1 * y + 6.0 * p2 * x
+        j12 = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y
+        j22 = radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x
+        inv = 1.0 / (j11 * j22 - j12 * j12)
+        i11_[j], i12_[j], i22_[j] = j22 * inv, -j12 * inv, j11 * inv
+        xd_[j], yd_[j], bx[j], by[j] = xd, yd, x, y
+    for _ in range(2):
+        for j in range(size):
+            bx[j], by[j], _r = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j],
+                                           k1, k2, p1, p2, k3)
+    for j in range(size):
+        x, y, residual = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        bx[j], by[j], fine[j] = x, y, not residual > _CONVERGED
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def rays_kernel(pixels, ned_from_camera, lens, out):
     """Observed pixels (N, 2) -> unit lines of sight (N, 3) NED into ``out``; NaN where
     no ray of the lens reaches the pixel."""
@@ -323,7 +378,7 @@ def rays_kernel(pixels, ned_from_camera, lens, out):
         out[i, 0], out[i, 1], out[i, 2] = rn * inv, re * inv, rd * inv
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
 def _sea_point(x, y, m, o0, o1, o2, c, sphere_r):
     """Where the ray of ideal normalised (x, y) from the apparent camera position
     (o0, o1, o2) meets the sphere of radius ``sphere_r`` centred at (0, 0, sphere_r);
@@ -331,18 +386,17 @@ def _sea_point(x, y, m, o0, o1, o2, c, sphere_r):
     rn = m[0] * x + m[1] * y + m[2]
     re = m[3] * x + m[4] * y + m[5]
     rd = m[6] * x + m[7] * y + m[8]
-    inv = 1.0 / math.sqrt(rn * rn + re * re + rd * rd)
-    rn, re, rd = rn * inv, re * inv, rd * inv
-    # |origin + t ray - (0, 0, r)|^2 = r^2, written to avoid cancellation of r^2 terms
+    # |origin + t ray - (0, 0, r)|^2 = r^2, i.e. a t^2 + 2 b t + c = 0 with a = |ray|^2,
+    # solved for the near root as c / (-b + sqrt(b^2 - a c)): no cancellation of r^2 terms
     b = rn * o0 + re * o1 + rd * o2 - rd * sphere_r
-    disc = b * b - c
+    disc = b * b - (rn * rn + re * re + rd * rd) * c
     far = -b + math.sqrt(disc)
     t = c / far
     hit = (disc > 0.0) & (far > 0.0) & (t > 0.0) & (c > 0.0)
     return o0 + t * rn, o1 + t * re, o2 + t * rd, hit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius_m, effective_radius_m,
                         refract, lens, out):
     """Observed pixels (N, 2) -> their points on the sea (N, 3) NED into ``out``.
@@ -350,47 +404,58 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     The apparent ray from ``origin`` (the camera's apparent position) meets the sphere of
     ``sphere_radius_m``; with ``refract`` the point then moves back from the effective
     earth to the true one. NaN where the ray misses the sea or no ray reaches the pixel.
+    Returns how many pixels the scalar pass redid.
     """
     r = ned_from_camera
     m = (r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2])
     o0, o1, o2 = origin[0], origin[1], origin[2]
     c = o0 * o0 + o1 * o1 + o2 * o2 - 2.0 * o2 * sphere_radius_m
-    fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
-    k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
-    uv = pixels.reshape(-1)
-    ned = out.reshape(-1)
+    r2_max = lens[10]
+    bu, bv, bx, by = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    s1, s2, s3, s4, s5 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    fine, hits, near = (np.empty(_BLOCK, dtype=np.bool_), np.empty(_BLOCK, dtype=np.bool_),
+                        np.empty(_BLOCK, dtype=np.bool_))
     n_slow = 0
-    for i in range(pixels.shape[0]):
-        x, y, ok = _fast_normalized(uv[2 * i], uv[2 * i + 1], fx, fy, cx, cy, skew, k1, k2, p1, p2, k3)
-        pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
-        if refract:
-            pn, pe, pd, near = _rescale_series(pn, pe, pd, effective_radius_m, radius_m)
-            ok = ok & (near | (not hit))
-        n_slow += not ok
-        hit = hit & (x * x + y * y < r2_max)
-        ned[3 * i] = pn if hit else np.nan
-        ned[3 * i + 1] = pe if hit else np.nan
-        ned[3 * i + 2] = pd if hit else np.nan
-    if n_slow:
-        for i in range(pixels.shape[0]):
-            x, y, ok = _fast_normalized(uv[2 * i], uv[2 * i + 1], fx, fy, cx, cy, skew, k1, k2, p1, p2, k3)
+    n = pixels.shape[0]
+    for start in range(0, n, _BLOCK):
+        size = min(_BLOCK, n - start)
+        for j in range(size):  # rows -> columns, so that the loops below vectorise
+            bu[j], bv[j] = pixels[start + j, 0], pixels[start + j, 1]
+        _undistort_block(bu, bv, size, lens, bx, by, fine, s1, s2, s3, s4, s5)
+        for j in range(size):
+            x, y = bx[j], by[j]
             pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
-            if refract:
-                _, _, _, near = _rescale_series(pn, pe, pd, effective_radius_m, radius_m)
-                ok = ok & (near | (not hit))
-            if ok:
+            hits[j] = hit & (x * x + y * y < r2_max)
+            bn[j], be[j], bd[j] = pn, pe, pd
+        if refract:
+            for j in range(size):
+                near[j] = True
+            _rescale_block(bn, be, bd, size, effective_radius_m, radius_m, near, s1, s2, s3)
+            for j in range(size):
+                fine[j] = fine[j] & (near[j] | (not hits[j]))
+        for j in range(size):
+            hit = hits[j]
+            bn[j] = bn[j] if hit else np.nan
+            be[j] = be[j] if hit else np.nan
+            bd[j] = bd[j] if hit else np.nan
+        for j in range(size):
+            if fine[j]:
                 continue
-            x, y = pixel_to_normalized(uv[2 * i], uv[2 * i + 1], lens)
+            n_slow += 1
+            x, y = pixel_to_normalized(bu[j], bv[j], lens)
             pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
             if refract and hit:
                 pn, pe, pd = _rescale_exact(pn, pe, pd, effective_radius_m, radius_m)
-            out[i, 0] = pn if hit else np.nan
-            out[i, 1] = pe if hit else np.nan
-            out[i, 2] = pd if hit else np.nan
+            bn[j] = pn if hit else np.nan
+            be[j] = pe if hit else np.nan
+            bd[j] = pd if hit else np.nan
+        for j in range(size):
+            out[start + j, 0], out[start + j, 1], out[start + j, 2] = bn[j], be[j], bd[j]
     return n_slow
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
 def project_w_kernel(w, yaw, pitch, roll, lens, z_min, out_u, out_v):
     """Thesis-frame directions ``w`` (K, W, 3) seen with K attitudes (radians) -> pixels
     (K, W) into ``out_u``, ``out_v``; NaN behind (Z <= z_min) or beyond r2_max."""
