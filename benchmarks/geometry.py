@@ -11,11 +11,13 @@ without distortion (its rectilinear camera; the harder comparison for seacam), o
 same pixels in the same chunks. Both run single-threaded (numba's kernels are serial;
 BLAS/OpenMP/OpenCV threads set to 1).
 
-The peer is optional (``pip install -e .[bench]`` installs only what does not conflict).
-CameraTransform's own requirements pull ``opencv-python``, which would shadow the
-``opencv-contrib-python-headless`` seacam needs (cv2.bgsegm), so install it without them:
+The peer is optional. CameraTransform's own requirements pull ``opencv-python``, which
+would shadow the ``opencv-contrib-python-headless`` seacam needs (cv2.bgsegm), so the
+``bench`` extra lists only its other runtime needs and CameraTransform goes in without
+its requirements:
 
-    pip install --no-deps cameratransform
+    pip install -e .[bench]          # pandas, tqdm
+    pip install --no-deps cameratransform==1.2.1
 
 Without it the peer's figures and ratios are null.
 

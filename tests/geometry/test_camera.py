@@ -77,23 +77,39 @@ def test_points_behind_the_camera_give_nan():
 
 
 poses = st.tuples(
-    st.floats(0, 360), st.floats(-90, -2), st.floats(-30, 30), st.floats(20, 3000),
-    st.floats(0, 3839), st.floats(0, 2159), st.floats(-0.2, 0.2),
+    st.floats(0, 360), st.floats(-90, 20), st.floats(-30, 30), st.floats(20, 3000),
+    st.floats(0, 3839), st.floats(0, 2159),
+)
+lenses = st.tuples(
+    st.floats(-0.2, 0.2), st.floats(-0.05, 0.05), st.floats(-0.002, 0.002), st.floats(-0.002, 0.002),
+    st.floats(-0.02, 0.02),
 )
 
 
-@settings(max_examples=80, deadline=None)
-@given(poses)
-def test_project_back_project_round_trip(pose):
-    yaw, pitch, roll, altitude, u, v, k1 = pose
+@settings(max_examples=150, deadline=None)
+@given(poses, lenses)
+def test_project_back_project_round_trip(pose, coefficients):
+    """Every coefficient, every pitch from nadir to above the horizon; lenses that fold
+    inside the image are refused (the round trip is defined only where the lens is
+    monotonic)."""
+    yaw, pitch, roll, altitude, u, v = pose
+    from hypothesis import assume
+
+    from seacam.errors import BadInputError
     from seacam.geometry import Distortion
 
-    spec = replace(FC350, distortion=Distortion(k1=k1))
+    try:
+        spec = replace(FC350, distortion=Distortion(*coefficients))
+    except BadInputError:
+        assume(False)
     camera = Camera.from_pose(spec, 63.0, 9.0, altitude, camera_attitude(yaw, pitch, roll))
     point = camera.back_project_sea([[u, v]])
     if not np.isfinite(point).all():
-        return  # above the horizon: nothing to round-trip
-    assert np.allclose(camera.project_ned(point), [[u, v]], atol=1e-5)
+        assert pitch > -90 + FC350.intrinsics.fov_deg[1] / 2  # only a camera seeing the horizon misses the sea
+        return
+    assert np.allclose(camera.project_ned(point), [[u, v]], atol=1e-6)
+    ray = camera.pixel_rays_ned([[u, v]])
+    assert np.allclose(camera.project_directions(ray), [[u, v]], atol=1e-6)
 
 
 def test_camera_to_object_angle_eq_4_2():

@@ -126,7 +126,13 @@ class Camera:
         """Camera on an aircraft: the body's position and attitude plus the camera mount."""
         body = cls.from_pose(spec, lat_deg, lon_deg, alt_m, ned_from_body, refraction)
         position = body.position_ned + mount.camera_offset_ned(ned_from_body)
-        return replace(body, ned_from_camera=mount.ned_from_camera(ned_from_body), position_ned=position)
+        camera = replace(body, ned_from_camera=mount.ned_from_camera(ned_from_body), position_ned=position)
+        if not camera.altitude_m > 0.0:
+            from seacam.errors import BadInputError
+
+            raise BadInputError("lever_arm_m", f"puts the camera {-camera.altitude_m:.3g} m under the sea "
+                                f"(body {alt_m:g} m up, lever arm {mount.lever_arm_m.tolist()} m)")
+        return camera
 
     def with_attitude(self, ned_from_camera: Rotation) -> "Camera":
         """The same camera turned to another attitude."""

@@ -9,6 +9,7 @@ values win over the angles of view, which win over pitch and focal length.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -16,8 +17,9 @@ from pathlib import Path
 
 from seacam.errors import BadInputError
 from seacam.geometry.intrinsics import Distortion, Intrinsics
+from seacam.geometry.projection import field_r2
 
-__all__ = ["CameraSpec", "load_camera", "camera_names", "parse_camera"]
+__all__ = ["CameraSpec", "check_lens", "load_camera", "camera_names", "parse_camera"]
 
 _KNOWN_KEYS = {
     "name": str,
@@ -50,6 +52,29 @@ class CameraSpec:
     source: str
     focal_length_mm: float | None = None
     pixel_pitch_um: float | None = None
+
+    def __post_init__(self):
+        check_lens(self.intrinsics, self.distortion, self.source)
+
+
+def check_lens(intrinsics: Intrinsics, distortion: Distortion, where: str | None = None) -> None:
+    """Refuse a lens whose radial polynomial folds back inside the image: past its fold
+    no ray reaches a pixel, and rays from far outside the field land inside it.
+
+    The image's corners, in distorted normalised coordinates, must lie within the largest
+    radius the polynomial reaches before it folds (tangential terms aside).
+    """
+    if math.isinf(distortion.max_radius):
+        return
+    r = distortion.max_radius
+    r2 = r * r
+    reach = r * (1.0 + r2 * (distortion.k1 + r2 * (distortion.k2 + r2 * distortion.k3)))
+    corner = math.sqrt(field_r2(intrinsics))
+    if reach <= corner:
+        name = next(key for key in ("k1", "k2", "k3") if getattr(distortion, key) != 0.0)
+        raise BadInputError(name, f"the lens folds back inside the image (its polynomial turns at normalised "
+                            f"radius {reach:.3g}, the image's corners are at {corner:.3g}); no ray reaches "
+                            f"the pixels beyond", where)
 
 
 def camera_names() -> list[str]:

@@ -60,6 +60,26 @@ def crs_to_geodetic(x, y, crs) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(lat), np.asarray(lon)
 
 
+def _longitude(name: str, value: float) -> float:
+    """A longitude in [-180, 360) degrees (east of Greenwich, either convention)."""
+    lon = finite(name, value)
+    if not -180.0 <= lon < 360.0:
+        raise BadInputError(name, f"must be in [-180, 360), got {value!r}")
+    return lon
+
+
+def _check_positions(lat: np.ndarray, lon: np.ndarray, height: np.ndarray) -> None:
+    """Refuse arrays of WGS84 positions with a latitude, longitude or height out of range."""
+    for name, values, low, high in (("lat_deg", lat, -90.0, 90.0), ("lon_deg", lon, -180.0, 360.0),
+                                    ("alt_m", height, -1e7, 1e8)):
+        with np.errstate(invalid="ignore"):
+            bad = ~((values >= low) & ((values < high) if name == "lon_deg" else (values <= high)))
+        if bad.any():
+            value = values[bad].flat[0]
+            bracket = ")" if name == "lon_deg" else "]"
+            raise BadInputError(name, f"must be in [{low:g}, {high:g}{bracket}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class LocalFrame:
     """North-east-down frame with its origin at (lat_deg, lon_deg, height_m) on WGS84.
@@ -76,7 +96,7 @@ class LocalFrame:
 
     def __post_init__(self):
         lat = in_range("lat_deg", self.lat_deg, -90.0, 90.0)
-        lon = in_range("lon_deg", self.lon_deg, -180.0, 360.0)
+        lon = _longitude("lon_deg", self.lon_deg)
         finite("height_m", self.height_m)
         to_ecef = transformer("EPSG:4979", "EPSG:4978")
         origin = np.array(to_ecef.transform(lon, lat, self.height_m))
@@ -93,6 +113,7 @@ class LocalFrame:
         lat, lon, h = np.broadcast_arrays(
             np.asarray(lat_deg, float), np.asarray(lon_deg, float), np.asarray(height_m, float)
         )
+        _check_positions(lat, lon, h)
         x, y, z = transformer("EPSG:4979", "EPSG:4978").transform(lon, lat, h)
         ecef = np.stack([x, y, z], axis=-1) - self._origin_ecef
         return ecef @ self._ned_from_ecef.T

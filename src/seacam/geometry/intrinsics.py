@@ -7,15 +7,42 @@ Pixel coordinates are (u, v) = (column, row) with the centre of the top-left pix
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.geometry.projection import distort_kernel, lens_array, undistort_kernel
-from seacam.validate import finite, positive, points_array
+from seacam.validate import finite, in_range, positive, points_array
 
-__all__ = ["Intrinsics", "Distortion"]
+__all__ = ["Intrinsics", "Distortion", "MIN_FOV_DEG", "MAX_FOV_DEG"]
+
+# A pinhole's angle of view: below 180 deg (at 180 the focal length is 0), and not so
+# narrow that a pixel's angle underflows the arithmetic of a projection.
+MIN_FOV_DEG = 1e-4
+MAX_FOV_DEG = 175.0
+
+
+def _across(k) -> tuple[float, float]:
+    """Tangents of the angles from the principal point to the left and right edges."""
+    return (k.cx + 0.5) / k.fx, (k.width - 0.5 - k.cx) / k.fx
+
+
+def _down(k) -> tuple[float, float]:
+    """Tangents of the angles from the principal point to the top and bottom edges."""
+    return (k.cy + 0.5) / k.fy, (k.height - 0.5 - k.cy) / k.fy
+
+
+@contextmanager
+def _renamed(fields: dict):
+    """Re-raise a BadInputError about an internal field under the user's field name."""
+    try:
+        yield
+    except BadInputError as error:
+        if error.field not in fields:
+            raise
+        raise BadInputError(fields[error.field], error.problem, error.where) from None
 
 
 @dataclass(frozen=True)
@@ -43,6 +70,11 @@ class Intrinsics:
         for name, value in (("width_px", self.width), ("height_px", self.height)):
             if int(value) != value or value <= 0:
                 raise BadInputError(name, f"must be a positive integer, got {value!r}")
+        for name, (low, high) in (("fx_px", _across(self)), ("fy_px", _down(self))):
+            fov = math.degrees(math.atan(low) + math.atan(high))
+            if not MIN_FOV_DEG <= fov <= MAX_FOV_DEG:
+                raise BadInputError(name, f"gives a {fov:.4g} deg angle of view ({name} = {getattr(self, name[:2]):.4g}); "
+                                    f"a pinhole camera sees between {MIN_FOV_DEG:g} and {MAX_FOV_DEG:g} deg")
 
     @classmethod
     def from_datasheet(
@@ -51,23 +83,25 @@ class Intrinsics:
         """Square pixels, principal point at the image centre, no skew."""
         pitch_mm = positive("pixel_pitch_um", pixel_pitch_um) * 1e-3
         f_px = positive("focal_length_mm", focal_length_mm) / pitch_mm
-        return cls(
-            fx=f_px,
-            fy=f_px,
-            cx=(width_px - 1) / 2.0,
-            cy=(height_px - 1) / 2.0,
-            width=int(width_px),
-            height=int(height_px),
-        )
+        with _renamed({"fx_px": "focal_length_mm", "fy_px": "focal_length_mm"}):
+            return cls(
+                fx=f_px,
+                fy=f_px,
+                cx=(width_px - 1) / 2.0,
+                cy=(height_px - 1) / 2.0,
+                width=int(width_px),
+                height=int(height_px),
+            )
 
     @classmethod
     def from_field_of_view(
         cls, width_px: int, height_px: int, hfov_deg: float, vfov_deg: float
     ) -> "Intrinsics":
         """Focal lengths from a data sheet's angles of view (edge to edge of the image)."""
-        fx = (width_px / 2.0) / math.tan(math.radians(positive("hfov_deg", hfov_deg)) / 2.0)
-        fy = (height_px / 2.0) / math.tan(math.radians(positive("vfov_deg", vfov_deg)) / 2.0)
-        return cls(fx, fy, (width_px - 1) / 2.0, (height_px - 1) / 2.0, int(width_px), int(height_px))
+        fx = (width_px / 2.0) / math.tan(math.radians(in_range("hfov_deg", hfov_deg, 0.0, 180.0)) / 2.0)
+        fy = (height_px / 2.0) / math.tan(math.radians(in_range("vfov_deg", vfov_deg, 0.0, 180.0)) / 2.0)
+        with _renamed({"fx_px": "hfov_deg", "fy_px": "vfov_deg"}):
+            return cls(fx, fy, (width_px - 1) / 2.0, (height_px - 1) / 2.0, int(width_px), int(height_px))
 
     @property
     def matrix(self) -> np.ndarray:
@@ -79,9 +113,8 @@ class Intrinsics:
     @property
     def fov_deg(self) -> tuple[float, float]:
         """Horizontal and vertical angle of view through the principal point, degrees."""
-        h = math.atan((self.cx + 0.5) / self.fx) + math.atan((self.width - 0.5 - self.cx) / self.fx)
-        v = math.atan((self.cy + 0.5) / self.fy) + math.atan((self.height - 0.5 - self.cy) / self.fy)
-        return math.degrees(h), math.degrees(v)
+        (left, right), (top, bottom) = _across(self), _down(self)
+        return math.degrees(math.atan(left) + math.atan(right)), math.degrees(math.atan(top) + math.atan(bottom))
 
     def pixel_angle_rad(self) -> float:
         """Angle one pixel subtends at the image centre, eq. 3.8: 2 atan(d_px / 2f)."""

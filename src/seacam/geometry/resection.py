@@ -48,6 +48,57 @@ class ResectionResult:
         return self.camera.attitude_deg
 
 
+# Smallest ratio of the GCP rays' singular values (a measure of how far they are from all
+# lying on one line of sight, or in one plane) and largest condition number of the fit's
+# scaled Jacobian that still determine the unknowns in double precision.
+_MIN_SPREAD = 1e-9
+_MAX_CONDITION = 1e8
+
+
+def _check_pixels(pixels: np.ndarray, intrinsics) -> None:
+    """Refuse GCP pixels far outside the image (more than an image's size beyond it)."""
+    for column, name, size in ((0, "u_px", intrinsics.width), (1, "v_px", intrinsics.height)):
+        values = pixels[:, column]
+        bad = (values < -size) | (values > 2 * size)
+        if bad.any():
+            raise BadInputError(name, f"{values[bad][0]!r} is far outside the {intrinsics.width} x "
+                                f"{intrinsics.height} px image")
+
+
+def _check_configuration(directions_ned: np.ndarray) -> None:
+    """Refuse GCPs whose lines of sight (camera -> point, true geometry) cannot fix an
+    attitude: all on one line of sight (identical points), or, with three or more, all in
+    one plane through the camera (collinear points), by the singular values of the unit
+    rays."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rays = directions_ned / np.linalg.norm(directions_ned, axis=1, keepdims=True)
+    if not np.isfinite(rays).all():
+        raise BadInputError("gcps", "a ground control point lies at the camera's position")
+    spread = np.linalg.svd(rays, compute_uv=False)
+    if spread[1] < _MIN_SPREAD * spread[0]:
+        raise BadInputError("gcps", f"all {len(rays)} ground control points lie on one line of sight "
+                            "(identical points?): they cannot fix the attitude")
+    if len(rays) >= 3 and spread[2] < _MIN_SPREAD * spread[0]:
+        raise BadInputError("gcps", f"the {len(rays)} ground control points lie on one line with the camera's "
+                            "lines of sight in one plane: give at least 3 points not on one line")
+
+
+def _check_conditioning(jacobian: np.ndarray, fit: tuple[str, ...]) -> None:
+    """Refuse a fit whose unknowns the GCPs do not determine: the condition number of the
+    Jacobian at the solution, columns scaled to unit length, above 1e8."""
+    jac = np.asarray(jacobian, dtype=np.float64)
+    norms = np.linalg.norm(jac, axis=0)
+    if not (np.isfinite(jac).all() and (norms > 0).all()):
+        condition = np.inf
+    else:
+        values = np.linalg.svd(jac / norms, compute_uv=False)
+        condition = values[0] / values[-1] if values[-1] > 0 else np.inf
+    if not condition <= _MAX_CONDITION:
+        unknowns = ", ".join(("attitude", *fit))
+        raise BadInputError("gcps", f"the ground control points do not determine the {unknowns} "
+                            f"(degenerate configuration: condition number {condition:.3g})")
+
+
 def _initial_attitude(camera: Camera, directions_ned: np.ndarray, pixels: np.ndarray) -> Rotation:
     normalized = camera.distortion.undistort(pixels, camera.intrinsics)
     rays_camera = np.column_stack([normalized, np.ones(len(normalized))])
@@ -94,10 +145,12 @@ def resect(
         raise BadInputError("points", f"need at least {minimum} points to fit {n_unknowns} unknowns, got {len(points)}")
     if not (np.isfinite(points).all() and np.isfinite(pixels).all()):
         raise BadInputError("points", "must be finite")
+    _check_pixels(pixels, camera.intrinsics)
 
     apparent = refract_ned(points, camera.radius_m, camera.refraction)
     origin = refract_ned(camera.position_ned, camera.radius_m, camera.refraction)
     directions = apparent - origin
+    _check_configuration(points - camera.position_ned)
     start = camera.ned_from_camera if use_initial_attitude else _initial_attitude(camera, directions, pixels)
     base_k = camera.intrinsics
     base_d = camera.distortion
@@ -132,6 +185,7 @@ def resect(
         # the robust loss still lets outliers pull a little: refit on the inliers alone
         keep = np.repeat(inlier, 2)
         solution = least_squares(lambda p: residuals(p)[keep], solution.x, x_scale="jac")
+    _check_conditioning(solution.jac, fit)
     fitted_camera = unpack(solution.x)
     error = pixels - fitted_camera.project_directions(directions)
     norm = np.linalg.norm(error, axis=1)
