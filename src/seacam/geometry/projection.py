@@ -174,38 +174,29 @@ def camera_from_w_into(yaw, pitch, roll, out):
 # -------------------------------------------------- the sea's two spheres (refraction)
 @njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
 def _atan_ratio(t2):
-    """atan(t) / t from t^2, exact to rounding for t <= 1/16."""
-    a = 1.0 / 13.0
-    a = a * t2 - 1.0 / 11.0
-    a = a * t2 + 1.0 / 9.0
-    a = a * t2 - 1.0 / 7.0
-    a = a * t2 + 1.0 / 5.0
-    a = a * t2 - 1.0 / 3.0
-    return a * t2 + 1.0
+    """atan(t) / t from t^2 (Taylor, to t^12), exact to rounding for t <= 1/16."""
+    return 1.0 + t2 * (-1.0 / 3.0 + t2 * (1.0 / 5.0 + t2 * (-1.0 / 7.0 + t2 * (
+        1.0 / 9.0 + t2 * (-1.0 / 11.0 + t2 * (1.0 / 13.0))))))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
 def _sin_cos_ratios(x2):
-    """sin(x) / x and (1 - cos(x)) / x^2 from x^2, exact to rounding for x <= 1/16."""
-    s = 1.0 / 362880.0
-    s = s * x2 - 1.0 / 5040.0
-    s = s * x2 + 1.0 / 120.0
-    s = s * x2 - 1.0 / 6.0
-    c = 1.0 / 3628800.0
-    c = c * x2 - 1.0 / 40320.0
-    c = c * x2 + 1.0 / 720.0
-    c = c * x2 - 1.0 / 24.0
-    return s * x2 + 1.0, c * x2 + 0.5
+    """sin(x) / x and (1 - cos(x)) / x^2 from x^2 (Taylor, to x^8), exact to rounding for
+    x <= 1/16."""
+    sine = 1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0))))
+    cosine = 0.5 + x2 * (-1.0 / 24.0 + x2 * (1.0 / 720.0 + x2 * (-1.0 / 40320.0 + x2 * (1.0 / 3628800.0))))
+    return sine, cosine
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
-def _rescale_block(bn, be, bd, size, r_from, r_to, ok, x2_, a_, height_):
+def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, height_):
     """Points (columns ``bn``, ``be``, ``bd``: NED over a sphere of radius ``r_from``
     centred at (0, 0, r_from)) -> in place, the points at the same arc distance, azimuth
     and height over a sphere of radius ``r_to``: refraction as the effective earth (see
     :mod:`seacam.geometry.earth`). Short series in the arc angle, no libm; ``ok`` is
     ANDed with where they are exact (arcs up to 1/16 rad, above the centre), elsewhere
-    the caller uses :func:`_rescale_exact`. Two short loops (the arc angle, then its sine
+    the caller uses :func:`_rescale_exact`. ``on_sphere``: the points lie on the sphere
+    (height 0, known without a square root). Two short loops (the arc angle, then its sine
     and cosine) so that the processor overlaps many points' polynomial chains; ``x2_``,
     ``a_``, ``height_`` are scratch columns."""
     ratio = r_from / r_to
@@ -218,7 +209,7 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, ok, x2_, a_, height_):
         a = _atan_ratio(t2)
         x2 = ratio * ratio * t2 * a * a  # (the arc angle on the new sphere)^2
         x2_[j], a_[j] = x2, ratio * a * inv  # new arc angle / old horizontal distance
-        height_[j] = math.sqrt(h2 + vertical * vertical) - r_from
+        height_[j] = 0.0 if on_sphere else math.sqrt(h2 + vertical * vertical) - r_from
         ok[j] = ok[j] & (not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0))
     for j in range(size):
         x2, height = x2_[j], height_[j]
@@ -290,7 +281,7 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
         for j in range(size):  # rows -> columns, so that the loops below vectorise
             an[j], ae[j], ad[j], fine[j] = points[start + j, 0], points[start + j, 1], points[start + j, 2], True
         if refract:
-            _rescale_block(an, ae, ad, size, radius_m, effective_radius_m, fine, s1, s2, s3)
+            _rescale_block(an, ae, ad, size, radius_m, effective_radius_m, False, fine, s1, s2, s3)
         for j in range(size):
             qn, qe, qd = an[j] - o0, ae[j] - o1, ad[j] - o2
             X = m00 * qn + m01 * qe + m02 * qd
@@ -326,13 +317,15 @@ def _chord_step(x, y, xd, yd, i11, i12, i22, k1, k2, p1, p2, k3):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
-def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22_):
+def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22_, step_):
     """:func:`pixel_to_normalized` for ``size`` pixels (columns ``bu``, ``bv``) in a fixed
-    number of steps, into ``bx``, ``by``: start at xd - (distort(xd) - xd), then three
-    chord steps (Newton with the Jacobian kept from the start). ``fine`` False where the
-    residual before the last step is above 1e-14: the caller redoes those pixels with
-    Newton's method. One short loop per step, so that the processor overlaps many pixels
-    (``xd_`` ... ``i22_`` are scratch columns)."""
+    number of steps, into ``bx``, ``by``: start at the inverse series of the radial
+    polynomial (less the tangential terms to first order), then two chord
+    steps (Newton with the Jacobian kept from the start: a contraction). ``fine`` False
+    unless the steps contract and the error bound of a contraction, s2^2 / (s1 - s2) for
+    steps s1, s2, is at most 1e-14: the caller redoes those pixels with Newton's method.
+    One short loop per step, so that the processor overlaps many pixels (``xd_`` ...
+    ``step_`` are scratch columns)."""
     ifx, ify, cx, cy, skew = 1.0 / lens[0], 1.0 / lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3 = lens[5], lens[6], lens[7], lens[8], lens[9]
     if k1 == 0.0 and k2 == 0.0 and p1 == 0.0 and p2 == 0.0 and k3 == 0.0:  # a pinhole: K^-1 only
@@ -344,8 +337,12 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
     for j in range(size):
         yd = (bv[j] - cy) * ify
         xd = (bu[j] - cx - skew * yd) * ifx
-        ex, ey = distort(xd, yd, k1, k2, p1, p2, k3)
-        x, y = 2.0 * xd - ex, 2.0 * yd - ey
+        # the radial polynomial's inverse series (Drap & Lefevre 2016) less the first-order
+        # tangential terms: within ~1e-7 of the root for a lens like the thesis cameras'
+        rd2 = xd * xd + yd * yd
+        inverse = 1.0 + rd2 * (-k1 + rd2 * (3.0 * k1 * k1 - k2 + rd2 * (-12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3)))
+        x = xd * inverse - (2.0 * p1 * xd * yd + p2 * (rd2 + 2.0 * xd * xd))
+        y = yd * inverse - (p1 * (rd2 + 2.0 * yd * yd) + 2.0 * p2 * xd * yd)
         r2 = x * x + y * y
         radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
         slope = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
@@ -355,13 +352,15 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
         inv = 1.0 / (j11 * j22 - j12 * j12)
         i11_[j], i12_[j], i22_[j] = j22 * inv, -j12 * inv, j11 * inv
         xd_[j], yd_[j], bx[j], by[j] = xd, yd, x, y
-    for _ in range(2):
-        for j in range(size):
-            bx[j], by[j], _r = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j],
-                                           k1, k2, p1, p2, k3)
     for j in range(size):
-        x, y, residual = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
-        bx[j], by[j], fine[j] = x, y, not residual > _CONVERGED
+        x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        step_[j] = abs(x - bx[j]) + abs(y - by[j])
+        bx[j], by[j] = x, y
+    for j in range(size):
+        x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        first, second = step_[j], abs(x - bx[j]) + abs(y - by[j])
+        bx[j], by[j] = x, y
+        fine[j] = (second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -410,10 +409,12 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     m = (r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2])
     o0, o1, o2 = origin[0], origin[1], origin[2]
     c = o0 * o0 + o1 * o1 + o2 * o2 - 2.0 * o2 * sphere_radius_m
+    on_sea = sphere_radius_m == effective_radius_m  # the points' height is 0 by construction
     r2_max = lens[10]
     bu, bv, bx, by = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
-    s1, s2, s3, s4, s5 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    s1, s2, s3, s4, s5, s6 = (np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK),
+                              np.empty(_BLOCK), np.empty(_BLOCK))
     fine, hits, near = (np.empty(_BLOCK, dtype=np.bool_), np.empty(_BLOCK, dtype=np.bool_),
                         np.empty(_BLOCK, dtype=np.bool_))
     n_slow = 0
@@ -422,7 +423,7 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
         size = min(_BLOCK, n - start)
         for j in range(size):  # rows -> columns, so that the loops below vectorise
             bu[j], bv[j] = pixels[start + j, 0], pixels[start + j, 1]
-        _undistort_block(bu, bv, size, lens, bx, by, fine, s1, s2, s3, s4, s5)
+        _undistort_block(bu, bv, size, lens, bx, by, fine, s1, s2, s3, s4, s5, s6)
         for j in range(size):
             x, y = bx[j], by[j]
             pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
@@ -431,7 +432,7 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
         if refract:
             for j in range(size):
                 near[j] = True
-            _rescale_block(bn, be, bd, size, effective_radius_m, radius_m, near, s1, s2, s3)
+            _rescale_block(bn, be, bd, size, effective_radius_m, radius_m, on_sea, near, s1, s2, s3)
             for j in range(size):
                 fine[j] = fine[j] & (near[j] | (not hits[j]))
         for j in range(size):
