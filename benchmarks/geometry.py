@@ -57,46 +57,47 @@ def chunked(function, items):
     return np.vstack([function(items[i : i + CHUNK]) for i in range(0, len(items), CHUNK)])
 
 
-def rate(function, items, repeats):
-    """Items per CPU second of this process, the best of ``repeats`` passes over ``items``
-    in chunks (CPU time: other load on a shared machine does not count)."""
-    best = np.inf
-    for _ in range(repeats):
-        start = time.process_time()
-        for i in range(0, len(items), CHUNK):
-            function(items[i : i + CHUNK])
-        best = min(best, time.process_time() - start)
-    return len(items) / best
+def seconds(function, items):
+    """CPU seconds of this process for one pass over ``items`` in chunks (CPU time: other
+    load on a shared machine does not count)."""
+    start = time.process_time()
+    for i in range(0, len(items), CHUNK):
+        function(items[i : i + CHUNK])
+    return time.process_time() - start
 
 
-def seacam_figures(spec, distortion, pixels, repeats):
+def seacam_camera(spec, distortion):
     camera = Camera.from_pose(replace(spec, distortion=distortion), LAT, LON, ALT_M,
                               camera_attitude(YAW_DEG, PITCH_DEG, ROLL_DEG))
-    camera.project_ned(camera.back_project_sea(pixels[:16]))  # compile outside the timing
-    points = chunked(camera.back_project_sea, pixels)
-    back = rate(camera.back_project_sea, pixels, repeats)
-    forward = rate(camera.project_ned, points, repeats)
-    error = np.abs(chunked(camera.project_ned, points) - pixels).max(axis=1)
-    finite = np.isfinite(error)
-    return forward, back, float(error[finite].max()), int(finite.sum())
+    camera.project_ned(camera.back_project_sea(np.zeros((16, 2))))  # compile outside the timing
+    return camera
 
 
-def peer_figures(spec, pixels, repeats):
-    """CameraTransform on the same pixels, or None when it is not installed."""
+def peer_camera(spec):
+    """CameraTransform's camera with the same intrinsics and pose, or None."""
     try:
         import cameratransform as ct
     except ImportError:
         return None
     k = spec.intrinsics
-    camera = ct.Camera(
+    return ct.Camera(
         ct.RectilinearProjection(focallength_x_px=k.fx, focallength_y_px=k.fy, center_x_px=k.cx,
                                  center_y_px=k.cy, image=(k.width, k.height)),
         ct.SpatialOrientation(elevation_m=ALT_M, tilt_deg=90.0 + PITCH_DEG, heading_deg=YAW_DEG, roll_deg=ROLL_DEG),
     )
-    back = rate(lambda p: camera.spaceFromImage(p, Z=0), pixels, repeats)
-    points = chunked(lambda p: camera.spaceFromImage(p, Z=0), pixels)
-    forward = rate(camera.imageFromSpace, points, repeats)
-    return forward, back, ct.__version__
+
+
+def timings(cases, pixels, repeats):
+    """Best items per CPU second of each case's (project, back-project) over ``repeats``
+    rounds; the rounds alternate between the cases, so that seacam and the peer see the
+    same machine. Also returns each case's sea points."""
+    points = {name: chunked(back, pixels) for name, (_, back) in cases.items()}
+    best = {name: [np.inf, np.inf] for name in cases}
+    for _ in range(repeats):
+        for name, (project, back) in cases.items():
+            best[name][1] = min(best[name][1], seconds(back, pixels))
+            best[name][0] = min(best[name][0], seconds(project, points[name]))
+    return {name: (len(pixels) / b[0], len(pixels) / b[1]) for name, b in best.items()}, points
 
 
 def main():
@@ -105,28 +106,37 @@ def main():
     args = parser.parse_args()
     spec = load_camera("lumix-gf6-45mm")
     step = 2 if args.quick else 1
-    repeats = 2
     pixels = pixel_grid(spec.intrinsics.width, spec.intrinsics.height, step)
     k = spec.intrinsics
     print(f"{len(pixels):,} points ({k.width} x {k.height} px / {step}^2), one core; "
           f"camera {ALT_M:g} m up, pitch {PITCH_DEG:g} deg, curved sea, refraction 0.13")
     figures = {"n_points": len(pixels)}
-    for label, distortion in (("", LENS), ("_pinhole", Distortion())):
-        forward, back, error, n_finite = seacam_figures(spec, distortion, pixels, repeats)
+    cameras = {"": seacam_camera(spec, LENS), "_pinhole": seacam_camera(spec, Distortion())}
+    cases = {label: (camera.project_ned, camera.back_project_sea) for label, camera in cameras.items()}
+    peer = peer_camera(spec)
+    if peer is not None:
+        cases["peer"] = (peer.imageFromSpace, lambda p: peer.spaceFromImage(p, Z=0))
+    rates, points = timings(cases, pixels, repeats=3)
+    for label, camera in cameras.items():
+        forward, back = rates[label]
+        error = np.abs(chunked(camera.project_ned, points[label]) - pixels).max(axis=1)
+        finite = np.isfinite(error)
         figures[f"project_points_per_s{label}"] = forward
         figures[f"backproject_pixels_per_s{label}"] = back
-        figures[f"round_trip_max_err_px{label}"] = error
-        figures[f"round_trip_n_points{label}"] = n_finite
+        figures[f"round_trip_max_err_px{label}"] = float(error[finite].max())
+        figures[f"round_trip_n_points{label}"] = int(finite.sum())
         name = "seacam, pinhole" if label else "seacam, distorted"
         print(f"  {name:<22} project {forward / 1e6:7.2f} M points/s   back-project {back / 1e6:7.2f} M pixels/s"
-              f"   round trip max error {error:.2e} px over {n_finite:,} points")
-    peer = peer_figures(spec, pixels, repeats)
+              f"   round trip max error {error[finite].max():.2e} px over {finite.sum():,} points")
     if peer is None:
         print("  CameraTransform not installed (pip install --no-deps cameratransform): no peer figures")
         figures.update(peer_project_points_per_s=None, peer_backproject_pixels_per_s=None,
                        project_ratio=None, backproject_ratio=None, peer=None)
     else:
-        forward, back, version = peer
+        import cameratransform
+
+        forward, back = rates["peer"]
+        version = cameratransform.__version__
         figures.update(peer_project_points_per_s=forward, peer_backproject_pixels_per_s=back,
                        project_ratio=figures["project_points_per_s"] / forward,
                        backproject_ratio=figures["backproject_pixels_per_s"] / back,

@@ -350,12 +350,13 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
         j12 = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y
         j22 = radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x
         inv = 1.0 / (j11 * j22 - j12 * j12)
-        i11_[j], i12_[j], i22_[j] = j22 * inv, -j12 * inv, j11 * inv
-        xd_[j], yd_[j], bx[j], by[j] = xd, yd, x, y
-    for j in range(size):
-        x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
-        step_[j] = abs(x - bx[j]) + abs(y - by[j])
-        bx[j], by[j] = x, y
+        i11, i12, i22 = j22 * inv, -j12 * inv, j11 * inv
+        # the first step, with the radial polynomial already evaluated at the start
+        fx = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd
+        fy = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd
+        dx, dy = i11 * fx + i12 * fy, i12 * fx + i22 * fy
+        i11_[j], i12_[j], i22_[j] = i11, i12, i22
+        xd_[j], yd_[j], bx[j], by[j], step_[j] = xd, yd, x - dx, y - dy, abs(dx) + abs(dy)
     for j in range(size):
         x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
         first, second = step_[j], abs(x - bx[j]) + abs(y - by[j])
@@ -428,18 +429,15 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
             x, y = bx[j], by[j]
             pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
             hits[j] = hit & (x * x + y * y < r2_max)
-            bn[j], be[j], bd[j] = pn, pe, pd
+            # a miss (NaN later) is refracted as the origin, so that it never asks for libm
+            bn[j] = pn if hit else 0.0
+            be[j] = pe if hit else 0.0
+            bd[j] = pd if hit else 0.0
+            near[j] = True
         if refract:
-            for j in range(size):
-                near[j] = True
             _rescale_block(bn, be, bd, size, effective_radius_m, radius_m, on_sea, near, s1, s2, s3)
             for j in range(size):
-                fine[j] = fine[j] & (near[j] | (not hits[j]))
-        for j in range(size):
-            hit = hits[j]
-            bn[j] = bn[j] if hit else np.nan
-            be[j] = be[j] if hit else np.nan
-            bd[j] = bd[j] if hit else np.nan
+                fine[j] = fine[j] & near[j]
         for j in range(size):
             if fine[j]:
                 continue
@@ -448,11 +446,12 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
             pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
             if refract and hit:
                 pn, pe, pd = _rescale_exact(pn, pe, pd, effective_radius_m, radius_m)
-            bn[j] = pn if hit else np.nan
-            be[j] = pe if hit else np.nan
-            bd[j] = pd if hit else np.nan
+            bn[j], be[j], bd[j], hits[j] = pn, pe, pd, hit
         for j in range(size):
-            out[start + j, 0], out[start + j, 1], out[start + j, 2] = bn[j], be[j], bd[j]
+            hit = hits[j]
+            out[start + j, 0] = bn[j] if hit else np.nan
+            out[start + j, 1] = be[j] if hit else np.nan
+            out[start + j, 2] = bd[j] if hit else np.nan
     return n_slow
 
 
