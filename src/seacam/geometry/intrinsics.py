@@ -7,19 +7,42 @@ Pixel coordinates are (u, v) = (column, row) with the centre of the top-left pix
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from seacam.errors import BadInputError
-from seacam.validate import finite, positive, points_array
+from seacam.geometry.projection import distort_kernel, lens_array, undistort_kernel
+from seacam.validate import finite, in_range, positive, points_array
 
-__all__ = ["Intrinsics", "Distortion"]
+__all__ = ["Intrinsics", "Distortion", "MIN_FOV_DEG", "MAX_FOV_DEG"]
 
-# Iterating to convergence: OpenCV's default of 5 fixed iterations leaves pixel-level
-# errors towards the corners of a strongly distorted lens.
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-13)  # normalised units
+# A pinhole's angle of view: below 180 deg (at 180 the focal length is 0), and not so
+# narrow that a pixel's angle underflows the arithmetic of a projection.
+MIN_FOV_DEG = 1e-4
+MAX_FOV_DEG = 175.0
+
+
+def _across(k) -> tuple[float, float]:
+    """Tangents of the angles from the principal point to the left and right edges."""
+    return (k.cx + 0.5) / k.fx, (k.width - 0.5 - k.cx) / k.fx
+
+
+def _down(k) -> tuple[float, float]:
+    """Tangents of the angles from the principal point to the top and bottom edges."""
+    return (k.cy + 0.5) / k.fy, (k.height - 0.5 - k.cy) / k.fy
+
+
+@contextmanager
+def _renamed(fields: dict):
+    """Re-raise a BadInputError about an internal field under the user's field name."""
+    try:
+        yield
+    except BadInputError as error:
+        if error.field not in fields:
+            raise
+        raise BadInputError(fields[error.field], error.problem, error.where) from None
 
 
 @dataclass(frozen=True)
@@ -47,6 +70,11 @@ class Intrinsics:
         for name, value in (("width_px", self.width), ("height_px", self.height)):
             if int(value) != value or value <= 0:
                 raise BadInputError(name, f"must be a positive integer, got {value!r}")
+        for name, (low, high) in (("fx_px", _across(self)), ("fy_px", _down(self))):
+            fov = math.degrees(math.atan(low) + math.atan(high))
+            if not MIN_FOV_DEG <= fov <= MAX_FOV_DEG:
+                raise BadInputError(name, f"gives a {fov:.4g} deg angle of view ({name} = {getattr(self, name[:2]):.4g}); "
+                                    f"a pinhole camera sees between {MIN_FOV_DEG:g} and {MAX_FOV_DEG:g} deg")
 
     @classmethod
     def from_datasheet(
@@ -55,23 +83,25 @@ class Intrinsics:
         """Square pixels, principal point at the image centre, no skew."""
         pitch_mm = positive("pixel_pitch_um", pixel_pitch_um) * 1e-3
         f_px = positive("focal_length_mm", focal_length_mm) / pitch_mm
-        return cls(
-            fx=f_px,
-            fy=f_px,
-            cx=(width_px - 1) / 2.0,
-            cy=(height_px - 1) / 2.0,
-            width=int(width_px),
-            height=int(height_px),
-        )
+        with _renamed({"fx_px": "focal_length_mm", "fy_px": "focal_length_mm"}):
+            return cls(
+                fx=f_px,
+                fy=f_px,
+                cx=(width_px - 1) / 2.0,
+                cy=(height_px - 1) / 2.0,
+                width=int(width_px),
+                height=int(height_px),
+            )
 
     @classmethod
     def from_field_of_view(
         cls, width_px: int, height_px: int, hfov_deg: float, vfov_deg: float
     ) -> "Intrinsics":
         """Focal lengths from a data sheet's angles of view (edge to edge of the image)."""
-        fx = (width_px / 2.0) / math.tan(math.radians(positive("hfov_deg", hfov_deg)) / 2.0)
-        fy = (height_px / 2.0) / math.tan(math.radians(positive("vfov_deg", vfov_deg)) / 2.0)
-        return cls(fx, fy, (width_px - 1) / 2.0, (height_px - 1) / 2.0, int(width_px), int(height_px))
+        fx = (width_px / 2.0) / math.tan(math.radians(in_range("hfov_deg", hfov_deg, 0.0, 180.0)) / 2.0)
+        fy = (height_px / 2.0) / math.tan(math.radians(in_range("vfov_deg", vfov_deg, 0.0, 180.0)) / 2.0)
+        with _renamed({"fx_px": "hfov_deg", "fy_px": "vfov_deg"}):
+            return cls(fx, fy, (width_px - 1) / 2.0, (height_px - 1) / 2.0, int(width_px), int(height_px))
 
     @property
     def matrix(self) -> np.ndarray:
@@ -83,9 +113,8 @@ class Intrinsics:
     @property
     def fov_deg(self) -> tuple[float, float]:
         """Horizontal and vertical angle of view through the principal point, degrees."""
-        h = math.atan((self.cx + 0.5) / self.fx) + math.atan((self.width - 0.5 - self.cx) / self.fx)
-        v = math.atan((self.cy + 0.5) / self.fy) + math.atan((self.height - 0.5 - self.cy) / self.fy)
-        return math.degrees(h), math.degrees(v)
+        (left, right), (top, bottom) = _across(self), _down(self)
+        return math.degrees(math.atan(left) + math.atan(right)), math.degrees(math.atan(top) + math.atan(bottom))
 
     def pixel_angle_rad(self) -> float:
         """Angle one pixel subtends at the image centre, eq. 3.8: 2 atan(d_px / 2f)."""
@@ -112,17 +141,11 @@ class Intrinsics:
 
     def pixels_to_normalized(self, pixels: np.ndarray) -> np.ndarray:
         """Undistorted pixels (N, 2) -> normalised coordinates (N, 2), inverse of K."""
-        pixels = points_array("pixels", pixels, 2)
-        y = (pixels[:, 1] - self.cy) / self.fy
-        x = (pixels[:, 0] - self.cx - self.skew * y) / self.fx
-        return np.column_stack([x, y])
+        return _NO_DISTORTION.undistort(pixels, self)
 
     def normalized_to_pixels(self, normalized: np.ndarray) -> np.ndarray:
         """Normalised coordinates (N, 2) -> undistorted pixels (N, 2)."""
-        normalized = points_array("normalized", normalized, 2)
-        u = self.fx * normalized[:, 0] + self.skew * normalized[:, 1] + self.cx
-        v = self.fy * normalized[:, 1] + self.cy
-        return np.column_stack([u, v])
+        return _NO_DISTORTION.distort(normalized, self)
 
     def contains(self, pixels: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """True where a pixel (N, 2) lies on the sensor (edges at -0.5 and size - 0.5)."""
@@ -171,45 +194,27 @@ class Distortion:
     def distort(self, normalized: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
         """Ideal normalised coordinates (N, 2) -> observed (distorted) pixels (N, 2).
 
-        OpenCV's model evaluated in closed form with numpy: cv2.projectPoints computes the
-        same polynomial (pinned to 1e-9 px by a test) but is ~15x slower on many points.
-        Rays beyond the fold of the radial polynomial give NaN.
+        OpenCV's model (pinned to cv2.projectPoints by a test) in the compiled lens kernel
+        (:mod:`seacam.geometry.projection`). Rays beyond the fold of the radial polynomial
+        give NaN.
         """
-        normalized = points_array("normalized", normalized, 2)
-        if self.is_zero:
-            return intrinsics.normalized_to_pixels(normalized)
-        x, y = normalized[:, 0], normalized[:, 1]
-        r2 = x * x + y * y
-        with np.errstate(invalid="ignore"):
-            radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
-            xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
-            yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
-            beyond = ~(r2 < self.max_radius**2)
-        distorted = np.column_stack([xd, yd])
-        distorted[beyond] = np.nan
-        return intrinsics.normalized_to_pixels(distorted)
+        normalized = np.ascontiguousarray(points_array("normalized", normalized, 2))
+        out = np.empty_like(normalized)
+        distort_kernel(normalized, lens_array(intrinsics, self), out)
+        return out
 
     def undistort(self, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), iterated to 1e-13.
+        """Observed pixels (N, 2) -> ideal normalised coordinates (N, 2), by Newton's
+        method to convergence (1e-14 in normalised units).
 
         A pixel no ray of the lens model reaches (beyond the fold of a strong barrel
-        distortion) gives NaN: the result is checked by distorting it back, and kept only
-        if that lands within 1e-3 px (typically 1e-7 px; slower convergence near a fold).
+        distortion) gives NaN: a point that has not converged is kept only if distorting
+        it back lands within 1e-3 px, and only inside the fold.
         """
-        pixels = points_array("pixels", pixels, 2)
-        if self.is_zero:
-            return intrinsics.pixels_to_normalized(pixels)
-        good = np.isfinite(pixels).all(axis=1)
-        out = np.full_like(pixels, np.nan)
-        if good.any():
-            # K applied by hand (OpenCV's point functions ignore the skew K[0, 1])
-            distorted = intrinsics.pixels_to_normalized(pixels[good])
-            ideal = cv2.undistortPoints(
-                distorted.reshape(-1, 1, 2), np.eye(3), self.coefficients, criteria=_UNDISTORT_CRITERIA
-            )
-            out[good] = ideal.reshape(-1, 2)
-            check = self.distort(out, intrinsics)
-            with np.errstate(invalid="ignore"):
-                wrong = ~(np.linalg.norm(check - pixels, axis=1) < 1e-3)
-            out[wrong] = np.nan
+        pixels = np.ascontiguousarray(points_array("pixels", pixels, 2))
+        out = np.empty_like(pixels)
+        undistort_kernel(pixels, lens_array(intrinsics, self), out)
         return out
+
+
+_NO_DISTORTION = Distortion()
