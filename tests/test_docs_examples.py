@@ -21,7 +21,11 @@ Masks (applied to both the printed and the actual lines):
 2. timings vary: a number followed by `` ms`` or `` s``, a JSON value whose key is
    ``seconds`` or ends in ``_seconds``, and a CSV field under such a header become ``<t>``;
 3. the real-data folder's absolute path is printed as ``$SEACAM_DATA``, the folder the
-   example runs in as ``.``.
+   example runs in as ``.``;
+4. a number printed with more than 9 significant digits (Python's shortest repr of a float)
+   is compared to 9: its last digits are floating-point rounding, which a faster kernel or
+   another CPU changes (1387.6295800966936 and 1387.6295800966939 are the same figure), while
+   any change a reader would see stays a difference.
 
 An HTML comment right before a block steers it: ``<!-- docs-test: skip REASON -->`` (the
 reason shows in the test report); ``<!-- docs-test: slow REASON -->`` (run only with
@@ -208,6 +212,14 @@ def expand_globs(words: list[str]) -> list[str]:
 
 TIME = re.compile(r"\b\d+(\.\d+)?(?= m?s\b)")
 TIME_KEY = re.compile(r'("(\w+_)?seconds":\s*)[-\d.e+]+')
+LONG_NUMBER = re.compile(r"(?<![\w.])-?\d+\.\d+(e[-+]?\d+)?(?![\w.])")
+
+
+def nine_digits(match: re.Match) -> str:
+    """Mask 4: a float with more than 9 significant digits, rounded to 9."""
+    text = match.group(0)
+    digits = len(text.lstrip("-").split("e")[0].replace(".", "").lstrip("0"))
+    return f"{float(text):.9g}" if digits > 9 else text
 
 
 def masked(lines: list[str], folder: Path) -> list[str]:
@@ -229,7 +241,7 @@ def masked(lines: list[str], folder: Path) -> list[str]:
         else:
             time_columns = None if "," not in line else time_columns
         line = TIME_KEY.sub(r"\1<t>", TIME.sub("<t>", line))
-        result.append(line.rstrip())
+        result.append(LONG_NUMBER.sub(nine_digits, line).rstrip())
     return result
 
 
@@ -304,3 +316,8 @@ def test_the_masks_hide_only_what_varies(tmp_path):
              "file,seconds,x", "a,0.5,0.5", f"{tmp_path}/x.png", "estimate ━━━━ 3/3"]
     assert masked(lines, tmp_path) == ["took <t> ms and <t> s", '  "seconds": <t>, "render_seconds": <t>',
                                        "ms 3 m", "file,seconds,x", "a,<t>,0.5", "./x.png"]
+    # mask 4: shortest-repr floats agree to 9 digits; a visible change stays a difference
+    assert masked(['"row": 1387.6295800966936, -0.7955306626779708', "v1.2.3 x2.5"], tmp_path) == \
+        masked(['"row": 1387.6295800966939, -0.7955306626779711', "v1.2.3 x2.5"], tmp_path) == \
+        ['"row": 1387.62958, -0.795530663', "v1.2.3 x2.5"]
+    assert masked(["1387.6295800966936"], tmp_path) != masked(["1387.6296800966936"], tmp_path)
