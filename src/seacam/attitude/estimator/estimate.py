@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from scipy.ndimage import median_filter
@@ -135,7 +136,12 @@ class AttitudeEstimator(RefinementMixin):
         self.prepared = PreparedElements.from_elements(elements)
         if self.prepared.n == 0:
             raise BadInputError("elements", "no skyline elements")
-        self.intrinsics = camera.intrinsics
+        # The search charges a synthetic point in the image where no skyline was found;
+        # within ``top_band_px`` of the top edge a skyline cannot be told from one just
+        # above the frame, so the kernels work in rows shifted up by that band (the
+        # table's rows too): their "in the image" starts below it.
+        self.camera_intrinsics = camera.intrinsics
+        self.intrinsics = replace(camera.intrinsics, cy=camera.intrinsics.cy - config.top_band_px)
         self.distortion = camera.distortion
         self.config = config
         self.element_scale = self._element_scale(elements)
@@ -182,7 +188,7 @@ class AttitudeEstimator(RefinementMixin):
         s = np.linspace(0.0, 1.0, n)
         u = np.concatenate([s * (w - 1), s * (w - 1), np.zeros(n), np.full(n, w - 1.0)])
         v = np.concatenate([np.zeros(n), np.full(n, h - 1.0), s * (h - 1), s * (h - 1)])
-        normalized = self.distortion.undistort(np.column_stack([u, v]), self.intrinsics)
+        normalized = self.distortion.undistort(np.column_stack([u, v]), self.camera_intrinsics)
         rays = np.column_stack([normalized, np.ones(len(u))])
         return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 
@@ -238,7 +244,7 @@ class AttitudeEstimator(RefinementMixin):
         if gap is None:
             spacing = np.diff(columns)
             gap = max(4.0, 3.0 * float(np.median(spacing))) if spacing.size else 4.0
-        return SkylineTable(columns, rows, confidence, self.intrinsics.width, gap)
+        return SkylineTable(columns, rows - self.config.top_band_px, confidence, self.intrinsics.width, gap)
 
     # ------------------------------------------------------------------- stages
     def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None,
@@ -332,8 +338,21 @@ class AttitudeEstimator(RefinementMixin):
         return self._decide(table, x, residual, n, [everything, seeds, coarse, fine], exclusion, mode, start)
 
     def _finish(self, table, yaw, pitch, roll, fix_yaw):
+        """The refinement from the grid's best, kept only where it does not raise the
+        search's cost: that cost also charges synthetic points in the image where no
+        skyline was found (e.g. columns where the skyline is above the frame), which the
+        least squares on the matched points cannot see, so a refinement sliding along a
+        short visible piece into such columns is undone (yaw held, then the grid's own)."""
         if self.config.refine:
-            return self.refine(table, yaw, pitch, roll, fix_yaw)
+            grid_cost = self.cost(table, yaw, pitch, roll)
+            tolerance = max(0.05 * grid_cost, 0.02)
+            refined = self.refine(table, yaw, pitch, roll, fix_yaw)
+            if self.cost(table, *refined[0]) <= grid_cost + tolerance:
+                return refined
+            if not fix_yaw:
+                refined = self.refine(table, yaw, pitch, roll, True)
+                if self.cost(table, *refined[0]) <= grid_cost + tolerance:
+                    return refined
         x = np.array([yaw, pitch, roll])
         w, _ = self._selection(table, x)
         _, v, rows, _, _ = self._residuals(table, w, x)

@@ -31,7 +31,11 @@ class EstimateConfig:
     spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
     is searched globally again (None: clip_px / 2). ``despike_columns`` / ``despike_px``:
     detected rows further than max(despike_px, 5 sigma) from the running median of this
-    many columns are dropped (1: keep all).
+    many columns are dropped (1: keep all). ``top_band_px``: the search charges a synthetic
+    point that falls in the image where no skyline was found (this is how columns where
+    the skyline is above the frame act as the inequality "the synthetic skyline is above
+    the top edge"); within this band below the edge a skyline cannot be told from one just
+    above it (the detector's top row), so points there are not charged.
 
     The refinement weighs each synthetic point by its expected error (a robust weighted
     least squares on residuals standardised by sigma_i relative to the median point):
@@ -65,6 +69,7 @@ class EstimateConfig:
     retrack_residual_px: float | None = None
     despike_columns: int = 9
     despike_px: float = 3.0
+    top_band_px: float = 1.5
     detect_sigma_px: float = 0.5
     dsm_sigma_cells: float = 0.25
     dsm_roughness_factor: float = 1.0
@@ -78,6 +83,7 @@ class EstimateConfig:
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
         in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
+        in_range("top_band_px", self.top_band_px, 0.0, 100.0)
         in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
         in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
         in_range("dsm_roughness_factor", self.dsm_roughness_factor, 0.0, 1e3)

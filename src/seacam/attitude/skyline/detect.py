@@ -28,7 +28,8 @@ import numpy as np
 from seacam.attitude.skyline.image import grey_downscaled, small_to_full, work_factor
 from seacam.attitude.skyline.sea import sea_horizon
 from seacam.attitude.skyline.threshold import threshold_skyline
-from seacam.attitude.skyline.types import AUTO_AGREE_PX, SkylineDetectConfig, DetectedSkyline, no_skyline
+from seacam.attitude.skyline.types import (AUTO_ABOVE_FRAME_SHARE, AUTO_AGREE_PX, DetectedSkyline,
+                                           SkylineDetectConfig, no_skyline)
 from seacam.errors import BadInputError
 
 __all__ = ["detect_skyline"]
@@ -54,6 +55,10 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
       1.5 times the sky's — "sea";
     - otherwise (terrain above the line, or the line running along terrain tops with sky
       below it) the thesis skyline: "threshold".
+
+    Before those: where the thesis method finds terrain above the frame (in more than
+    ``AUTO_ABOVE_FRAME_SHARE`` of the columns), no sea horizon can be seen there, so a
+    line the sea method found is on the terrain or the sky: "threshold".
 
     Without such a line, the thesis skyline; if neither finds one, "no skyline found".
 
@@ -87,17 +92,19 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
         return sea
     if sea is None or sea.quality < config.auto_sea_probability:
         return thesis
+    if thesis.above_frame_fraction > AUTO_ABOVE_FRAME_SHARE:
+        return thesis  # terrain above the frame: a sea horizon is hidden behind it
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
     above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
     if 1.0 - below - above >= 0.9:
         return sea
-    if below + above >= 0.05 and _sea_explains_thesis(image, sea_rows, thesis.rows):
+    if below + above >= 0.05 and _sea_explains_thesis(image, sea, thesis):
         return sea
     return thesis
 
 
-def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: np.ndarray) -> bool:
+def _sea_explains_thesis(image: np.ndarray, sea: DetectedSkyline, thesis: DetectedSkyline) -> bool:
     """Where the thesis skyline leaves the sea line, is that explained by a sea horizon?
 
     Compares the roughness (median |I - Gaussian 3 px| on a ~384 px copy) of the image
@@ -106,6 +113,9 @@ def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: n
     must not be (sky: it went up to a cloud edge; terrain would be rough), both by 1.5x.
     """
     height, width = image.shape[:2]
+    every = np.arange(width, dtype=np.float64)
+    sea_rows = np.interp(every, sea.columns, sea.rows)
+    thesis_rows = np.interp(every, thesis.columns, thesis.rows)
     factor = work_factor(width, 384)
     small = grey_downscaled(image, factor, None)
     rough = np.abs(small - cv2.GaussianBlur(small, (0, 0), 3.0))

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX"]
+__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX", "AUTO_ABOVE_FRAME_SHARE"]
 
 METHODS = ("auto", "threshold", "sea")
 AUTO_AGREE_PX = 3.0
+AUTO_ABOVE_FRAME_SHARE = 0.02  # terrain above the frame in more columns than this: no sea line
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,10 @@ class DetectedSkyline:
     quality : float in [0, 1]
         Whole-image trust: the sea ranker's probability, or the thesis method's fraction of
         columns with a clean edge.
+    above_frame_columns : (K,) float64
+        Image columns where the terrain rises above the top edge (the top rows are already
+        terrain): no skyline row there, but the inequality "the skyline is above row
+        -0.5" (the top edge). These columns are not in ``columns``.
     """
 
     columns: np.ndarray
@@ -39,6 +44,13 @@ class DetectedSkyline:
     confidence: np.ndarray
     method: str
     quality: float = 1.0
+    above_frame_columns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def above_frame_fraction(self) -> float:
+        """Share of the image columns where the skyline is above the frame."""
+        n = self.columns.size + self.above_frame_columns.size
+        return float(self.above_frame_columns.size / n) if n else 0.0
 
     def __len__(self) -> int:
         return int(self.columns.size)
@@ -77,6 +89,10 @@ class SkylineDetectConfig:
     sea_min_significance : float
         A sea-horizon line's kink must exceed this many times the kink that pixel noise alone
         gives a full-width profile (real IR horizons: 32 and up; noise images: below 5).
+    above_frame_share : float
+        The thesis method marks a column "skyline above the frame" when its top rows are at
+        least this share of the way from the sky's brightness (top rows of the columns with
+        a clear skyline) to the terrain's (just below that skyline).
     """
 
     method: str = "auto"
@@ -90,6 +106,7 @@ class SkylineDetectConfig:
     auto_sea_probability: float = 0.2
     noise_floor: float = 5.0
     sea_min_significance: float = 8.0
+    above_frame_share: float = 0.5
 
     def __post_init__(self):
         if self.method not in METHODS:
