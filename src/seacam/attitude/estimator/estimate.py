@@ -338,21 +338,8 @@ class AttitudeEstimator(RefinementMixin):
         return self._decide(table, x, residual, n, [everything, seeds, coarse, fine], exclusion, mode, start)
 
     def _finish(self, table, yaw, pitch, roll, fix_yaw):
-        """The refinement from the grid's best, kept only where it does not raise the
-        search's cost: that cost also charges synthetic points in the image where no
-        skyline was found (e.g. columns where the skyline is above the frame), which the
-        least squares on the matched points cannot see, so a refinement sliding along a
-        short visible piece into such columns is undone (yaw held, then the grid's own)."""
         if self.config.refine:
-            grid_cost = self.cost(table, yaw, pitch, roll)
-            tolerance = max(0.05 * grid_cost, 0.02)
-            refined = self.refine(table, yaw, pitch, roll, fix_yaw)
-            if self.cost(table, *refined[0]) <= grid_cost + tolerance:
-                return refined
-            if not fix_yaw:
-                refined = self.refine(table, yaw, pitch, roll, True)
-                if self.cost(table, *refined[0]) <= grid_cost + tolerance:
-                    return refined
+            return self.refine(table, yaw, pitch, roll, fix_yaw)
         x = np.array([yaw, pitch, roll])
         w, _ = self._selection(table, x)
         _, v, rows, _, _ = self._residuals(table, w, x)
