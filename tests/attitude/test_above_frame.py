@@ -66,12 +66,13 @@ def tromso(shared_data):
     return SkylineRenderer(dsm), elements
 
 
-def _pitch_for_share(elements, yaw_deg, roll_deg, share):
-    """The pitch (deg) that puts ``share`` of the image columns' skyline above the frame."""
-    columns = np.arange(SPEC.intrinsics.width, dtype=float)
+def pitch_for_share(spec, elements, yaw_deg, roll_deg, share):
+    """The pitch (deg) that puts ``share`` of the image columns' skyline above the frame
+    (bisection on the projected skyline elements; share 0: the skyline just touches it)."""
+    columns = np.arange(spec.intrinsics.width, dtype=float)
 
     def above_share(pitch_deg):
-        camera = Camera.from_pose(SPEC, LAT, LON, ALT, camera_attitude(yaw_deg, pitch_deg, roll_deg))
+        camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(yaw_deg, pitch_deg, roll_deg))
         pixels = camera.project_directions(elements.directions_ned())
         pixels = pixels[np.isfinite(pixels).all(axis=1)]
         pixels = pixels[(pixels[:, 0] > -50) & (pixels[:, 0] < columns[-1] + 50)]
@@ -91,7 +92,7 @@ def _pitch_for_share(elements, yaw_deg, roll_deg, share):
 ])
 def test_estimate_with_the_skyline_partly_above_the_frame(tromso, yaw_deg, roll_deg, share):
     renderer, elements = tromso
-    pitch_deg = _pitch_for_share(elements, yaw_deg, roll_deg, share)
+    pitch_deg = pitch_for_share(SPEC, elements, yaw_deg, roll_deg, share)
     camera = Camera.from_pose(SPEC, LAT, LON, ALT, camera_attitude(yaw_deg, pitch_deg, roll_deg))
     photo = renderer.render(camera, SensorModel(noise_std=2.0, blur_sigma_px=1.0),
                             np.random.default_rng(int(yaw_deg * 10)))
