@@ -113,3 +113,4 @@ def test_estimate_with_the_skyline_partly_above_the_frame(tromso, yaw_deg, roll_
     errors = (estimate.roll_deg - roll_deg, estimate.pitch_deg - pitch_deg, yaw_error)
     assert max(abs(e) for e in errors) < ATTITUDE_DEG, errors
     assert estimate.residual_px < 0.5
+    assert estimate.verdict == "ok", estimate.verdict_reason

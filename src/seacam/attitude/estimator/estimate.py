@@ -39,6 +39,7 @@ from seacam.attitude.estimator.yaw_search import (
     PreparedElements,
     SkylineTable,
     evaluate,
+    project_w,
 )
 from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude, camera_attitude_deg
@@ -221,7 +222,13 @@ class AttitudeEstimator(RefinementMixin):
         return value
 
     def table(self, skyline) -> SkylineTable:
-        """The detected skyline as a lookup table; BadInputError if it has too few points."""
+        """The detected skyline as a lookup table (image rows); BadInputError if it has too
+        few points."""
+        return self._table(skyline, 0.0)
+
+    def _table(self, skyline, row_offset_px: float) -> SkylineTable:
+        """:meth:`table` with its rows moved by ``-row_offset_px``: the kernels' rows (their
+        camera's principal point moved up by ``top_band_px``, see ``__init__``)."""
         columns, rows, confidence = _skyline_arrays(skyline)
         good = np.isfinite(columns) & np.isfinite(rows) & np.isfinite(confidence)
         good &= confidence >= self.config.min_confidence
@@ -244,7 +251,7 @@ class AttitudeEstimator(RefinementMixin):
         if gap is None:
             spacing = np.diff(columns)
             gap = max(4.0, 3.0 * float(np.median(spacing))) if spacing.size else 4.0
-        return SkylineTable(columns, rows - self.config.top_band_px, confidence, self.intrinsics.width, gap)
+        return SkylineTable(columns, rows - row_offset_px, confidence, self.intrinsics.width, gap)
 
     # ------------------------------------------------------------------- stages
     def _stage(self, table, yaw, pitch, roll, n_iterations, half_window, prepared=None,
@@ -288,7 +295,8 @@ class AttitudeEstimator(RefinementMixin):
         return everything, [seeds]
 
     def cost(self, table, yaw, pitch, roll) -> float:
-        """The search's clipped cost of one attitude (no roll/pitch updates)."""
+        """The search's clipped cost of one attitude (no roll/pitch updates; ``table`` in
+        the kernels' rows, as :meth:`estimate` makes it)."""
         return float(self._stage(table, np.array([yaw]), pitch, roll, 0,
                                  self.half_window_rad(pitch, roll, 0.0)).cost[0])
 
@@ -306,7 +314,8 @@ class AttitudeEstimator(RefinementMixin):
         start = time.perf_counter()
         init = init or AttitudeGuess()
         c = self.config
-        table = self.table(skyline)
+        table = self._table(skyline, c.top_band_px)
+        context = self._skyline_context(skyline, table)
         pitch0, roll0 = math.radians(init.pitch_deg), math.radians(init.roll_deg)
         exclusion = math.radians(c.uniqueness_exclusion_deg)
         if init.yaw_known:
@@ -314,7 +323,7 @@ class AttitudeEstimator(RefinementMixin):
             seed = self._stage(table, np.array([yaw]), pitch0, roll0, 3 * c.n_iterations_global + 3,
                                self.half_window_rad(pitch0, roll0, math.radians(20)))
             x, residual, n = self._finish(table, seed.yaw[0], seed.pitch[0], seed.roll[0], True)
-            return self._result(x, residual, n, True, float("nan"), "known-yaw", start)
+            return self._result(table, context, x, residual, n, True, float("nan"), "known-yaw", start)
         mode = "tracking" if init.yaw_deg is not None else "global"
         if mode == "tracking":
             half = self.half_window_rad(pitch0, roll0, math.radians(5))
@@ -326,7 +335,7 @@ class AttitudeEstimator(RefinementMixin):
             if np.isfinite(fine.cost[k]):
                 x, residual, n = self._finish(table, fine.yaw[k], fine.pitch[k], fine.roll[k], False)
                 if residual <= self.retrack_px:
-                    return self._decide(table, x, residual, n, evaluated, exclusion, mode, start)
+                    return self._decide(table, context, x, residual, n, evaluated, exclusion, mode, start)
             mode = "global"  # lost track: search from scratch
         half = self.half_window_rad(pitch0, roll0, math.radians(20))
         everything, (seeds,) = self._global(table, pitch0, roll0, half)
@@ -335,7 +344,7 @@ class AttitudeEstimator(RefinementMixin):
         coarse, fine = self._local(table, seeds, half)
         k = int(np.argmin(fine.cost))
         x, residual, n = self._finish(table, fine.yaw[k], fine.pitch[k], fine.roll[k], False)
-        return self._decide(table, x, residual, n, [everything, seeds, coarse, fine], exclusion, mode, start)
+        return self._decide(table, context, x, residual, n, [everything, seeds, coarse, fine], exclusion, mode, start)
 
     def _finish(self, table, yaw, pitch, roll, fix_yaw):
         if self.config.refine:
@@ -346,7 +355,7 @@ class AttitudeEstimator(RefinementMixin):
         good = np.isfinite(rows)
         return x, float(np.mean(np.abs(rows[good] - v[good]))) if good.any() else float("nan"), int(good.sum())
 
-    def _decide(self, table, x, residual, n, evaluated, exclusion, mode, start) -> AttitudeEstimate:
+    def _decide(self, table, context, x, residual, n, evaluated, exclusion, mode, start) -> AttitudeEstimate:
         """Yaw uniqueness; an unobservable yaw is dropped and roll/pitch refitted without it."""
         best = self.cost(table, *x)
         alternatives = [cand.cost[_angle_gap(cand.yaw, x[0]) > exclusion] for cand in evaluated]
@@ -360,20 +369,72 @@ class AttitudeEstimator(RefinementMixin):
         observable = uniqueness >= self.config.min_yaw_uniqueness
         if not observable:
             x, residual, n = self._finish(table, x[0], x[1], x[2], True)
-        return self._result(x, residual, n, observable, uniqueness, mode, start)
+        return self._result(table, context, x, residual, n, observable, uniqueness, mode, start)
 
-    def _result(self, x, residual, n, observable, uniqueness, mode, start) -> AttitudeEstimate:
+    def _result(self, table, context, x, residual, n, observable, uniqueness, mode, start) -> AttitudeEstimate:
         if n < self.config.min_points or not math.isfinite(residual):
             raise BadInputError("skyline", f"the synthetic skyline meets the detected one in only {n} "
                                 f"points at the best attitude (need {self.config.min_points}): is the "
                                 "skyline in the image, and the position and camera right?")
         yaw_deg, pitch_deg, roll_deg = camera_attitude_deg(
             camera_attitude(math.degrees(x[0]), float(np.clip(math.degrees(x[1]), -90, 90)), math.degrees(x[2])))
+        quality = self._quality(table, context, x, residual, n, observable, uniqueness)
         return AttitudeEstimate(
             roll_deg=roll_deg, pitch_deg=pitch_deg, yaw_deg=yaw_deg if observable else float("nan"),
             residual_px=residual, n_points=n, yaw_observable=bool(observable),
             yaw_uniqueness=uniqueness, seconds=time.perf_counter() - start,
-            search_yaw_deg=yaw_deg, mode=mode)
+            search_yaw_deg=yaw_deg, mode=mode, **quality)
+
+    # ------------------------------------------------------------------ verdict
+    def _skyline_context(self, skyline, table) -> dict:
+        """What the verdict needs from the detected skyline: the share of the width it
+        covers and a (width,) mask of the columns where it is above the frame."""
+        width = self.intrinsics.width
+        above = np.zeros(width, dtype=bool)
+        columns = np.asarray(getattr(skyline, "above_frame_columns", np.zeros(0)), dtype=np.float64)
+        columns = np.round(columns[np.isfinite(columns)]).astype(int)
+        above[columns[(columns >= 0) & (columns < width)]] = True
+        return {"skyline_share": float(np.isfinite(table.rows).mean()), "above": above}
+
+    def _quality(self, table, context, x, residual, n, observable, uniqueness) -> dict:
+        """The verdict on a solution x (yaw, pitch, roll): see EstimateConfig."""
+        c = self.config
+        yaw, pitch, roll = x
+        idx, mask = self.prepared.windows(np.array([yaw]), self.half_window_rad(pitch, roll, 0.0))
+        index = idx[0][mask[0]]
+        u, v, front = (a[0] for a in project_w(self.prepared.w[index][None], [yaw], [pitch], [roll],
+                                               self.intrinsics, self.distortion))
+        width, height = self.intrinsics.width, self.intrinsics.height
+        inside = front & (u >= 0) & (u <= width - 1) & (v >= -0.5) & (v <= height - 0.5)
+        columns = np.clip(np.round(np.where(inside, u, 0.0)).astype(int), 0, width - 1)
+        in_above = inside & context["above"][columns]
+        rows, _, _ = table.lookup(np.where(inside, u, np.nan))
+        matched = inside & np.isfinite(rows)
+        sigma = c.detect_sigma_px / self.element_scale[index[matched]]
+        expected = math.sqrt(2.0 / math.pi) * float(np.median(sigma)) if sigma.size else c.detect_sigma_px
+        above_share = float(in_above.sum() / max(int(matched.sum() + in_above.sum()), 1))
+        land_share = float(np.mean(~self.prepared.is_sea_horizon[index[matched]])) if matched.any() else 0.0
+        rejected, doubtful = [], []
+        if residual > c.max_residual_px:
+            rejected.append(f"residual {residual:.2f} px > max_residual_px {c.max_residual_px:g}")
+        elif residual > c.doubtful_residual_px:
+            doubtful.append(f"residual {residual:.2f} px > doubtful_residual_px {c.doubtful_residual_px:g}")
+        if above_share > c.max_above_frame_share:
+            rejected.append(f"{above_share:.0%} of the synthetic skyline is in the image where the terrain "
+                            "is above the frame")
+        if n < c.doubtful_points:
+            doubtful.append(f"only {n} points used (< {c.doubtful_points})")
+        if context["skyline_share"] < c.min_skyline_share:
+            doubtful.append(f"the skyline covers {context['skyline_share']:.0%} of the width "
+                            f"(< {c.min_skyline_share:.0%})")
+        if observable and uniqueness < c.doubtful_yaw_uniqueness:
+            doubtful.append(f"yaw uniqueness {uniqueness:.2f} < {c.doubtful_yaw_uniqueness:g}")
+        if not observable and land_share > 0.5:
+            doubtful.append(f"yaw not unique on a skyline of {land_share:.0%} land")
+        verdict = "rejected" if rejected else "doubtful" if doubtful else "ok"
+        return {"verdict": verdict, "verdict_reason": "; ".join(rejected + doubtful),
+                "expected_residual_px": expected, "skyline_share": context["skyline_share"],
+                "above_frame_share": above_share, "land_share": land_share}
 
 
 def estimate_attitude(skyline, elements, camera, config: EstimateConfig = EstimateConfig(),

@@ -11,7 +11,9 @@ from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude
 from seacam.validate import finite, in_range
 
-__all__ = ["EstimateConfig", "AttitudeGuess", "AttitudeEstimate"]
+__all__ = ["EstimateConfig", "AttitudeGuess", "AttitudeEstimate", "VERDICTS"]
+
+VERDICTS = ("ok", "doubtful", "rejected")
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,12 @@ class EstimateConfig:
     despike_columns: int = 9
     despike_px: float = 3.0
     top_band_px: float = 1.5
+    max_residual_px: float = 5.0
+    doubtful_residual_px: float = 1.5
+    doubtful_yaw_uniqueness: float = 0.6
+    max_above_frame_share: float = 0.1
+    doubtful_points: int = 30
+    min_skyline_share: float = 0.25
     detect_sigma_px: float = 0.5
     dsm_sigma_cells: float = 0.25
     dsm_roughness_factor: float = 1.0
@@ -84,11 +92,16 @@ class EstimateConfig:
         in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
         in_range("top_band_px", self.top_band_px, 0.0, 100.0)
+        in_range("max_residual_px", self.max_residual_px, 1e-3, 1e6)
+        in_range("doubtful_residual_px", self.doubtful_residual_px, 1e-3, self.max_residual_px)
+        in_range("doubtful_yaw_uniqueness", self.doubtful_yaw_uniqueness, 0.0, 1.0)
+        in_range("max_above_frame_share", self.max_above_frame_share, 0.0, 1.0)
+        in_range("min_skyline_share", self.min_skyline_share, 0.0, 1.0)
         in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
         in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
         in_range("dsm_roughness_factor", self.dsm_roughness_factor, 0.0, 1e3)
 
-        for name in ("n_seeds", "min_points", "despike_columns"):
+        for name in ("n_seeds", "min_points", "despike_columns", "doubtful_points"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
         for name in ("n_iterations_global", "n_iterations_local"):
@@ -134,6 +147,16 @@ class AttitudeEstimate:
     when yaw was given); ``search_yaw_deg``: the yaw the search ended at, reported even when
     it is not trusted (for plots); ``mode``: "global", "tracking" or "known-yaw";
     ``seconds``: wall time of the estimate (skyline extraction excluded).
+
+    The quality verdict, from what the estimator knows (thresholds in
+    :class:`EstimateConfig`): ``verdict`` "ok", "doubtful" or "rejected" (a rejected
+    result is a failed image, not an attitude), ``verdict_reason`` why ("" when ok; the
+    reasons joined by "; "), ``expected_residual_px`` the residual the points' expected
+    errors sigma_i give (sqrt(2/pi) x their median; for a DSM's own render the fit is far
+    better, for a real photo it is what the weights assume), ``skyline_share`` the share of the image width with a detected skyline,
+    ``above_frame_share`` the share of the synthetic points in the image that fall where
+    the skyline was found above the frame, ``land_share`` the share of land (not sea
+    horizon) points.
     """
 
     roll_deg: float
@@ -146,6 +169,17 @@ class AttitudeEstimate:
     seconds: float
     search_yaw_deg: float
     mode: str
+    verdict: str = "ok"
+    verdict_reason: str = ""
+    expected_residual_px: float = float("nan")
+    skyline_share: float = float("nan")
+    above_frame_share: float = 0.0
+    land_share: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        """True unless the verdict is "rejected"."""
+        return self.verdict != "rejected"
 
     @property
     def ned_from_camera(self) -> Rotation:
@@ -163,4 +197,6 @@ class AttitudeEstimate:
             "yaw_observable": bool(self.yaw_observable),
             "yaw_uniqueness": None if not math.isfinite(self.yaw_uniqueness) else round(self.yaw_uniqueness, 4),
             "seconds": round(self.seconds, 5),
+            "verdict": self.verdict,
+            "verdict_reason": self.verdict_reason,
         }
