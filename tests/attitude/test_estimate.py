@@ -316,3 +316,49 @@ def test_element_scale_follows_the_elements_whatever_their_order(spec):
     source = np.argsort(azimuth)
     np.testing.assert_allclose(estimator.prepared.azimuth_rad, azimuth[source])
     np.testing.assert_allclose(estimator.element_scale, expected[source])
+
+
+def test_outlier_runs_despiking_cannot_remove(tromso, spec, rng):
+    """Six runs of 60 columns each (8 % of the width) 80 px off, e.g. a boat's
+    superstructure or a detector that followed a cloud: too wide for the 9-column
+    despiking, so only the refinement's Cauchy loss keeps the fit on the skyline (a plain
+    least squares is pulled ~6 px, 0.03 deg)."""
+    _, elements, dense = tromso
+    attitude = (222.0, 0.8, -0.7)
+    camera, columns, rows = true_skyline(spec, dense, *attitude)
+    noisy = rows + rng.normal(0.0, 0.5, rows.size)
+    for start in rng.choice(np.arange(0, rows.size - 60, 200), 6, replace=False):
+        noisy[start:start + 60] += 80.0
+    estimate = estimate_attitude((columns, noisy), elements, camera)
+    assert max(errors_deg(estimate, *attitude)) < NOISY_ATOL_DEG
+    # the mean residual is the outliers' (~6 px), the median point fits: doubtful, not rejected
+    assert estimate.residual_px > EstimateConfig().max_residual_px
+    assert estimate.verdict == "doubtful" and estimate.median_residual_px < 1.0
+
+
+def test_roll_and_pitch_updates_are_bounded_to_5_deg(tromso, spec):
+    """One update (eqs. 3.10-3.11) against a detected skyline 600 px lower (atan(600 /
+    13043) = 2.6 deg; 3000 px: 13 deg) or turned by 20 deg moves pitch / roll by at most
+    5 deg: a skyline matched to the wrong terrain must not spin the camera."""
+    from seacam.attitude.estimator.yaw_search import Candidates, SkylineTable, evaluate
+
+    _, elements, dense = tromso
+    attitude = (200.0, 1.0, 0.5)
+    camera, columns, rows = true_skyline(spec, dense, *attitude)
+    estimator = AttitudeEstimator(elements, camera)
+    start = Candidates(np.radians([attitude[0]]), np.radians([attitude[1]]), np.radians([attitude[2]]))
+    intr = spec.intrinsics
+
+    def one_update(detected_rows):
+        table = SkylineTable(columns, detected_rows, np.ones(columns.size), intr.width, 4.0)
+        moved = evaluate(estimator.prepared, start, estimator.half_window_rad(start.pitch[0], start.roll[0], 0.0),
+                         table, intr, spec.distortion, 1e9, 10, 1)
+        return math.degrees(moved.pitch[0] - start.pitch[0]), math.degrees(moved.roll[0] - start.roll[0])
+
+    small, _ = one_update(rows + 600.0)
+    assert abs(small) == pytest.approx(math.degrees(math.atan(600.0 / intr.fy)), abs=0.05)
+    large, _ = one_update(rows + 3000.0)
+    assert abs(large) == pytest.approx(5.0, abs=1e-9)
+    turned = rows + (columns - intr.cx) * math.tan(math.radians(20.0))
+    _, roll_step = one_update(turned)
+    assert abs(roll_step) == pytest.approx(5.0, abs=1e-9)

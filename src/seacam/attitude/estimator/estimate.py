@@ -415,10 +415,14 @@ class AttitudeEstimator(RefinementMixin):
         above_share = float(in_above.sum() / max(int(matched.sum() + in_above.sum()), 1))
         land_share = float(np.mean(~self.prepared.is_sea_horizon[index[matched]])) if matched.any() else 0.0
         rejected, doubtful = [], []
-        if residual > c.max_residual_px:
-            rejected.append(f"residual {residual:.2f} px > max_residual_px {c.max_residual_px:g}")
+        # the typical point (median) tells a wrong fit from a right one with outliers
+        median = float(np.median(np.abs(rows[matched] - v[matched]))) if matched.any() else math.inf
+        if residual > c.max_residual_px and median > c.doubtful_residual_px:
+            rejected.append(f"residual {residual:.2f} px > max_residual_px {c.max_residual_px:g} "
+                            f"(median {median:.2f} px)")
         elif residual > c.doubtful_residual_px:
-            doubtful.append(f"residual {residual:.2f} px > doubtful_residual_px {c.doubtful_residual_px:g}")
+            doubtful.append(f"residual {residual:.2f} px > doubtful_residual_px {c.doubtful_residual_px:g} "
+                            f"(median {median:.2f} px)")
         if above_share > c.max_above_frame_share:
             rejected.append(f"{above_share:.0%} of the synthetic skyline is in the image where the terrain "
                             "is above the frame")
@@ -433,7 +437,8 @@ class AttitudeEstimator(RefinementMixin):
             doubtful.append(f"yaw not unique on a skyline of {land_share:.0%} land")
         verdict = "rejected" if rejected else "doubtful" if doubtful else "ok"
         return {"verdict": verdict, "verdict_reason": "; ".join(rejected + doubtful),
-                "expected_residual_px": expected, "skyline_share": context["skyline_share"],
+                "expected_residual_px": expected, "median_residual_px": median,
+                "skyline_share": context["skyline_share"],
                 "above_frame_share": above_share, "land_share": land_share}
 
 

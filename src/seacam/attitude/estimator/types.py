@@ -153,7 +153,8 @@ class AttitudeEstimate:
     result is a failed image, not an attitude), ``verdict_reason`` why ("" when ok; the
     reasons joined by "; "), ``expected_residual_px`` the residual the points' expected
     errors sigma_i give (sqrt(2/pi) x their median; for a DSM's own render the fit is far
-    better, for a real photo it is what the weights assume), ``skyline_share`` the share of the image width with a detected skyline,
+    better, for a real photo it is what the weights assume), ``median_residual_px`` the
+    median distance of the points, ``skyline_share`` the share of the image width with a detected skyline,
     ``above_frame_share`` the share of the synthetic points in the image that fall where
     the skyline was found above the frame, ``land_share`` the share of land (not sea
     horizon) points.
@@ -172,6 +173,7 @@ class AttitudeEstimate:
     verdict: str = "ok"
     verdict_reason: str = ""
     expected_residual_px: float = float("nan")
+    median_residual_px: float = float("nan")
     skyline_share: float = float("nan")
     above_frame_share: float = 0.0
     land_share: float = float("nan")
