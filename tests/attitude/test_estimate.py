@@ -171,15 +171,29 @@ def test_synthetic_skyline_and_e_skyline(tromso, spec):
     pixels = synthetic_skyline(elements, camera)
     assert len(pixels) > 100 and spec.intrinsics.contains(pixels).all()
     assert np.all(np.diff(pixels[:, 0]) >= 0)
-    # A straight detected skyline, one row per column: e_skyline is the mean vertical gap.
-    columns = np.arange(spec.intrinsics.width, dtype=float)
-    line = 1500.0 + 0.01 * (columns - 1000.0)
-    error, n = e_skyline((columns, line), pixels, spec.intrinsics.width)
-    expected = np.mean(np.abs(1500.0 + 0.01 * (pixels[:, 0] - 1000.0) - pixels[:, 1]))
-    assert error == pytest.approx(expected, abs=1e-9) and n == len(pixels)
-    error, _ = e_skyline((columns, line), np.column_stack([pixels[:, 0], 1500.0 + 0.01 * (pixels[:, 0] - 1000.0) - 3.0]),
-                         spec.intrinsics.width)
-    assert error == pytest.approx(3.0, abs=1e-9)
+    # e_skyline is the mean vertical gap; the truths are geometric, not its formula:
+    # the same curve shifted by 3 px is 3 px away, and between two lines crossing at
+    # column u0 with slopes differing by c the mean gap over 0..W is the integral
+    # c (u0^2 + (W - u0)^2) / (2 W)
+    width = spec.intrinsics.width
+    columns = np.arange(width, dtype=float)
+    error, n = e_skyline((pixels[:, 0], pixels[:, 1] + 3.0), pixels, width, max_gap_px=width)
+    # the table lies on integer columns: the two end points fall just outside it
+    assert error == pytest.approx(3.0, abs=0.005) and n == len(pixels) - 2
+    c, u0 = 0.01, 1000.0
+    line = 1500.0 + 0.004 * columns
+    dense = np.column_stack([columns, line + c * (columns - u0)])
+    error, n = e_skyline((columns, line), dense, width)
+    w = width - 1.0
+    assert error == pytest.approx(c * (u0 ** 2 + (w - u0) ** 2) / (2 * w), rel=2e-3) and n == width
+    # a sparse detected skyline is linear between its points: a V of three points, the
+    # synthetic points on the straight chord 10 px above its apex, halfway 5 px
+    vee = (np.array([0.0, 1000.0, 2000.0]), np.array([500.0, 510.0, 500.0]))
+    chord = np.array([[500.0, 500.0], [1000.0, 500.0], [1500.0, 500.0]])
+    error, n = e_skyline(vee, chord, width, max_gap_px=2000.0)
+    assert error == pytest.approx((5.0 + 10.0 + 5.0) / 3.0, abs=1e-9) and n == 3
+    # wider gaps than max_gap_px are not bridged
+    assert e_skyline(vee, chord, width, max_gap_px=999.0) == (pytest.approx(float("nan"), nan_ok=True), 0)
 
 
 @settings(max_examples=25, deadline=None)
@@ -250,23 +264,49 @@ def test_weights_follow_the_dsm_error_with_distance(tromso, spec):
     assert rms["weighted"][1] < rms["equal"][1]                # pitch
 
 
-def test_element_scale_is_one_on_the_sea_and_smaller_near(spec):
+def _scatter_px(camera, elements, height_sigma_m, draws=4000, seed=3):
+    """Per element (input order), the standard deviation of its projected row when its
+    height is off by N(0, height_sigma_m) (the error the weights model), by Monte Carlo
+    through the Camera: the independent truth of the weights' pixel term."""
+    rng = np.random.default_rng(seed)
+    from dataclasses import replace
+
+    rows = []
+    for _ in range(draws // 100):
+        error_m = rng.normal(0.0, 1.0, (100, len(elements))) * height_sigma_m
+        for e in error_m:
+            moved = replace(elements, elevation_rad=elements.elevation_rad
+                            + np.arctan(e / elements.ground_distance_m))
+            rows.append(camera.project_directions(moved.directions_ned())[:, 1])
+    return np.std(np.array(rows), axis=0)
+
+
+def test_element_scale_is_the_projected_height_error(spec):
+    """Each land element's scale is detect_sigma / sqrt(detect_sigma^2 + s^2), s the pixel
+    scatter that its height error (a quarter of the 20 m cell, and its roughness) makes
+    through the camera, measured here by Monte Carlo; the sea horizon's is 1; near
+    elements weigh less."""
     from seacam.terrain.skyline_elements import SkylineElements
 
-    n = 6
-    distance = np.array([2e3, 5e3, 1e4, 2e4, 4e4, 3.9e4])
-    sea = np.array([False] * 5 + [True])
-    elements = SkylineElements(np.linspace(0, 1, n), np.full(n, 0.01), distance, np.full(n, 300.0), sea,
-                               np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6, None, 20.0)
+    n = 7
+    distance = np.array([2e3, 5e3, 1e4, 2e4, 4e4, 1e4, 3.9e4])
+    roughness = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0])
+    sea = np.array([False] * 6 + [True])
+    azimuth = np.radians(np.array([-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0])) % (2 * math.pi)
+    elements = SkylineElements(azimuth, np.full(n, 0.002), distance, np.full(n, 300.0), sea,
+                               np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6, None, 20.0, roughness)
     camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(0.0, 0.0, 0.0))
-    scale = AttitudeEstimator(elements, camera).element_scale
-    order = np.argsort(np.mod(elements.azimuth_rad, 2 * math.pi), kind="stable")
+    estimator = AttitudeEstimator(elements, camera)
     by_input = np.empty(n)
-    by_input[order] = scale
-    sigma_dsm_px = spec.intrinsics.fy * EstimateConfig().dsm_sigma_cells * 20.0 / distance[:5]
-    np.testing.assert_allclose(by_input[:5], 0.5 / np.hypot(0.5, sigma_dsm_px))
-    assert by_input[5] == 1.0
+    by_input[estimator.prepared.order] = estimator.element_scale
+    config = EstimateConfig()
+    height_sigma_m = np.hypot(config.dsm_sigma_cells * 20.0, config.dsm_roughness_factor * roughness)
+    scatter = _scatter_px(camera, elements, np.where(sea, 0.0, height_sigma_m))
+    truth = config.detect_sigma_px / np.hypot(config.detect_sigma_px, scatter)
+    np.testing.assert_allclose(by_input[:6], truth[:6], rtol=0.03)   # Monte Carlo: ~1.6 % per sigma
+    assert by_input[6] == 1.0
     assert np.all(np.diff(by_input[:5]) > 0)
+    assert by_input[5] < by_input[2]  # rougher at the same distance: less weight
 
 
 def test_rough_terrain_weighs_less(tromso, spec):
@@ -297,7 +337,8 @@ def test_rough_terrain_weighs_less(tromso, spec):
 
 def test_element_scale_follows_the_elements_whatever_their_order(spec):
     # Elements given in shuffled azimuth order with their own roughness: each one's scale
-    # must use its own distance and roughness after the estimator sorts them.
+    # must be that of its own distance and roughness after the estimator sorts them. The
+    # truth: the same elements given already sorted (the order is the only difference).
     from seacam.terrain.skyline_elements import SkylineElements
 
     rng = np.random.default_rng(5)
@@ -305,17 +346,19 @@ def test_element_scale_follows_the_elements_whatever_their_order(spec):
     azimuth = rng.permutation(np.linspace(0.0, 2 * math.pi, n, endpoint=False))
     distance = rng.uniform(2e3, 3e4, n)
     roughness = rng.uniform(0.0, 30.0, n)
-    elements = SkylineElements(azimuth, np.full(n, 0.01), distance, np.full(n, 300.0), np.zeros(n, bool),
-                               np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6, None, 20.0, roughness)
+
+    def make(order):
+        return SkylineElements(azimuth[order], np.full(n, 0.01), distance[order], np.full(n, 300.0),
+                               np.zeros(n, bool), np.zeros(n), np.zeros(n), LAT, LON, ALT, 0.13, 6.36e6,
+                               None, 20.0, roughness[order])
+
     camera = Camera.from_pose(spec, LAT, LON, ALT, camera_attitude(0.0, 0.0, 0.0))
-    estimator = AttitudeEstimator(elements, camera)
-    config = estimator.config
-    h = np.hypot(config.dsm_sigma_cells * 20.0, config.dsm_roughness_factor * roughness)
-    expected = 0.5 / np.hypot(0.5, spec.intrinsics.fy * h / distance)
-    # match each prepared element to its input by azimuth
-    source = np.argsort(azimuth)
-    np.testing.assert_allclose(estimator.prepared.azimuth_rad, azimuth[source])
-    np.testing.assert_allclose(estimator.element_scale, expected[source])
+    shuffled = AttitudeEstimator(make(np.arange(n)), camera)
+    ordered = AttitudeEstimator(make(np.argsort(azimuth)), camera)
+    np.testing.assert_allclose(shuffled.prepared.azimuth_rad, ordered.prepared.azimuth_rad)
+    np.testing.assert_array_equal(shuffled.element_scale, ordered.element_scale)
+    # and the scale is not one value for all (the test would be empty)
+    assert np.ptp(ordered.element_scale) > 0.1
 
 
 def test_outlier_runs_despiking_cannot_remove(tromso, spec, rng):
