@@ -27,7 +27,8 @@ WITHOUT the distortion. ``--quick``: every tenth image of the sweep, same settin
 Figures: sigma and bias of the roll/pitch/yaw errors of the tracked sequence (first image
 global, then tracking, as the thesis ran it); the global yaw search from scratch on every
 image, right when within 0.1 deg; milliseconds per image for both (one core, numba's
-single-threaded kernel, skyline extraction excluded), the extraction alone; the skyline
+single-threaded kernel, skyline extraction excluded), the extraction alone (timed in every run on
+five photos rendered afresh: the cache keeps skylines, not photos); the skyline
 elements of 2000 profiles over the 5000 x 5000 DSM; the IR horizon figures of
 ``seacam.attitude.skyline.evaluate_ir_horizon``; and, in the summary only, the tracked
 sequence again with the full-resolution DSM (what the half resolution costs) and with the
@@ -141,10 +142,10 @@ def cache_folder(args) -> Path | None:
     import seacam.sim.sensor
     import seacam.sim.skyline
 
-    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.terrain.dsm_generate, seacam.attitude.skyline):
+    for module in (seacam.sim.skyline, seacam.sim.sensor, seacam.terrain.dsm_generate):
         digest.update(Path(module.__file__).read_bytes())
-    for extra in sorted(Path(seacam.attitude.skyline.__file__).parent.glob("horizon_*.py")):
-        digest.update(extra.read_bytes())
+    for detector in sorted(Path(seacam.attitude.skyline.__file__).parent.glob("*.py")):
+        digest.update(detector.read_bytes())  # every module of the detectors
     key = digest.hexdigest()[:12]
     folder = Path(args.cache) if args.cache else Path(tempfile.gettempdir()) / f"seacam-bench-attitude-{key}"
     folder.mkdir(parents=True, exist_ok=True)
@@ -267,7 +268,11 @@ def main(argv=None) -> dict:
     alt = SETTINGS["alt_m"]
     lat, lon, heading, skyline_elevation = choose_view(dsm, hfov, alt)
     config_full = SkylineConfig(n_lines=2000, refraction=SETTINGS["refraction"])
-    skyline_elements(dsm, lat, lon, alt, config_full)  # compile / warm up
+    # cold: a new position on a DSM already drawn (choose_view ran the kernel at 720
+    # profiles: compiled, the DSM's block maxima made); warm: the same call again
+    t = time.perf_counter()
+    elements_full = skyline_elements(dsm, lat, lon, alt, config_full)
+    skyline_elements_cold_s = time.perf_counter() - t
     times = []
     for _ in range(3):
         t = time.perf_counter()
@@ -275,7 +280,8 @@ def main(argv=None) -> dict:
         times.append(time.perf_counter() - t)
     skyline_elements_s = float(np.median(times))
     log(f"camera at {lat:.5f} N, {lon:.5f} E, {alt:g} m; skyline elements (2000 profiles, 5000 x 5000): "
-        f"{1e3 * skyline_elements_s:.0f} ms")
+        f"{1e3 * skyline_elements_cold_s:.0f} ms the first call, {1e3 * skyline_elements_s:.0f} ms after "
+        "(median of 3)")
 
     # The PTU base: table 3.3's small roll and pitch, tilted so that the sweep's middle
     # tilt (+1 deg) centres the skyline.
@@ -308,7 +314,9 @@ def main(argv=None) -> dict:
     usable = [i for i in indices if i in skylines]
     estimator.estimate(skylines[usable[0]])  # compile the kernel before timing
 
-    def track(chosen_estimator):
+    def track(chosen_estimator, results=None):
+        """The sequence; the milliseconds of the frames that stayed in tracking only (a
+        frame that lost track and searched globally again is counted in ``modes``)."""
         errors, milliseconds, guess = [], [], None
         for i in usable:
             try:
@@ -316,14 +324,32 @@ def main(argv=None) -> dict:
             except BadInputError as error:
                 log(f"  image {i}: {error}")
                 errors.append(np.full(3, np.nan))
+                if results is not None:
+                    results.append(None)
                 continue
             errors.append(angle_errors(result, truths[i]))
+            if results is not None:
+                results.append(result)
             if result.mode == "tracking":
                 milliseconds.append(1e3 * result.seconds)
             guess = AttitudeGuess.from_estimate(result)
         return np.array(errors), milliseconds
 
-    tracked, track_ms = track(estimator)
+    tracked_results: list = []
+    tracked, track_ms = track(estimator, tracked_results)
+    modes = [r.mode if r is not None else "failed" for r in tracked_results]
+    n_tracking = modes.count("tracking")
+    n_retracked = modes[1:].count("global")  # lost track: searched globally again
+    n_track_failed = modes.count("failed")
+    residuals = np.array([r.residual_px for r in tracked_results if r is not None])
+    verdicts = {v: sum(1 for r in tracked_results if r is not None and r.verdict == v)
+                for v in ("ok", "doubtful", "rejected")}
+
+    # extraction timed in this run (the cache keeps skylines, not the 16 MP photos): a
+    # few photos of the sweep rendered afresh and detected
+    timed = [int(i) for i in indices[:: max(1, len(indices) // 5)][:5]]
+    _start_worker(dsm, spec, lat, lon)
+    extraction_now = [_render_and_detect((i, truths[i].as_matrix()))[5] for i in timed]
     global_errors, global_ms = [], []
     for i in usable:
         try:
@@ -348,9 +374,13 @@ def main(argv=None) -> dict:
         log(f"  {name:6s}  {s:10.4f} {b:10.4f} {m:12.4f}   {thesis:8.3f}")
     log(f"global yaw search from scratch: right (< {YAW_SUCCESS_DEG} deg) in {np.sum(yaw_ok)} of "
         f"{len(indices)} images; {np.mean(global_ms):.1f} ms per image (thesis: 63 ms, Matlab)")
-    log(f"tracking: {np.mean(track_ms):.2f} ms per image; extraction (16 MP, thesis detector): "
-        f"{1e3 * np.mean(extraction):.0f} ms per image; load average while timing "
+    log(f"tracking: {np.mean(track_ms):.2f} ms per image over the {n_tracking} frames that stayed in "
+        f"tracking ({n_retracked} lost track and searched globally, {n_track_failed} failed, the first "
+        f"global); extraction (16 MP, thesis detector, timed in this run on {len(timed)} photos): "
+        f"{1e3 * np.mean(extraction_now):.0f} ms per image; load average while timing "
         f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    log(f"verdicts of the tracked sequence: {verdicts}; residual median {np.median(residuals):.3f} px, "
+        f"95th percentile {np.percentile(residuals, 95):.3f} px, max {residuals.max():.3f} px")
     if failures:
         log(f"no skyline detected in {len(failures)} images: {failures[:10]}")
     # The same sequence with the full-resolution DSM (what the half resolution costs), and
@@ -410,9 +440,16 @@ def main(argv=None) -> dict:
         "bias_roll_deg": r(bias[0]), "bias_pitch_deg": r(bias[1]), "bias_yaw_deg": r(bias[2]),
         "global_yaw_success_rate": r(success, 4),
         "ms_per_image_tracking": r(float(np.mean(track_ms)), 3),
+        "tracking_frames": n_tracking, "tracking_lost_frames": n_retracked,
+        "tracking_failed_frames": n_track_failed,
         "ms_per_image_global": r(float(np.mean(global_ms)), 3),
-        "ms_per_image_extraction": r(1e3 * float(np.mean(extraction)), 2),
+        "ms_per_image_extraction": r(1e3 * float(np.mean(extraction_now)), 2),
+        "extraction_timed_images": len(timed),
         "skyline_elements_s": r(skyline_elements_s, 4),
+        "skyline_elements_cold_s": r(skyline_elements_cold_s, 4),
+        "residual_px_median": r(float(np.median(residuals)), 4),
+        "residual_px_p95": r(float(np.percentile(residuals, 95)), 4),
+        "verdicts": verdicts,
         "ir_horizon_mean_abs_err_px": r(ir.get("ir_horizon_mean_abs_err_px"), 3),
         "ir_horizon_within_3px_rate": r(ir.get("ir_horizon_within_3px_rate"), 4),
     }

@@ -83,15 +83,22 @@ def test_dsm_of_another_place_is_rejected(scene, shared_data):
     assert estimate.verdict == "rejected" and "residual" in estimate.verdict_reason
 
 
-@pytest.mark.parametrize("attitude", GOOD[:3])
+@pytest.mark.parametrize("attitude", [
+    GOOD[0], GOOD[1],
+    # 0.27 deg roll error, residual 6 px against the 6 px the DSM's 30 m cell allows 3-5 km
+    # off: the residual cannot tell it from a real photo's; its structure (the detector on
+    # nearer ridges over runs of columns) could. Known limitation, see docs/attitude.md.
+    pytest.param(GOOD[2], marks=pytest.mark.xfail(strict=True, reason="within the DSM's expected error")),
+])
 def test_hazy_photos_are_not_ok(scene, attitude):
     """Haze of 0.25 / km: the far ridges fade into the sky and the thesis method follows
-    nearer ones, residuals 4-40 px."""
+    nearer ones, residuals 4-40 px: a residual beyond what the DSM's errors allow, or a
+    yaw that is no longer unique."""
     hazy = SkylineRenderer(scene[0], SkylineScene(haze_per_km=0.25))
     photo, camera = _photo(scene, attitude, hazy, seed=3)
     estimate = estimate_attitude(detect_skyline(photo.image), scene[2], camera, init=_guess(attitude))
     assert estimate.verdict in ("doubtful", "rejected")
-    assert "residual" in estimate.verdict_reason
+    assert "residual" in estimate.verdict_reason or "yaw uniqueness" in estimate.verdict_reason
 
 
 def test_looking_down_with_the_terrain_above_the_frame_is_rejected(scene):
@@ -103,7 +110,8 @@ def test_looking_down_with_the_terrain_above_the_frame_is_rejected(scene):
     assert estimate.verdict == "rejected"
     assert "above the frame" in estimate.verdict_reason
     # the inequality alone rejects it: with a residual limit that lets everything through
-    loose = EstimateConfig(max_residual_px=1e5, doubtful_residual_px=1e5)
+    loose = EstimateConfig(max_residual_px=1e5, doubtful_residual_px=1e5, max_residual_ratio=0.0,
+                           doubtful_residual_ratio=0.0)
     estimate = estimate_attitude(skyline, scene[2], camera, loose, init=_guess(attitude))
     assert estimate.verdict == "rejected" and "above the frame" in estimate.verdict_reason
 

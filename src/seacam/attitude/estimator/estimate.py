@@ -180,6 +180,11 @@ class AttitudeEstimator(RefinementMixin):
         dsm_px = self.intrinsics.fy * h_sigma_m / distance_m
         dsm_px = np.where(self.prepared.is_sea_horizon | ~np.isfinite(dsm_px), 0.0, dsm_px)
         sigma = self.config.detect_sigma_px
+        # what the verdict expects: the detection noise and the DSM's cell alone (the
+        # roughness term ranks the points; its scale is not calibrated)
+        cell_px = self.intrinsics.fy * self.config.dsm_sigma_cells * cell_m / distance_m
+        cell_px = np.where(self.prepared.is_sea_horizon | ~np.isfinite(cell_px), 0.0, cell_px)
+        self.expected_sigma_px = np.hypot(sigma, cell_px)
         return sigma / np.sqrt(sigma ** 2 + dsm_px ** 2)
 
     def _border_rays(self) -> np.ndarray:
@@ -410,19 +415,25 @@ class AttitudeEstimator(RefinementMixin):
         in_above = inside & context["above"][columns]
         rows, _, _ = table.lookup(np.where(inside, u, np.nan))
         matched = inside & np.isfinite(rows)
-        sigma = c.detect_sigma_px / self.element_scale[index[matched]]
+        sigma = self.expected_sigma_px[index[matched]]
         expected = math.sqrt(2.0 / math.pi) * float(np.median(sigma)) if sigma.size else c.detect_sigma_px
         above_share = float(in_above.sum() / max(int(matched.sum() + in_above.sum()), 1))
         land_share = float(np.mean(~self.prepared.is_sea_horizon[index[matched]])) if matched.any() else 0.0
         rejected, doubtful = [], []
-        # the typical point (median) tells a wrong fit from a right one with outliers
+        # the residual against what the points' expected errors allow (a coarse DSM seen by
+        # a long lens leaves pixels), never below the pixel floors; the typical point
+        # (median) tells a wrong fit from a right one with outliers
         median = float(np.median(np.abs(rows[matched] - v[matched]))) if matched.any() else math.inf
-        if residual > c.max_residual_px and median > c.doubtful_residual_px:
-            rejected.append(f"residual {residual:.2f} px > max_residual_px {c.max_residual_px:g} "
-                            f"(median {median:.2f} px)")
-        elif residual > c.doubtful_residual_px:
-            doubtful.append(f"residual {residual:.2f} px > doubtful_residual_px {c.doubtful_residual_px:g} "
-                            f"(median {median:.2f} px)")
+        reject_px = max(c.max_residual_px, c.max_residual_ratio * expected)
+        doubt_px = max(c.doubtful_residual_px, c.doubtful_residual_ratio * expected)
+        if residual > reject_px and median > doubt_px / 2:
+            rejected.append(f"residual {residual:.2f} px > {reject_px:.2f} px (max_residual_px "
+                            f"{c.max_residual_px:g}, {c.max_residual_ratio:g} x the expected {expected:.2f}; "
+                            f"median {median:.2f} px)")
+        elif residual > doubt_px:
+            doubtful.append(f"residual {residual:.2f} px > {doubt_px:.2f} px (doubtful_residual_px "
+                            f"{c.doubtful_residual_px:g}, {c.doubtful_residual_ratio:g} x the expected "
+                            f"{expected:.2f}; median {median:.2f} px)")
         if above_share > c.max_above_frame_share:
             rejected.append(f"{above_share:.0%} of the synthetic skyline is in the image where the terrain "
                             "is above the frame")

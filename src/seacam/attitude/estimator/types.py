@@ -49,6 +49,21 @@ class EstimateConfig:
     misses is large). Both 0: equal weights. Sea-horizon points have no height error, so where the sea horizon is in view
     it carries roll and pitch; elements without a DSM cell (a render's exact ones) are
     weighed alike.
+
+    The verdict (:attr:`AttitudeEstimate.verdict`, docs/attitude.md says how the values
+    were chosen), against the residual the points' expected errors give, e = sqrt(2/pi) x
+    the median of sqrt(detect_sigma_px^2 + (fy dsm_sigma_cells cell / d_i)^2) (the
+    detection noise and the DSM's cell; the roughness term above ranks points, its scale is
+    not calibrated): "rejected" when the residual exceeds max(``max_residual_px``,
+    ``max_residual_ratio`` x e) and the median point is off by more than half the doubtful
+    limit (a right fit with outliers on part of the skyline keeps a small median), or when
+    more than ``max_above_frame_share`` of the synthetic points in the image fall in
+    columns where the skyline is above the frame; "doubtful" when the residual exceeds
+    max(``doubtful_residual_px``, ``doubtful_residual_ratio`` x e), fewer than
+    ``doubtful_points`` points were used, the detected skyline covers less than
+    ``min_skyline_share`` of the width, yaw was kept with a uniqueness below
+    ``doubtful_yaw_uniqueness``, or yaw is not unique on a skyline that is mostly land
+    (more than half of the points; on the open sea it cannot be).
     """
 
     global_step_deg: float = 1.0
@@ -73,7 +88,9 @@ class EstimateConfig:
     despike_px: float = 3.0
     top_band_px: float = 1.5
     max_residual_px: float = 5.0
+    max_residual_ratio: float = 4.0
     doubtful_residual_px: float = 1.5
+    doubtful_residual_ratio: float = 2.0
     doubtful_yaw_uniqueness: float = 0.6
     max_above_frame_share: float = 0.1
     doubtful_points: int = 30
@@ -94,6 +111,8 @@ class EstimateConfig:
         in_range("top_band_px", self.top_band_px, 0.0, 100.0)
         in_range("max_residual_px", self.max_residual_px, 1e-3, 1e6)
         in_range("doubtful_residual_px", self.doubtful_residual_px, 1e-3, self.max_residual_px)
+        in_range("max_residual_ratio", self.max_residual_ratio, 0.0, 1e6)
+        in_range("doubtful_residual_ratio", self.doubtful_residual_ratio, 0.0, self.max_residual_ratio)
         in_range("doubtful_yaw_uniqueness", self.doubtful_yaw_uniqueness, 0.0, 1.0)
         in_range("max_above_frame_share", self.max_above_frame_share, 0.0, 1.0)
         in_range("min_skyline_share", self.min_skyline_share, 0.0, 1.0)
@@ -151,9 +170,8 @@ class AttitudeEstimate:
     The quality verdict, from what the estimator knows (thresholds in
     :class:`EstimateConfig`): ``verdict`` "ok", "doubtful" or "rejected" (a rejected
     result is a failed image, not an attitude), ``verdict_reason`` why ("" when ok; the
-    reasons joined by "; "), ``expected_residual_px`` the residual the points' expected
-    errors sigma_i give (sqrt(2/pi) x their median; for a DSM's own render the fit is far
-    better, for a real photo it is what the weights assume), ``median_residual_px`` the
+    reasons joined by "; "), ``expected_residual_px`` the residual e the points' expected
+    errors give (:class:`EstimateConfig`), ``median_residual_px`` the
     median distance of the points, ``skyline_share`` the share of the image width with a detected skyline,
     ``above_frame_share`` the share of the synthetic points in the image that fall where
     the skyline was found above the frame, ``land_share`` the share of land (not sea

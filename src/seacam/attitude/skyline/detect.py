@@ -127,7 +127,10 @@ def _sea_explains_thesis(image: np.ndarray, sea: DetectedSkyline, thesis: Detect
     water = (rows >= line + 2) & (rows <= other - 2)
     aloft = (rows >= other + 2) & (rows <= line - 2)
     if sky.sum() < 50:
-        return False
+        # the thesis skyline is far above the line everywhere: the sky (or cloud) above it
+        sky = (rows >= other - 12) & (rows <= other - 2)
+        if sky.sum() < 50:
+            return False
     reference = 1.5 * float(np.median(rough[sky]))
     if water.sum() >= 50 and not float(np.median(rough[water])) > reference:
         return False
