@@ -28,7 +28,7 @@ import numpy as np
 from seacam.attitude.skyline.image import grey_downscaled, small_to_full, work_factor
 from seacam.attitude.skyline.sea import sea_horizon
 from seacam.attitude.skyline.threshold import threshold_skyline
-from seacam.attitude.skyline.types import (AUTO_ABOVE_FRAME_SHARE, AUTO_AGREE_PX, DetectedSkyline,
+from seacam.attitude.skyline.types import (AUTO_ABOVE_FRAME_SHARE, AUTO_AGREE_PX, AUTO_BELOW_SHARE, DetectedSkyline,
                                            SkylineDetectConfig, no_skyline)
 from seacam.errors import BadInputError
 
@@ -56,7 +56,13 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     - otherwise (terrain above the line, or the line running along terrain tops with sky
       below it) the thesis skyline: "threshold".
 
-    Before those: where the thesis method finds terrain above the frame (in more than
+    Before those: where the thesis skyline lies more than 3 px below the sea line in at least
+    ``AUTO_BELOW_SHARE`` of the columns and in more than it lies above, "sea" down to a
+    ranker probability of ``config.auto_below_sea_probability`` (a
+    skyline never lies below the sea horizon, and the thesis method takes the first strong
+    step from the top, so a line above it that is an edge there, its contrast at least
+    ``noise_floor`` times the noise, is the horizon's, the thesis method having gone down to
+    surf or a shore; a line in a plain sky is no edge); and where the thesis method finds terrain above the frame (in more than
     ``AUTO_ABOVE_FRAME_SHARE`` of the columns), no sea horizon can be seen there, so a
     line the sea method found is on the terrain or the sky: "threshold".
 
@@ -90,13 +96,21 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
         raise no_skyline(where)
     if thesis is None:
         return sea
-    if sea is None or sea.quality < config.auto_sea_probability:
+    if sea is None:
         return thesis
     if thesis.above_frame_fraction > AUTO_ABOVE_FRAME_SHARE:
         return thesis  # terrain above the frame: a sea horizon is hidden behind it
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
     above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
+    if (below >= AUTO_BELOW_SHARE and below > above and sea.quality >= config.auto_below_sea_probability
+            and _line_contrast(image, sea, thesis.columns[thesis.rows > sea_rows + AUTO_AGREE_PX])
+            >= config.noise_floor):
+        # a skyline never lies below the sea horizon, and the thesis method takes the first
+        # strong step from the top: a line above it is a real, weaker edge, the horizon's
+        return sea
+    if sea.quality < config.auto_sea_probability:
+        return thesis
     if 1.0 - below - above >= 0.9:
         return sea
     if below + above >= 0.05 and _sea_explains_thesis(image, sea, thesis):
@@ -138,3 +152,22 @@ def _sea_explains_thesis(image: np.ndarray, sea: DetectedSkyline, thesis: Detect
         return False
     return bool(water.sum() >= 50 or aloft.sum() >= 50)
 
+
+def _line_contrast(image: np.ndarray, sea: DetectedSkyline, columns: np.ndarray) -> float:
+    """Median contrast across the sea line in ``columns`` (full-resolution), in noise
+    standard deviations: |mean of 2-3 rows above - mean of 2-3 rows below| on a ~384 px
+    copy blurred by 1 px, against the robust std of the copy's steps across columns."""
+    height, width = image.shape[:2]
+    factor = work_factor(width, 384)
+    small = cv2.GaussianBlur(grey_downscaled(image, factor, None), (0, 0), 1.0)
+    noise = max(1.4826 * float(np.median(np.abs(np.diff(small, axis=1)))), 1e-6)
+    at = np.unique(np.clip(np.round((np.asarray(columns) + 0.5) / factor - 0.5).astype(int), 0, small.shape[1] - 1))
+    if at.size == 0:
+        return 0.0
+    line = (np.interp(small_to_full(at, factor), sea.columns, sea.rows) + 0.5) / factor - 0.5
+
+    def band(offsets):
+        rows = np.clip(np.round(line[None, :] + np.asarray(offsets)[:, None]).astype(int), 0, small.shape[0] - 1)
+        return small[rows, at[None, :]].mean(axis=0)
+
+    return float(np.median(np.abs(band([-3, -2]) - band([2, 3])))) / noise

@@ -9,11 +9,12 @@ import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX", "AUTO_ABOVE_FRAME_SHARE"]
+__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX", "AUTO_ABOVE_FRAME_SHARE", "AUTO_BELOW_SHARE"]
 
 METHODS = ("auto", "threshold", "sea")
 AUTO_AGREE_PX = 3.0
 AUTO_ABOVE_FRAME_SHARE = 0.02  # terrain above the frame in more columns than this: no sea line
+AUTO_BELOW_SHARE = 0.05  # the thesis skyline below the sea line here (and more than above): the sea line
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,10 @@ class SkylineDetectConfig:
         The sea method searches horizon slopes within +-this angle.
     auto_sea_probability : float
         ``auto`` keeps the sea result when its ranker probability reaches this.
+    auto_below_sea_probability : float
+        ... or this, where the thesis skyline lies below the sea line (see
+        :func:`detect_skyline`): a straight line cut through a terrain skyline scores
+        ~1e-4, real infrared horizons the ranker is unsure of 0.02-0.2.
     noise_floor : float
         The automatic threshold is at least this many standard deviations of the steps that
         noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
@@ -104,6 +109,7 @@ class SkylineDetectConfig:
     min_valid_fraction: float = 0.25
     max_roll_deg: float = 15.0
     auto_sea_probability: float = 0.2
+    auto_below_sea_probability: float = 0.01
     noise_floor: float = 5.0
     sea_min_significance: float = 8.0
     above_frame_share: float = 0.5
