@@ -6,8 +6,8 @@
    method and the thesis method (3.2.2, Otsu threshold) measured in the same run. Per image
    the mean over its columns of |detected - true row|; the figures are the mean of that and
    the fraction of images within 3 px. The sea ranker is learned from these images, so it
-   is scored only on images it was not trained on: 5-fold cross-validation (the ranker
-   refitted per fold); ``--quick``: the stored ``even`` ranker on the 47 odd images.
+   is scored only on images it was not trained on: 5-fold cross-validation split by time
+   (contiguous blocks of the capture order, the ranker refitted per fold); ``--quick``: the stored ``even`` ranker on the 47 odd images.
 2. Speed and sub-pixel accuracy on a synthetic 4608 x 3464 photo (the table 3.1 sensor) of a
    known skyline (terrain under a sky gradient, noise 2 grey levels, blur 0.8 px), grey and
    BGR: the thesis method (the extraction the attitude estimator uses), the sea method and
@@ -131,7 +131,8 @@ def main(argv=None) -> dict:
     else:
         ir = evaluate_ir_horizon(IR_DATA)
         ir.pop("ir_horizon_per_image")
-        scheme = f"{ir.pop('ir_horizon_folds')}-fold cross-validation, ranker refitted per fold"
+        scheme = (f"{ir.pop('ir_horizon_folds')}-fold cross-validation split by time (contiguous blocks "
+                  "of capture order), ranker refitted per fold")
     log(f"real IR sea horizons ({ir['ir_horizon_n_images']} images, {scheme}; {time.perf_counter() - t:.0f} s):")
     log(f"  sea method    mean |err| {ir['ir_horizon_mean_abs_err_px']:6.2f} px, median "
         f"{ir['ir_horizon_median_abs_err_px']:.2f} px, within 3 px {ir['ir_horizon_within_3px_rate']:.3f} "
@@ -190,7 +191,7 @@ def main(argv=None) -> dict:
 
     summary = {
         **{k: v for k, v in ir.items()},
-        "ir_horizon_evaluation": "held_out_odd_half" if args.quick else "5_fold_cv",
+        "ir_horizon_evaluation": "held_out_odd_half" if args.quick else "5_fold_cv_by_time",
         "ms_per_image_extraction": round(ms_grey, 2),
         "ms_per_image_extraction_cpu": round(cpu_grey, 2),
         "ms_per_image_extraction_bgr": round(ms_colour, 2),

@@ -7,9 +7,11 @@ column and the detected skyline likewise. The figures: the mean of that over the
 (``within_3px_rate``).
 
 The sea ranker is learned from these same images, so it is scored only on images it was not
-trained on: 5-fold cross-validation by image (fold = index mod 5 in
-``horizon_truth.jsonl`` order), the ranker refitted on the other four folds each time. The
-thesis method (Otsu threshold) needs no training and is scored on all images.
+trained on: 5-fold cross-validation split by time (:func:`time_folds`: the images in the
+order they were taken, by the capture time their file names carry, cut into 5 contiguous
+blocks, so that neighbouring frames of one sequence never sit on both sides of a split),
+the ranker refitted on the other four folds each time. The thesis method (Otsu threshold)
+needs no training and is scored on all images.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from seacam.attitude.skyline.sea import (
 from seacam.errors import BadInputError
 
 __all__ = ["IrHorizon", "load_ir_horizons", "skyline_error_px", "candidate_training_data",
-           "evaluate_ir_horizon", "FOLDS"]
+           "evaluate_ir_horizon", "time_folds", "FOLDS"]
 
 FOLDS = 5
 WITHIN_PX = 3.0
@@ -103,6 +105,15 @@ def candidate_training_data(items: list[IrHorizon], max_roll_deg: float = 15.0):
     return features, errors
 
 
+def time_folds(items: list[IrHorizon], folds: int = FOLDS) -> np.ndarray:
+    """Fold (N,) of each image: contiguous blocks of the images in capture order (their
+    file names, ``YYYY-MM-DD-hh-mm-ss.png``, sort by time), of sizes differing by at most 1."""
+    order = np.argsort([item.path.name for item in items], kind="stable")
+    fold_of = np.empty(len(items), dtype=int)
+    fold_of[order] = (np.arange(len(items)) * folds) // len(items)
+    return fold_of
+
+
 def _score(errors: list[float]) -> dict:
     e = np.asarray(errors, dtype=float)
     return {"mean_abs_err_px": round(float(e.mean()), 3),
@@ -139,7 +150,7 @@ def evaluate_ir_horizon(data_dir: str | Path, config: SkylineDetectConfig = Skyl
     """
     items = load_ir_horizons(data_dir)
     features, errors = candidate_training_data(items, config.max_roll_deg)
-    fold_of = np.arange(len(items)) % folds
+    fold_of = time_folds(items, folds)
     sea_errors = np.zeros(len(items))
     auto_errors = np.zeros(len(items))
     auto_sea = np.zeros(len(items), bool)
