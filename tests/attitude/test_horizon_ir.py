@@ -19,7 +19,7 @@ from seacam.attitude.skyline.sea import N_FEATURES, sea_horizon
 HELD_OUT_WITHIN_3PX_FLOOR = 0.89   # measured 0.936 (44/47)
 HELD_OUT_MEAN_ERR_CEILING_PX = 2.0  # measured 1.33 px
 BASELINE_WITHIN_3PX_CEILING = 0.1   # the thesis method fails here (measured 0 of 47)
-AUTO_WITHIN_3PX_FLOOR = 0.8         # measured 0.872 (41/47), the sea line chosen in 44
+AUTO_WITHIN_3PX_FLOOR = 0.88        # measured 0.894 (42/47; 41 before the "below the line" rule), the sea line chosen in 45
 
 
 @pytest.fixture(scope="module")
