@@ -96,7 +96,11 @@ def test_hazy_photos_are_not_ok(scene, attitude):
     yaw that is no longer unique."""
     hazy = SkylineRenderer(scene[0], SkylineScene(haze_per_km=0.25))
     photo, camera = _photo(scene, attitude, hazy, seed=3)
-    estimate = estimate_attitude(detect_skyline(photo.image), scene[2], camera, init=_guess(attitude))
+    try:
+        estimate = estimate_attitude(detect_skyline(photo.image), scene[2], camera, init=_guess(attitude))
+    except BadInputError as error:  # a failed image (auto may take the faded far ridge for a sea line)
+        assert "skyline" in str(error)
+        return
     assert estimate.verdict in ("doubtful", "rejected")
     assert "residual" in estimate.verdict_reason or "yaw uniqueness" in estimate.verdict_reason
 

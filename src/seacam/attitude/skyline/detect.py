@@ -27,7 +27,7 @@ import numpy as np
 
 from seacam.attitude.skyline.image import grey_downscaled, small_to_full, work_factor
 from seacam.attitude.skyline.sea import sea_horizon
-from seacam.attitude.skyline.threshold import threshold_skyline
+from seacam.attitude.skyline.threshold import noise_of, threshold_skyline
 from seacam.attitude.skyline.types import (AUTO_ABOVE_FRAME_SHARE, AUTO_AGREE_PX, AUTO_BELOW_SHARE, DetectedSkyline,
                                            SkylineDetectConfig, no_skyline)
 from seacam.errors import BadInputError
@@ -160,7 +160,7 @@ def _line_contrast(image: np.ndarray, sea: DetectedSkyline, columns: np.ndarray)
     height, width = image.shape[:2]
     factor = work_factor(width, 384)
     small = cv2.GaussianBlur(grey_downscaled(image, factor, None), (0, 0), 1.0)
-    noise = max(1.4826 * float(np.median(np.abs(np.diff(small, axis=1)))), 1e-6)
+    noise = max(noise_of(small), 1e-6)
     at = np.unique(np.clip(np.round((np.asarray(columns) + 0.5) / factor - 0.5).astype(int), 0, small.shape[1] - 1))
     if at.size == 0:
         return 0.0
