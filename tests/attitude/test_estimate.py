@@ -152,6 +152,7 @@ def test_open_sea_yaw_unobservable_roll_pitch_right(spec, rng):
     assert estimate.yaw_uniqueness < EstimateConfig().min_yaw_uniqueness
     assert abs(estimate.roll_deg + 1.2) < ATOL_DEG and abs(estimate.pitch_deg - 0.4) < ATOL_DEG
     assert estimate.as_row()["yaw_deg"] is None
+    assert estimate.verdict == "ok" and estimate.land_share == 0.0  # yaw lost at sea is expected
 
 
 def test_no_skyline_is_bad_input(tromso, spec):

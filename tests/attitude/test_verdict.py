@@ -150,3 +150,18 @@ def test_few_points_and_narrow_skyline_are_doubtful(scene):
     estimate = estimate_attitude(narrow, scene[2], camera, init=AttitudeGuess(0.5, 1.0, 200.0, yaw_known=True))
     assert estimate.verdict == "doubtful"
     assert "points used" in estimate.verdict_reason and "of the width" in estimate.verdict_reason
+
+
+def test_weak_or_lost_yaw_on_land_is_doubtful(scene):
+    """The same good fit, judged with a stricter uniqueness: kept but not unique enough,
+    or declared unobservable on a skyline of land (on the open sea that is expected)."""
+    attitude = GOOD[0]
+    photo, camera = _photo(scene, attitude)
+    skyline = detect_skyline(photo.image)
+    kept = estimate_attitude(skyline, scene[2], camera, EstimateConfig(doubtful_yaw_uniqueness=0.9999),
+                             init=_guess(attitude))
+    assert kept.yaw_observable and kept.verdict == "doubtful" and "yaw uniqueness" in kept.verdict_reason
+    lost = estimate_attitude(skyline, scene[2], camera, EstimateConfig(min_yaw_uniqueness=0.9999),
+                             init=_guess(attitude))
+    assert not lost.yaw_observable and lost.land_share > 0.5
+    assert lost.verdict == "doubtful" and "yaw not unique" in lost.verdict_reason
