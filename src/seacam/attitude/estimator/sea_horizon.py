@@ -19,7 +19,7 @@ from seacam.attitude.skyline.types import DetectedSkyline
 from seacam.errors import BadInputError, NotObservableError
 from seacam.geometry import Camera, camera_attitude
 
-__all__ = ["sea_horizon_attitude", "predicted_horizon_rows"]
+__all__ = ["sea_horizon_attitude", "predicted_horizon_rows", "horizon_band_rows"]
 
 _HORIZON_POINTS = 7200  # 0.05 deg apart in azimuth: chords sag < 1e-3 px on a 45 mm lens
 
@@ -107,3 +107,32 @@ def sea_horizon_attitude(skyline: DetectedSkyline, camera: Camera, yaw_deg: floa
     rms = float(np.sqrt(np.sum(weight * final ** 2) / np.sum(weight)))
     roll_deg = float((fit.x[0] + 180.0) % 360.0 - 180.0)
     return roll_deg, float(fit.x[1]), rms
+
+
+def horizon_band_rows(camera: Camera, max_pitch_deg: float, max_roll_deg: float,
+                      steps: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """Where the sea horizon can lie in each column (low, high rows, (W,) each) when the
+    camera's pitch and roll are within +-``max_pitch_deg`` / ``max_roll_deg`` of its
+    attitude (a gimbal's command, an IMU's reading): the prior of
+    :func:`seacam.attitude.skyline.sea.sea_horizon`'s ``band``. The dip comes from the
+    camera's altitude and refraction; the band is the envelope of the horizons of a
+    ``steps`` x ``steps`` grid of attitudes over the limits (rows are monotonic in pitch,
+    and roll tilts the line about the centre, so the grid's corners bound it). Columns the
+    horizon leaves are unconstrained (NaN)."""
+    from seacam.geometry import camera_attitude_deg
+    from seacam.validate import in_range
+
+    in_range("max_pitch_deg", max_pitch_deg, 0.0, 45.0)
+    in_range("max_roll_deg", max_roll_deg, 0.0, 45.0)
+    yaw, pitch, roll = camera_attitude_deg(camera.ned_from_camera)
+    columns = np.arange(camera.intrinsics.width, dtype=np.float64)
+    rows = []
+    for dp in np.linspace(-max_pitch_deg, max_pitch_deg, steps):
+        for dr in np.linspace(-max_roll_deg, max_roll_deg, steps):
+            turned = camera.with_attitude(camera_attitude(yaw, float(np.clip(pitch + dp, -89.0, 89.0)), roll + dr))
+            rows.append(predicted_horizon_rows(turned, columns))
+    rows = np.array(rows)
+    every = np.isfinite(rows).all(axis=0)
+    low = np.where(every, np.nanmin(np.where(np.isfinite(rows), rows, np.inf), axis=0), np.nan)
+    high = np.where(every, np.nanmax(np.where(np.isfinite(rows), rows, -np.inf), axis=0), np.nan)
+    return low, high

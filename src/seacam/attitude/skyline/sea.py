@@ -364,7 +364,7 @@ def candidate_features(c: SeaCandidates) -> np.ndarray:
 
 
 def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectConfig(),
-                where: str | None = None, model=None) -> DetectedSkyline:
+                where: str | None = None, model=None, band=None) -> DetectedSkyline:
     """The sea horizon of one image (module steps 1-4), one sub-pixel row per column.
 
     Parameters
@@ -373,6 +373,13 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     config : SkylineDetectConfig (``max_roll_deg``, ``refine_sigma_px`` are used)
     where : str, optional, the file name in error messages
     model : HorizonRanker, optional (default: the shipped one)
+    band : ((W,), (W,)) float arrays, optional
+        The rows between which the horizon can lie in each column, full-resolution pixels
+        (a prior from the camera's altitude, i.e. the dip, and its attitude limits:
+        :func:`seacam.attitude.estimator.sea_horizon.horizon_band_rows`). Candidate lines
+        leaving it at the image's first, middle or last column are not considered (a
+        straight cloud edge or surf line elsewhere cannot win); NaN or infinite bounds do
+        not constrain.
 
     Returns
     -------
@@ -395,6 +402,10 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     significant = c.significance >= config.sea_min_significance
     if not significant.any():
         raise no_skyline(where)
+    if band is not None:
+        significant &= _inside_band(c, band, factor, small.shape[1], width)
+        if not significant.any():
+            raise no_skyline(where)
     best = int(np.argmax(np.where(significant, probability, -1.0)))
     quality = float(probability[best])
     slope, offset = float(c.slopes[best]), float(c.offsets[best])
@@ -419,6 +430,21 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     if inside.sum() < 2:
         raise no_skyline(where)
     return DetectedSkyline(columns[inside], fitted[inside], confidence[inside], "sea", quality)
+
+
+def _inside_band(c: SeaCandidates, band, factor: int, small_width: int, width: int) -> np.ndarray:
+    """(N,) bool: candidate lines within ``band`` (low, high rows per full column) at the
+    image's first, middle and last columns."""
+    low, high = (np.asarray(b, dtype=np.float64).ravel() for b in band)
+    if low.shape != (width,) or high.shape != (width,):
+        raise BadInputError("band", f"needs ({width},) low and high rows, got {low.shape} and {high.shape}")
+    columns = np.array([0, (width - 1) // 2, width - 1])
+    x_small = (columns + 0.5) / factor - 0.5
+    rows = small_to_full(c.offsets[:, None] + c.slopes[:, None] * (x_small[None, :] - (small_width - 1) / 2),
+                         factor)
+    lo = np.where(np.isfinite(low[columns]), low[columns], -np.inf)
+    hi = np.where(np.isfinite(high[columns]), high[columns], np.inf)
+    return np.all((rows >= lo[None, :]) & (rows <= hi[None, :]), axis=1)
 
 
 def _robust_quadratic(columns, rows, weight, width, iterations: int = 4):
