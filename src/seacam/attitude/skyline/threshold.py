@@ -204,8 +204,12 @@ def _above_frame(blurred: np.ndarray, peak: np.ndarray, strength: np.ndarray, po
     thresholds) whose sign goes from its brightness towards the other class's. A column
     of the other class is above the frame when its top rows are at least
     ``config.above_frame_share`` of the way from the sky's brightness to that of the
-    terrain just below the skyline in the sky columns. Label runs shorter than a median
-    window are smoothed away (a bright cloud's speck is not terrain).
+    terrain just below the skyline in the sky columns, unless the sky appears again lower
+    down (3 rows in a row less than a quarter of the way: a cloud at the top, not terrain,
+    which reaches down to the shore), and unless the skyline beside the run of marked
+    columns stays more than 8 working rows below the top (terrain leaves the frame where
+    its skyline reaches the top edge). Label runs shorter than a median window are
+    smoothed away (a bright cloud's speck is not terrain).
     """
     n_rows, n_small = blurred.shape
     none = np.zeros(n_small, dtype=bool), (0.0, 1.0)
@@ -243,5 +247,23 @@ def _above_frame(blurred: np.ndarray, peak: np.ndarray, strength: np.ndarray, po
     if abs(terrain - sky) <= config.noise_floor * noise:
         return none
     share = (top - sky) / (terrain - sky)
-    return (high != sky_cls) & (share >= config.above_frame_share), (sky, terrain)
+    above = (high != sky_cls) & (share >= config.above_frame_share)
+    # terrain above the frame reaches down to the shore; a cloud at the top has sky again
+    # below it: a column where 3 working rows in a row are sky-like (share < 0.25) is a
+    # cloud's, not terrain's
+    column_share = (blurred[margin:n_rows - margin] - sky) / (terrain - sky)
+    skylike = (column_share < 0.25).astype(np.float64)
+    runs = skylike[:-2] * skylike[1:-1] * skylike[2:]
+    above &= ~(runs.max(axis=0) > 0)
+    # and terrain leaves the frame where its skyline reaches the top: a run of marked
+    # columns whose neighbours' skyline stays well below the top is a bright patch of sky
+    found = strength > 1.0
+    starts = np.flatnonzero(np.diff(np.concatenate([[0], above.astype(int)])) == 1)
+    stops = np.flatnonzero(np.diff(np.concatenate([above.astype(int), [0]])) == -1) + 1
+    for start, stop in zip(starts, stops):
+        sides = np.concatenate([np.arange(max(0, start - 5), start), np.arange(stop, min(n_small, stop + 5))])
+        sides = sides[found[sides]]
+        if sides.size == 0 or peak[sides].min() > margin + 8:
+            above[start:stop] = False
+    return above, (sky, terrain)
 
