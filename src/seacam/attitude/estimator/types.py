@@ -11,7 +11,9 @@ from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude
 from seacam.validate import finite, in_range
 
-__all__ = ["EstimateConfig", "AttitudeGuess", "AttitudeEstimate"]
+__all__ = ["EstimateConfig", "AttitudeGuess", "AttitudeEstimate", "VERDICTS"]
+
+VERDICTS = ("ok", "doubtful", "rejected")
 
 
 @dataclass(frozen=True)
@@ -31,7 +33,11 @@ class EstimateConfig:
     spacing, >= 4 px). ``retrack_residual_px``: a tracked frame whose residual exceeds it
     is searched globally again (None: clip_px / 2). ``despike_columns`` / ``despike_px``:
     detected rows further than max(despike_px, 5 sigma) from the running median of this
-    many columns are dropped (1: keep all).
+    many columns are dropped (1: keep all). ``top_band_px``: the search charges a synthetic
+    point that falls in the image where no skyline was found (this is how columns where
+    the skyline is above the frame act as the inequality "the synthetic skyline is above
+    the top edge"); within this band below the edge a skyline cannot be told from one just
+    above it (the detector's top row), so points there are not charged.
 
     The refinement weighs each synthetic point by its expected error (a robust weighted
     least squares on residuals standardised by sigma_i relative to the median point):
@@ -43,6 +49,21 @@ class EstimateConfig:
     misses is large). Both 0: equal weights. Sea-horizon points have no height error, so where the sea horizon is in view
     it carries roll and pitch; elements without a DSM cell (a render's exact ones) are
     weighed alike.
+
+    The verdict (:attr:`AttitudeEstimate.verdict`, docs/attitude.md says how the values
+    were chosen), against the residual the points' expected errors give, e = sqrt(2/pi) x
+    the median of sqrt(detect_sigma_px^2 + (fy dsm_sigma_cells cell / d_i)^2) (the
+    detection noise and the DSM's cell; the roughness term above ranks points, its scale is
+    not calibrated): "rejected" when the residual exceeds max(``max_residual_px``,
+    ``max_residual_ratio`` x e) and the median point is off by more than half the doubtful
+    limit (a right fit with outliers on part of the skyline keeps a small median), or when
+    more than ``max_above_frame_share`` of the synthetic points in the image fall in
+    columns where the skyline is above the frame; "doubtful" when the residual exceeds
+    max(``doubtful_residual_px``, ``doubtful_residual_ratio`` x e), fewer than
+    ``doubtful_points`` points were used, the detected skyline covers less than
+    ``min_skyline_share`` of the width, yaw was kept with a uniqueness below
+    ``doubtful_yaw_uniqueness``, or yaw is not unique on a skyline that is mostly land
+    (more than half of the points; on the open sea it cannot be).
     """
 
     global_step_deg: float = 1.0
@@ -65,6 +86,15 @@ class EstimateConfig:
     retrack_residual_px: float | None = None
     despike_columns: int = 9
     despike_px: float = 3.0
+    top_band_px: float = 1.5
+    max_residual_px: float = 5.0
+    max_residual_ratio: float = 4.0
+    doubtful_residual_px: float = 1.5
+    doubtful_residual_ratio: float = 2.0
+    doubtful_yaw_uniqueness: float = 0.6
+    max_above_frame_share: float = 0.1
+    doubtful_points: int = 30
+    min_skyline_share: float = 0.25
     detect_sigma_px: float = 0.5
     dsm_sigma_cells: float = 0.25
     dsm_roughness_factor: float = 1.0
@@ -78,11 +108,19 @@ class EstimateConfig:
         in_range("robust_scale_px", self.robust_scale_px, 1e-3, 1e4)
         in_range("robust_scale_sigmas", self.robust_scale_sigmas, 0.0, 1e4)
         in_range("despike_px", self.despike_px, 0.0, 1e6)
+        in_range("top_band_px", self.top_band_px, 0.0, 100.0)
+        in_range("max_residual_px", self.max_residual_px, 1e-3, 1e6)
+        in_range("doubtful_residual_px", self.doubtful_residual_px, 1e-3, self.max_residual_px)
+        in_range("max_residual_ratio", self.max_residual_ratio, 0.0, 1e6)
+        in_range("doubtful_residual_ratio", self.doubtful_residual_ratio, 0.0, self.max_residual_ratio)
+        in_range("doubtful_yaw_uniqueness", self.doubtful_yaw_uniqueness, 0.0, 1.0)
+        in_range("max_above_frame_share", self.max_above_frame_share, 0.0, 1.0)
+        in_range("min_skyline_share", self.min_skyline_share, 0.0, 1.0)
         in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
         in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
         in_range("dsm_roughness_factor", self.dsm_roughness_factor, 0.0, 1e3)
 
-        for name in ("n_seeds", "min_points", "despike_columns"):
+        for name in ("n_seeds", "min_points", "despike_columns", "doubtful_points"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise BadInputError(name, f"must be a positive integer, got {getattr(self, name)!r}")
         for name in ("n_iterations_global", "n_iterations_local"):
@@ -128,6 +166,16 @@ class AttitudeEstimate:
     when yaw was given); ``search_yaw_deg``: the yaw the search ended at, reported even when
     it is not trusted (for plots); ``mode``: "global", "tracking" or "known-yaw";
     ``seconds``: wall time of the estimate (skyline extraction excluded).
+
+    The quality verdict, from what the estimator knows (thresholds in
+    :class:`EstimateConfig`): ``verdict`` "ok", "doubtful" or "rejected" (a rejected
+    result is a failed image, not an attitude), ``verdict_reason`` why ("" when ok; the
+    reasons joined by "; "), ``expected_residual_px`` the residual e the points' expected
+    errors give (:class:`EstimateConfig`), ``median_residual_px`` the
+    median distance of the points, ``skyline_share`` the share of the image width with a detected skyline,
+    ``above_frame_share`` the share of the synthetic points in the image that fall where
+    the skyline was found above the frame, ``land_share`` the share of land (not sea
+    horizon) points.
     """
 
     roll_deg: float
@@ -140,6 +188,18 @@ class AttitudeEstimate:
     seconds: float
     search_yaw_deg: float
     mode: str
+    verdict: str = "ok"
+    verdict_reason: str = ""
+    expected_residual_px: float = float("nan")
+    median_residual_px: float = float("nan")
+    skyline_share: float = float("nan")
+    above_frame_share: float = 0.0
+    land_share: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        """True unless the verdict is "rejected"."""
+        return self.verdict != "rejected"
 
     @property
     def ned_from_camera(self) -> Rotation:
@@ -157,4 +217,6 @@ class AttitudeEstimate:
             "yaw_observable": bool(self.yaw_observable),
             "yaw_uniqueness": None if not math.isfinite(self.yaw_uniqueness) else round(self.yaw_uniqueness, 4),
             "seconds": round(self.seconds, 5),
+            "verdict": self.verdict,
+            "verdict_reason": self.verdict_reason,
         }

@@ -27,8 +27,9 @@ import numpy as np
 
 from seacam.attitude.skyline.image import grey_downscaled, small_to_full, work_factor
 from seacam.attitude.skyline.sea import sea_horizon
-from seacam.attitude.skyline.threshold import threshold_skyline
-from seacam.attitude.skyline.types import AUTO_AGREE_PX, SkylineDetectConfig, DetectedSkyline, no_skyline
+from seacam.attitude.skyline.threshold import noise_of, threshold_skyline
+from seacam.attitude.skyline.types import (AUTO_ABOVE_FRAME_SHARE, AUTO_AGREE_PX, AUTO_BELOW_SHARE, DetectedSkyline,
+                                           SkylineDetectConfig, no_skyline)
 from seacam.errors import BadInputError
 
 __all__ = ["detect_skyline"]
@@ -54,6 +55,16 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
       1.5 times the sky's — "sea";
     - otherwise (terrain above the line, or the line running along terrain tops with sky
       below it) the thesis skyline: "threshold".
+
+    Before those: where the thesis skyline lies more than 3 px below the sea line in at least
+    ``AUTO_BELOW_SHARE`` of the columns and in more than it lies above, "sea" down to a
+    ranker probability of ``config.auto_below_sea_probability`` (a
+    skyline never lies below the sea horizon, and the thesis method takes the first strong
+    step from the top, so a line above it that is an edge there, its contrast at least
+    ``noise_floor`` times the noise, is the horizon's, the thesis method having gone down to
+    surf or a shore; a line in a plain sky is no edge); and where the thesis method finds terrain above the frame (in more than
+    ``AUTO_ABOVE_FRAME_SHARE`` of the columns), no sea horizon can be seen there, so a
+    line the sea method found is on the terrain or the sky: "threshold".
 
     Without such a line, the thesis skyline; if neither finds one, "no skyline found".
 
@@ -85,19 +96,29 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
         raise no_skyline(where)
     if thesis is None:
         return sea
-    if sea is None or sea.quality < config.auto_sea_probability:
+    if sea is None:
         return thesis
+    if thesis.above_frame_fraction > AUTO_ABOVE_FRAME_SHARE:
+        return thesis  # terrain above the frame: a sea horizon is hidden behind it
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
     above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
+    if (below >= AUTO_BELOW_SHARE and below > above and sea.quality >= config.auto_below_sea_probability
+            and _line_contrast(image, sea, thesis.columns[thesis.rows > sea_rows + AUTO_AGREE_PX])
+            >= config.noise_floor):
+        # a skyline never lies below the sea horizon, and the thesis method takes the first
+        # strong step from the top: a line above it is a real, weaker edge, the horizon's
+        return sea
+    if sea.quality < config.auto_sea_probability:
+        return thesis
     if 1.0 - below - above >= 0.9:
         return sea
-    if below + above >= 0.05 and _sea_explains_thesis(image, sea_rows, thesis.rows):
+    if below + above >= 0.05 and _sea_explains_thesis(image, sea, thesis):
         return sea
     return thesis
 
 
-def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: np.ndarray) -> bool:
+def _sea_explains_thesis(image: np.ndarray, sea: DetectedSkyline, thesis: DetectedSkyline) -> bool:
     """Where the thesis skyline leaves the sea line, is that explained by a sea horizon?
 
     Compares the roughness (median |I - Gaussian 3 px| on a ~384 px copy) of the image
@@ -106,6 +127,9 @@ def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: n
     must not be (sky: it went up to a cloud edge; terrain would be rough), both by 1.5x.
     """
     height, width = image.shape[:2]
+    every = np.arange(width, dtype=np.float64)
+    sea_rows = np.interp(every, sea.columns, sea.rows)
+    thesis_rows = np.interp(every, thesis.columns, thesis.rows)
     factor = work_factor(width, 384)
     small = grey_downscaled(image, factor, None)
     rough = np.abs(small - cv2.GaussianBlur(small, (0, 0), 3.0))
@@ -117,7 +141,10 @@ def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: n
     water = (rows >= line + 2) & (rows <= other - 2)
     aloft = (rows >= other + 2) & (rows <= line - 2)
     if sky.sum() < 50:
-        return False
+        # the thesis skyline is far above the line everywhere: the sky (or cloud) above it
+        sky = (rows >= other - 12) & (rows <= other - 2)
+        if sky.sum() < 50:
+            return False
     reference = 1.5 * float(np.median(rough[sky]))
     if water.sum() >= 50 and not float(np.median(rough[water])) > reference:
         return False
@@ -125,3 +152,22 @@ def _sea_explains_thesis(image: np.ndarray, sea_rows: np.ndarray, thesis_rows: n
         return False
     return bool(water.sum() >= 50 or aloft.sum() >= 50)
 
+
+def _line_contrast(image: np.ndarray, sea: DetectedSkyline, columns: np.ndarray) -> float:
+    """Median contrast across the sea line in ``columns`` (full-resolution), in noise
+    standard deviations: |mean of 2-3 rows above - mean of 2-3 rows below| on a ~384 px
+    copy blurred by 1 px, against the robust std of the copy's steps across columns."""
+    height, width = image.shape[:2]
+    factor = work_factor(width, 384)
+    small = cv2.GaussianBlur(grey_downscaled(image, factor, None), (0, 0), 1.0)
+    noise = max(noise_of(small), 1e-6)
+    at = np.unique(np.clip(np.round((np.asarray(columns) + 0.5) / factor - 0.5).astype(int), 0, small.shape[1] - 1))
+    if at.size == 0:
+        return 0.0
+    line = (np.interp(small_to_full(at, factor), sea.columns, sea.rows) + 0.5) / factor - 0.5
+
+    def band(offsets):
+        rows = np.clip(np.round(line[None, :] + np.asarray(offsets)[:, None]).astype(int), 0, small.shape[0] - 1)
+        return small[rows, at[None, :]].mean(axis=0)
+
+    return float(np.median(np.abs(band([-3, -2]) - band([2, 3])))) / noise

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX"]
+__all__ = ["DetectedSkyline", "SkylineDetectConfig", "no_skyline", "METHODS", "AUTO_AGREE_PX", "AUTO_ABOVE_FRAME_SHARE", "AUTO_BELOW_SHARE"]
 
 METHODS = ("auto", "threshold", "sea")
 AUTO_AGREE_PX = 3.0
+AUTO_ABOVE_FRAME_SHARE = 0.02  # terrain above the frame in more columns than this: no sea line
+AUTO_BELOW_SHARE = 0.05  # the thesis skyline below the sea line here (and more than above): the sea line
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,10 @@ class DetectedSkyline:
     quality : float in [0, 1]
         Whole-image trust: the sea ranker's probability, or the thesis method's fraction of
         columns with a clean edge.
+    above_frame_columns : (K,) float64
+        Image columns where the terrain rises above the top edge (the top rows are already
+        terrain): no skyline row there, but the inequality "the skyline is above row
+        -0.5" (the top edge). These columns are not in ``columns``.
     """
 
     columns: np.ndarray
@@ -39,6 +45,13 @@ class DetectedSkyline:
     confidence: np.ndarray
     method: str
     quality: float = 1.0
+    above_frame_columns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def above_frame_fraction(self) -> float:
+        """Share of the image columns where the skyline is above the frame."""
+        n = self.columns.size + self.above_frame_columns.size
+        return float(self.above_frame_columns.size / n) if n else 0.0
 
     def __len__(self) -> int:
         return int(self.columns.size)
@@ -71,12 +84,20 @@ class SkylineDetectConfig:
         The sea method searches horizon slopes within +-this angle.
     auto_sea_probability : float
         ``auto`` keeps the sea result when its ranker probability reaches this.
+    auto_below_sea_probability : float
+        ... or this, where the thesis skyline lies below the sea line (see
+        :func:`detect_skyline`): a straight line cut through a terrain skyline scores
+        ~1e-4, real infrared horizons the ranker is unsure of 0.02-0.2.
     noise_floor : float
         The automatic threshold is at least this many standard deviations of the steps that
         noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
     sea_min_significance : float
         A sea-horizon line's kink must exceed this many times the kink that pixel noise alone
         gives a full-width profile (real IR horizons: 32 and up; noise images: below 5).
+    above_frame_share : float
+        The thesis method marks a column "skyline above the frame" when its top rows are at
+        least this share of the way from the sky's brightness (top rows of the columns with
+        a clear skyline) to the terrain's (just below that skyline).
     """
 
     method: str = "auto"
@@ -88,8 +109,10 @@ class SkylineDetectConfig:
     min_valid_fraction: float = 0.25
     max_roll_deg: float = 15.0
     auto_sea_probability: float = 0.2
+    auto_below_sea_probability: float = 0.01
     noise_floor: float = 5.0
     sea_min_significance: float = 8.0
+    above_frame_share: float = 0.5
 
     def __post_init__(self):
         if self.method not in METHODS:
