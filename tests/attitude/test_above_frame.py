@@ -60,8 +60,8 @@ def test_no_terrain_above_the_frame_marks_nothing(rng):
 
 
 @pytest.fixture(scope="module")
-def tromso(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def tromso(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=4000))
     return SkylineRenderer(dsm), elements
 

@@ -27,8 +27,8 @@ ROWS_MEDIAN_PX = 0.3
 
 
 @pytest.fixture(scope="module")
-def stark_tromso(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def stark_tromso(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=2000))
     return SkylineRenderer(dsm, STARK), elements, load_camera("flir-cm3-kowa-8.5mm")
 

@@ -12,8 +12,8 @@ import numpy as np
 from seacam.attitude.skyline.ir_eval import FOLDS, load_ir_horizons, time_folds
 
 
-def test_folds_are_contiguous_blocks_of_capture_time(shared_data):
-    items = load_ir_horizons(shared_data / "ir-horizon")
+def test_folds_are_contiguous_blocks_of_capture_time(real_data):
+    items = load_ir_horizons(real_data("ir-horizon"))
     taken = np.array([datetime.strptime(item.path.stem, "%Y-%m-%d-%H-%M-%S").timestamp() for item in items])
     fold_of = time_folds(items)
     assert set(fold_of) == set(range(FOLDS))

@@ -28,8 +28,8 @@ GOOD = [(200.0, 1.0, 0.5), (40.0, -0.5, -1.0), (123.0, 0.3, 2.0), (300.0, -2.0, 
 
 
 @pytest.fixture(scope="module")
-def scene(shared_data):
-    dsm = read_dsm(shared_data / "dem" / "N69E018.hgt")
+def scene(real_data):
+    dsm = read_dsm(real_data("dem", "N69E018.hgt"))
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=2000))
     return dsm, SkylineRenderer(dsm), elements, load_camera("flir-cm3-kowa-8.5mm")
 
@@ -71,9 +71,9 @@ def test_wrong_altitude_is_rejected(scene):
     assert estimate.verdict == "rejected" and "residual" in estimate.verdict_reason
 
 
-def test_dsm_of_another_place_is_rejected(scene, shared_data):
+def test_dsm_of_another_place_is_rejected(scene, real_data):
     photo, _ = _photo(scene, GOOD[0])
-    other = read_dsm(shared_data / "dem" / "N63E009.hgt")  # Trondheimsfjorden
+    other = read_dsm(real_data("dem", "N63E009.hgt"))  # Trondheimsfjorden
     x, y = other.xy_of(257, 177)
     assert other.heights_m[257, 177] == 0  # at sea
     lat, lon = (float(v) for v in crs_to_geodetic(x, y, other.crs))
