@@ -65,7 +65,7 @@ REQUIRED = {path: [p for p in node.params if p.required] for path, node in LEAVE
 #: same change and adopt seacam.cli.options (a checked range per option) after the merge:
 #: NaN is accepted there today. strict: an entry that starts to pass must be removed.
 NOT_YET_RANGED = {
-    ("sim", "skyline"), ("attitude", "horizon"), ("attitude", "estimate"), ("attitude", "calibrate"),
+    ("attitude", "horizon"), ("attitude", "estimate"), ("attitude", "calibrate"),
 }
 
 

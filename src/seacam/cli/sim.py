@@ -4,14 +4,13 @@ from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
+from typing import Optional
 
 import typer
 
-from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice, parse_numbers
+from seacam.cli import options as opt
 from seacam.errors import BadInputError
-from seacam.geometry import DEFAULT_REFRACTION
 from seacam.io import atomic_write_bytes, atomic_write_text, check_writable, dumps_json
-from seacam.validate import in_range, positive
 
 __all__ = ["register", "photo_sidecar"]
 
@@ -46,46 +45,44 @@ app = typer.Typer(help="Render test photos with exact ground truth.", no_args_is
 def register(app: typer.Typer) -> None:
     @app.command("skyline")
     def skyline_command(
-        dsm: Path = typer.Option(..., "--dsm", help="DSM: GeoTIFF (any CRS) or SRTM .hgt tile."),
-        camera: str = typer.Option(..., "--camera", help="Camera name or TOML file."),
-        position: str = typer.Option(..., "--position", help="LAT,LON,ALT (deg, deg, m above the sea)."),
-        attitude_deg: str = typer.Option(..., "--attitude-deg", help="YAW,PITCH,ROLL of the camera, deg."),
-        out: Path = typer.Option(..., "--out", help="PNG to write (a JSON sidecar goes beside it)."),
-        noise_std: float = typer.Option(2.0, "--noise-std", help="Read noise, grey levels of 255."),
-        blur_sigma_px: float = typer.Option(0.8, "--blur-sigma-px", help="Gaussian blur, px."),
-        haze_per_km: float = typer.Option(0.03, "--haze-per-km", help="Haze extinction, 1/km."),
-        k1: float = typer.Option(0.0, "--k1", help="Radial lens distortion k1 applied in rendering."),
-        refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k."),
-        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
-        seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
-        force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
-        json_out: bool = typer.Option(False, "--json", help="Print the sidecar summary as JSON."),
+        dsm: Path = opt.dsm_option(),
+        camera: str = opt.camera_option(),
+        position: str = opt.position_option(),
+        camera_attitude_deg: Optional[str] = opt.camera_attitude_option(),
+        attitude_deg: Optional[str] = opt.legacy_attitude_option(),
+        out: Path = opt.out_option("PNG to write (a JSON sidecar goes beside it).", required=True),
+        noise_std: float = opt.number_option(2.0, "--noise-std", "Read noise, grey levels of 255.", 0.0, 255.0),
+        blur_sigma_px: float = opt.number_option(0.8, "--blur-sigma-px", "Gaussian blur (optics), px.", 0.0, 50.0),
+        haze_per_km: float = opt.number_option(0.03, "--haze-per-km", "Haze extinction, 1/km.", 0.0, 100.0),
+        k1: float = opt.number_option(0.0, "--k1", "Radial lens distortion k1 applied in rendering.", -1.0, 1.0),
+        refraction: float = opt.refraction_option(),
+        dsm_surface: str = opt.dsm_surface_option(),
+        seed: int = opt.seed_option(0),
+        force: bool = opt.force_option(),
+        json_out: bool = opt.json_option(),
     ) -> None:
         """Render a skyline photo of a DSM (terrain, sky, sea, haze) with its ground truth."""
         import cv2
         import numpy as np
 
         from seacam.terrain import read_dsm
-        from seacam.geometry import Distortion, camera_attitude, load_camera
+        from seacam.geometry import Distortion, camera_attitude
         from seacam.geometry.camera import Camera
         from seacam.sim.sensor import SensorModel
         from seacam.sim.skyline import SkylineRenderer, SkylineScene
 
-        lat, lon, alt = parse_numbers("--position", position, 3)
-        in_range("--position latitude", lat, -90.0, 90.0)
-        positive("--position altitude", alt)
-        yaw, pitch, roll = parse_numbers("--attitude-deg", attitude_deg, 3)
-        in_range("--attitude-deg pitch", pitch, -90.0, 90.0)
+        lat, lon, alt = opt.parse_position(position)
+        roll, pitch, yaw = opt.pick_camera_attitude(camera_attitude_deg, attitude_deg)
         if out.suffix.lower() != ".png":
             raise BadInputError("--out", f"must be a .png file, got {str(out)!r}")
         sidecar_path = out.with_suffix(".json")
         check_writable(out, force)
         check_writable(sidecar_path, force, "--out (sidecar)")
-        spec = load_camera(camera)
+        spec = opt.load_camera_option(camera)
         scene = SkylineScene(haze_per_km=haze_per_km)
         sensor = SensorModel(noise_std=noise_std, blur_sigma_px=blur_sigma_px,
                              distortion=Distortion(k1=k1) if k1 else None)
-        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
+        grid = read_dsm(dsm, surface=dsm_surface)
         pose = Camera.from_pose(spec, lat, lon, alt, camera_attitude(yaw, pitch, roll), refraction)
         photo = SkylineRenderer(grid, scene).render(pose, sensor, np.random.default_rng(seed))
         ok, encoded = cv2.imencode(".png", photo.image)
@@ -112,7 +109,7 @@ def register(app: typer.Typer) -> None:
 
 def register_sea(app: typer.Typer) -> None:
     @app.command("scenes")
-    def scenes_command(json_out: bool = typer.Option(False, "--json", help="Print the list as JSON.")) -> None:
+    def scenes_command(json_out: bool = opt.json_option()) -> None:
         """List the built-in sea scenes (the thesis set-ups)."""
         from seacam.sim.scene import load_scene, scene_names
 
@@ -131,13 +128,16 @@ def register_sea(app: typer.Typer) -> None:
     @app.command("render")
     def render_command(
         scene: str = typer.Argument(..., help="A built-in scene name (seacam sim scenes) or a scene TOML file."),
-        out: Path = typer.Option(..., "--out", help="Folder for the frames, their truth, coco.json and the manifest."),
-        frames: int = typer.Option(None, "--frames", help="Render only the first N frames (the scene's short form)."),
-        seed: int = typer.Option(None, "--seed", help="Seed of every random draw (default: the scene's); "
-                                 "the same seed gives the same bytes."),
-        force: bool = typer.Option(False, "--force", help="Overwrite a folder holding another scene's or seed's render."),
-        video: Path = typer.Option(None, "--video", help="Also write an MP4 of the frames."),
-        json_out: bool = typer.Option(False, "--json", help="Print a summary as JSON."),
+        out: Path = opt.out_dir_option("Folder for the frames, their truth, coco.json and the manifest.",
+                                       required=True),
+        frames: Optional[int] = opt.number_option(None, "--frames", "Render only the first N frames (the scene's "
+                                                  "short form).", 1, 10**7),
+        seed: Optional[int] = opt.number_option(None, "--seed", "Seed of every random draw (default: the scene's); "
+                                                "the same seed gives the same bytes.", 0, 2**63 - 1),
+        force: bool = opt.force_option(),
+        video: Optional[Path] = typer.Option(None, "--video", help="Also write an MP4 of the frames.",
+                                             metavar="FILE.mp4", dir_okay=False),
+        json_out: bool = opt.json_option(),
     ) -> None:
         """Render a sea scene (visible or thermal by its camera) with exact truth; resumes a stopped render."""
         from rich.console import Console
@@ -152,10 +152,6 @@ def register_sea(app: typer.Typer) -> None:
         from seacam.sim.scene import load_scene
         from seacam.sim.sequence import render_sequence, write_video
 
-        if frames is not None:
-            in_range("--frames", frames, 1, 10**7)
-        if seed is not None:
-            in_range("--seed", seed, 0, 2**63 - 1)
         if video is not None:
             if video.suffix.lower() != ".mp4":
                 raise BadInputError("--video", f"must be an .mp4 file, got {str(video)!r}")
