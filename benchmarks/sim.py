@@ -142,15 +142,20 @@ seed = 11
 name = "flir-tau2-19mm"
 render = "thermal"
 [path]
-altitude_m = 25.0
-speed_mps = 3.0
-camera_attitude_deg = [0.0, -4.0, 0.0]
-attitude_noise_deg = [1.5, 2.5, 1.0]
+altitude_m = 12.0
+speed_mps = 0.5
+camera_attitude_deg = [0.0, -1.5, 0.0]
+attitude_noise_deg = [1.5, 1.0, 1.0]
 [sea]
-wind_speed_mps = 8.0
+wind_speed_mps = 6.0
+temperature_c = 15.0
 [sky]
 cloud_fraction = 0.0
-"""  # a clear sky like most of the InfML-HDD frames
+air_temperature_c = 13.0
+clear_sky_temperature_c = -50.0
+"""  # like the InfML-HDD frames: from the shore (~12 m), looking at the horizon, a clear
+# summer evening sky (8-14 um window: clear zenith ~ -50 C brightness temperature)
+REAL_SIZE = (384, 288)  # the InfML-HDD frames' size: the simulated ones are resampled to it
 
 
 def _radial_slope(patch):
@@ -198,17 +203,23 @@ def realism():
     sim_errors, sim_slopes, sim_spread = [], [], []
     for index in range(scene.frames):
         frame = renderer.render(index)
-        image = _stretch(frame.image)[:, :, 0]
-        truth_columns = np.flatnonzero(np.isfinite(frame.horizon_v))
+        # the real frames' size and 8-bit stretch (their 8-bit PNGs), the truth scaled with them
+        scale = REAL_SIZE[0] / frame.image.shape[1]
+        image = cv2.resize(_stretch(frame.image)[:, :, 0], (REAL_SIZE[0], int(round(frame.image.shape[0] * scale))),
+                           interpolation=cv2.INTER_AREA)
+        columns = (np.arange(image.shape[1]) + 0.5) / scale - 0.5
+        horizon = np.interp(columns, np.arange(len(frame.horizon_v)), frame.horizon_v)
+        horizon = (horizon + 0.5) * scale - 0.5
+        truth_columns = np.flatnonzero(np.isfinite(horizon))
         if len(truth_columns) < image.shape[1] // 2:
             continue
         try:
             found = detect_skyline(image)
             rows = np.interp(truth_columns, found.columns, found.rows)
-            sim_errors.append(float(np.median(np.abs(rows - frame.horizon_v[truth_columns]))))
+            sim_errors.append(float(np.median(np.abs(rows - horizon[truth_columns]))))
         except SeacamError:
             sim_errors.append(float("inf"))
-        below = int(np.nanmax(frame.horizon_v)) + 8
+        below = int(np.nanmax(horizon)) + 8
         if image.shape[0] - below >= 64:
             patch = image[below:below + 64, :256]
             sim_slopes.append(_radial_slope(patch))

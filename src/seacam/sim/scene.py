@@ -75,6 +75,7 @@ class Sky:
     cloud_temperature_c: float = 2.0
     cloud_height_m: float = 1500.0
     air_temperature_c: float | None = None  # LWIR sky at the horizon; None: the sea's - 3 K
+    lwir_extinction_per_km: float = 0.05  # 8-14 um: ~0.6 transmission over 10 km of sea air
 
 
 @dataclass(frozen=True)
@@ -674,7 +675,8 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
               clear_sky_temperature_c=sky_f.number("clear_sky_temperature_c", Sky.clear_sky_temperature_c, -100, 40),
               cloud_temperature_c=sky_f.number("cloud_temperature_c", Sky.cloud_temperature_c, -100, 40),
               cloud_height_m=sky_f.number("cloud_height_m", Sky.cloud_height_m, 0, 20000, positive=True),
-              air_temperature_c=sky_f.number("air_temperature_c", None, -60, 50))
+              air_temperature_c=sky_f.number("air_temperature_c", None, -60, 50),
+              lwir_extinction_per_km=sky_f.number("lwir_extinction_per_km", Sky.lwir_extinction_per_km, 0.0, 10.0))
     sky_f.done()
     haze_f = f.table_of("haze")
     haze = Haze(visibility_km=haze_f.number("visibility_km", 30.0, 0.05, 1000.0, positive=True),

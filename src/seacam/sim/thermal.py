@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -33,7 +34,6 @@ from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
     bilinear_wrap,
     fresnel_lut,
-    lut_reflectance,
     mirror,
     pixel_ray,
     sea_cover,
@@ -42,6 +42,7 @@ from seacam.sim.shading import (
     wave_tiles,
 )
 from seacam.sim.visible import RenderedFrame
+from seacam.sim.waves import unresolved_slope_variance
 
 __all__ = ["band_radiance", "render_thermal", "ThermalCamera", "fixed_pattern"]
 
@@ -59,6 +60,68 @@ def band_radiance(temperature_k, band_um=(8.0, 14.0)) -> np.ndarray:
 
 _LUT_L = band_radiance(_LUT_T)
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
+ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
+ROUGH_MAX_VARIANCE, ROUGH_VARIANCES = 0.12, 25  # unresolved mean-square slope 0 ... 0.12
+
+
+def clear_sky_radiance(up, air_l: float, log_clear: float):
+    """Clear LWIR sky along directions of sine elevation ``up``: the air's radiance times
+    the sky's emissivity 1 - (1 - eps_zenith)^(1 / sin e), which grows towards the
+    horizon (the slant path through the moist layer grows as 1 / sin e)."""
+    return air_l * (1.0 - np.exp(log_clear / np.maximum(up, 0.02)))
+
+
+@lru_cache(maxsize=8)
+def rough_sea_lut(sea_l: float, air_l: float, log_clear: float, nodes: int = 48):
+    """The sea's LWIR emissivity and reflected clear sky, averaged over the facets a
+    pixel sees: (2, ROUGH_VARIANCES, ROUGH_ELEVATIONS) float64, [0] the effective
+    emissivity, [1] the effective reflected clear-sky radiance (W m^-2 sr^-1), by
+    unresolved mean-square slope (0 ... ROUGH_MAX_VARIANCE) and view elevation above the
+    mean surface (0 ... 90 deg).
+
+    Facet slopes are Cox & Munk's isotropic Gaussian (Gauss-Hermite quadrature); each
+    facet counts by its area projected on the view (cos of its incidence over its
+    normal's vertical, zero when it faces away), emits 1 - Fresnel(1.22 + 0.05i) and
+    reflects the sky in its mirror direction (a mirror ray going down meets the sea
+    again, which emits B(T_sea)). This is Masuda et al.'s (1988) rough-sea emissivity: it
+    stays high towards grazing views where a flat sea's drops, and it is what a pixel
+    covering many waves records (thesis ch. 6: emitted heat plus reflected sky).
+    """
+    x, w = np.polynomial.hermite.hermgauss(nodes)
+    sx, sy = np.meshgrid(x, x, indexing="ij")
+    weight = (w[:, None] * w[None, :]).ravel() / math.pi
+    sx, sy = sx.ravel(), sy.ravel()
+    elevation = np.radians(np.linspace(0.0, 90.0, ROUGH_ELEVATIONS))[:, None]
+    d = np.stack([np.cos(elevation), np.zeros_like(elevation), np.sin(elevation)])  # (3, E, 1) looking down
+    out = np.empty((2, ROUGH_VARIANCES, ROUGH_ELEVATIONS))
+    for i, variance in enumerate(np.linspace(0.0, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES)):
+        scale = math.sqrt(variance)  # per axis: variance / 2 = scale^2 / 2, the Hermite weight
+        gx, gy = scale * sx[None, :], scale * sy[None, :]
+        norm = np.sqrt(1.0 + gx * gx + gy * gy)
+        n = np.stack([-gx / norm, -gy / norm, -1.0 / norm])  # upward facet normals, (3, 1, N)
+        cos_i = -(d * n).sum(axis=0)  # (E, N)
+        seen = np.clip(cos_i, 0.0, None) * norm * weight[None, :]
+        seen[:, 0] += 1e-300  # never divide by zero at 0 deg
+        reflect = np.interp(np.clip(cos_i, 0.0, 1.0), np.linspace(0.0, 1.0, len(_WATER_LWIR_LUT)), _WATER_LWIR_LUT)
+        up = -(d[2] + 2.0 * cos_i * n[2])  # the mirror ray's sine elevation
+        sky = np.where(up > 0.0, clear_sky_radiance(up, air_l, log_clear), sea_l)
+        total = seen.sum(axis=1)
+        out[0, i] = ((1.0 - reflect) * seen).sum(axis=1) / total
+        out[1, i] = (reflect * sky * seen).sum(axis=1) / total
+    out[:, :, 0] = out[:, :, 1]  # a ray along the surface: the limit
+    return out
+
+
+@njit(cache=True, inline="always")
+def _rough(lut, variance, sin_e, which):
+    """Bilinear look-up in :func:`rough_sea_lut` at an unresolved variance and sine of
+    the view elevation."""
+    x = min(max(variance / ROUGH_MAX_VARIANCE, 0.0), 1.0) * (lut.shape[1] - 1)
+    y = math.asin(min(max(sin_e, 0.0), 1.0)) / (0.5 * math.pi) * (lut.shape[2] - 1)
+    i, j = min(int(x), lut.shape[1] - 2), min(int(y), lut.shape[2] - 2)
+    fx, fy = x - i, y - j
+    return ((1 - fx) * ((1 - fy) * lut[which, i, j] + fy * lut[which, i, j + 1])
+            + fx * ((1 - fy) * lut[which, i + 1, j] + fy * lut[which, i + 1, j + 1]))
 
 
 def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
@@ -96,9 +159,15 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 
 
 @njit(cache=True)
-def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
-           cloud_threshold, cloud_fraction):
+def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
+           tiles, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
+           cloud_height, cloud_threshold, cloud_fraction, extinction):
+    """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction t),
+    the air's own radiance filling the rest). The sea's radiance is the average over the
+    pixel's footprint: the waves the footprint resolves tilt the local mean surface, the
+    slopes it does not resolve (Cox-Munk total less the resolved) enter through the
+    rough-surface look-up, so a far pixel covering many waves is as smooth as the sea's
+    mean and its value does not jump where a wave tile fades out."""
     height, width = out.shape
     for v in range(height):
         for u in range(width):
@@ -113,15 +182,26 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
                 continue
             t = sea_hit(dd, altitude, max_distance)
             north, east = cam_n + t * dn, cam_e + t * de
-            footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
+            # the footprint along the line of sight, t / (f sin e): the slopes along it are what
+            # tilt the view elevation (across it only to second order), and it averages them
+            footprint = t / (fpx * max(dd, 1e-4))
             h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, cells, variances, north, east, footprint)
             cos_i = mirror(dn, de, dd, sn, se)[0]
-            reflectance = lut_reflectance(lut, cos_i)
-            # the clouds' reflection: the short waves of a pixel blur it, the long ones move it
-            _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
-            reflected = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
+            unresolved = max(slope_total - resolved, 0.0)
+            emissivity = _rough(rough, unresolved, cos_i, 0)
+            reflected = _rough(rough, unresolved, cos_i, 1)
+            if cloud_threshold < 50.0:
+                # broken cloud in the mirror direction of the long waves replaces that much clear sky
+                _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
+                cloud = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
                                       cloud_cell, cloud_height, cloud_threshold, cloud_fraction)
-            sea = (1.0 - reflectance) * sea_l + reflectance * reflected
+                clear = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
+                                      cloud_cell, cloud_height, 100.0, cloud_fraction)
+                if clear < cloud:
+                    share = (cloud - clear) / max(cloud_l - clear, 1e-9)
+                    reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
+            transmission = math.exp(-extinction * t)
+            sea = (emissivity * sea_l + reflected) * transmission + air_l * (1.0 - transmission)
             out[v, u] = cover * sea + (1.0 - cover) * sky
 
 
@@ -183,18 +263,23 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     fraction = scene.sky.cloud_fraction
     threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
     radiance = np.empty((k.height, k.width), np.float32)
-    _shade(radiance, _WATER_LWIR_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v,
-           _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]),
-           geometry.altitude_m, horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction),
-           float(k.fy), tiles, cells, variances, sea_l, log_clear, air_l, cloud_l, clouds,
-           scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)))
+    extinction = scene.sky.lwir_extinction_per_km / 1000.0
+    _shade(radiance, rough_sea_lut(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
+           geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
+           float(camera.position_ned[1]), geometry.altitude_m,
+           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, cells,
+           variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
+           scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
+           extinction)
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
     coverage = []
     for view in views:
         # emissivity 0.95; the rest reflects a sky of the clear zenith's radiance
-        colours = [0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l for p in view.parts]
+        through = math.exp(-extinction * float(np.linalg.norm(view.foot_ned - camera.position_ned)))
+        colours = [(0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l) * through
+                   + air_l * (1.0 - through) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,

@@ -1,0 +1,98 @@
+"""The thermal sea's radiometry against independent truths: a Monte Carlo of Cox-Munk
+facets for the rough-sea look-up, the smooth-water Fresnel limit, and a far sea that is
+as smooth as its mean with a horizon the shared detector finds to within a pixel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from seacam.sim.render import SceneRenderer
+from seacam.sim.scene import parse_scene
+from seacam.sim.shading import fresnel_water
+from seacam.sim.thermal import ROUGH_ELEVATIONS, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES, band_radiance, rough_sea_lut
+
+SEA_L, AIR_L = float(band_radiance(288.15)), float(band_radiance(286.15))
+LOG_CLEAR = math.log(1.0 - float(band_radiance(223.15)) / AIR_L)
+
+
+def _lut_index(variance, elevation_deg):
+    i = variance / ROUGH_MAX_VARIANCE * (ROUGH_VARIANCES - 1)
+    j = elevation_deg / 90.0 * (ROUGH_ELEVATIONS - 1)
+    assert i == int(i) and j == int(j)
+    return int(i), int(j)
+
+
+def test_a_flat_sea_has_the_emissivity_of_smooth_water():
+    lut = rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)
+    for elevation in (2.0, 10.0, 30.0, 60.0, 90.0):
+        i, j = _lut_index(0.0, elevation)
+        incidence_cos = math.sin(math.radians(elevation))
+        assert lut[0, i, j] == pytest.approx(1.0 - float(fresnel_water(incidence_cos, 1.22, 0.05)), abs=2e-3)
+
+
+@pytest.mark.parametrize("variance,elevation", [(0.03, 5.0), (0.03, 20.0), (0.06, 10.0), (0.06, 45.0)])
+def test_rough_sea_emissivity_is_the_facet_average_of_a_monte_carlo(variance, elevation):
+    rng = np.random.default_rng(7)
+    slopes = rng.normal(0.0, math.sqrt(variance / 2.0), (400_000, 2))
+    e = math.radians(elevation)
+    view = np.array([math.cos(e), 0.0, math.sin(e)])  # looking down at elevation e (N, E, D)
+    normal = np.column_stack([-slopes, -np.ones(len(slopes))])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    cos_i = -(normal @ view)
+    seen = np.clip(cos_i, 0.0, None) / -normal[:, 2]  # projected area of each facet on the view
+    emissivity = 1.0 - fresnel_water(np.clip(cos_i, 0.0, 1.0), 1.22, 0.05)
+    expected = float((emissivity * seen).sum() / seen.sum())
+    i, j = _lut_index(variance, elevation)
+    assert rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)[0, i, j] == pytest.approx(expected, abs=3e-3)
+
+
+def test_roughness_raises_the_emissivity_towards_grazing_views():
+    lut = rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)
+    smooth, rough = _lut_index(0.0, 5.0), _lut_index(0.06, 5.0)
+    assert lut[0][rough] > lut[0][smooth] + 0.2  # Masuda et al. 1988: ~0.45 smooth -> ~0.7 at 5 deg
+
+
+SHORE = """
+name = "shore"
+frames = 4
+seed = 5
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+[path]
+altitude_m = 12.0
+speed_mps = 0.5
+camera_attitude_deg = [0.0, -1.5, 0.0]
+[sea]
+wind_speed_mps = 6.0
+temperature_c = 15.0
+[sky]
+cloud_fraction = 0.0
+air_temperature_c = 13.0
+clear_sky_temperature_c = -50.0
+"""
+
+
+def test_far_sea_is_smooth_and_the_shared_detector_finds_the_horizon():
+    from seacam.attitude.skyline.detect import detect_skyline
+
+    scene = parse_scene(SHORE)
+    renderer = SceneRenderer(scene)
+    for index in range(2):
+        frame = renderer.render(index)
+        raw = frame.image.astype(np.float64)
+        row = int(np.nanmax(frame.horizon_v))
+        # within 10 rows below the horizon a pixel covers hundreds of metres of waves:
+        # what is left is the sensor's noise (NETD 50 mK at 60 counts/K = 3 counts)
+        # (pixel-to-pixel differences: the fixed pattern across the frame is smooth)
+        band = raw[row + 3:row + 10]
+        assert np.std(np.diff(band, axis=1)) / math.sqrt(2.0) < 1.5 * 0.05 * 60.0
+        lo, hi = np.percentile(raw, [0.5, 99.5])
+        image = np.clip((raw - lo) / (hi - lo) * 255, 0, 255).astype(np.uint8)
+        found = detect_skyline(image)
+        columns = np.flatnonzero(np.isfinite(frame.horizon_v))
+        rows = np.interp(columns, found.columns, found.rows)
+        assert np.median(np.abs(rows - frame.horizon_v[columns])) < 1.0
