@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import shapely
 
+from seacam.errors import BadInputError
 from seacam.sim.render import SceneRenderer
 from seacam.sim.scene import load_scene, parse_scene
 from seacam.sim.sequence import render_sequence
@@ -149,22 +150,27 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path):
     scene = load_scene("thermal-flight")
     hashes = []
     for folder, seed in (("a", 1), ("b", 1), ("c", 2)):
-        render_sequence(scene, tmp_path / folder, frames=2, seed=seed)
+        render_sequence(scene, tmp_path / folder, frames=2, seed=seed, progress=False)
         hashes.append([hashlib.sha256((tmp_path / folder / f"frame_00000{i}.png").read_bytes()).hexdigest()
                        for i in range(2)])
     assert hashes[0] == hashes[1]
     assert hashes[0][0] != hashes[2][0]
 
 
-def test_a_stopped_render_resumes_and_a_changed_frame_is_redone(tmp_path):
+def test_a_stopped_render_resumes_and_repeats_no_frame(tmp_path):
     scene = load_scene("thermal-flight")
-    render_sequence(scene, tmp_path, frames=2)
-    first = (tmp_path / "frame_000001.png").read_bytes()
-    (tmp_path / "frame_000001.png").write_bytes(b"broken")
-    calls = []
-    render_sequence(scene, tmp_path, frames=3, progress=lambda done, total, skipped: calls.append(skipped))
-    assert calls == [True, False, False]
-    assert (tmp_path / "frame_000001.png").read_bytes() == first
+    first = render_sequence(scene, tmp_path, frames=2, progress=False)
+    assert first.new == ["frame_000000.png", "frame_000001.png"] and first.resumed == 0
+    before = (tmp_path / "frame_000001.png").stat().st_mtime_ns
+    again = render_sequence(scene, tmp_path, frames=3, progress=False)
+    assert again.new == ["frame_000002.png"] and again.resumed == 2
+    assert (tmp_path / "frame_000001.png").stat().st_mtime_ns == before
+    rows = again.records()
+    assert [int(r["frame"]) for r in rows] == [0, 1, 2]
+    for row in rows:  # the table's hashes are the files'
+        assert row["image_sha256"] == hashlib.sha256((tmp_path / row["image"]).read_bytes()).hexdigest()
+    with pytest.raises(BadInputError, match="--seed"):
+        render_sequence(scene, tmp_path, frames=3, seed=99, progress=False)
     coco = read_coco(tmp_path / "coco.json")
     assert len(coco["images"]) == 3
     truth = read_frame_truth(tmp_path / "frame_000002.json")

@@ -128,7 +128,7 @@ def register_sea(app: typer.Typer) -> None:
     @app.command("render")
     def render_command(
         scene: str = typer.Argument(..., help="A built-in scene name (seacam sim scenes) or a scene TOML file."),
-        out: Path = opt.out_dir_option("Folder for the frames, their truth, coco.json and the manifest.",
+        out: Path = opt.out_dir_option("Folder for the frames, their truth (JSON each, truth.csv), coco.json.",
                                        required=True),
         frames: Optional[int] = opt.number_option(None, "--frames", "Render only the first N frames (the scene's "
                                                   "short form).", 1, 10**7),
@@ -140,17 +140,8 @@ def register_sea(app: typer.Typer) -> None:
         json_out: bool = opt.json_option(),
     ) -> None:
         """Render a sea scene (visible or thermal by its camera) with exact truth; resumes a stopped render."""
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeRemainingColumn,
-        )
-
         from seacam.sim.scene import load_scene
-        from seacam.sim.sequence import render_sequence, write_video
+        from seacam.sim.sequence import TRUTH_TABLE, render_sequence, write_video
 
         if video is not None:
             if video.suffix.lower() != ".mp4":
@@ -158,27 +149,18 @@ def register_sea(app: typer.Typer) -> None:
             check_writable(video, force, "--video")
         loaded = load_scene(scene)
         total = loaded.frames if frames is None else min(frames, loaded.frames)
-        counts = {"rendered": 0, "skipped": 0}
-        console = Console(stderr=True)
-        with Progress(TextColumn(loaded.name), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                      console=console, transient=True) as bar:
-            task = bar.add_task("render", total=total)
-
-            def progress(done, _total, skipped):
-                counts["skipped" if skipped else "rendered"] += 1
-                bar.update(task, completed=done)
-
-            manifest = render_sequence(loaded, out, total, seed, force, progress)
+        result = render_sequence(loaded, out, total, seed, force)
         if video is not None:
             write_video(out, total, video, loaded.frame_rate_hz)
         summary = {"scene": loaded.name, "kind": loaded.kind, "out": str(out), "frames": total,
-                   "rendered": counts["rendered"], "skipped": counts["skipped"], "seed": manifest["seed"],
+                   "rendered": len(result.new), "skipped": result.resumed,
+                   "seed": loaded.seed if seed is None else seed, "truth_table": str(out / TRUTH_TABLE),
                    "video": str(video) if video else None}
         if json_out:
             typer.echo(dumps_json(summary))
         else:
-            typer.echo(f"{out}: {total} {loaded.kind} frames of {loaded.name} ({counts['rendered']} rendered, "
-                       f"{counts['skipped']} already there); truth beside each, coco.json, manifest.json")
+            typer.echo(f"{out}: {total} {loaded.kind} frames of {loaded.name} ({len(result.new)} rendered, "
+                       f"{result.resumed} already there); truth beside each, {TRUTH_TABLE}, coco.json")
 
 
 register(app)

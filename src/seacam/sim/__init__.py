@@ -3,7 +3,7 @@
 ``SensorModel`` (blur, noise, quantisation, lens distortion) is shared by every scene;
 ``SkylineRenderer`` / ``render_skyline_photo`` render photos of a DSM's skyline; sea
 scenes (docs/sim.md): ``load_scene`` / ``parse_scene`` -> ``SeaScene``, rendered by
-``SceneRenderer`` (visible or thermal) or to a folder by ``render_sequence``; their
+``SceneRenderer`` (visible or thermal) or to a folder by ``render_sequence`` (on the batch runner); their
 truth read back by ``read_frame_truth`` and ``read_coco``.
 """
 

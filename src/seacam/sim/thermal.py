@@ -68,7 +68,7 @@ def clear_sky_radiance(up, air_l: float, log_clear: float):
     """Clear LWIR sky along directions of sine elevation ``up``: the air's radiance times
     the sky's emissivity 1 - (1 - eps_zenith)^(1 / sin e), which grows towards the
     horizon (the slant path through the moist layer grows as 1 / sin e)."""
-    return air_l * (1.0 - np.exp(log_clear / np.maximum(up, 0.02)))
+    return air_l * (1.0 - np.exp(log_clear / np.maximum(up, 0.02)))  # as the kernels' _sky_radiance
 
 
 @lru_cache(maxsize=8)
@@ -135,26 +135,30 @@ def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
-                  cloud_threshold, cloud_fraction):
-    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e).
+def _cloud_cover(rn, re, rd, base_n, base_e, cloud_tile, cloud_cell, cloud_height, cloud_threshold, cloud_fraction):
+    """Fraction of broken cloud along a direction leaving (base_n, base_e) (0: a clear sky).
 
     Towards the horizon (below ~11 deg) single clouds blend into their mean cover: a
     pixel's line of sight there sweeps more cloud than one cloud.
     """
-    up = -rd
-    if up < 0.02:
-        up = 0.02
-    clear = air_l * (1.0 - math.exp(log_clear / up))  # log_clear = log(1 - eps_zenith)
     if cloud_threshold > 50.0:
-        return clear
+        return 0.0
+    up = max(-rd, 0.02)
     s = cloud_height / up
-    x = (base_e + s * re) / cloud_cell
-    y = (base_n + s * rn) / cloud_cell
-    value = bilinear_wrap(cloud_tile, x, y)
+    value = bilinear_wrap(cloud_tile, (base_e + s * re) / cloud_cell, (base_n + s * rn) / cloud_cell)
     cover = min(max((value - cloud_threshold) / 0.15, 0.0), 1.0)
     sharp = min(max((up - 0.05) / 0.15, 0.0), 1.0)
-    cover = cloud_fraction + (cover - cloud_fraction) * sharp
+    return cloud_fraction + (cover - cloud_fraction) * sharp
+
+
+@njit(cache=True, inline="always")
+def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
+                  cloud_threshold, cloud_fraction):
+    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e):
+    the clear sky (:func:`clear_sky_radiance`) and the cloud base by their cover."""
+    clear = air_l * (1.0 - math.exp(log_clear / max(-rd, 0.02)))  # log_clear = log(1 - eps_zenith)
+    cover = _cloud_cover(rn, re, rd, base_n, base_e, cloud_tile, cloud_cell, cloud_height, cloud_threshold,
+                         cloud_fraction)
     return clear * (1.0 - cover) + cloud_l * cover
 
 
@@ -193,13 +197,9 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             if cloud_threshold < 50.0:
                 # broken cloud in the mirror direction of the long waves replaces that much clear sky
                 _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
-                cloud = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
-                                      cloud_cell, cloud_height, cloud_threshold, cloud_fraction)
-                clear = _sky_radiance(rn, re, rd, north, east, log_clear, air_l, cloud_l, cloud_tile,
-                                      cloud_cell, cloud_height, 100.0, cloud_fraction)
-                if clear < cloud:
-                    share = (cloud - clear) / max(cloud_l - clear, 1e-9)
-                    reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
+                share = _cloud_cover(rn, re, rd, north, east, cloud_tile, cloud_cell, cloud_height,
+                                     cloud_threshold, cloud_fraction)
+                reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
             transmission = math.exp(-extinction * t)
             sea = (emissivity * sea_l + reflected) * transmission + air_l * (1.0 - transmission)
             out[v, u] = cover * sea + (1.0 - cover) * sky
