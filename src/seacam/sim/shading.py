@@ -8,7 +8,12 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
+#: LLVM's fast-math flags the pixel kernels may use: reassociation, reciprocals, contraction,
+#: approximate functions, no signed zeros; never "nnan"/"ninf" (a NaN horizon row means "no
+#: horizon in this column", and fast-math would drop the isnan test).
+SAFE_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+__all__ = ["SAFE_FASTMATH", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
 
 
 def wave_tiles(waves, time_s: float):

@@ -32,6 +32,7 @@ from seacam.sim.frame import (
 )
 from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
+    SAFE_FASTMATH,
     bilinear_wrap,
     fresnel_lut,
     mirror,
@@ -113,15 +114,16 @@ def rough_sea_lut(sea_l: float, air_l: float, log_clear: float, nodes: int = 48)
 
 
 @njit(cache=True, inline="always")
-def _rough(lut, variance, sin_e, which):
-    """Bilinear look-up in :func:`rough_sea_lut` at an unresolved variance and sine of
-    the view elevation."""
+def _rough(lut, variance, sin_e):
+    """(emissivity, reflected clear sky) of :func:`rough_sea_lut`, bilinear at an
+    unresolved variance and the sine of the view elevation."""
     x = min(max(variance / ROUGH_MAX_VARIANCE, 0.0), 1.0) * (lut.shape[1] - 1)
     y = math.asin(min(max(sin_e, 0.0), 1.0)) / (0.5 * math.pi) * (lut.shape[2] - 1)
     i, j = min(int(x), lut.shape[1] - 2), min(int(y), lut.shape[2] - 2)
     fx, fy = x - i, y - j
-    return ((1 - fx) * ((1 - fy) * lut[which, i, j] + fy * lut[which, i, j + 1])
-            + fx * ((1 - fy) * lut[which, i + 1, j] + fy * lut[which, i + 1, j + 1]))
+    w00, w01, w10, w11 = (1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy
+    return (w00 * lut[0, i, j] + w01 * lut[0, i, j + 1] + w10 * lut[0, i + 1, j] + w11 * lut[0, i + 1, j + 1],
+            w00 * lut[1, i, j] + w01 * lut[1, i, j + 1] + w10 * lut[1, i + 1, j] + w11 * lut[1, i + 1, j + 1])
 
 
 def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
@@ -162,7 +164,7 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
     return clear * (1.0 - cover) + cloud_l * cover
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
            tiles, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
            cloud_height, cloud_threshold, cloud_fraction, extinction):
@@ -192,8 +194,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, cells, variances, north, east, footprint)
             cos_i = mirror(dn, de, dd, sn, se)[0]
             unresolved = max(slope_total - resolved, 0.0)
-            emissivity = _rough(rough, unresolved, cos_i, 0)
-            reflected = _rough(rough, unresolved, cos_i, 1)
+            emissivity, reflected = _rough(rough, unresolved, cos_i)
             if cloud_threshold < 50.0:
                 # broken cloud in the mirror direction of the long waves replaces that much clear sky
                 _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)

@@ -30,6 +30,7 @@ from seacam.sim.frame import (
 )
 from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
+    SAFE_FASTMATH,
     fresnel_lut,
     lut_reflectance,
     mirror,
@@ -63,7 +64,7 @@ def _sky(dn, de, dd, zenith, horizon, sun, out):
         out[c] = base + halo * (1.0 if c == 0 else (0.97 if c == 1 else 0.9))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
            tiles, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
            foam_soft, extinction, haze):
