@@ -125,9 +125,15 @@ def write_figures(folder):
             thermal_frame = frame.image
     real_ir = sorted((data_dir() / "ir-horizon" / "images").glob("*.png"))
     real_uav = sorted((data_dir() / "hit-uav" / "images").glob("1_1*_90_*.jpg"))
-    panels = [_fit(_stretch(thermal_frame), 480)]
-    for path in (real_ir[:1] + real_uav[:1]):
-        panels.append(_fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480))
+    from seacam.sim.scene import parse_scene
+
+    shore = SceneRenderer(parse_scene(REALISM_SCENE)).render(0).image
+
+    def real(path):
+        return _fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480)
+
+    # pairs of the same kind: a shore view of the horizon, then a UAV looking down
+    panels = [_fit(_stretch(shore), 480), real(real_ir[0]), _fit(_stretch(thermal_frame), 480), real(real_uav[0])]
     height = max(p.shape[0] for p in panels)
     row = np.hstack([np.pad(p, ((0, height - p.shape[0]), (0, 8), (0, 0)), constant_values=255) for p in panels])
     cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
