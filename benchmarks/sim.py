@@ -125,9 +125,7 @@ def write_figures(folder):
             thermal_frame = frame.image
     real_ir = sorted((data_dir() / "ir-horizon" / "images").glob("*.png"))
     real_uav = sorted((data_dir() / "hit-uav" / "images").glob("1_1*_90_*.jpg"))
-    from seacam.sim.scene import parse_scene
-
-    shore = SceneRenderer(parse_scene(REALISM_SCENE)).render(0).image
+    shore = SceneRenderer(load_scene(REALISM_SCENE)).render(0).image
 
     def real(path):
         return _fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480)
@@ -139,28 +137,7 @@ def write_figures(folder):
     cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
 
 
-REALISM_SCENE = """
-name = "ir-horizon-like"
-frames = 24
-frame_rate_hz = 2.0
-seed = 11
-[camera]
-name = "flir-tau2-19mm"
-render = "thermal"
-[path]
-altitude_m = 12.0
-speed_mps = 0.5
-camera_attitude_deg = [0.0, -1.5, 0.0]
-attitude_noise_deg = [1.5, 1.0, 1.0]
-[sea]
-wind_speed_mps = 6.0
-temperature_c = 15.0
-[sky]
-cloud_fraction = 0.0
-air_temperature_c = 13.0
-clear_sky_temperature_c = -50.0
-"""  # like the InfML-HDD frames: from the shore (~12 m), looking at the horizon, a clear
-# summer evening sky (8-14 um window: clear zenith ~ -50 C brightness temperature)
+REALISM_SCENE = "shore-horizon"  # built in: like the InfML-HDD frames, from the shore at the horizon
 REAL_SIZE = (384, 288)  # the InfML-HDD frames' size: the simulated ones are resampled to it
 
 
@@ -185,7 +162,6 @@ def realism():
     from seacam.attitude.skyline.detect import detect_skyline
     from seacam.errors import SeacamError
     from seacam.io import data_dir
-    from seacam.sim.scene import parse_scene
 
     folder = data_dir() / "ir-horizon"
     real_errors, real_slopes, real_spread = [], [], []
@@ -204,7 +180,7 @@ def realism():
         if patch is not None:
             real_slopes.append(_radial_slope(patch))
             real_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
-    scene = parse_scene(REALISM_SCENE)
+    scene = load_scene(REALISM_SCENE)
     renderer = SceneRenderer(scene)
     sim_errors, sim_slopes, sim_spread = [], [], []
     for index in range(scene.frames):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from seacam.sim.render import SceneRenderer
-from seacam.sim.scene import parse_scene
+from seacam.sim.scene import load_scene
 from seacam.sim.shading import fresnel_water
 from seacam.sim.thermal import ROUGH_ELEVATIONS, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES, band_radiance, rough_sea_lut
 
@@ -55,31 +55,10 @@ def test_roughness_raises_the_emissivity_towards_grazing_views():
     assert lut[0][rough] > lut[0][smooth] + 0.2  # Masuda et al. 1988: ~0.45 smooth -> ~0.7 at 5 deg
 
 
-SHORE = """
-name = "shore"
-frames = 4
-seed = 5
-[camera]
-name = "flir-tau2-19mm"
-render = "thermal"
-[path]
-altitude_m = 12.0
-speed_mps = 0.5
-camera_attitude_deg = [0.0, -1.5, 0.0]
-[sea]
-wind_speed_mps = 6.0
-temperature_c = 15.0
-[sky]
-cloud_fraction = 0.0
-air_temperature_c = 13.0
-clear_sky_temperature_c = -50.0
-"""
-
-
 def test_far_sea_is_smooth_and_the_shared_detector_finds_the_horizon():
     from seacam.attitude.skyline.detect import detect_skyline
 
-    scene = parse_scene(SHORE)
+    scene = load_scene("shore-horizon")
     renderer = SceneRenderer(scene)
     for index in range(2):
         frame = renderer.render(index)
