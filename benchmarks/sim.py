@@ -125,32 +125,20 @@ def write_figures(folder):
             thermal_frame = frame.image
     real_ir = sorted((data_dir() / "ir-horizon" / "images").glob("*.png"))
     real_uav = sorted((data_dir() / "hit-uav" / "images").glob("1_1*_90_*.jpg"))
-    panels = [_fit(_stretch(thermal_frame), 480)]
-    for path in (real_ir[:1] + real_uav[:1]):
-        panels.append(_fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480))
+    shore = SceneRenderer(load_scene(REALISM_SCENE)).render(0).image
+
+    def real(path):
+        return _fit(_stretch(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)), 480)
+
+    # pairs of the same kind: a shore view of the horizon, then a UAV looking down
+    panels = [_fit(_stretch(shore), 480), real(real_ir[0]), _fit(_stretch(thermal_frame), 480), real(real_uav[0])]
     height = max(p.shape[0] for p in panels)
     row = np.hstack([np.pad(p, ((0, height - p.shape[0]), (0, 8), (0, 0)), constant_values=255) for p in panels])
     cv2.imwrite(str(folder / "sim_thermal_vs_real.png"), row)
 
 
-REALISM_SCENE = """
-name = "ir-horizon-like"
-frames = 24
-frame_rate_hz = 2.0
-seed = 11
-[camera]
-name = "flir-tau2-19mm"
-render = "thermal"
-[path]
-altitude_m = 25.0
-speed_mps = 3.0
-camera_attitude_deg = [0.0, -4.0, 0.0]
-attitude_noise_deg = [1.5, 2.5, 1.0]
-[sea]
-wind_speed_mps = 8.0
-[sky]
-cloud_fraction = 0.0
-"""  # a clear sky like most of the InfML-HDD frames
+REALISM_SCENE = "shore-horizon"  # built in: like the InfML-HDD frames, from the shore at the horizon
+REAL_SIZE = (384, 288)  # the InfML-HDD frames' size: the simulated ones are resampled to it
 
 
 def _radial_slope(patch):
@@ -174,7 +162,6 @@ def realism():
     from seacam.attitude.skyline.detect import detect_skyline
     from seacam.errors import SeacamError
     from seacam.io import data_dir
-    from seacam.sim.scene import parse_scene
 
     folder = data_dir() / "ir-horizon"
     real_errors, real_slopes, real_spread = [], [], []
@@ -193,22 +180,28 @@ def realism():
         if patch is not None:
             real_slopes.append(_radial_slope(patch))
             real_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
-    scene = parse_scene(REALISM_SCENE)
+    scene = load_scene(REALISM_SCENE)
     renderer = SceneRenderer(scene)
     sim_errors, sim_slopes, sim_spread = [], [], []
     for index in range(scene.frames):
         frame = renderer.render(index)
-        image = _stretch(frame.image)[:, :, 0]
-        truth_columns = np.flatnonzero(np.isfinite(frame.horizon_v))
+        # the real frames' size and 8-bit stretch (their 8-bit PNGs), the truth scaled with them
+        scale = REAL_SIZE[0] / frame.image.shape[1]
+        image = cv2.resize(_stretch(frame.image)[:, :, 0], (REAL_SIZE[0], int(round(frame.image.shape[0] * scale))),
+                           interpolation=cv2.INTER_AREA)
+        columns = (np.arange(image.shape[1]) + 0.5) / scale - 0.5
+        horizon = np.interp(columns, np.arange(len(frame.horizon_v)), frame.horizon_v)
+        horizon = (horizon + 0.5) * scale - 0.5
+        truth_columns = np.flatnonzero(np.isfinite(horizon))
         if len(truth_columns) < image.shape[1] // 2:
             continue
         try:
             found = detect_skyline(image)
             rows = np.interp(truth_columns, found.columns, found.rows)
-            sim_errors.append(float(np.median(np.abs(rows - frame.horizon_v[truth_columns]))))
+            sim_errors.append(float(np.median(np.abs(rows - horizon[truth_columns]))))
         except SeacamError:
             sim_errors.append(float("inf"))
-        below = int(np.nanmax(frame.horizon_v)) + 8
+        below = int(np.nanmax(horizon)) + 8
         if image.shape[0] - below >= 64:
             patch = image[below:below + 64, :256]
             sim_slopes.append(_radial_slope(patch))
