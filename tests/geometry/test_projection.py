@@ -97,21 +97,25 @@ def test_w_frame_is_the_zero_attitude_camera():
 @settings(max_examples=150, deadline=None)
 @given(st.floats(1.0, 2.0e6), st.floats(0.0, 360.0), st.floats(-500.0, 3000.0), st.floats(-0.5, 0.9))
 def test_refraction_series_and_libm_agree_with_earth(distance_m, azimuth_deg, height_m, refraction):
-    """The kernel's refraction (series inside 400 km, libm beyond) is earth.refract_ned's
-    map (numpy, libm): the same pixel either way."""
-    from seacam.geometry.earth import sphere_point_ned
+    """The kernel's refraction (series inside 400 km, libm beyond), in projection and in
+    earth.refract_ned / unrefract_ned, is the effective-earth map built in closed form:
+    the point at the same arc distance, azimuth and height over the sphere of R / (1 - k)
+    (earth.sphere_point_ned, numpy and libm)."""
+    from seacam.geometry.earth import effective_radius_m, sphere_point_ned
 
     spec = load_camera("dji-fc350")
     camera = Camera.from_pose(spec, 63.0, 9.0, 500.0, camera_attitude(azimuth_deg, -2.0, 0.0), refraction)
     point = sphere_point_ned(distance_m, math.radians(azimuth_deg), height_m, camera.radius_m)[None]
-    apparent = refract_ned(point, camera.radius_m, refraction)
-    origin = refract_ned(camera.position_ned, camera.radius_m, refraction)
+    r_eff = effective_radius_m(camera.radius_m, refraction)
+    apparent = sphere_point_ned(distance_m, math.radians(azimuth_deg), height_m, r_eff)[None]
+    origin = sphere_point_ned(0.0, 0.0, 500.0, r_eff)
     expected = camera.project_directions(apparent - origin)
     got = camera.project_ned(point)
     assert np.isfinite(got).all() == np.isfinite(expected).all()
     assert np.allclose(got, expected, atol=1e-6, equal_nan=True)
-    assert np.allclose(unrefract_ned(apparent, camera.radius_m, refraction), point,
-                       atol=1e-6 * max(1.0, distance_m / 1e3))
+    tolerance = 1e-6 * max(1.0, distance_m / 1e3)
+    assert np.allclose(refract_ned(point, camera.radius_m, refraction), apparent, atol=tolerance, rtol=0)
+    assert np.allclose(unrefract_ned(apparent, camera.radius_m, refraction), point, atol=tolerance, rtol=0)
 
 
 def test_back_projection_beyond_the_series_takes_the_exact_path():

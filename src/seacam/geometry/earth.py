@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from seacam.geometry.projection import rescale_kernel
 from seacam.validate import finite, in_range, positive
 
 __all__ = [
@@ -158,19 +159,27 @@ def curvature_drop_m(
     return -relative_elevation_m(0.0, 0.0, ground_distance_m, radius_m, refraction)
 
 
+def _rescale(points_ned: np.ndarray, r_from: float, r_to: float) -> np.ndarray:
+    """Points over the sphere of ``r_from`` -> the same (arc distance, azimuth, height)
+    over the sphere of ``r_to``, shape kept; the compiled kernel of
+    :mod:`seacam.geometry.projection`, which projection uses too."""
+    points = np.asarray(points_ned, dtype=np.float64)
+    flat = np.ascontiguousarray(points.reshape(-1, 3))
+    out = np.empty_like(flat)
+    rescale_kernel(flat, r_from, r_to, out)
+    return out.reshape(points.shape)
+
+
 def refract_ned(points_ned: np.ndarray, radius_m: float, refraction: float) -> np.ndarray:
-    """True NED points -> where they appear along straight lines of sight (effective earth)."""
+    """True NED points (..., 3) -> where they appear along straight lines of sight
+    (effective earth)."""
     if refraction == 0.0:
         return np.asarray(points_ned, dtype=np.float64)
-    distance, azimuth, height = sphere_coordinates(points_ned, radius_m)
-    return sphere_point_ned(distance, azimuth, height, effective_radius_m(radius_m, refraction))
+    return _rescale(points_ned, radius_m, effective_radius_m(radius_m, refraction))
 
 
 def unrefract_ned(points_ned: np.ndarray, radius_m: float, refraction: float) -> np.ndarray:
     """Inverse of :func:`refract_ned`."""
     if refraction == 0.0:
         return np.asarray(points_ned, dtype=np.float64)
-    distance, azimuth, height = sphere_coordinates(
-        points_ned, effective_radius_m(radius_m, refraction)
-    )
-    return sphere_point_ned(distance, azimuth, height, radius_m)
+    return _rescale(points_ned, effective_radius_m(radius_m, refraction), radius_m)

@@ -40,6 +40,7 @@ __all__ = [
     "rays_kernel",
     "back_project_kernel",
     "project_w_kernel",
+    "rescale_kernel",
     "project_camera_frame",
 ]
 
@@ -189,7 +190,7 @@ def _sin_cos_ratios(x2):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
-def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, height_):
+def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, height_, inv_):
     """Points (columns ``bn``, ``be``, ``bd``: NED over a sphere of radius ``r_from``
     centred at (0, 0, r_from)) -> in place, the points at the same arc distance, azimuth
     and height over a sphere of radius ``r_to``: refraction as the effective earth (see
@@ -198,13 +199,22 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, heigh
     the caller uses :func:`_rescale_exact`. ``on_sphere``: the points lie on the sphere
     (height 0, known without a square root). Two short loops (the arc angle, then its sine
     and cosine) so that the processor overlaps many points' polynomial chains; ``x2_``,
-    ``a_``, ``height_`` are scratch columns."""
+    ``a_``, ``height_``, ``inv_`` are scratch columns."""
+    for j in range(size):
+        inv_[j] = 1.0 / (r_from - bd[j])
+    _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
+def _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_):
+    """:func:`_rescale_block` given ``inv_``, the column of 1 / (r_from - down) (the
+    back-projection has it from the sphere intersection's division)."""
     ratio = r_from / r_to
     for j in range(size):
         n, e, d = bn[j], be[j], bd[j]
         h2 = n * n + e * e
         vertical = r_from - d
-        inv = 1.0 / vertical
+        inv = inv_[j]
         t2 = h2 * inv * inv  # tan^2 of the arc angle
         a = _atan_ratio(t2)
         x2 = ratio * ratio * t2 * a * a  # (the arc angle on the new sphere)^2
@@ -235,6 +245,33 @@ def _rescale_exact(n, e, d, r_from, r_to):
 
 
 # ------------------------------------------------------------------ array kernels
+@njit(cache=True, error_model="numpy", fastmath=_FMA)
+def rescale_kernel(points, r_from, r_to, out):
+    """Points (N, 3) NED over the sphere of ``r_from`` -> into ``out`` (N, 3), the points
+    at the same arc distance, azimuth and height over the sphere of ``r_to``: refraction
+    (true earth -> effective earth) and its inverse, the map every refraction in seacam
+    uses (:func:`seacam.geometry.earth.refract_ned`). Returns how many points the scalar
+    pass (libm) redid."""
+    bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    s1, s2, s3, s4 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
+    fine = np.empty(_BLOCK, dtype=np.bool_)
+    n_slow = 0
+    n_points = points.shape[0]
+    for start in range(0, n_points, _BLOCK):
+        size = min(_BLOCK, n_points - start)
+        for j in range(size):
+            bn[j], be[j], bd[j], fine[j] = points[start + j, 0], points[start + j, 1], points[start + j, 2], True
+        _rescale_block(bn, be, bd, size, r_from, r_to, False, fine, s1, s2, s3, s4)
+        for j in range(size):
+            i = start + j
+            if fine[j]:
+                out[i, 0], out[i, 1], out[i, 2] = bn[j], be[j], bd[j]
+            else:
+                n_slow += 1
+                out[i, 0], out[i, 1], out[i, 2] = _rescale_exact(points[i, 0], points[i, 1], points[i, 2], r_from, r_to)
+    return n_slow
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def distort_kernel(normalized, lens, out):
     """Ideal normalised (N, 2) -> observed pixels (N, 2) into ``out``; NaN beyond r2_max."""
@@ -281,7 +318,7 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
         for j in range(size):  # rows -> columns, so that the loops below vectorise
             an[j], ae[j], ad[j], fine[j] = points[start + j, 0], points[start + j, 1], points[start + j, 2], True
         if refract:
-            _rescale_block(an, ae, ad, size, radius_m, effective_radius_m, False, fine, s1, s2, s3)
+            _rescale_block(an, ae, ad, size, radius_m, effective_radius_m, False, fine, s1, s2, s3, bu)
         for j in range(size):
             qn, qe, qd = an[j] - o0, ae[j] - o1, ad[j] - o2
             X = m00 * qn + m01 * qe + m02 * qd
@@ -334,13 +371,15 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
             bx[j] = (bu[j] - cx - skew * by[j]) * ifx
             fine[j] = True
         return
+    # the radial polynomial's inverse series (Drap & Lefevre 2016)
+    a1, a2, a3 = -k1, 3.0 * k1 * k1 - k2, -12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3
     for j in range(size):
         yd = (bv[j] - cy) * ify
         xd = (bu[j] - cx - skew * yd) * ifx
         # the radial polynomial's inverse series (Drap & Lefevre 2016) less the first-order
         # tangential terms: within ~1e-7 of the root for a lens like the thesis cameras'
         rd2 = xd * xd + yd * yd
-        inverse = 1.0 + rd2 * (-k1 + rd2 * (3.0 * k1 * k1 - k2 + rd2 * (-12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3)))
+        inverse = 1.0 + rd2 * (a1 + rd2 * (a2 + rd2 * a3))
         x = xd * inverse - (2.0 * p1 * xd * yd + p2 * (rd2 + 2.0 * xd * xd))
         y = yd * inverse - (p1 * (rd2 + 2.0 * yd * yd) + 2.0 * p2 * xd * yd)
         r2 = x * x + y * y
@@ -379,10 +418,12 @@ def rays_kernel(pixels, ned_from_camera, lens, out):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
-def _sea_point(x, y, m, o0, o1, o2, c, sphere_r):
+def _sea_point(x, y, m, o0, o1, o2, c, sphere_r, r_from):
     """Where the ray of ideal normalised (x, y) from the apparent camera position
     (o0, o1, o2) meets the sphere of radius ``sphere_r`` centred at (0, 0, sphere_r);
-    ``m`` = ned_from_camera as a tuple of 9, ``c`` = |origin|^2 - 2 o2 sphere_r."""
+    ``m`` = ned_from_camera as a tuple of 9, ``c`` = |origin|^2 - 2 o2 sphere_r. Also
+    returns 1 / (r_from - down), which refraction from the sphere of ``r_from`` needs,
+    from the same division, and whether the ray hits."""
     rn = m[0] * x + m[1] * y + m[2]
     re = m[3] * x + m[4] * y + m[5]
     rd = m[6] * x + m[7] * y + m[8]
@@ -391,9 +432,12 @@ def _sea_point(x, y, m, o0, o1, o2, c, sphere_r):
     b = rn * o0 + re * o1 + rd * o2 - rd * sphere_r
     disc = b * b - (rn * rn + re * re + rd * rd) * c
     far = -b + math.sqrt(disc)
-    t = c / far
+    # r_from - down = ((r_from - o2) far - c rd) / far =: w / far; one division for both
+    w = (r_from - o2) * far - c * rd
+    q = 1.0 / (far * w)
+    t = c * w * q
     hit = (disc > 0.0) & (far > 0.0) & (t > 0.0) & (c > 0.0)
-    return o0 + t * rn, o1 + t * re, o2 + t * rd, hit
+    return o0 + t * rn, o1 + t * re, o2 + t * rd, far * far * q, hit
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -411,13 +455,13 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     o0, o1, o2 = origin[0], origin[1], origin[2]
     c = o0 * o0 + o1 * o1 + o2 * o2 - 2.0 * o2 * sphere_radius_m
     on_sea = sphere_radius_m == effective_radius_m  # the points' height is 0 by construction
+    inv_origin = 1.0 / effective_radius_m
     r2_max = lens[10]
     bu, bv, bx, by = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     s1, s2, s3, s4, s5, s6 = (np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK),
                               np.empty(_BLOCK), np.empty(_BLOCK))
-    fine, hits, near = (np.empty(_BLOCK, dtype=np.bool_), np.empty(_BLOCK, dtype=np.bool_),
-                        np.empty(_BLOCK, dtype=np.bool_))
+    fine, hits = np.empty(_BLOCK, dtype=np.bool_), np.empty(_BLOCK, dtype=np.bool_)
     n_slow = 0
     n = pixels.shape[0]
     for start in range(0, n, _BLOCK):
@@ -427,23 +471,24 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
         _undistort_block(bu, bv, size, lens, bx, by, fine, s1, s2, s3, s4, s5, s6)
         for j in range(size):
             x, y = bx[j], by[j]
-            pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
+            pn, pe, pd, inv, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m, effective_radius_m)
             hits[j] = hit & (x * x + y * y < r2_max)
             # a miss (NaN later) is refracted as the origin, so that it never asks for libm
             bn[j] = pn if hit else 0.0
             be[j] = pe if hit else 0.0
             bd[j] = pd if hit else 0.0
-            near[j] = True
+            s4[j] = inv if hit else inv_origin
         if refract:
-            _rescale_block(bn, be, bd, size, effective_radius_m, radius_m, on_sea, near, s1, s2, s3)
-            for j in range(size):
-                fine[j] = fine[j] & near[j]
-        for j in range(size):
+            _rescale_block_inv(bn, be, bd, s4, size, effective_radius_m, radius_m, on_sea, fine, s1, s2, s3)
+        n_bad = 0
+        for j in range(size):  # a count (vectorised), so that the usual block skips the loop below
+            n_bad += not fine[j]
+        for j in range(size if n_bad else 0):
             if fine[j]:
                 continue
             n_slow += 1
             x, y = pixel_to_normalized(bu[j], bv[j], lens)
-            pn, pe, pd, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m)
+            pn, pe, pd, _, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m, effective_radius_m)
             if refract and hit:
                 pn, pe, pd = _rescale_exact(pn, pe, pd, effective_radius_m, radius_m)
             bn[j], be[j], bd[j], hits[j] = pn, pe, pd, hit
