@@ -455,13 +455,12 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     o0, o1, o2 = origin[0], origin[1], origin[2]
     c = o0 * o0 + o1 * o1 + o2 * o2 - 2.0 * o2 * sphere_radius_m
     on_sea = sphere_radius_m == effective_radius_m  # the points' height is 0 by construction
-    inv_origin = 1.0 / effective_radius_m
     r2_max = lens[10]
     bu, bv, bx, by = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     s1, s2, s3, s4, s5, s6 = (np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK),
                               np.empty(_BLOCK), np.empty(_BLOCK))
-    fine, hits = np.empty(_BLOCK, dtype=np.bool_), np.empty(_BLOCK, dtype=np.bool_)
+    fine = np.empty(_BLOCK, dtype=np.bool_)
     n_slow = 0
     n = pixels.shape[0]
     for start in range(0, n, _BLOCK):
@@ -472,12 +471,13 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
         for j in range(size):
             x, y = bx[j], by[j]
             pn, pe, pd, inv, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m, effective_radius_m)
-            hits[j] = hit & (x * x + y * y < r2_max)
-            # a miss (NaN later) is refracted as the origin, so that it never asks for libm
-            bn[j] = pn if hit else 0.0
-            be[j] = pe if hit else 0.0
-            bd[j] = pd if hit else 0.0
-            s4[j] = inv if hit else inv_origin
+            hit = hit & (x * x + y * y < r2_max)
+            # a miss is NaN from here on: refraction carries it through (its limit tests
+            # are false for NaN, so it never asks for libm)
+            bn[j] = pn if hit else np.nan
+            be[j] = pe if hit else np.nan
+            bd[j] = pd if hit else np.nan
+            s4[j] = inv
         if refract:
             _rescale_block_inv(bn, be, bd, s4, size, effective_radius_m, radius_m, on_sea, fine, s1, s2, s3)
         n_bad = 0
@@ -491,12 +491,11 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
             pn, pe, pd, _, hit = _sea_point(x, y, m, o0, o1, o2, c, sphere_radius_m, effective_radius_m)
             if refract and hit:
                 pn, pe, pd = _rescale_exact(pn, pe, pd, effective_radius_m, radius_m)
-            bn[j], be[j], bd[j], hits[j] = pn, pe, pd, hit
+            bn[j] = pn if hit else np.nan
+            be[j] = pe if hit else np.nan
+            bd[j] = pd if hit else np.nan
         for j in range(size):
-            hit = hits[j]
-            out[start + j, 0] = bn[j] if hit else np.nan
-            out[start + j, 1] = be[j] if hit else np.nan
-            out[start + j, 2] = bd[j] if hit else np.nan
+            out[start + j, 0], out[start + j, 1], out[start + j, 2] = bn[j], be[j], bd[j]
     return n_slow
 
 
