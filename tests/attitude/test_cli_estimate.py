@@ -150,7 +150,7 @@ def test_bad_position_and_missing_image(scene, capsys):
     assert "--position" in capsys.readouterr().err
     out = scene["folder"] / "missing.csv"
     assert main(base_args(scene, out) + [str(scene["folder"] / "nope.png")]) == 2
-    assert "file not found" in capsys.readouterr().err
+    assert "no such file or folder" in capsys.readouterr().err
 
 
 def test_equal_weights_option(scene, capsys):

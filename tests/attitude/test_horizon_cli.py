@@ -115,8 +115,8 @@ def test_no_skyline_exit_code_2(images, tmp_path, capsys):
 def test_roll_pitch_table_and_plot(images, tmp_path):
     out, plots = tmp_path / "h.csv", tmp_path / "plots"
     result = run(["attitude", "horizon", str(images["sea"]), "--out", str(out), "--method", "sea",
-                  "--camera", "ir-640x480-7.5mm", "--altitude", str(ALTITUDE_M), "--lat-deg", "60",
-                  "--plot", str(plots), "--json"])
+                  "--camera", "ir-640x480-7.5mm", "--altitude-m", str(ALTITUDE_M), "--lat-deg", "60",
+                  "--plot-dir", str(plots), "--json"])
     assert result.exit_code == 0, result.output
     item = json.loads(result.stdout)["images"][0]
     assert abs(item["roll_deg"] - ROLL_DEG) < ROLL_ATOL_DEG
@@ -130,8 +130,8 @@ def test_roll_pitch_table_and_plot(images, tmp_path):
 
 @pytest.mark.parametrize("extra, message", [
     (["--method", "magic"], "method"),
-    (["--camera", "ir-640x480-7.5mm"], "give both"),
-    (["--camera", "ir-640x480-7.5mm", "--altitude", "-3"], "--altitude"),
+    (["--camera", "ir-640x480-7.5mm"], "--altitude-m: give it"),
+    (["--camera", "ir-640x480-7.5mm", "--altitude-m", "-3"], "--altitude-m"),
     (["--threshold", "-1"], "threshold"),
 ])
 def test_bad_options_exit_code_2(images, tmp_path, capsys, extra, message):
@@ -143,7 +143,7 @@ def test_bad_options_exit_code_2(images, tmp_path, capsys, extra, message):
 def test_camera_size_mismatch_and_foreign_output(images, tmp_path, capsys):
     out = tmp_path / "h.csv"
     code = main(["attitude", "horizon", str(images["ir"][0]), "--out", str(out),
-                 "--camera", "ir-640x480-7.5mm", "--altitude", "10"])
+                 "--camera", "ir-640x480-7.5mm", "--altitude", "10"])  # the old spelling, hidden
     assert code == 2 and "is 384 x 288 px, the camera is 640 x 480 px" in capsys.readouterr().err
     foreign = tmp_path / "other.csv"
     foreign.write_text("a,b\n1,2\n")
@@ -155,7 +155,7 @@ def test_two_dask_workers_give_the_same_tables(images, tmp_path):
     """--workers 2 (a local Dask cluster) writes what the in-process run writes."""
     here, there = tmp_path / "here.csv", tmp_path / "there.csv"
     batch = [*map(str, images["ir"]), str(images["bad"]), str(images["sea"])]
-    common = ["--camera", "ir-640x480-7.5mm", "--altitude", str(ALTITUDE_M), "--method", "sea"]
+    common = ["--camera", "ir-640x480-7.5mm", "--altitude-m", str(ALTITUDE_M), "--method", "sea"]
     assert main(["attitude", "horizon", *batch[2:], "--out", str(here), *common]) == 2  # the bad image
     assert main(["attitude", "horizon", *batch[2:], "--out", str(there), *common, "--workers", "2"]) == 2
     assert here.read_text() == there.read_text()
@@ -186,7 +186,7 @@ def test_ctrl_c_exits_130_and_keeps_the_manifest(images, tmp_path, capsys, monke
     real = runs._horizon_item
 
     def interrupted_at_second(context, payload, previous):
-        if payload == str(images["ir"][1]):
+        if payload[0] == str(images["ir"][1]):
             raise KeyboardInterrupt
         return real(context, payload, previous)
 

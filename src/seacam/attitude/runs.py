@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -89,12 +90,84 @@ def _dsm_settings(dsm) -> dict[str, Any]:
 _SCENE_FLAGS = {"camera_intrinsics": "--camera", "camera_distortion": "--camera", "dsm_grid": "--dsm"}
 
 
+# ------------------------------------------------------------------------------- frames
+def as_frames(images) -> list:
+    """``seacam.io.frames.Frame`` objects of ``images``: Frames as they are; a path stands
+    for what :func:`seacam.io.frames.collect_frames` makes of it (a folder's images, a
+    video's frames, an image), except that an image file it refuses (unreadable, truncated)
+    stays one frame that fails when it is loaded, so that the batch reports and skips it."""
+    from seacam.io.frames import Frame, collect_frames
+
+    frames = []
+    for image in images:
+        if isinstance(image, Frame):
+            frames.append(image)
+            continue
+        path = Path(image)
+        try:
+            frames += collect_frames([path], field="IMAGES")
+        except BadInputError:
+            if not path.is_file():
+                raise
+            frames.append(Frame(path.name, None, path, partial(_checked_image, path)))
+    return frames
+
+
+def _checked_image(path: Path) -> np.ndarray:
+    """An image file, checked (:func:`seacam.io.frames.check_image_file`) and read."""
+    from seacam.io.frames import check_image_file
+
+    check_image_file(path)
+    return read_image(path)
+
+
+def frame_key(frame) -> str:
+    """A frame's name in the result tables: its file's path, ``<video path>#<index>`` for a
+    video's frame."""
+    return str(Path(frame.path).with_name(frame.name))
+
+
+def frame_poses(frames, position=None, poses=None, time_offset_s: float = 0.0) -> list:
+    """Each frame's pose: ``position`` (lat_deg, lon_deg, alt_m) for all, or the Pose of the
+    PoseTable ``poses`` for the frame (:meth:`PoseTable.for_frame`, its time shifted by
+    ``time_offset_s``), or the BadInputError saying why the table has none (that frame is
+    then reported and skipped by the batch)."""
+    if (position is None) == (poses is None):
+        raise BadInputError("--position/--poses", "give the camera's position or a pose table")
+    if poses is None:
+        return [tuple(float(v) for v in position)] * len(frames)
+    looked_up = []
+    for frame in frames:
+        try:
+            looked_up.append(poses.for_frame(frame.name, frame.time_s, time_offset_s))
+        except BadInputError as error:
+            looked_up.append(BadInputError(error.field, error.problem, f"{error.where}: frame {frame.name}"
+                                           if error.where else frame.name))
+    return looked_up
+
+
+def camera_position(spec, pose, refraction: float = DEFAULT_REFRACTION) -> tuple[float, float, float]:
+    """(lat_deg, lon_deg, alt_m) of the camera centre of ``pose`` (a Pose, lever arm
+    included, or already such a tuple)."""
+    if isinstance(pose, tuple):
+        return pose
+    from seacam.geometry.poses import camera_from_pose
+
+    camera = camera_from_pose(spec, pose, refraction)
+    lat, lon, alt = camera.frame.ned_to_geodetic(camera.position_ned.reshape(1, 3))
+    return float(np.ravel(lat)[0]), float(np.ravel(lon)[0]), float(np.ravel(alt)[0])
+
+
+def _pose_settings(position, poses, time_offset_s: float) -> dict[str, Any]:
+    if poses is None:
+        return {"--position": list(position)}
+    return {"--poses": poses.source, "poses_rows": len(poses), "--time-s": time_offset_s}
+
+
 # ------------------------------------------------------------------------------- estimate
 @dataclass(frozen=True)
 class _EstimateContext:
-    estimator: Any
-    elements: Any
-    camera: Camera
+    scenes: dict  # (lat_deg, lon_deg, alt_m) -> (camera, elements, estimator)
     spec: Any
     method: str
     yaw_deg: float | None
@@ -104,7 +177,9 @@ class _EstimateContext:
 
 
 def _guess(context: _EstimateContext, previous):
-    """Where an image's search starts: the given start, or the previous image's written row."""
+    """Where an image's search starts: the given start, or the previous image's written row
+    (an attitude in its local NED, still the start where the next frame's position moved:
+    the local frames of positions a flight apart differ by far less than the search's reach)."""
     from seacam.attitude.estimator.types import AttitudeGuess
 
     known = context.yaw_deg is not None
@@ -119,34 +194,39 @@ def _guess(context: _EstimateContext, previous):
 
 
 def _estimate_item(context: _EstimateContext, payload, previous) -> ItemResult:
-    """One image of an estimate batch: detect (or read) its skyline, estimate, plot."""
+    """One frame of an estimate batch: detect (or read) its skyline, estimate from the
+    skyline elements of its position, plot."""
     from seacam.attitude.estimator.estimate import synthetic_skyline
     from seacam.attitude.plots import write_skyline_plot
 
-    path, skyline = Path(payload[0]), payload[1]
+    key, frame, skyline, position = payload
+    if isinstance(position, BadInputError):
+        raise position
+    camera, elements, estimator = context.scenes[position]
     spec = context.spec
+    size = (spec.intrinsics.width, spec.intrinsics.height)
     image = None
     start = time.perf_counter()
     if skyline is not None:
         from seacam.attitude.skyline import read_skyline_csv
 
-        detected = read_skyline_csv(skyline, (spec.intrinsics.width, spec.intrinsics.height))
+        detected = read_skyline_csv(skyline, size)
     else:
-        image = load_image(path, spec)
-        detected = detect(image, context.method, str(path))
+        image = _sized(frame, size)
+        detected = detect(image, context.method, key)
     detect_seconds = time.perf_counter() - start
     try:
-        result = context.estimator.estimate(detected, _guess(context, previous))
+        result = estimator.estimate(detected, _guess(context, previous))
     except BadInputError as error:
-        raise BadInputError(error.field, error.problem, str(path)) from None
-    row = {"file": str(path), **result.as_row(), "mode": result.mode, "detect_seconds": round(detect_seconds, 5)}
+        raise BadInputError(error.field, error.problem, key) from None
+    row = {"file": key, **result.as_row(), "mode": result.mode, "detect_seconds": round(detect_seconds, 5)}
     if context.plot is not None:
         if image is None:
-            image = load_image(path, spec)
-        pixels = synthetic_skyline(context.elements, context.camera.with_attitude(result.ned_from_camera))
+            image = _sized(frame, size)
+        pixels = synthetic_skyline(elements, camera.with_attitude(result.ned_from_camera))
         yaw_text = f"{result.yaw_deg:.3f}" if result.yaw_observable else "unobservable"
-        write_skyline_plot(Path(context.plot) / f"{path.stem}_skyline.png", image, detected, pixels,
-                           f"{path.name}: roll {result.roll_deg:.3f}, pitch {result.pitch_deg:.3f}, "
+        write_skyline_plot(Path(context.plot) / f"{_stem(frame)}_skyline.png", image, detected, pixels,
+                           f"{frame.name}: roll {result.roll_deg:.3f}, pitch {result.pitch_deg:.3f}, "
                            f"yaw {yaw_text} deg; residual {result.residual_px:.2f} px")
     cells = [row["file"], row["roll_deg"], row["pitch_deg"], row["yaw_deg"], row["residual_px"], row["n_points"],
              "true" if row["yaw_observable"] else "false", row["yaw_uniqueness"], row["mode"], row["seconds"],
@@ -154,39 +234,65 @@ def _estimate_item(context: _EstimateContext, payload, previous) -> ItemResult:
     return ItemResult(([cells],), row)
 
 
-def estimate_images(images: Sequence[Path], dsm, spec, position: tuple[float, float, float], out: Path, *,
+def _sized(frame, size: tuple[int, int] | None) -> np.ndarray:
+    """A frame's image, checked to be ``size`` (width, height) px where given."""
+    image = frame.load()
+    if size is not None and (image.shape[1], image.shape[0]) != tuple(size):
+        raise BadInputError("image", f"is {image.shape[1]} x {image.shape[0]} px, the camera is "
+                            f"{size[0]} x {size[1]} px", frame_key(frame))
+    return image
+
+
+def _stem(frame) -> str:
+    """A file-name stem for a frame's pictures (``clip_3`` for ``clip.avi#3``)."""
+    stem, _, index = frame.name.partition("#")
+    return Path(stem).stem + (f"_{index}" if index else "")
+
+
+def estimate_images(images: Sequence, dsm, spec, position: tuple[float, float, float] | None, out: Path, *,
+                    poses=None, time_offset_s: float = 0.0,
                     init_roll_deg: float = 0.0, init_pitch_deg: float = 0.0, yaw_deg: float | None = None,
                     skylines: Sequence[Path] | None = None, n_lines: int = 2000,
                     refraction: float = DEFAULT_REFRACTION, plot: Path | None = None, method: str = "auto",
                     config=None, options: BatchOptions = BatchOptions(label="estimate")) -> dict:
-    """Camera attitude of a sequence of images from one position (thesis ch. 3), one row
-    per image in ``out`` (columns ``ESTIMATE_HEADER``), resumable; see the module docstring.
+    """Camera attitude of a sequence of frames (thesis ch. 3), one row per frame in ``out``
+    (columns ``ESTIMATE_HEADER``), resumable; see the module docstring.
 
-    ``skylines``: one skyline CSV per image instead of detecting it. Returns ``out``,
-    ``rows`` (one dict per image of ``images`` that is done, this run's or resumed, in
-    order), ``failed`` (file, error) and ``resumed`` (how many were done before).
+    ``images``: Frames (``seacam.io.frames.collect_frames``) or image paths. Their position:
+    ``position`` (lat_deg, lon_deg, alt_m) for all, or ``poses`` (a PoseTable, looked up per
+    frame, see :func:`frame_poses`); the skyline elements are drawn once per distinct
+    position. ``skylines``: one skyline CSV per frame instead of detecting it. Returns
+    ``out``, ``rows`` (one dict per frame that is done, this run's or resumed, in order),
+    ``failed`` (file, error) and ``resumed`` (how many were done before).
     """
     from seacam.attitude.estimator.estimate import AttitudeEstimator
     from seacam.attitude.estimator.types import EstimateConfig
 
-    images = [Path(p) for p in images]
-    if not images:
+    frames = as_frames(images)
+    if not frames:
         raise BadInputError("IMAGES", "give at least one image")
-    if skylines and len(skylines) != len(images):
-        raise BadInputError("--skyline", f"give one per image: {len(skylines)} for {len(images)} images")
+    if skylines and len(skylines) != len(frames):
+        raise BadInputError("--skyline", f"give one per image: {len(skylines)} for {len(frames)} images")
     if yaw_deg is not None and not math.isfinite(yaw_deg):
         raise BadInputError("--yaw-deg", f"must be finite, got {yaw_deg!r}")
     config = config or EstimateConfig()
-    camera, elements = setup_scene(dsm, spec, position, n_lines, refraction)
-    context = _EstimateContext(AttitudeEstimator(elements, camera, config), elements, camera, spec, method,
-                               yaw_deg, init_roll_deg, init_pitch_deg, None if plot is None else Path(plot))
-    settings = {**_dsm_settings(dsm), **_camera_settings(spec), "--position": list(position),
+    where = [p if isinstance(p, BadInputError) else camera_position(spec, p, refraction)
+             for p in frame_poses(frames, position, poses, time_offset_s)]
+    scenes = {}
+    for spot in where:
+        if not isinstance(spot, BadInputError) and spot not in scenes:
+            camera, elements = setup_scene(dsm, spec, spot, n_lines, refraction)
+            scenes[spot] = (camera, elements, AttitudeEstimator(elements, camera, config))
+    context = _EstimateContext(scenes, spec, method, yaw_deg, init_roll_deg, init_pitch_deg,
+                               None if plot is None else Path(plot))
+    settings = {**_dsm_settings(dsm), **_camera_settings(spec), **_pose_settings(position, poses, time_offset_s),
                 "--n-lines": n_lines, "--refraction": refraction, "--method": method,
                 "--init-roll-deg": init_roll_deg, "--init-pitch-deg": init_pitch_deg, "--yaw-deg": yaw_deg,
                 "--skyline": [str(p) for p in skylines] if skylines else None, **asdict(config)}
-    flags = {**_SCENE_FLAGS, "dsm_sigma_cells": "--equal-weights", "dsm_roughness_factor": "--equal-weights"}
-    items = [Item(str(p), (str(p), str(skylines[i]) if skylines else None), chain="sequence")
-             for i, p in enumerate(images)]
+    flags = {**_SCENE_FLAGS, "dsm_sigma_cells": "--equal-weights", "dsm_roughness_factor": "--equal-weights",
+             "poses_rows": "--poses"}
+    items = [Item(frame_key(f), (frame_key(f), f, str(skylines[i]) if skylines else None, where[i]),
+                  chain="sequence") for i, f in enumerate(frames)]
     result = run_batch(items, _estimate_item, context, [Table(Path(out), ESTIMATE_HEADER)],
                        Manifest("seacam attitude estimate", settings, flags=flags), options)
     return {"out": str(out), "rows": list(result.info.values()), "failed": result.failed,
@@ -213,80 +319,111 @@ def _skyline_rows(name: str, skyline) -> list[list]:
 @dataclass(frozen=True)
 class _HorizonContext:
     config: Any
-    camera: Camera | None
     size: tuple[int, int] | None
-    yaw_deg: float
     plot: Path | None
 
 
 def _horizon_item(context: _HorizonContext, payload, previous) -> ItemResult:
-    """One image of a horizon batch: its horizon rows (and roll, pitch with a camera)."""
+    """One frame of a horizon batch: its horizon rows (and roll, pitch with a camera)."""
     from seacam.attitude.estimator.sea_horizon import sea_horizon_attitude
     from seacam.attitude.plots import draw_horizon
     from seacam.attitude.skyline import detect_skyline
 
-    path = Path(payload)
-    image = read_image(path, context.size)
+    key, frame, camera, yaw_deg = payload
+    if isinstance(camera, BadInputError):
+        raise camera
+    image = _sized(frame, context.size)
     start = time.perf_counter()
-    skyline = detect_skyline(image, context.config, where=str(path))
+    skyline = detect_skyline(image, context.config, where=key)
     seconds = time.perf_counter() - start
-    info = {"file": str(path), "method": skyline.method, "quality": round(skyline.quality, 4),
+    info = {"file": key, "method": skyline.method, "quality": round(skyline.quality, 4),
             "n_columns": len(skyline), "seconds": round(seconds, 5)}
-    rows = (_skyline_rows(str(path), skyline),)
-    if context.camera is not None:
+    rows = (_skyline_rows(key, skyline),)
+    if camera is not None:
         try:
-            roll, pitch, residual = sea_horizon_attitude(skyline, context.camera, context.yaw_deg)
+            roll, pitch, residual = sea_horizon_attitude(skyline, camera, yaw_deg)
         except SeacamError as error:
-            raise BadInputError("image", f"no roll and pitch from its horizon: {error}", str(path)) from None
+            raise BadInputError("image", f"no roll and pitch from its horizon: {error}", key) from None
         info.update(roll_deg=roll, pitch_deg=pitch, residual_px=residual)
-        rows += ([[str(path), roll, pitch, residual, skyline.method, float(skyline.quality)]],)
+        rows += ([[key, roll, pitch, residual, skyline.method, float(skyline.quality)]],)
     if context.plot is not None:
-        text = f"{path.name}: {skyline.method}"
-        if context.camera is not None:
+        text = f"{frame.name}: {skyline.method}"
+        if camera is not None:
             text += f", roll {info['roll_deg']:.3f}, pitch {info['pitch_deg']:.3f} deg"
-        draw_horizon(Path(context.plot) / f"{path.stem}_horizon.png", image, skyline, text)
+        draw_horizon(Path(context.plot) / f"{_stem(frame)}_horizon.png", image, skyline, text)
     return ItemResult(rows, info)
 
 
-def horizon_images(images: Sequence[Path], out: Path, *, method: str = "auto", threshold: float | None = None,
-                   spec=None, altitude_m: float | None = None, lat_deg: float = 60.0, yaw_deg: float = 0.0,
-                   refraction: float = DEFAULT_REFRACTION, plot: Path | None = None,
-                   options: BatchOptions = BatchOptions(label="horizon")) -> dict:
-    """The horizon of each image, one row per column in ``out`` (``HORIZON_HEADER``); with a
-    camera ``spec`` and ``altitude_m`` also each image's roll and pitch from its (sea)
-    horizon in :func:`attitude_path` (``ATTITUDE_HEADER``). Independent items, resumable.
+def _horizon_cameras(frames, spec, altitude_m, lat_deg, yaw_deg, refraction, poses, time_offset_s) -> list:
+    """(camera or BadInputError or None, yaw_deg) per frame: no camera without ``spec``; the
+    one camera at ``altitude_m`` above the sea at ``lat_deg``, turned to ``yaw_deg``; or each
+    frame's camera of the PoseTable ``poses`` (its altitude sets the dip, its yaw is held, its
+    roll and pitch start the fit)."""
+    from seacam.validate import in_range, positive
 
-    Returns ``out``, ``attitude_out`` (or None), ``images`` (one dict per image of this
+    if spec is None:
+        if altitude_m is not None or poses is not None:
+            raise BadInputError("--camera", "give it with --altitude-m or --poses for roll and pitch")
+        return [(None, yaw_deg)] * len(frames)
+    if poses is None:
+        if altitude_m is None:
+            raise BadInputError("--altitude-m", "give it (or --position or --poses) with --camera for roll and pitch")
+        positive("--altitude-m", altitude_m)
+        in_range("--lat-deg", lat_deg, -90.0, 90.0)
+        camera = Camera.from_pose(spec, lat_deg, 0.0, altitude_m, camera_attitude(yaw_deg, 0.0, 0.0), refraction)
+        return [(camera, yaw_deg)] * len(frames)
+    if altitude_m is not None:
+        raise BadInputError("--altitude-m", "the altitude comes from --poses: leave it out")
+    from seacam.geometry.poses import camera_from_pose
+
+    cameras = []
+    for pose in frame_poses(frames, poses=poses, time_offset_s=time_offset_s):
+        if isinstance(pose, BadInputError):
+            cameras.append((pose, yaw_deg))
+            continue
+        camera = camera_from_pose(spec, pose, refraction)
+        cameras.append((camera, camera.attitude_deg[0]))
+    return cameras
+
+
+def horizon_images(images: Sequence, out: Path, *, method: str = "auto", threshold: float | None = None,
+                   spec=None, altitude_m: float | None = None, lat_deg: float = 60.0, yaw_deg: float = 0.0,
+                   refraction: float = DEFAULT_REFRACTION, plot: Path | None = None, poses=None,
+                   time_offset_s: float = 0.0, options: BatchOptions = BatchOptions(label="horizon")) -> dict:
+    """The horizon of each frame, one row per column in ``out`` (``HORIZON_HEADER``); with a
+    camera ``spec`` and ``altitude_m`` (or a PoseTable ``poses`` giving each frame's
+    altitude and yaw, see :func:`frame_poses`) also each frame's roll and pitch from its
+    (sea) horizon in :func:`attitude_path` (``ATTITUDE_HEADER``). Independent items,
+    resumable; a frame the table has no pose for is reported and skipped.
+
+    Returns ``out``, ``attitude_out`` (or None), ``images`` (one dict per frame of this
     batch that is done: file, method, quality, n_columns, seconds, and roll_deg, pitch_deg,
     residual_px with a camera), ``failed`` (file, error) and ``resumed``.
     """
     from seacam.attitude.skyline import SkylineDetectConfig
-    from seacam.validate import in_range, positive
 
-    images = [Path(p) for p in images]
-    if not images:
+    frames = as_frames(images)
+    if not frames:
         raise BadInputError("IMAGES", "give at least one image")
     config = SkylineDetectConfig(method=method, threshold=threshold)
-    if (spec is None) != (altitude_m is None):
-        raise BadInputError("--camera/--altitude", "give both for roll and pitch, or neither")
-    camera = None
-    if spec is not None:
-        positive("--altitude", altitude_m)
-        in_range("--lat-deg", lat_deg, -90.0, 90.0)
-        camera = Camera.from_pose(spec, lat_deg, 0.0, altitude_m, camera_attitude(yaw_deg, 0.0, 0.0), refraction)
+    cameras = _horizon_cameras(frames, spec, altitude_m, lat_deg, yaw_deg, refraction, poses, time_offset_s)
     out = Path(out)
     tables = [Table(out, HORIZON_HEADER)]
-    if camera is not None:
+    if spec is not None:
         tables.append(Table(attitude_path(out), ATTITUDE_HEADER))
     size = (spec.intrinsics.width, spec.intrinsics.height) if spec is not None else None
     settings = {"--method": method, "--threshold": threshold,
                 **(_camera_settings(spec) if spec is not None else {"--camera": None}),
-                "--altitude": altitude_m, "--lat-deg": lat_deg, "--yaw-deg": yaw_deg,
-                "--refraction": refraction if camera is not None else None}
-    context = _HorizonContext(config, camera, size, yaw_deg, None if plot is None else Path(plot))
-    result = run_batch([Item(str(p), str(p)) for p in images], _horizon_item, context, tables,
-                       Manifest("seacam attitude horizon", settings, flags=_SCENE_FLAGS), options)
-    return {"out": str(out), "attitude_out": None if camera is None else str(attitude_path(out)),
+                "--altitude-m": altitude_m, "--lat-deg": lat_deg, "--yaw-deg": yaw_deg,
+                "--refraction": refraction if spec is not None else None}
+    if poses is not None:
+        settings.update(_pose_settings(None, poses, time_offset_s))
+    context = _HorizonContext(config, size, None if plot is None else Path(plot))
+    items = [Item(frame_key(f), (frame_key(f), f, *cameras[i])) for i, f in enumerate(frames)]
+    result = run_batch(items, _horizon_item, context, tables,
+                       Manifest("seacam attitude horizon", settings, flags={**_SCENE_FLAGS, "poses_rows": "--poses"}),
+                       options)
+    return {"out": str(out), "attitude_out": None if spec is None else str(attitude_path(out)),
             "images": [result.info[name] for name in result.new], "failed": result.failed,
             "resumed": result.resumed}
 

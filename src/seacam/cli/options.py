@@ -473,3 +473,50 @@ def posed_camera(spec, pose: PoseOptions, refraction: float):
     m_roll, m_pitch, m_yaw = parse_attitude(pose.mount_deg or "0,0,0", "--mount-deg")
     mount = Mount.from_angles_deg(m_yaw, m_pitch, m_roll, parse_lever_arm(pose.lever_arm_m))
     return Camera.from_body_pose(spec, lat, lon, alt, body_attitude(roll, pitch, yaw), mount, refraction)
+
+
+def frame_poses(pose: PoseOptions, finds: str):
+    """The pose options of a command that works through frames and ``finds`` their attitude
+    (or part of it): ``(position, table, time_offset_s)``, either the one --position
+    (lat_deg, lon_deg, alt_m) of every frame or the PoseTable of --poses or --ulog (with
+    --mount-deg) looked up per frame by name or time, where --time-s is the table-clock
+    time of a video's first frame (default 0). The attitude options are refused: the
+    command ``finds`` it. Errors name the flag."""
+    from seacam.io.poses import read_pose_table
+    from seacam.io.ulog import read_ulog_poses
+
+    for flag, value in (("--camera-attitude-deg", pose.camera_attitude_deg), ("--attitude-deg", pose.attitude_deg),
+                        ("--body-attitude-deg", pose.body_attitude_deg), ("--lever-arm-m", pose.lever_arm_m)):
+        if value is not None:
+            raise BadInputError(flag, f"this command finds {finds}: leave it out")
+    if pose.photo is not None:
+        raise BadInputError("--photo", "gives one photo's pose; give a sequence's with --poses or --ulog")
+    if pose.frame is not None:
+        raise BadInputError("--frame", "each frame is looked up by its own name; leave it out")
+    given = [flag for flag, value in (("--position", pose.position), ("--poses", pose.poses), ("--ulog", pose.ulog))
+             if value is not None]
+    if len(given) > 1:
+        raise BadInputError("--position/--poses/--ulog", f"give one, got {' and '.join(given)}")
+    if pose.mount_deg is not None and pose.ulog is None:
+        raise BadInputError("--mount-deg", "goes with --ulog (a pose table carries its own mount)")
+    offset = 0.0 if pose.time_s is None else float(pose.time_s)
+    if pose.time_s is not None and pose.position is not None:
+        raise BadInputError("--time-s", "goes with --poses or --ulog")
+    if pose.poses is not None:
+        return None, _pose_source(read_pose_table, "--poses", pose.poses), offset
+    if pose.ulog is not None:
+        mount = None if pose.mount_deg is None else parse_attitude(pose.mount_deg, "--mount-deg")
+        return None, _pose_source(lambda path: read_ulog_poses(path, mount), "--ulog", pose.ulog), offset
+    return None if pose.position is None else parse_position(pose.position), None, offset
+
+
+def _pose_source(read, flag: str, path: Path):
+    """``read(path)``; a problem with the whole file (missing, not UTF-8) names ``flag``."""
+    try:
+        return read(path)
+    except UnicodeDecodeError as error:
+        raise BadInputError(flag, f"{path} is not UTF-8 text (byte {error.start})") from None
+    except BadInputError as error:
+        if error.field == str(path):
+            raise BadInputError(flag, error.problem, str(path)) from None
+        raise

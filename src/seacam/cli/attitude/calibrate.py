@@ -13,10 +13,8 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import SCHEDULER_HELP, WORKERS_HELP, batch_options, interruption_reported
-from seacam.cli.options import DSM_SURFACE_HELP, dsm_surface_choice
+from seacam.cli.attitude.shared import batch_options, interruption_reported, scheduler_option, workers_option
 from seacam.errors import BadInputError
-from seacam.geometry import DEFAULT_REFRACTION
 from seacam.io import atomic_write_text, check_writable, dumps_json
 
 __all__ = ["register"]
@@ -26,35 +24,38 @@ def register(app: typer.Typer) -> None:
     @app.command("calibrate")
     def calibrate_command(
         images: List[Path] = typer.Argument(..., help="Images of the sweep."),
-        dsm: Path = typer.Option(..., "--dsm", help="DSM GeoTIFF (any projected CRS) or SRTM .hgt tile."),
-        camera: str = typer.Option(..., "--camera", help="Starting camera: built-in name or TOML."),
-        position: str = typer.Option(..., "--position", help="Camera LAT,LON,ALT (degrees, metres above the sea)."),
-        sweep: Path = typer.Option(..., "--sweep", help="CSV: file, pan_deg, tilt_deg per image (PTU readings)."),
-        out: Path = typer.Option(..., "--out", help="Calibrated camera TOML to write."),
-        report: Optional[Path] = typer.Option(None, "--report", help="JSON report (default: --out with .json)."),
+        dsm: Path = opt.dsm_option(),
+        camera: str = opt.camera_option(help="Starting camera: a built-in name (seacam camera list) or a camera "
+                                             "TOML file."),
+        position: str = opt.position_option(),
+        sweep: Path = typer.Option(..., "--sweep", metavar="FILE.csv",
+                                   help="CSV: file, pan_deg, tilt_deg per image (PTU readings)."),
+        out: Path = opt.out_option("Calibrated camera TOML to write.", required=True),
+        report: Optional[Path] = opt.out_option("JSON report (default: --out with .json).", flag="--report"),
         fit_k1: bool = typer.Option(False, "--fit-k1", help="Also fit the radial distortion k1."),
-        n_lines: int = typer.Option(2000, "--n-lines", help="Skyline profiles over 360 deg (3.2.1)."),
-        refraction: float = typer.Option(DEFAULT_REFRACTION, "--refraction", help="Refraction coefficient k (0: none)."),
-        dsm_surface: str = typer.Option("auto", "--dsm-surface", help=DSM_SURFACE_HELP),
-        method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea."),
-        json_out: bool = typer.Option(False, "--json", help="Print the report as JSON on stdout."),
+        n_lines: int = opt.number_option(2000, "--n-lines", "Skyline profiles over 360 deg (3.2.1).", 8, 36_000),
+        refraction: float = opt.refraction_option(),
+        dsm_surface: str = opt.dsm_surface_option(),
+        method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea.",
+                                   metavar="auto|threshold|sea"),
+        json_out: bool = opt.json_option(),
         force: bool = typer.Option(False, "--force", help="Overwrite existing outputs (and detect every skyline again)."),
-        workers: Optional[int] = typer.Option(None, "--workers", help=WORKERS_HELP),
-        scheduler: Optional[str] = typer.Option(None, "--scheduler", help=SCHEDULER_HELP),
+        workers: Optional[int] = workers_option(),
+        scheduler: Optional[str] = scheduler_option(),
     ) -> None:
         """Fit fx, fy (and k1) and the mount rotation wRp (eq. 3.12) to a pan-tilt sweep (3.3.3)."""
         from seacam.attitude.runs import calibrate_images, read_sweep, skylines_path
-        from seacam.geometry import load_camera
         from seacam.terrain import read_dsm
 
+        opt.choice("--method", method, ("auto", "threshold", "sea"))
         where = opt.parse_position(position)
         options = batch_options(workers, scheduler, force, "skylines")
         report_path = report or out.with_suffix(".json")
         check_writable(out, force)
         check_writable(report_path, force, "--report")
         angles = read_sweep(sweep)
-        spec = load_camera(camera)
-        grid = read_dsm(dsm, surface=dsm_surface_choice(dsm_surface))
+        spec = opt.load_camera_option(camera)
+        grid = read_dsm(dsm, surface=dsm_surface)
         with interruption_reported():
             summary, toml = calibrate_images(images, grid, spec, where, angles, skylines_path(out), fit_k1=fit_k1,
                                              n_lines=n_lines, refraction=refraction, method=method, options=options)

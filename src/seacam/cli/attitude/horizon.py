@@ -1,21 +1,25 @@
-"""``seacam attitude horizon``: the skyline or sea horizon of images, one CSV row per column.
+"""``seacam attitude horizon``: the skyline or sea horizon of frames, one CSV row per column.
 
-With ``--camera`` and ``--altitude`` each image's camera roll and pitch from its (sea)
-horizon go to a second CSV, ``<out stem>_attitude.csv``. A bad image is reported and
-skipped (the run then ends with exit code 2 after writing the others); each image is kept
-as it finishes, so an interrupted run resumes where it stopped: images already in
-``--out`` are skipped unless ``--force``, and a rerun under other settings is refused.
+Frames are image files, folders (their images in name order) or videos. With ``--camera``
+and the camera's height (``--altitude-m`` with ``--lat-deg``, ``--position``, or per frame
+from ``--poses`` / ``--ulog``, which also give each frame's yaw) each frame's camera roll
+and pitch from its (sea) horizon go to a second CSV, ``<out stem>_attitude.csv``. A bad
+frame, or one the pose table does not cover, is reported and skipped (the run then ends
+with exit code 2 after writing the others); each frame is kept as it finishes, so an
+interrupted run resumes where it stopped: frames already in ``--out`` are skipped unless
+``--force``, and a rerun under other settings is refused.
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 
-from seacam.cli.attitude.shared import SCHEDULER_HELP, WORKERS_HELP, batch_options, interruption_reported
+from seacam.cli import options as opt
+from seacam.cli.attitude.shared import (batch_options, interruption_reported, plot_dir_option, report_failed,
+                                        scheduler_option, workers_option)
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 
@@ -24,38 +28,50 @@ __all__ = ["register"]
 
 def register(app: typer.Typer) -> None:
     @app.command("horizon")
+    @opt.old_spellings({"--altitude": "--altitude-m", "--plot": "--plot-dir"})
+    @opt.pose_options
     def horizon_command(
-        images: List[Path] = typer.Argument(..., help="Images (grey or colour, 8 or 16 bit)."),
-        out: Path = typer.Option(..., "--out", help="CSV: file, column, row, confidence (one row per column)."),
-        method: str = typer.Option("auto", "--method", help="auto, threshold (thesis 3.2.2, terrain) or sea."),
-        threshold: Optional[float] = typer.Option(None, "--threshold",
-                                                  help="Manual step threshold of the thesis method: step "
-                                                       "between adjacent rows of the blurred ~1152 px wide "
-                                                       "copy, 0-1 intensity scale (default: Otsu)."),
-        camera: Optional[str] = typer.Option(None, "--camera", help="Camera name or TOML: roll and pitch too."),
-        altitude: Optional[float] = typer.Option(None, "--altitude", help="Camera height above the sea, metres."),
-        lat_deg: float = typer.Option(60.0, "--lat-deg", help="Latitude for the earth's radius, degrees."),
-        yaw_deg: float = typer.Option(0.0, "--yaw-deg", help="Yaw held fixed (a sea horizon cannot give it)."),
-        refraction: Optional[float] = typer.Option(None, "--refraction", help="Refraction coefficient k (0.13)."),
-        json_out: bool = typer.Option(False, "--json", help="Machine-readable summary on stdout."),
+        images: List[Path] = typer.Argument(..., help="Images (grey or colour, 8 or 16 bit), folders of them "
+                                                      "(name order) or videos."),
+        out: Path = opt.out_option("CSV: file, column, row, confidence (one row per column).", required=True),
+        method: str = typer.Option("auto", "--method", help="auto, threshold (thesis 3.2.2, terrain) or sea.",
+                                   metavar="auto|threshold|sea"),
+        threshold: Optional[float] = opt.number_option(
+            None, "--threshold", "Manual step threshold of the thesis method: step between adjacent rows of the "
+            "blurred ~1152 px wide copy, 0-1 intensity scale (default: Otsu).", 0.0, 1.0, open_low=True),
+        camera: Optional[str] = opt.camera_option(required=False, help=opt.CAMERA_HELP + " With the camera's "
+                                                  "height: roll and pitch too."),
+        altitude_m: Optional[float] = opt.number_option(
+            None, "--altitude-m", "Camera height above mean sea level, metres (or --position / --poses).",
+            0.0, opt.MAX_ALTITUDE_M, open_low=True),
+        pose: opt.PoseOptions = None,
+        lat_deg: float = opt.number_option(60.0, "--lat-deg", "Latitude for the earth's radius, degrees.",
+                                           -90.0, 90.0),
+        yaw_deg: float = opt.number_option(0.0, "--yaw-deg", "Yaw held fixed, degrees (a sea horizon cannot give "
+                                           "it; --poses give each frame's).", -360.0, 360.0),
+        refraction: float = opt.refraction_option(),
+        json_out: bool = opt.json_option(),
         force: bool = typer.Option(False, "--force", help="Start over instead of resuming an existing --out."),
-        plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for each image with its horizon drawn."),
-        workers: Optional[int] = typer.Option(None, "--workers", help=WORKERS_HELP),
-        scheduler: Optional[str] = typer.Option(None, "--scheduler", help=SCHEDULER_HELP),
+        plot_dir: Optional[Path] = plot_dir_option("each frame with its horizon drawn"),
+        workers: Optional[int] = workers_option(),
+        scheduler: Optional[str] = scheduler_option(),
     ) -> None:
-        """The skyline / sea horizon in each image; roll and pitch with --camera and --altitude."""
-        if threshold is not None and not math.isfinite(threshold):
-            raise BadInputError("--threshold", f"must be finite, got {threshold!r}")
-        from seacam.attitude.runs import horizon_images
-        from seacam.geometry import DEFAULT_REFRACTION, load_camera
+        """The skyline / sea horizon in each frame; roll and pitch with --camera and its height."""
+        from seacam.attitude.runs import as_frames, horizon_images
 
+        opt.choice("--method", method, ("auto", "threshold", "sea"))
+        position, poses, offset = opt.frame_poses(pose, "roll and pitch")
+        if position is not None:
+            if altitude_m is not None:
+                raise BadInputError("--altitude-m", "give it or --position, not both")
+            lat_deg, _, altitude_m = position
         options = batch_options(workers, scheduler, force, "horizon")
+        spec = None if camera is None else opt.load_camera_option(camera)
+        frames = as_frames(images)
         with interruption_reported():
-            summary = horizon_images(images, out, method=method, threshold=threshold,
-                                     spec=None if camera is None else load_camera(camera), altitude_m=altitude,
-                                     lat_deg=lat_deg, yaw_deg=yaw_deg,
-                                     refraction=DEFAULT_REFRACTION if refraction is None else refraction,
-                                     plot=plot, options=options)
+            summary = horizon_images(frames, out, method=method, threshold=threshold, spec=spec,
+                                     altitude_m=altitude_m, lat_deg=lat_deg, yaw_deg=yaw_deg, refraction=refraction,
+                                     plot=plot_dir, poses=poses, time_offset_s=offset, options=options)
         if json_out:
             typer.echo(dumps_json(summary))
         else:
@@ -69,7 +85,4 @@ def register(app: typer.Typer) -> None:
             if summary["resumed"]:
                 typer.echo(f"kept {summary['resumed']} images from the earlier run")
             typer.echo(f"wrote {summary['out']}" + (f" and {summary['attitude_out']}" if summary["attitude_out"] else ""))
-        if summary["failed"]:
-            first = summary["failed"][0]
-            raise BadInputError("IMAGES", f"{len(summary['failed'])} of {len(images)} images failed; "
-                                          f"first: {first['error']}")
+        report_failed(summary["failed"], len(frames))

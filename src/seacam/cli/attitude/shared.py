@@ -1,5 +1,6 @@
-"""What the attitude commands' options share: the batch runner's
-``--workers``, ``--scheduler`` and ``--force``."""
+"""What the attitude commands' options share: the batch runner's ``--workers``,
+``--scheduler`` and ``--force``, the ``--plot-dir`` folder of per-frame pictures, and the
+one line that ends a batch with failed frames."""
 
 from __future__ import annotations
 
@@ -8,14 +9,34 @@ from typing import Iterator
 
 import typer
 
+from seacam.cli import options as opt
+from seacam.errors import BadInputError
 from seacam.io.batch import BatchInterrupted, BatchOptions, check_batch_options
 
-__all__ = ["batch_options", "interruption_reported", "WORKERS_HELP", "SCHEDULER_HELP"]
+__all__ = ["batch_options", "interruption_reported", "workers_option", "scheduler_option", "plot_dir_option",
+           "report_failed", "MAX_WORKERS"]
 
-WORKERS_HELP = ("Run the images on a local Dask cluster of this many single-thread worker processes "
-                "(default: one after the other in this process); the rows are the same.")
-SCHEDULER_HELP = ("Run the images on an existing Dask cluster at this address (tcp://host:8786); its "
-                  "workers must have seacam and see the input files.")
+MAX_WORKERS = 1024
+
+
+def workers_option():
+    """``--workers N``: a local Dask cluster of N single-thread processes."""
+    return opt.number_option(None, "--workers", "Run the frames on a local Dask cluster of this many single-thread "
+                             "worker processes (default: one after the other in this process); the rows are the same.",
+                             1, MAX_WORKERS)
+
+
+def scheduler_option():
+    """``--scheduler ADDRESS`` of an existing Dask cluster."""
+    return typer.Option(None, "--scheduler", metavar="ADDRESS",
+                        help="Run the frames on an existing Dask cluster at this address (tcp://host:8786); its "
+                             "workers must have seacam and see the input files.")
+
+
+def plot_dir_option(what: str):
+    """``--plot-dir DIR``: a folder of pictures, one per frame (``--plot`` is one picture)."""
+    return typer.Option(None, "--plot-dir", metavar="DIR", file_okay=False,
+                        help=f"Folder for one picture per frame: {what}.")
 
 
 def batch_options(workers: int | None, scheduler: str | None, force: bool, label: str,
@@ -24,6 +45,16 @@ def batch_options(workers: int | None, scheduler: str | None, force: bool, label
     options = BatchOptions(workers=workers, scheduler=scheduler, force=force, progress=progress, label=label)
     check_batch_options(options)
     return options
+
+
+def report_failed(failed: list[dict], total: int) -> None:
+    """Exit 2 with one line when frames of a batch failed (each was reported as skipped)."""
+    if not failed:
+        return
+    first = failed[0]
+    if total == 1:
+        raise BadInputError("IMAGES", first["error"])
+    raise BadInputError("IMAGES", f"{len(failed)} of {total} images failed; first: {first['error']}")
 
 
 @contextlib.contextmanager
