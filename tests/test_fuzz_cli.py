@@ -65,7 +65,7 @@ REQUIRED = {path: [p for p in node.params if p.required] for path, node in LEAVE
 #: same change and adopt seacam.cli.options (a checked range per option) after the merge:
 #: NaN is accepted there today. strict: an entry that starts to pass must be removed.
 NOT_YET_RANGED = {
-    ("sim", "skyline"), ("attitude", "horizon"), ("attitude", "estimate"), ("attitude", "calibrate"),
+    ("sim", "skyline"),
 }
 
 
@@ -396,3 +396,82 @@ def test_the_python_examples_in_docs_cli_md_run():
     assert blocks
     for block in blocks:
         exec(compile(block, "docs/cli.md", "exec"), {})
+
+
+# ------------------------------------------------------------------ the attitude batches
+@pytest.fixture
+def frames(tmp_path, files):
+    """A good 640 x 480 image, a truncated JPEG, a PNG header claiming 100000 x 100000 px."""
+    import struct
+    import zlib
+
+    import cv2
+    import numpy as np
+
+    sky_over_sea = np.full((480, 640), 160, np.uint8)
+    sky_over_sea[240:] = 60
+    good = tmp_path / "good.png"
+    cv2.imwrite(str(good), sky_over_sea)
+    ok, jpeg = cv2.imencode(".jpg", np.full((480, 640), 100, np.uint8))
+    truncated = tmp_path / "truncated.jpg"
+    truncated.write_bytes(jpeg.tobytes()[: len(jpeg) // 2])
+    def chunk(kind: bytes, payload: bytes) -> bytes:
+        return struct.pack(">I", len(payload)) + kind + payload + struct.pack(">I", zlib.crc32(kind + payload))
+
+    bomb = tmp_path / "bomb.png"
+    bomb.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 100_000, 100_000, 8, 0, 0, 0, 0))
+                     + chunk(b"IDAT", zlib.compress(b"\x00" * 64)) + chunk(b"IEND", b""))
+    return {**files, "good": good, "truncated": truncated, "bomb": bomb}
+
+
+ESTIMATE = ["attitude", "estimate", "{good}", "--dsm", "{a_file}", "--camera", "ir-640x480-7.5mm"]
+HORIZON = ["attitude", "horizon", "{good}"]
+ATTITUDE_BAD = [
+    ([*HORIZON, "--out", "{folder}/h.csv", "--threshold", "2"], ["--threshold"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--camera", "ir-640x480-7.5mm", "--altitude-m", "1e308"],
+     ["--altitude-m"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--camera", "ir-640x480-7.5mm", "--altitude", "1e308"], ["--altitude-m"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--camera", "ir-640x480-7.5mm", "--position", "69,18,1e308"],
+     ["--position altitude"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--camera", "ir-640x480-7.5mm", "--poses", "{latin1_csv}"],
+     ["--poses", "UTF-8"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--workers", "0"], ["--workers"]),
+    ([*HORIZON, "--out", "{folder}"], ["--out"]),
+    ([*HORIZON, "--out", "{a_file}/h.csv"], ["--out"]),
+    ([*HORIZON, "--out", "{folder}/h.csv", "--method", "magic"], ["--method"]),
+    ([*ESTIMATE, "--position", "69,18,1e308", "--out", "{folder}/e.csv"], ["--position altitude"]),
+    ([*ESTIMATE, "--position", "69,18,100", "--out", "{folder}/e.csv", "--n-lines", "3000000"], ["--n-lines"]),
+    ([*ESTIMATE, "--position", "69,18,100", "--out", "{folder}/e.csv", "--init-pitch-deg", "1e9"],
+     ["--init-pitch-deg"]),
+    ([*ESTIMATE, "--poses", "{latin1_csv}", "--out", "{folder}/e.csv"], ["--poses", "UTF-8"]),
+    ([*ESTIMATE, "--poses", "{bom_csv}", "--out", "{folder}/e.csv"], ["bom.csv", "missing column"]),
+    ([*ESTIMATE, "--position", "69,18,100", "--camera-attitude-deg", "0,0,0", "--out", "{folder}/e.csv"],
+     ["--camera-attitude-deg"]),
+    ([*ESTIMATE, "--position", "69,18,100", "--out", "{folder}"], ["--out"]),
+    ([*ESTIMATE, "--position", "69,18,100", "--out", "{folder}/e.csv", "--camera", "{latin1_toml}"],
+     ["--camera", "UTF-8"]),
+    (["attitude", "calibrate", "{good}", "{good}", "--dsm", "{a_file}", "--camera", "ir-640x480-7.5mm", "--position",
+      "69,18,100", "--sweep", "{bom_csv}", "--out", "{folder}/c.toml", "--n-lines", "3000000"], ["--n-lines"]),
+    (["attitude", "calibrate", "{good}", "{good}", "--dsm", "{a_file}", "--camera", "ir-640x480-7.5mm", "--position",
+      "69,18,100", "--sweep", "{bom_csv}", "--out", "{folder}"], ["--out"]),
+]
+
+
+@pytest.mark.parametrize("argv, names", ATTITUDE_BAD, ids=lambda v: " ".join(v)[:90] if isinstance(v, list) else None)
+def test_bad_attitude_input(capsys, frames, argv, names):
+    argv = [a.format(**frames) for a in argv]
+    assert_refused(*run(capsys, argv)[::2], *names)
+    assert_no_nan_in(frames["folder"])
+
+
+@pytest.mark.parametrize("image, problem", [("truncated", "truncated JPEG"), ("bomb", "claims")])
+def test_a_bad_frame_is_skipped_with_its_reason(capsys, frames, image, problem):
+    """A frame the batch cannot read is reported (one 'skipped' line) and the run ends with
+    exit 2 and one error line; the good frame's rows are written."""
+    out = frames["folder"] / "h.csv"
+    code, _, err = run(capsys, ["attitude", "horizon", frames["good"], frames[image], "--out", out])
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and code == 2 and len(lines) <= 3, lines
+    assert lines[-1].startswith("seacam: error: IMAGES: ") and problem in lines[-1]
+    assert any(line.startswith("seacam: skipped") and problem in line for line in lines[:-1])
+    assert_no_nan_in(frames["folder"])

@@ -19,7 +19,7 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import (batch_options, interruption_reported, plot_dir_option, report_failed,
+from seacam.cli.attitude.shared import (batch_options, check_outputs, interruption_reported, plot_dir_option, report_failed,
                                         scheduler_option, workers_option)
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
@@ -69,6 +69,7 @@ def register(app: typer.Typer) -> None:
         if position is None and poses is None:
             raise BadInputError("--position", "give the camera's position (or --poses or --ulog)")
         options = batch_options(workers, scheduler, force, "estimate")
+        check_outputs(out, plot_dir)
         spec = opt.load_camera_option(camera)
         frames = as_frames(images)
         grid = read_dsm(dsm, surface=dsm_surface)

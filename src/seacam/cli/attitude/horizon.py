@@ -18,7 +18,7 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import (batch_options, interruption_reported, plot_dir_option, report_failed,
+from seacam.cli.attitude.shared import (batch_options, check_outputs, interruption_reported, plot_dir_option, report_failed,
                                         scheduler_option, workers_option)
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
@@ -66,6 +66,7 @@ def register(app: typer.Typer) -> None:
                 raise BadInputError("--altitude-m", "give it or --position, not both")
             lat_deg, _, altitude_m = position
         options = batch_options(workers, scheduler, force, "horizon")
+        check_outputs(out, plot_dir)
         spec = None if camera is None else opt.load_camera_option(camera)
         frames = as_frames(images)
         with interruption_reported():

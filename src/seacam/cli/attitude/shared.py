@@ -5,16 +5,18 @@ one line that ends a batch with failed frames."""
 from __future__ import annotations
 
 import contextlib
-from typing import Iterator
+from pathlib import Path
+from typing import Iterator, Optional
 
 import typer
 
 from seacam.cli import options as opt
 from seacam.errors import BadInputError
+from seacam.io.atomic import check_writable, check_writable_folder
 from seacam.io.batch import BatchInterrupted, BatchOptions, check_batch_options
 
 __all__ = ["batch_options", "interruption_reported", "workers_option", "scheduler_option", "plot_dir_option",
-           "report_failed", "MAX_WORKERS"]
+           "report_failed", "check_outputs", "MAX_WORKERS"]
 
 MAX_WORKERS = 1024
 
@@ -45,6 +47,14 @@ def batch_options(workers: int | None, scheduler: str | None, force: bool, label
     options = BatchOptions(workers=workers, scheduler=scheduler, force=force, progress=progress, label=label)
     check_batch_options(options)
     return options
+
+
+def check_outputs(out: Path, plot_dir: Optional[Path] = None) -> None:
+    """A batch's --out can be a file (not a folder, not below a file; an existing one is the
+    runner's to resume or, with --force, replace) and --plot-dir a folder."""
+    check_writable(out, True)
+    if plot_dir is not None:
+        check_writable_folder(plot_dir, [], True, "--plot-dir")
 
 
 def report_failed(failed: list[dict], total: int) -> None:
