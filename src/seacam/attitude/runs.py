@@ -141,8 +141,8 @@ def frame_poses(frames, position=None, poses=None, time_offset_s: float = 0.0) -
         try:
             looked_up.append(poses.for_frame(frame.name, frame.time_s, time_offset_s))
         except BadInputError as error:
-            looked_up.append(BadInputError(error.field, error.problem, f"{error.where}: frame {frame.name}"
-                                           if error.where else frame.name))
+            problem = error.problem if frame.name in error.problem else f"frame {frame.name}: {error.problem}"
+            looked_up.append(BadInputError(error.field, problem, error.where))
     return looked_up
 
 
