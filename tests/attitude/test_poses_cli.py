@@ -183,3 +183,26 @@ def test_horizon_takes_each_frames_altitude_from_the_poses(tmp_path, capsys):
     assert code == 0
     wrong = json.loads(capsys.readouterr().out)["images"][0]
     assert abs(wrong["pitch_deg"] + 1.0) > 5 * PITCH_ATOL_DEG
+
+
+def test_a_video_with_its_positions_from_a_px4_log(flight, capsys):
+    """--ulog: the video's frames (1 s apart) at the positions the log gives at their times
+    (fixes at 0, 1, 2 s; a level body; the camera's attitude is what is estimated)."""
+    import importlib.util
+    from pathlib import Path
+
+    from scipy.spatial.transform import Rotation
+
+    spec = importlib.util.spec_from_file_location("ulog_writer", Path(__file__).parents[1] / "io" / "test_ulog.py")
+    writer = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(writer)
+    fixes = [(int(1e6 * row[1]), row[2], row[3], row[4]) for row in flight["rows"]]
+    level = writer.wxyz(Rotation.identity())
+    attitude = [(int(t * 1e6), level) for t in np.arange(0.0, 2.01, 0.5)]
+    log = writer.write_ulog(flight["folder"] / "flight.ulg",
+                            {"vehicle_global_position": (writer.POSITION_FIELDS, fixes),
+                             "vehicle_attitude": (writer.ATTITUDE_FIELDS, attitude)})
+    out = flight["folder"] / "ulog.csv"
+    code = estimate(flight, out, flight["video"], extra=["--ulog", log, "--mount-deg", "0,0,0"])
+    assert code == 0, capsys.readouterr().err
+    assert attitude_errors(read_rows(out)).max() < ATOL_DEG

@@ -51,6 +51,7 @@ __all__ = [
     "lever_arm_option", "parse_attitude", "pick_camera_attitude", "parse_lever_arm",
     "out_option", "out_dir_option", "plot_option", "force_option", "json_option", "seed_option",
     "choice", "plot_path", "read_table", "option_group", "PoseOptions", "pose_options", "posed_camera",
+    "frame_pose_options", "frame_poses",
 ]
 
 #: The highest camera (or body) position accepted, metres above mean sea level: above any
@@ -474,6 +475,34 @@ def posed_camera(spec, pose: PoseOptions, refraction: float):
     mount = Mount.from_angles_deg(m_yaw, m_pitch, m_roll, parse_lever_arm(pose.lever_arm_m))
     return Camera.from_body_pose(spec, lat, lon, alt, body_attitude(roll, pitch, yaw), mount, refraction)
 
+
+def _refused(flag: str):
+    """A hidden option a command takes only to refuse it with its reason (:func:`frame_poses`)."""
+    return typer.Option(None, flag, hidden=True)
+
+
+#: ``@frame_pose_options``: the pose options of a command that works through frames and
+#: finds their attitude (:func:`frame_poses`): --position for all frames, or per frame from
+#: --poses or --ulog (with --mount-deg), --time-s the table-clock time of a video's start.
+#: The attitude options and --frame/--photo are hidden and refused with their reason.
+frame_pose_options = option_group("pose", PoseOptions, {
+    "position": position_option(False, POSITION_HELP + " The same for every frame (or per frame: --poses, --ulog)."),
+    "camera_attitude_deg": _refused("--camera-attitude-deg"),
+    "attitude_deg": _refused("--attitude-deg"),
+    "body_attitude_deg": _refused("--body-attitude-deg"),
+    "mount_deg": typer.Option(None, "--mount-deg", metavar="ROLL,PITCH,YAW",
+                              help="With --ulog: the camera mount ROLL,PITCH,YAW relative to the body, degrees."),
+    "lever_arm_m": _refused("--lever-arm-m"),
+    "poses": typer.Option(None, "--poses", metavar="FILE.csv",
+                          help="Per-frame pose CSV (docs/poses.md; alt_m above mean sea level): each frame's "
+                               "position, by file name or, for a video's frames, by time."),
+    "frame": _refused("--frame"),
+    "time_s": number_option(None, "--time-s", "Time of a video's first frame on the clock of --poses or --ulog, "
+                                              "seconds (default 0)."),
+    "ulog": typer.Option(None, "--ulog", metavar="FILE.ulg",
+                         help="PX4 flight log (.ulg): each frame's position at its time."),
+    "photo": _refused("--photo"),
+})
 
 def frame_poses(pose: PoseOptions, finds: str):
     """The pose options of a command that works through frames and ``finds`` their attitude

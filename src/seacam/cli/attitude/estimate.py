@@ -29,7 +29,7 @@ __all__ = ["register"]
 def register(app: typer.Typer) -> None:
     @app.command("estimate")
     @opt.old_spellings({"--plot": "--plot-dir"})
-    @opt.pose_options
+    @opt.frame_pose_options
     def estimate_command(
         images: List[Path] = typer.Argument(..., help="Images, folders (their images in name order) or videos, "
                                                       "in sequence order."),

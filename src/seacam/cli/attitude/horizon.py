@@ -29,7 +29,7 @@ __all__ = ["register"]
 def register(app: typer.Typer) -> None:
     @app.command("horizon")
     @opt.old_spellings({"--altitude": "--altitude-m", "--plot": "--plot-dir"})
-    @opt.pose_options
+    @opt.frame_pose_options
     def horizon_command(
         images: List[Path] = typer.Argument(..., help="Images (grey or colour, 8 or 16 bit), folders of them "
                                                       "(name order) or videos."),
