@@ -89,7 +89,7 @@ def test_each_frame_at_its_own_position(flight, capsys):
     assert [r["mode"] for r in rows] == ["global", "tracking", "tracking"]
     assert attitude_errors(rows).max() < ATOL_DEG
     manifest = json.loads((out.parent / (out.name + ".manifest.json")).read_text())
-    assert manifest["settings"]["--poses"] == str(flight["poses"])
+    assert manifest["settings"]["pose_source"] == str(flight["poses"])
     # the positions matter: the first frame's position for all gets the moved frames wrong
     first = ",".join(str(v) for v in flight["rows"][0][2:5])
     fixed = flight["folder"] / "fixed.csv"
@@ -206,3 +206,15 @@ def test_a_video_with_its_positions_from_a_px4_log(flight, capsys):
     code = estimate(flight, out, flight["video"], extra=["--ulog", log, "--mount-deg", "0,0,0"])
     assert code == 0, capsys.readouterr().err
     assert attitude_errors(read_rows(out)).max() < ATOL_DEG
+
+
+def test_a_changed_pose_table_is_not_resumed(flight, capsys):
+    out = flight["folder"] / "changed.csv"
+    poses = flight["folder"] / "changed_poses.csv"
+    poses.write_text(flight["poses"].read_text())
+    assert estimate(flight, out, flight["images"][0], extra=["--poses", poses]) == 0
+    poses.write_text(flight["poses"].read_text().replace(",40.0,", ",41.0,"))
+    capsys.readouterr()
+    assert estimate(flight, out, *flight["images"][:2], extra=["--poses", poses]) == 2
+    err = capsys.readouterr().err
+    assert "--poses/--ulog" in err and "differs from the earlier run" in err and err.count("\n") == 1

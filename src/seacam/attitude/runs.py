@@ -12,6 +12,7 @@ independent items (``horizon_images``, the skyline detection of ``calibrate_imag
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -91,6 +92,10 @@ _SCENE_FLAGS = {"camera_intrinsics": "--camera", "camera_distortion": "--camera"
 
 
 # ------------------------------------------------------------------------------- frames
+#: The most frames one batch works through (as many as seacam.io.frames.collect_frames takes).
+MAX_FRAMES = 1_000_000
+
+
 def as_frames(images) -> list:
     """``seacam.io.frames.Frame`` objects of ``images``: Frames as they are; a path stands
     for what :func:`seacam.io.frames.collect_frames` makes of it (a folder's images, a
@@ -105,7 +110,7 @@ def as_frames(images) -> list:
             continue
         path = Path(image)
         try:
-            frames += collect_frames([path], field="IMAGES")
+            frames += collect_frames([path], max_frames=max(1, MAX_FRAMES - len(frames)), field="IMAGES")
         except BadInputError:
             if not path.is_file():
                 raise
@@ -161,7 +166,9 @@ def camera_position(spec, pose, refraction: float = DEFAULT_REFRACTION) -> tuple
 def _pose_settings(position, poses, time_offset_s: float) -> dict[str, Any]:
     if poses is None:
         return {"--position": list(position)}
-    return {"--poses": poses.source, "poses_rows": len(poses), "--time-s": time_offset_s}
+    source = Path(poses.source)
+    content = hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else None
+    return {"pose_source": poses.source, "pose_source_sha256": content, "--time-s": time_offset_s}
 
 
 # ------------------------------------------------------------------------------- estimate
@@ -290,7 +297,7 @@ def estimate_images(images: Sequence, dsm, spec, position: tuple[float, float, f
                 "--init-roll-deg": init_roll_deg, "--init-pitch-deg": init_pitch_deg, "--yaw-deg": yaw_deg,
                 "--skyline": [str(p) for p in skylines] if skylines else None, **asdict(config)}
     flags = {**_SCENE_FLAGS, "dsm_sigma_cells": "--equal-weights", "dsm_roughness_factor": "--equal-weights",
-             "poses_rows": "--poses"}
+             "pose_source": "--poses/--ulog", "pose_source_sha256": "--poses/--ulog"}
     items = [Item(frame_key(f), (frame_key(f), f, str(skylines[i]) if skylines else None, where[i]),
                   chain="sequence") for i, f in enumerate(frames)]
     result = run_batch(items, _estimate_item, context, [Table(Path(out), ESTIMATE_HEADER)],
@@ -421,7 +428,7 @@ def horizon_images(images: Sequence, out: Path, *, method: str = "auto", thresho
     context = _HorizonContext(config, size, None if plot is None else Path(plot))
     items = [Item(frame_key(f), (frame_key(f), f, *cameras[i])) for i, f in enumerate(frames)]
     result = run_batch(items, _horizon_item, context, tables,
-                       Manifest("seacam attitude horizon", settings, flags={**_SCENE_FLAGS, "poses_rows": "--poses"}),
+                       Manifest("seacam attitude horizon", settings, flags={**_SCENE_FLAGS, "pose_source": "--poses/--ulog", "pose_source_sha256": "--poses/--ulog"}),
                        options)
     return {"out": str(out), "attitude_out": None if spec is None else str(attitude_path(out)),
             "images": [result.info[name] for name in result.new], "failed": result.failed,
