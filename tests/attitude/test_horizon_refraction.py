@@ -70,7 +70,7 @@ def test_attitude_horizon_resolves_refraction(tmp_path, rng):
     cv2.imwrite(str(image), sea_image(rows, rng))
     (tmp_path / "narrow.toml").write_text(TOML)
     result = CliRunner().invoke(app, ["attitude", "horizon", str(image), "--out", str(tmp_path / "h.csv"),
-                                      "--camera", str(tmp_path / "narrow.toml"), "--altitude", str(ALTITUDE_M),
+                                      "--camera", str(tmp_path / "narrow.toml"), "--altitude-m", str(ALTITUDE_M),
                                       "--lat-deg", str(LAT_DEG), "--method", "sea", "--json"],
                                 catch_exceptions=False)
     assert result.exit_code == 0, result.output
