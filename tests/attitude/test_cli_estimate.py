@@ -213,3 +213,21 @@ def test_killed_estimate_resumes_the_chain(scene, capsys):
     timing = ("seconds", "detect_seconds")
     assert ([{k: v for k, v in r.items() if k not in timing} for r in read_rows(part)]
             == [{k: v for k, v in r.items() if k not in timing} for r in read_rows(whole)])
+
+
+def test_rejected_attitude_is_a_failed_frame_not_a_row(scene, capsys):
+    """The skyline seen from 100 m matched against the elements seen from 3000 m (a wrong
+    altitude given: a wrong answer the estimator can tell by its residual) is reported as
+    failed, never written; a flagged verdict is printed with its reason."""
+    out = scene["folder"] / "rejected.csv"
+    args = base_args(scene, out)
+    args[args.index("--position") + 1] = f"{LAT},{LON},3000"
+    code = main(args + [str(scene["images"][0])])
+    captured = capsys.readouterr()
+    assert code == 2, captured
+    assert "photo0.png" in captured.err and "attitude rejected" in captured.err
+    assert captured.err.count("\n") == 1
+    assert read_rows(out) == []
+    good = scene["folder"] / "good.csv"
+    assert main(base_args(scene, good) + [str(scene["images"][0])]) == 0
+    assert [r["verdict"] for r in read_rows(good)] == ["ok"]

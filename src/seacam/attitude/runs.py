@@ -35,7 +35,7 @@ __all__ = ["setup_scene", "load_image", "detect", "estimate_images", "horizon_im
            "ATTITUDE_HEADER", "ELEMENTS_HEADER"]
 
 ESTIMATE_HEADER = ["file", "roll_deg", "pitch_deg", "yaw_deg", "residual_px", "n_points", "yaw_observable",
-                   "yaw_uniqueness", "mode", "seconds", "detect_seconds"]
+                   "yaw_uniqueness", "mode", "verdict", "verdict_reason", "seconds", "detect_seconds"]
 HORIZON_HEADER = ["file", "column", "row", "confidence"]
 ATTITUDE_HEADER = ["file", "roll_deg", "pitch_deg", "residual_px", "method", "quality"]
 ELEMENTS_HEADER = ["azimuth_deg", "elevation_deg", "distance_m", "height_m", "lat_deg", "lon_deg",
@@ -226,6 +226,10 @@ def _estimate_item(context: _EstimateContext, payload, previous) -> ItemResult:
         result = estimator.estimate(detected, _guess(context, previous))
     except BadInputError as error:
         raise BadInputError(error.field, error.problem, key) from None
+    if not result.ok:
+        # a rejected estimate is a failed frame, never a row (nor the next frame's guess)
+        raise BadInputError("image", f"attitude rejected: {result.verdict_reason} (residual "
+                            f"{result.residual_px:.2f} px over {result.n_points} points)", key)
     row = {"file": key, **result.as_row(), "mode": result.mode, "detect_seconds": round(detect_seconds, 5)}
     if context.plot is not None:
         if image is None:
@@ -236,8 +240,8 @@ def _estimate_item(context: _EstimateContext, payload, previous) -> ItemResult:
                            f"{frame.name}: roll {result.roll_deg:.3f}, pitch {result.pitch_deg:.3f}, "
                            f"yaw {yaw_text} deg; residual {result.residual_px:.2f} px")
     cells = [row["file"], row["roll_deg"], row["pitch_deg"], row["yaw_deg"], row["residual_px"], row["n_points"],
-             "true" if row["yaw_observable"] else "false", row["yaw_uniqueness"], row["mode"], row["seconds"],
-             row["detect_seconds"]]
+             "true" if row["yaw_observable"] else "false", row["yaw_uniqueness"], row["mode"], row["verdict"],
+             row["verdict_reason"], row["seconds"], row["detect_seconds"]]
     return ItemResult(([cells],), row)
 
 
@@ -297,6 +301,7 @@ def estimate_images(images: Sequence, dsm, spec, position: tuple[float, float, f
                 "--init-roll-deg": init_roll_deg, "--init-pitch-deg": init_pitch_deg, "--yaw-deg": yaw_deg,
                 "--skyline": [str(p) for p in skylines] if skylines else None, **asdict(config)}
     flags = {**_SCENE_FLAGS, "dsm_sigma_cells": "--equal-weights", "dsm_roughness_factor": "--equal-weights",
+             "max_residual_px": "--max-residual-px", "doubtful_residual_px": "--max-residual-px",
              "pose_source": "--poses/--ulog", "pose_source_sha256": "--poses/--ulog"}
     items = [Item(frame_key(f), (frame_key(f), f, str(skylines[i]) if skylines else None, where[i]),
                   chain="sequence") for i, f in enumerate(frames)]

@@ -51,6 +51,10 @@ def register(app: typer.Typer) -> None:
         equal_weights: bool = typer.Option(False, "--equal-weights",
                                            help="Weigh every skyline point alike (the thesis) instead of by the "
                                                 "error the DSM's cell and relief leave at its distance."),
+        max_residual_px: float = opt.number_option(
+            5.0, "--max-residual-px", "A fit whose RMS residual exceeds the larger of this and 4 times what "
+            "the detector and the DSM's cell allow (with its median point off too) is rejected: reported as "
+            "failed, not written (docs/attitude.md says how it was chosen), px.", 0.001, 1e6),
         method: str = typer.Option("auto", "--method", help="Skyline detector: auto, threshold or sea.",
                                    metavar="auto|threshold|sea"),
         json_out: bool = opt.json_option(),
@@ -73,7 +77,10 @@ def register(app: typer.Typer) -> None:
         spec = opt.load_camera_option(camera)
         frames = as_frames(images)
         grid = read_dsm(dsm, surface=dsm_surface)
-        config = EstimateConfig(dsm_sigma_cells=0.0, dsm_roughness_factor=0.0) if equal_weights else None
+        weights = {"dsm_sigma_cells": 0.0, "dsm_roughness_factor": 0.0} if equal_weights else {}
+        config = EstimateConfig(max_residual_px=max_residual_px,
+                                doubtful_residual_px=min(EstimateConfig.doubtful_residual_px, max_residual_px),
+                                **weights)
         with interruption_reported():
             summary = estimate_images(frames, grid, spec, position, out, poses=poses, time_offset_s=offset,
                                       init_roll_deg=init_roll_deg, init_pitch_deg=init_pitch_deg, yaw_deg=yaw_deg,
@@ -86,6 +93,7 @@ def register(app: typer.Typer) -> None:
                 yaw = "unobservable" if row["yaw_deg"] is None else f"{row['yaw_deg']:.4f}"
                 typer.echo(f"{Path(row['file']).name}: roll {row['roll_deg']:.4f}  pitch {row['pitch_deg']:.4f}  "
                            f"yaw {yaw}  (residual {row['residual_px']:.2f} px, {row['n_points']} points, "
-                           f"{row['mode']}, {1e3 * row['seconds']:.1f} ms)")
+                           f"{row['mode']}, {1e3 * row['seconds']:.1f} ms)"
+                           + ("" if row.get("verdict", "ok") == "ok" else f"  {row['verdict']}: {row['verdict_reason']}"))
             typer.echo(f"wrote {summary['out']}")
         report_failed(summary["failed"], len(frames))
