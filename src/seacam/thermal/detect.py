@@ -1,0 +1,157 @@
+"""Objects on the sea found by an adaptive Gaussian mixture background model (thesis
+6.2.1, 5.2.4): OpenCV's ``bgsegm`` MOG (the Stauffer-Grimson family the thesis used through
+BGSLibrary) or MOG2, a morphological closing, connected components, and each blob's
+boundary and box.
+
+Flat-field corrections (FFC) shift the whole frame's offset at once; a per-pixel model
+would then call the whole frame foreground (thesis 6.2.1: "might fail when the thermal
+camera is performing sudden noise corrections"). The detector watches the frame's global
+offset (its median) and, on a jump, restarts the model from a median-filtered copy of the
+jump frame (small objects removed), so that no frame is lost and no false frame-wide blob
+is reported.
+
+The sea's slow pattern (vignetting, the sky's reflection, cloud shadows sweeping through a
+moving camera's view) is removed before the model sees the frame: each frame minus its
+large-scale median (``background_px`` across, much larger than any object), so that the
+mixture models the sensor noise and waves, which stay put while the camera moves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from seacam.errors import BadInputError
+
+__all__ = ["Blob", "DetectorConfig", "Detector"]
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Settings of the detector (8-bit grey levels where a level is meant).
+
+    ``method``: "mog" (bgsegm MOG) or "mog2"; ``history`` frames of memory;
+    ``mixtures`` Gaussians per pixel; ``background_ratio`` of the weight that is sea;
+    ``noise_sigma`` initial standard deviation of a new Gaussian (MOG), levels;
+    ``var_threshold`` (MOG2, squared Mahalanobis distance); ``min_area_px`` smallest blob
+    kept; ``max_area_px`` largest; ``close_px`` closing kernel side (0: none);
+    ``jump_levels`` median change between frames taken as an FFC jump;
+    ``max_foreground_fraction``: a frame more foreground than this restarts the model;
+    ``init_median_px``: the median filter that wipes objects from a restart frame.
+    """
+
+    method: str = "mog"
+    history: int = 200
+    mixtures: int = 5
+    background_ratio: float = 0.7
+    noise_sigma: float = 15.0
+    var_threshold: float = 25.0
+    min_area_px: int = 3
+    max_area_px: int = 20_000
+    close_px: int = 3
+    jump_levels: float = 3.0
+    max_foreground_fraction: float = 0.1
+    init_median_px: int = 31
+    background_px: int = 64
+    smooth: bool = True
+
+    def __post_init__(self):
+        if self.method not in ("mog", "mog2"):
+            raise BadInputError("--method", f"must be 'mog' or 'mog2', got {self.method!r}")
+        if self.init_median_px % 2 == 0 or self.init_median_px < 3:
+            raise BadInputError("init_median_px", "must be odd and >= 3")
+        if self.background_px < 8:
+            raise BadInputError("background_px", "must be >= 8")
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One foreground object: ``box_px`` (u0, v0, u1, v1), u1/v1 exclusive; ``centre_px``
+    (u, v) mean of its pixels; ``pixels_px`` (N, 2) its pixels as (u, v); ``boundary_px``
+    (M, 2) its outer contour."""
+
+    box_px: tuple[int, int, int, int]
+    centre_px: tuple[float, float]
+    pixels_px: np.ndarray
+    boundary_px: np.ndarray
+
+    @property
+    def area_px(self) -> int:
+        return len(self.pixels_px)
+
+
+class Detector:
+    """A stream's background model: feed frames in order with :meth:`detect`."""
+
+    def __init__(self, config: DetectorConfig = DetectorConfig()):
+        self.config = config
+        self._model = None
+        self._median: float | None = None
+        self.resets = 0
+
+    def _new_model(self):
+        c = self.config
+        if c.method == "mog":
+            return cv2.bgsegm.createBackgroundSubtractorMOG(c.history, c.mixtures, c.background_ratio, c.noise_sigma)
+        model = cv2.createBackgroundSubtractorMOG2(c.history, c.var_threshold, False)
+        model.setNMixtures(c.mixtures)
+        model.setBackgroundRatio(c.background_ratio)
+        return model
+
+    def _restart(self, image: np.ndarray) -> None:
+        self._model = self._new_model()
+        self._model.apply(cv2.medianBlur(image, self.config.init_median_px), learningRate=1.0)
+        self.resets += 1
+
+    def flatten(self, image: np.ndarray) -> np.ndarray:
+        """The frame minus its large-scale median, around grey level 128 (H, W) uint8."""
+        height, width = image.shape
+        step = max(1, self.config.background_px // 16)
+        small = cv2.resize(image, (max(1, width // step), max(1, height // step)), interpolation=cv2.INTER_AREA)
+        size = 2 * (self.config.background_px // (2 * step)) + 1
+        background = cv2.resize(cv2.medianBlur(small, min(size, 255)), (width, height), interpolation=cv2.INTER_LINEAR)
+        flat = np.clip(image.astype(np.int16) - background + 128, 0, 255).astype(np.uint8)
+        # a 3 x 3 smoothing halves the pixel noise; a 3-pixel person keeps its contrast
+        return cv2.GaussianBlur(flat, (3, 3), 0.8) if self.config.smooth else flat
+
+    def detect(self, image: np.ndarray) -> tuple[list[Blob], bool]:
+        """The blobs of the next 8-bit frame (H, W) and whether the model was restarted
+        (the first frame, an FFC jump, or a frame-wide change)."""
+        if image.dtype != np.uint8 or image.ndim != 2:
+            raise BadInputError("FRAMES", "the detector takes 8-bit grey frames")
+        median = float(np.median(image[::4, ::4]))
+        restarted = False
+        if self._model is None or abs(median - self._median) > self.config.jump_levels:
+            restarted = True
+        self._median = median
+        flat = self.flatten(image)
+        if restarted:
+            self._restart(flat)
+        mask = self._model.apply(flat)
+        if np.count_nonzero(mask) > self.config.max_foreground_fraction * mask.size:
+            self._restart(flat)
+            restarted = True
+            mask = self._model.apply(flat)
+        return self._blobs(mask), restarted
+
+    def _blobs(self, mask: np.ndarray) -> list[Blob]:
+        c = self.config
+        mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
+        if c.close_px > 1:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        blobs = []
+        for i in range(1, count):
+            u0, v0, w, h, area = (int(x) for x in stats[i])
+            if not c.min_area_px <= area <= c.max_area_px:
+                continue
+            window = (labels[v0:v0 + h, u0:u0 + w] == i).astype(np.uint8)
+            rows, cols = np.nonzero(window)
+            pixels = np.column_stack([cols + u0, rows + v0]).astype(float)
+            contours, _ = cv2.findContours(window, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            boundary = max(contours, key=len).reshape(-1, 2) + (u0, v0)
+            blobs.append(Blob((u0, v0, u0 + w, v0 + h), (float(centroids[i][0]), float(centroids[i][1])),
+                              pixels, boundary.astype(float)))
+        return blobs
