@@ -39,7 +39,13 @@ class DetectorConfig:
     kept; ``max_area_px`` largest; ``close_px`` closing kernel side (0: none);
     ``jump_levels`` median change between frames taken as an FFC jump;
     ``max_foreground_fraction``: a frame more foreground than this restarts the model;
-    ``init_median_px``: the median filter that wipes objects from a restart frame.
+    ``init_median_px``: the median filter that wipes objects from a restart frame;
+    ``background_px``: the scale of the sea's slow pattern removed first; ``smooth`` a
+    3 x 3 Gaussian before the model; ``contrast_sigmas``: a blob is kept only if its
+    strongest pixel stands that many noise deviations (the frame's robust spread) off the
+    sea: the mixture's test is per pixel, this one is per object (waves mirroring the
+    cold sky make 6-sigma pixels by the thousand); ``polarity``: "warm" keeps objects
+    warmer than the sea (people, boats, pallets in the sun), "both" colder ones too.
     """
 
     method: str = "mog"
@@ -56,10 +62,14 @@ class DetectorConfig:
     init_median_px: int = 31
     background_px: int = 64
     smooth: bool = True
+    contrast_sigmas: float = 11.0
+    polarity: str = "warm"
 
     def __post_init__(self):
         if self.method not in ("mog", "mog2"):
             raise BadInputError("--method", f"must be 'mog' or 'mog2', got {self.method!r}")
+        if self.polarity not in ("warm", "both"):
+            raise BadInputError("--polarity", f"must be 'warm' or 'both', got {self.polarity!r}")
         if self.init_median_px % 2 == 0 or self.init_median_px < 3:
             raise BadInputError("init_median_px", "must be odd and >= 3")
         if self.background_px < 8:
@@ -134,10 +144,15 @@ class Detector:
             self._restart(flat)
             restarted = True
             mask = self._model.apply(flat)
-        return self._blobs(mask), restarted
+        return self._blobs(mask, flat), restarted
 
-    def _blobs(self, mask: np.ndarray) -> list[Blob]:
+    def _blobs(self, mask: np.ndarray, flat: np.ndarray) -> list[Blob]:
         c = self.config
+        sample = flat[::2, ::2].astype(np.float32)
+        noise = max(1.0, 1.4826 * float(np.median(np.abs(sample - np.median(sample)))))
+        contrast = flat.astype(np.float32) - 128.0
+        if c.polarity == "both":
+            contrast = np.abs(contrast)
         mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
         if c.close_px > 1:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
@@ -148,6 +163,8 @@ class Detector:
             if not c.min_area_px <= area <= c.max_area_px:
                 continue
             window = (labels[v0:v0 + h, u0:u0 + w] == i).astype(np.uint8)
+            if contrast[v0:v0 + h, u0:u0 + w][window > 0].max() < c.contrast_sigmas * noise:
+                continue
             rows, cols = np.nonzero(window)
             pixels = np.column_stack([cols + u0, rows + v0]).astype(float)
             contours, _ = cv2.findContours(window, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)

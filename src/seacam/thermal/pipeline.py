@@ -1,0 +1,234 @@
+"""The live pipeline (thesis 6.5): each frame's objects detected, located, cut into chips
+and classified; objects tracked across frames by their position on the sea; an alert for
+a possible person as soon as a track's P(person) passes a threshold lower than the one
+for other classes, so that a person taken for a buoy is still shown to the operator.
+
+A stream is cut into chunks of frames, each an item of the shared batch runner
+(:mod:`seacam.io.batch`: resumable, a bad frame reported and skipped): each chunk starts
+its own background model on its first frame (the restart an FFC jump gets), so chunks are
+independent. Tracking runs after, over the detections in frame order.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from seacam.errors import BadInputError, SeacamError
+from seacam.geometry import CameraSpec, LocalFrame
+from seacam.geometry.poses import camera_from_pose
+from seacam.io.atomic import atomic_write_bytes
+from seacam.io.batch import ItemResult
+from seacam.io.frames import Frame
+from seacam.io.poses import PoseTable
+from seacam.thermal.chips import ChipConfig, auto_label, chip_side_px, cut_chip
+from seacam.thermal.detect import Detector, DetectorConfig
+from seacam.thermal.frames import Normalisation, load_thermal, to_8bit
+from seacam.thermal.objects import object_geometry
+
+__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "process_chunk", "track",
+           "tracks_geojson", "check_poses", "PERSON_NAMES"]
+
+PERSON_NAMES = ("person", "human")
+DETECTION_COLUMNS = ["frame", "time_s", "object", "u_px", "v_px", "box_u0", "box_v0", "box_u1", "box_v1",
+                     "area_px", "area_m2", "lat_deg", "lon_deg", "distance_m", "angle_deg", "auto_label",
+                     "restarted"]
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """``person_alert``: P(person) at which a track raises an alert; ``other_alert``: the
+    probability at which another class is reported; ``gate_m``: the largest jump on the
+    sea between a track's detections; ``max_gap_s``: a track unseen longer ends;
+    ``chunk_frames``: frames per batch item; ``annotate``: write annotated frames."""
+
+    detector: DetectorConfig = DetectorConfig()
+    chips: ChipConfig = ChipConfig()
+    person_alert: float = 0.2
+    other_alert: float = 0.5
+    gate_m: float = 8.0
+    max_gap_s: float = 2.0
+    chunk_frames: int = 200
+    annotate: bool = True
+
+    def __post_init__(self):
+        if not 0.0 < self.person_alert <= self.other_alert <= 1.0:
+            raise BadInputError("--person-alert", "needs 0 < person alert <= other alert <= 1")
+
+
+@dataclass(frozen=True)
+class Context:
+    """What every chunk needs: the frames, their poses, the camera, the normalisation,
+    the settings, the model folder (None: detection only) and the output folder."""
+
+    frames: tuple
+    poses: PoseTable
+    spec: CameraSpec
+    normalisation: Normalisation
+    config: PipelineConfig
+    model: str | None
+    out: str
+    classes: tuple = field(default=())
+
+
+def check_poses(frames: list[Frame], poses: PoseTable) -> None:
+    """Every frame has a pose: else BadInputError naming ``--poses`` and the first frame
+    without one."""
+    for frame in frames:
+        try:
+            poses.for_frame(frame.name, frame.time_s)
+        except BadInputError as error:
+            raise BadInputError("--poses", f"does not cover frame {frame.name} ({error.problem})",
+                                poses.source) from None
+
+
+def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normalisation, camera,
+                  config: ChipConfig) -> tuple[list[dict], bool, np.ndarray]:
+    """One frame's objects: geometry and chips (8 and, from 16-bit counts, 16 bit).
+    Returns (objects, whether the model restarted, the 8-bit frame)."""
+    image8 = to_8bit(counts, normalisation)
+    blobs, restarted = detector.detect(image8)
+    objects = []
+    for blob in blobs:
+        geometry = object_geometry(camera, blob.pixels_px)
+        if geometry is None:
+            continue
+        side = chip_side_px(geometry.pixel_m, config)
+        objects.append({"blob": blob, "geometry": geometry, "chip8": cut_chip(image8, blob.centre_px, side,
+                                                                                config.input_px),
+                        "chip16": cut_chip(counts, blob.centre_px, side, config.input_px)
+                        if counts.dtype == np.uint16 else None})
+    return objects, restarted, image8
+
+
+def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, config: PipelineConfig) -> bytes:
+    picture = cv2.cvtColor(image8, cv2.COLOR_GRAY2BGR)
+    for i, item in enumerate(objects):
+        u0, v0, u1, v1 = item["blob"].box_px
+        text, colour = "", (0, 200, 0)
+        if probabilities is not None:
+            p = probabilities[i]
+            best = int(np.argmax(p))
+            text = f"{classes[best]} {p[best]:.2f}"
+            person = [k for k, c in enumerate(classes) if c.lower() in PERSON_NAMES]
+            if person and p[person[0]] >= config.person_alert:
+                colour, text = (0, 0, 255), f"PERSON? {p[person[0]]:.2f}"
+        cv2.rectangle(picture, (u0 - 2, v0 - 2), (u1 + 1, v1 + 1), colour, 1)
+        if text:
+            cv2.putText(picture, text, (u0, max(8, v0 - 4)), cv2.FONT_HERSHEY_PLAIN, 0.8, colour, 1)
+    ok, data = cv2.imencode(".png", picture)
+    return data.tobytes()
+
+
+def process_chunk(context: Context, indices, previous=None) -> ItemResult:
+    """The batch runner's work: detect (and classify) the frames ``indices`` in order.
+    A frame that cannot be read or posed is reported on stderr and skipped."""
+    model = None
+    if context.model is not None:
+        from seacam.thermal.classifier import load_model
+
+        model = load_model(Path(context.model))
+    detector = Detector(context.config.detector)
+    rows, skipped = [], []
+    for index in indices:
+        frame = context.frames[index]
+        try:
+            counts = load_thermal(frame)
+            camera = camera_from_pose(context.spec, context.poses.for_frame(frame.name, frame.time_s))
+            if counts.shape != (camera.intrinsics.height, camera.intrinsics.width):
+                raise BadInputError("FRAMES", f"is {counts.shape[1]} x {counts.shape[0]} px, the camera "
+                                    f"{camera.intrinsics.width} x {camera.intrinsics.height}", frame.name)
+        except SeacamError as error:
+            skipped.append({"frame": frame.name, "error": str(error)})
+            print(f"seacam: skipped frame {frame.name}: {error}", file=sys.stderr)
+            continue
+        objects, restarted, image8 = frame_objects(detector, counts, context.normalisation, camera,
+                                                   context.config.chips)
+        probabilities = None
+        if model is not None and objects:
+            probabilities = model.probabilities(np.stack([o["chip8" if model.settings.bits == 8 else "chip16"]
+                                                          for o in objects]),
+                                                np.array([o["geometry"].area_m2 for o in objects]))
+        for i, item in enumerate(objects):
+            blob, g = item["blob"], item["geometry"]
+            row = [frame.name, frame.time_s if frame.time_s is not None else float(index), i,
+                   blob.centre_px[0], blob.centre_px[1], *blob.box_px, blob.area_px, g.area_m2, g.lat_deg,
+                   g.lon_deg, g.distance_m, g.angle_deg, auto_label(g.area_m2), int(restarted)]
+            if model is not None:
+                row += [float(p) for p in probabilities[i]]
+            rows.append(row)
+        if context.config.annotate:
+            classes = model.classes if model is not None else ()
+            atomic_write_bytes(Path(context.out) / "annotated" / f"{Path(frame.name).stem.replace('#', '_')}.png",
+                               _annotate(image8, objects, probabilities, classes, context.config))
+    return ItemResult((rows,), {"skipped": skipped, "resets": detector.resets})
+
+
+def track(records: list[dict], classes: list[str], config: PipelineConfig) -> list[dict]:
+    """Tracks from detection records (dicts of the detections table, with ``p_<class>``
+    columns), in frame order: each detection joins the nearest live track within
+    ``gate_m`` on the sea or starts one. Each track: its detections, mean position, mean
+    class probabilities, most likely class, and its alert (the first detection at which
+    the running mean P(person) reached ``person_alert``)."""
+    if not records:
+        return []
+    origin = LocalFrame(float(records[0]["lat_deg"]), float(records[0]["lon_deg"]))
+    person = next((c for c in classes if c.lower() in PERSON_NAMES), None)
+    tracks: list[dict] = []
+    by_frame: dict = {}
+    for r in records:
+        by_frame.setdefault((float(r["time_s"]), r["frame"]), []).append(r)
+    for (time_s, frame), detections in sorted(by_frame.items(), key=lambda kv: kv[0][0]):
+        points = origin.geodetic_to_ned(np.array([float(d["lat_deg"]) for d in detections]),
+                                        np.array([float(d["lon_deg"]) for d in detections]), 0.0)[:, :2]
+        live = [t for t in tracks if time_s - t["last_time_s"] <= config.max_gap_s]
+        taken = set()
+        pairs = sorted(((float(np.hypot(*(p - t["position"]))), i, id(t), t) for i, p in enumerate(points)
+                        for t in live), key=lambda x: x[:3])
+        assigned = {}
+        for distance, i, _, t in pairs:
+            if distance > config.gate_m or i in assigned or id(t) in taken:
+                continue
+            assigned[i] = t
+            taken.add(id(t))
+        for i, d in enumerate(detections):
+            t = assigned.get(i)
+            if t is None:
+                t = {"id": len(tracks) + 1, "points": [], "probabilities": [], "first_frame": frame,
+                     "first_time_s": time_s, "alert": None, "lat": [], "lon": []}
+                tracks.append(t)
+            t["points"].append(points[i])
+            t["position"] = points[i]
+            t["last_time_s"], t["last_frame"] = time_s, frame
+            t["lat"].append(float(d["lat_deg"]))
+            t["lon"].append(float(d["lon_deg"]))
+            if classes:
+                t["probabilities"].append([float(d[f"p_{c}"]) for c in classes])
+                mean = np.mean(t["probabilities"], axis=0)
+                if person is not None and t["alert"] is None and mean[classes.index(person)] >= config.person_alert:
+                    t["alert"] = {"frame": frame, "time_s": time_s, "p_person": float(mean[classes.index(person)])}
+    result = []
+    for t in tracks:
+        mean = np.mean(t["probabilities"], axis=0) if t["probabilities"] else None
+        best = None if mean is None else classes[int(np.argmax(mean))]
+        result.append({"id": t["id"], "detections": len(t["points"]), "first_frame": t["first_frame"],
+                       "last_frame": t["last_frame"], "first_time_s": t["first_time_s"],
+                       "last_time_s": t["last_time_s"], "lat_deg": float(np.mean(t["lat"])),
+                       "lon_deg": float(np.mean(t["lon"])),
+                       "probabilities": None if mean is None else dict(zip(classes, map(float, mean))),
+                       "class": best if mean is None or mean.max() >= config.other_alert else "unsure",
+                       "alert": t["alert"]})
+    return result
+
+
+def tracks_geojson(tracks: list[dict]) -> dict:
+    """A GeoJSON FeatureCollection: one point per track (mean position) with its class
+    probabilities, class, detection count and alert."""
+    return {"type": "FeatureCollection",
+            "features": [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [t["lon_deg"], t["lat_deg"]]},
+                          "properties": {k: v for k, v in t.items() if k not in ("lat_deg", "lon_deg")}}
+                         for t in tracks]}
