@@ -37,13 +37,14 @@ def _root(
     """seacam <part> <verb> [options]."""
 
 
-from seacam.cli import attitude, camera, demo, search, sim  # noqa: E402  (the groups)
+from seacam.cli import attitude, camera, demo, search, sim, thermal  # noqa: E402  (the groups)
 from seacam.cli.options import respell  # noqa: E402
 
 app.add_typer(camera.app, name="camera")
 app.add_typer(sim.app, name="sim")
 app.add_typer(attitude.app, name="attitude")
 app.add_typer(search.app, name="search")
+app.add_typer(thermal.app, name="thermal")
 app.command("demo")(demo.demo)
 
 

@@ -31,7 +31,7 @@ from seacam.thermal.frames import Normalisation, load_thermal, to_8bit
 from seacam.thermal.objects import object_geometry
 
 __all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "process_chunk", "track",
-           "tracks_geojson", "check_poses", "PERSON_NAMES"]
+           "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
 
 PERSON_NAMES = ("person", "human")
 DETECTION_COLUMNS = ["frame", "time_s", "object", "u_px", "v_px", "box_u0", "box_v0", "box_u1", "box_v1",
@@ -138,7 +138,8 @@ def process_chunk(context: Context, indices, previous=None) -> ItemResult:
         frame = context.frames[index]
         try:
             counts = load_thermal(frame)
-            camera = camera_from_pose(context.spec, context.poses.for_frame(frame.name, frame.time_s))
+            pose = context.poses.for_frame(frame.name, frame.time_s)
+            camera = camera_from_pose(context.spec, pose)
             if counts.shape != (camera.intrinsics.height, camera.intrinsics.width):
                 raise BadInputError("FRAMES", f"is {counts.shape[1]} x {counts.shape[0]} px, the camera "
                                     f"{camera.intrinsics.width} x {camera.intrinsics.height}", frame.name)
@@ -155,7 +156,8 @@ def process_chunk(context: Context, indices, previous=None) -> ItemResult:
                                                 np.array([o["geometry"].area_m2 for o in objects]))
         for i, item in enumerate(objects):
             blob, g = item["blob"], item["geometry"]
-            row = [frame.name, frame.time_s if frame.time_s is not None else float(index), i,
+            time_s = next((t for t in (pose.time_s, frame.time_s) if t is not None), float(index))
+            row = [frame.name, time_s, i,
                    blob.centre_px[0], blob.centre_px[1], *blob.box_px, blob.area_px, g.area_m2, g.lat_deg,
                    g.lon_deg, g.distance_m, g.angle_deg, auto_label(g.area_m2), int(restarted)]
             if model is not None:
@@ -232,3 +234,92 @@ def tracks_geojson(tracks: list[dict]) -> dict:
             "features": [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [t["lon_deg"], t["lat_deg"]]},
                           "properties": {k: v for k, v in t.items() if k not in ("lat_deg", "lon_deg")}}
                          for t in tracks]}
+
+
+def run_stream(frames: list[Frame], poses: PoseTable, spec: CameraSpec, normalisation: Normalisation,
+               config: PipelineConfig, out: Path, model: Path | None = None, force: bool = False,
+               progress: bool = True, settings: dict | None = None) -> dict:
+    """Detect (and, with a ``model`` folder, classify, track and alert) through ``frames``
+    in chunks on the batch runner; write ``out/detections.csv``, ``out/annotated/`` and,
+    with a model, ``out/tracks.geojson`` and ``out/alerts.csv``. Returns a summary."""
+    import time
+
+    from seacam.io.atomic import atomic_write_text
+    from seacam.io.batch import BatchOptions, Item, Table, run_batch
+    from seacam.io.jsonfile import dumps_json
+    from seacam.io.manifest import Manifest
+    from seacam.io.tables import csv_text
+
+    check_poses(frames, poses)
+    classes: list[str] = []
+    if model is not None:
+        from seacam.thermal.classifier import load_model
+
+        classes = list(load_model(model).classes)
+    header = DETECTION_COLUMNS + [f"p_{c}" for c in classes]
+    context = Context(tuple(frames), poses, spec, normalisation, config, None if model is None else str(model),
+                      str(out), tuple(classes))
+    step = config.chunk_frames
+    items = [Item(f"frames {i}-{min(i + step, len(frames)) - 1}", list(range(i, min(i + step, len(frames)))))
+             for i in range(0, len(frames), step)]
+    manifest = Manifest("thermal run" if model is not None else "thermal detect",
+                        {**(settings or {}), "normalisation": [normalisation.low, normalisation.high]})
+    start = time.perf_counter()
+    result = run_batch(items, process_chunk, context, [Table(Path(out) / "detections.csv", header)], manifest,
+                       BatchOptions(force=force, progress=progress, label="thermal"))
+    seconds = time.perf_counter() - start
+    records = result.records()
+    skipped = [s for info in result.info.values() for s in info.get("skipped", [])]
+    summary = {"frames": len(frames), "frames_skipped": len(skipped), "skipped": skipped,
+               "detections": len(records), "seconds": seconds,
+               "frames_per_second": (len(frames) - len(skipped)) / seconds if seconds > 0 else None,
+               "chunks_failed": result.failed}
+    if model is not None:
+        tracks = track(records, classes, config)
+        atomic_write_text(Path(out) / "tracks.geojson", dumps_json(tracks_geojson(tracks)))
+        alerts = [t for t in tracks if t["alert"] is not None]
+        atomic_write_text(Path(out) / "alerts.csv", csv_text(
+            ["track", "frame", "time_s", "lat_deg", "lon_deg", "p_person"],
+            ([t["id"], t["alert"]["frame"], t["alert"]["time_s"], t["lat_deg"], t["lon_deg"], t["alert"]["p_person"]]
+             for t in alerts)))
+        summary.update({"tracks": len(tracks), "alerts": len(alerts),
+                        "classes": {c: sum(t["class"] == c for t in tracks) for c in classes}})
+    return summary
+
+
+def dataset_from_frames(frames: list[Frame], poses: PoseTable, spec: CameraSpec, normalisation: Normalisation,
+                        config: PipelineConfig, out: Path, source: str) -> dict:
+    """Detect through ``frames`` in order and write every object as a chip of a dataset
+    folder (:mod:`seacam.thermal.chips`) with its automatic label (6.2.2) as ``label``:
+    a person corrects them in ``corrections.csv``. Unreadable frames are reported and
+    skipped. Returns a summary."""
+    from seacam.thermal.chips import chip_meta, write_dataset
+
+    check_poses(frames, poses)
+    detector = Detector(config.detector)
+    rows, chips8, chips16, skipped = [], [], [], []
+    for frame in frames:
+        try:
+            counts = load_thermal(frame)
+        except SeacamError as error:
+            skipped.append(frame.name)
+            print(f"seacam: skipped frame {frame.name}: {error}", file=sys.stderr)
+            continue
+        camera = camera_from_pose(spec, poses.for_frame(frame.name, frame.time_s))
+        objects, _, _ = frame_objects(detector, counts, normalisation, camera, config.chips)
+        for i, item in enumerate(objects):
+            g = item["geometry"]
+            label = auto_label(g.area_m2)
+            rows.append({"chip": f"{Path(frame.name).stem.replace('#', '_')}_{i}", "label": label, "auto_label": label,
+                         "area_m2": g.area_m2, "frame": frame.name, "u_px": item["blob"].centre_px[0],
+                         "v_px": item["blob"].centre_px[1], "lat_deg": g.lat_deg, "lon_deg": g.lon_deg,
+                         "distance_m": g.distance_m, "angle_deg": g.angle_deg})
+            chips8.append(item["chip8"])
+            chips16.append(item["chip16"])
+    if not rows:
+        raise BadInputError("FRAMES", "no objects were found: no dataset to write")
+    has16 = all(c is not None for c in chips16)
+    write_dataset(out, rows, chips8, chips16 if has16 else None,
+                  chip_meta(config.chips, ["boat", "pallet", "person-or-buoy"], source, normalisation))
+    return {"chips": len(rows), "frames": len(frames), "frames_skipped": skipped,
+            "labels": {c: sum(r["label"] == c for r in rows) for c in ("boat", "pallet", "person-or-buoy")}}

@@ -1,0 +1,284 @@
+"""``seacam thermal``: find, locate, classify and track objects at sea in thermal frames
+(thesis chapter 6): detect, chips, train, evaluate, run."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from seacam.cli.options import (camera_option, force_option, json_option, load_camera_option, number_option,
+                                out_dir_option, parse_numbers, seed_option)
+from seacam.errors import BadInputError
+
+__all__ = ["app"]
+
+app = typer.Typer(help="Thermal search and rescue: detect, chips, train, evaluate, run (thesis ch. 6).",
+                  no_args_is_help=True)
+
+FRAMES_HELP = "Thermal frames: 16- or 8-bit images, folders of them (name order) or videos."
+POSES_HELP = "Per-frame pose table CSV (file, time_s, lat_deg, lon_deg, alt_m, roll_deg, pitch_deg, yaw_deg)."
+RANGE_HELP = ("LOW,HIGH counts mapped to 0 and 255 (skips the streaming pass over all frames that finds the "
+              "dataset-wide range, thesis 6.2).")
+
+
+def _print_json(value) -> None:
+    from seacam.io import dumps_json
+
+    print(dumps_json(value))
+
+
+def _frames_and_poses(frames: List[Path], poses: Path, camera: str):
+    from seacam.io.frames import collect_frames
+    from seacam.io.poses import read_pose_table
+
+    spec = load_camera_option(camera)
+    found = collect_frames(frames, field="FRAMES")
+    try:
+        table = read_pose_table(poses)
+    except BadInputError as error:
+        raise BadInputError("--poses", f"{error.field}: {error.problem}", error.where or str(poses)) from None
+    return found, table, spec
+
+
+def _normalisation(frames, range_counts: Optional[str], clip_fraction: float):
+    from seacam.errors import SeacamError
+    from seacam.thermal.frames import Normalisation, load_thermal, normalisation_of
+
+    if range_counts is not None:
+        low, high = parse_numbers("--range-counts", range_counts, 2)
+        if not high > low:
+            raise BadInputError("--range-counts", "HIGH must exceed LOW")
+        return Normalisation(low, high)
+
+    def readable():
+        for frame in frames:
+            try:
+                yield load_thermal(frame)
+            except SeacamError:
+                continue  # reported when the frame is processed
+
+    return normalisation_of(readable(), clip_fraction)
+
+
+def _pipeline_config(method: str, person_alert: float, chunk_frames: int, annotate: bool):
+    from seacam.thermal.detect import DetectorConfig
+    from seacam.thermal.pipeline import PipelineConfig
+
+    return PipelineConfig(detector=DetectorConfig(method=method), person_alert=person_alert,
+                          chunk_frames=chunk_frames, annotate=annotate)
+
+
+def _check_out(out: Path, names, force: bool) -> Path:
+    from seacam.io.atomic import check_writable_folder
+
+    return check_writable_folder(out, names, force)
+
+
+@app.command("detect")
+def detect_command(
+    frames: List[Path] = typer.Argument(..., help=FRAMES_HELP),
+    poses: Path = typer.Option(..., "--poses", help=POSES_HELP),
+    camera: str = camera_option(),
+    out: Path = out_dir_option("Folder for detections.csv, annotated/ and the manifest.", required=True),
+    method: str = typer.Option("mog", "--method", help="Background model: mog (bgsegm MOG) or mog2."),
+    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
+    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction of pixels clipped at each end by "
+                                         "the dataset-wide 16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
+    annotate: bool = typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames."),
+    force: bool = force_option(),
+    json_out: bool = json_option(),
+) -> None:
+    """Find objects on the sea in thermal frames (GMM background model) and locate them."""
+    from seacam.thermal.pipeline import run_stream
+
+    found, table, spec = _frames_and_poses(frames, poses, camera)
+    _check_out(out, ["detections.csv"], force)
+    norm = _normalisation(found, range_counts, clip_fraction)
+    summary = run_stream(found, table, spec, norm, _pipeline_config(method, 0.2, 200, annotate), out, None, force,
+                         settings={"camera": camera, "poses": str(poses), "method": method})
+    _report(summary, out, json_out)
+
+
+def _report(summary: dict, out: Path, json_out: bool) -> None:
+    from seacam.io import atomic_write_text, dumps_json
+
+    atomic_write_text(out / "summary.json", dumps_json(summary))
+    if json_out:
+        _print_json(summary)
+        return
+    fps = summary.get("frames_per_second")
+    line = (f"{out}: {summary['frames']} frames ({summary['frames_skipped']} skipped), "
+            f"{summary['detections']} detections, {fps:.1f} frames/s" if fps else f"{out}: no frames")
+    if "tracks" in summary:
+        line += f"; {summary['tracks']} tracks, {summary['alerts']} possible-person alerts"
+    print(line)
+
+
+@app.command("chips")
+def chips_command(
+    frames: Optional[List[Path]] = typer.Argument(None, help=FRAMES_HELP + " (or give --coco and --images)."),
+    poses: Path = typer.Option(..., "--poses", help=POSES_HELP + " For --coco: one row per image."),
+    camera: str = camera_option(),
+    out: Path = out_dir_option("Dataset folder to write (chips8/, chips16/, labels.csv, dataset.json).",
+                               required=True),
+    coco: Optional[Path] = typer.Option(None, "--coco", help="COCO-style box annotations (JSON).", dir_okay=False),
+    images: Optional[Path] = typer.Option(None, "--images", help="Folder of the --coco file's images.",
+                                          file_okay=False),
+    largest_object_m: float = number_option(9.0, "--largest-object-m", "Largest object expected, metres "
+                                            "(sets the chip's ground size, thesis 6.5).", 0.1, 500.0, open_low=True),
+    margin_m: float = number_option(1.0, "--margin-m", "Margin around it on each side, metres.", 0.0, 100.0),
+    input_px: int = number_option(40, "--input-px", "Chip side after resampling, pixels.", 8, 256),
+    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
+    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction clipped at each end by the "
+                                         "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
+    force: bool = force_option(),
+    json_out: bool = json_option(),
+) -> None:
+    """Cut chips into a dataset folder: from frames (detected, auto-labelled by area) or
+    from COCO boxes with a per-image pose table."""
+    from dataclasses import replace
+
+    from seacam.thermal.chips import ChipConfig, chip_meta, write_dataset
+
+    chips = ChipConfig(largest_object_m, margin_m, input_px)
+    _check_out(out, ["labels.csv", "dataset.json"], force)
+    if coco is not None or images is not None:
+        if coco is None or images is None or frames:
+            raise BadInputError("--coco", "give --coco and --images together, and no FRAMES")
+        from seacam.io.poses import read_pose_table
+        from seacam.thermal.importer import import_coco
+
+        spec = load_camera_option(camera)
+        rows, chips8, classes = import_coco(coco, images, read_pose_table(poses), spec, chips)
+        write_dataset(out, rows, chips8, None, chip_meta(chips, classes, f"coco:{coco}"))
+        summary = {"chips": len(rows), "labels": {c: sum(r["label"] == c for r in rows) for c in classes}}
+    else:
+        if not frames:
+            raise BadInputError("FRAMES", "give frames, or --coco and --images")
+        from seacam.thermal.pipeline import dataset_from_frames
+
+        found, table, spec = _frames_and_poses(frames, poses, camera)
+        config = replace(_pipeline_config("mog", 0.2, 200, False), chips=chips)
+        summary = dataset_from_frames(found, table, spec, _normalisation(found, range_counts, clip_fraction),
+                                      config, out, "frames")
+    if json_out:
+        _print_json(summary)
+    else:
+        print(f"{out}: {summary['chips']} chips " + ", ".join(f"{k} {v}" for k, v in summary["labels"].items()))
+
+
+@app.command("train")
+def train_command(
+    dataset: Path = typer.Argument(..., help="Dataset folder (seacam thermal chips)."),
+    out: Path = out_dir_option("Model folder to write (model.pt, model.json, model.onnx, cv.json).", required=True),
+    folds: Optional[int] = number_option(None, "--folds", "k-fold cross-validation first (thesis: 5).", 2, 20),
+    runs: int = number_option(1, "--runs", "Repetitions of the cross-validation (thesis: 10).", 1, 100),
+    no_area: bool = typer.Option(False, "--no-area", help="Leave the observed area out of the network."),
+    bits: int = number_option(8, "--bits", "Chips of 8 or 16 bit.", 8, 16),
+    dropout: float = number_option(0.5, "--dropout", "Dropout probability (thesis: 0.2 or 0.5).", 0.0, 0.9),
+    patience: int = number_option(50, "--patience", "Epochs without a better validation loss before "
+                                  "stopping.", 1, 10_000),
+    max_epochs: int = number_option(500, "--max-epochs", "Most epochs.", 1, 100_000),
+    seed: int = seed_option(),
+    force: bool = force_option(),
+    json_out: bool = json_option(),
+) -> None:
+    """Train the CNN of figure 6.10 (one model on the whole dataset; with --folds, k-fold
+    cross-validation first)."""
+    from seacam.io import atomic_write_text, dumps_json
+    from seacam.thermal.chips import read_dataset
+    from seacam.thermal.classifier import TrainSettings, cross_validate, evaluate, save_model, train
+
+    if bits not in (8, 16):
+        raise BadInputError("--bits", f"must be 8 or 16, got {bits}")
+    _check_out(out, ["model.pt", "model.json", "model.onnx"] + (["cv.json"] if folds else []), force)
+    data = read_dataset(dataset)
+    chips = data.chips(bits)
+    settings = TrainSettings(use_area=not no_area, bits=bits, dropout=dropout, patience=patience,
+                             max_epochs=max_epochs, seed=seed)
+    report = {}
+    if folds:
+        def progress(run, fold, accuracy):
+            print(f"run {run + 1}/{runs} fold {fold + 1}/{folds}: accuracy {accuracy:.3f}", file=sys.stderr)
+
+        report["cv"] = cross_validate(chips, data.areas_m2, data.labels, data.classes, data.groups, settings,
+                                      folds, runs, progress)
+        atomic_write_text(out / "cv.json", dumps_json(report["cv"]))
+    model = train(chips, data.areas_m2, data.labels, data.classes, settings)
+    model.summary = {**model.summary, "dataset": str(dataset), "chip": {k: data.meta.get(k) for k in
+                                                                         ("largest_object_m", "margin_m", "input_px")}}
+    save_model(model, out)
+    report["train"] = evaluate(model, chips, data.areas_m2, data.labels)
+    report["model"] = model.summary
+    if json_out:
+        _print_json(report)
+        return
+    if folds:
+        cv = report["cv"]
+        print(f"{folds}-fold x {runs}: accuracy {cv['accuracy_mean']:.3f} +- {cv['accuracy_std']:.3f}, "
+              f"ECE {cv['ece']:.3f}")
+    print(f"{out}: model of {len(data)} chips, {model.summary['epochs']} epochs, temperature "
+          f"{model.temperature:.2f}")
+
+
+@app.command("evaluate")
+def evaluate_command(
+    model: Path = typer.Argument(..., help="Model folder (seacam thermal train)."),
+    dataset: Path = typer.Argument(..., help="Labelled dataset folder."),
+    onnx: bool = typer.Option(False, "--onnx", help="Run the ONNX model with onnxruntime instead of PyTorch."),
+    json_out: bool = json_option(),
+) -> None:
+    """Accuracy, per-class recall, confusion matrix and calibration error on a dataset."""
+    from seacam.thermal.chips import read_dataset
+    from seacam.thermal.classifier import OnnxClassifier, evaluate, load_model
+
+    classifier = OnnxClassifier(model) if onnx else load_model(model)
+    settings = classifier.model.settings if onnx else classifier.settings
+    data = read_dataset(dataset)
+    known = [c for c in data.classes if c in classifier.classes]
+    if len(known) != len(data.classes):
+        raise BadInputError("DATASET", f"classes {sorted(set(data.classes) - set(known))} are not the model's "
+                            f"{classifier.classes}")
+    labels = [classifier.classes.index(data.classes[i]) for i in data.labels]
+    result = evaluate(classifier, data.chips(settings.bits), data.areas_m2, labels)
+    if json_out:
+        _print_json(result)
+        return
+    print(f"accuracy {result['accuracy']:.3f} on {result['count']} chips, ECE {result['ece']:.3f}")
+    for c, r in result["recall"].items():
+        print(f"  recall {c}: {'-' if r is None else f'{r:.3f}'}")
+
+
+@app.command("run")
+def run_command(
+    frames: List[Path] = typer.Argument(..., help=FRAMES_HELP),
+    model: Path = typer.Option(..., "--model", help="Model folder (seacam thermal train).", file_okay=False),
+    poses: Path = typer.Option(..., "--poses", help=POSES_HELP),
+    camera: str = typer.Option("flir-tau2-19mm", "--camera", help="Camera: a built-in name or a camera TOML file.",
+                               metavar="NAME|FILE.toml"),
+    out: Path = out_dir_option("Folder for detections.csv, tracks.geojson, alerts.csv, annotated/.", required=True),
+    person_alert: float = number_option(0.2, "--person-alert", "P(person) of a track that raises an alert "
+                                        "(lower than for other classes, 6.5).", 0.0, 1.0, open_low=True),
+    method: str = typer.Option("mog", "--method", help="Background model: mog (bgsegm MOG) or mog2."),
+    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
+    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction clipped at each end by the "
+                                         "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
+    annotate: bool = typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames."),
+    force: bool = force_option(),
+    json_out: bool = json_option(),
+) -> None:
+    """The live pipeline: detect, classify, track by position on the sea, alert for people."""
+    from seacam.thermal.classifier import load_model
+    from seacam.thermal.pipeline import run_stream
+
+    load_model(model)  # a bad model folder fails before any frame is read
+    found, table, spec = _frames_and_poses(frames, poses, camera)
+    _check_out(out, ["detections.csv", "tracks.geojson", "alerts.csv"], force)
+    norm = _normalisation(found, range_counts, clip_fraction)
+    summary = run_stream(found, table, spec, norm, _pipeline_config(method, person_alert, 200, annotate), out,
+                         model, force, settings={"camera": camera, "poses": str(poses), "model": str(model),
+                                                 "method": method, "person_alert": person_alert})
+    _report(summary, out, json_out)
