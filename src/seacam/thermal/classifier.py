@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import warnings
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -359,9 +360,11 @@ def export_onnx(model: Classifier, path: Path) -> None:
     s = model.input_px
     buffer = io.BytesIO()
     model.net.eval()
-    torch.onnx.export(Calibrated().eval(), (torch.zeros(2, 1, s, s), torch.zeros(2, 1)), buffer,
-                      input_names=["chips", "area"], output_names=["probabilities"], dynamo=False,
-                      dynamic_axes={"chips": {0: "n"}, "area": {0: "n"}, "probabilities": {0: "n"}})
+    with warnings.catch_warnings():  # the TorchScript exporter warns it is deprecated; dynamo needs onnxscript
+        warnings.simplefilter("ignore")
+        torch.onnx.export(Calibrated().eval(), (torch.zeros(2, 1, s, s), torch.zeros(2, 1)), buffer,
+                          input_names=["chips", "area"], output_names=["probabilities"], dynamo=False,
+                          dynamic_axes={"chips": {0: "n"}, "area": {0: "n"}, "probabilities": {0: "n"}})
     atomic_write_bytes(path, buffer.getvalue())
 
 

@@ -255,7 +255,15 @@ def run_stream(frames: list[Frame], poses: PoseTable, spec: CameraSpec, normalis
     if model is not None:
         from seacam.thermal.classifier import load_model
 
-        classes = list(load_model(model).classes)
+        from dataclasses import replace
+
+        loaded = load_model(model)
+        classes = list(loaded.classes)
+        chip = (loaded.summary or {}).get("chip") or {}
+        if chip.get("input_px"):  # chips cut as the model's training chips were
+            config = replace(config, chips=ChipConfig(**chip))
+        elif loaded.input_px != config.chips.input_px:
+            config = replace(config, chips=replace(config.chips, input_px=loaded.input_px))
     header = DETECTION_COLUMNS + [f"p_{c}" for c in classes]
     context = Context(tuple(frames), poses, spec, normalisation, config, None if model is None else str(model),
                       str(out), tuple(classes))
@@ -268,6 +276,8 @@ def run_stream(frames: list[Frame], poses: PoseTable, spec: CameraSpec, normalis
     result = run_batch(items, process_chunk, context, [Table(Path(out) / "detections.csv", header)], manifest,
                        BatchOptions(force=force, progress=progress, label="thermal"))
     seconds = time.perf_counter() - start
+    if result.failed:  # a whole chunk failing is no bad frame (those are skipped) but a bad setup
+        raise BadInputError("--model" if model is not None else "FRAMES", result.failed[0]["error"])
     records = result.records()
     skipped = [s for info in result.info.values() for s in info.get("skipped", [])]
     summary = {"frames": len(frames), "frames_skipped": len(skipped), "skipped": skipped,
