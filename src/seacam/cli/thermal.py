@@ -130,7 +130,7 @@ def chips_command(
     largest_object_m: float = number_option(9.0, "--largest-object-m", "Largest object expected, metres "
                                             "(sets the chip's ground size, thesis 6.5).", 0.1, 500.0, open_low=True),
     margin_m: float = number_option(1.0, "--margin-m", "Margin around it on each side, metres.", 0.0, 100.0),
-    input_px: int = number_option(40, "--input-px", "Chip side after resampling, pixels.", 8, 256),
+    input_px: int = number_option(32, "--input-px", "Chip side after resampling, pixels.", 8, 256),
     range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
     clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction clipped at each end by the "
                                          "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),

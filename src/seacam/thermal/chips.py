@@ -47,7 +47,7 @@ class ChipConfig:
 
     largest_object_m: float = 9.0
     margin_m: float = 1.0
-    input_px: int = 40
+    input_px: int = 32
 
     def __post_init__(self):
         if not (self.largest_object_m > 0 and self.margin_m >= 0):

@@ -1,0 +1,247 @@
+"""Thermal search and rescue (thesis chapter 6) end to end: the simulator's chapter-6
+flight (FLIR Tau2 near nadir at 235-250 m, boat, pallet, a person changing pose, a buoy,
+motion blur on) through the GMM detector against ground truth, the CNN of figure 6.10 in
+5-fold cross-validation (with area / without / 16 bit), the live pipeline's speed, and
+the real HIT-UAV thermal images (shared/data/hit-uav) in 5-fold cross-validation beside
+a gradient-boosting baseline on hand-made chip features, same folds, same run.
+
+    python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR]
+
+``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
+variants 1), at most 30 epochs with patience 8 instead of 500 and 50. ``--sim`` reuses
+rendered sequences (``seacam sim render thermal-flight --out DIR --frames 2000 --seed S``);
+otherwise two seeds are rendered into ``--work``.
+
+Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
+accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
+detection + classification + tracking, one core), hituav_cv_accuracy,
+hituav_baseline_accuracy, ece. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from seacam.geometry import load_camera  # noqa: E402
+from seacam.geometry.poses import camera_from_pose  # noqa: E402
+from seacam.io.poses import Pose, PoseTable  # noqa: E402
+from seacam.thermal.chips import chip_meta, read_dataset, write_dataset  # noqa: E402
+from seacam.thermal.classifier import TrainSettings, cross_validate, fold_indices, train  # noqa: E402
+from seacam.thermal.detect import Detector  # noqa: E402
+from seacam.thermal.frames import load_thermal, normalisation_of  # noqa: E402
+from seacam.thermal.importer import hituav_pose_rows, import_coco  # noqa: E402
+from seacam.thermal.pipeline import PipelineConfig, frame_objects, track  # noqa: E402
+from seacam.thermal.simdata import labelled_objects, sim_frames, truth_pose_rows  # noqa: E402
+
+cv2.setNumThreads(1)
+ROOT = Path(__file__).resolve().parents[1]
+HITUAV = ROOT.parent / "shared" / "data" / "hit-uav"
+SIM_CLASSES = ["boat", "person", "buoy", "pallet"]  # the thesis's four
+
+
+def log(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def table_of(rows) -> PoseTable:
+    return PoseTable(tuple(Pose(r[0], r[1], r[2], r[3], r[4], (r[5], r[6], r[7])) for r in rows))
+
+
+def sim_dataset(folders, work: Path, config: PipelineConfig, spec) -> dict:
+    """Detect through each rendered sequence against its truth; the labelled detections
+    become one dataset folder (cached in ``work``)."""
+    folder = work / "sim-dataset"
+    stats_path = work / "sim-detection.json"
+    if (folder / "dataset.json").is_file() and stats_path.is_file():
+        return json.loads(stats_path.read_text())
+    rows, chips8, chips16 = [], [], []
+    found, total, false, frames_n, seconds = {}, {}, 0, 0, 0.0
+    for k, sequence in enumerate(folders):
+        frames = [f for f in sim_frames(Path(sequence)) if f.path.with_suffix(".json").is_file()]
+        poses = table_of(truth_pose_rows(frames))
+        norm = normalisation_of(load_thermal(f) for f in frames)
+        start = time.perf_counter()
+        result = labelled_objects(frames, poses, spec, norm, config)
+        seconds += time.perf_counter() - start
+        frames_n += len(frames)
+        for r in result["rows"]:
+            r["chip"] = f"s{k}_{r['chip']}"
+            r["frame"] = f"s{k}/{r['frame']}"
+        rows += result["rows"]
+        chips8 += result["chips8"]
+        chips16 += result["chips16"]
+        for c, n in result["total"].items():
+            total[c] = total.get(c, 0) + n
+            found[c] = found.get(c, 0) + result["found"].get(c, 0)
+        false += result["false"]
+        log(f"{sequence}: {len(frames)} frames, {len(result['rows'])} labelled objects, found {result['found']} "
+            f"of {result['total']}, {result['false']} detections on no object")
+    write_dataset(folder, rows, chips8, chips16, chip_meta(config.chips, [c for c in SIM_CLASSES
+                                                                          if any(r["label"] == c for r in rows)],
+                                                           "seacam sim thermal-flight"))
+    stats = {"found": found, "total": total, "false": false, "frames": frames_n, "detect_seconds": seconds}
+    stats_path.write_text(json.dumps(stats))
+    return stats
+
+
+def hituav_dataset(work: Path) -> Path:
+    folder = work / "hituav-dataset"
+    if (folder / "dataset.json").is_file():
+        return folder
+    from seacam.io.poses import POSE_COLUMNS
+    from seacam.io.tables import csv_text
+
+    names = sorted(p.name for p in (HITUAV / "images").iterdir())
+    poses = work / "hituav-poses.csv"
+    poses.write_text(csv_text(POSE_COLUMNS, hituav_pose_rows(names, 45.75, 126.63)))
+    from seacam.io.poses import read_pose_table
+    from seacam.thermal.chips import ChipConfig
+
+    config = ChipConfig(largest_object_m=6.0, margin_m=1.0, input_px=32)  # cars, not buses, are the largest
+    rows, chips, classes = import_coco(HITUAV / "val.json", HITUAV / "images", read_pose_table(poses),
+                                       load_camera(ROOT / "benchmarks" / "cameras" / "dji-zenmuse-xt2-13mm.toml"),
+                                       config)
+    write_dataset(folder, rows, chips, None, chip_meta(config, classes, "HIT-UAV val (Suo et al. 2023, CC BY 4.0)"))
+    return folder
+
+
+def chip_features(chips: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """Hand-made features of each chip: log area, the centre's contrast and spread, the
+    warm blob's size, elongation and fill by Otsu threshold, a radial profile."""
+    feats = []
+    for chip in chips:
+        c = chip.astype(np.float32)
+        c = c - np.median(c)
+        s = c.shape[0]
+        centre = c[s // 3: 2 * s // 3, s // 3: 2 * s // 3]
+        mask = (c > max(5.0, 0.5 * c.max())).astype(np.uint8)
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(mask)
+        mid = labels[s // 2, s // 2] or (1 + int(np.argmax(stats[1:, 4])) if count > 1 else 0)
+        w, h, n = (stats[mid, 2], stats[mid, 3], stats[mid, 4]) if mid else (0, 0, 0)
+        v, u = np.mgrid[0:s, 0:s]
+        r = np.hypot(u - s / 2, v - s / 2)
+        profile = [float(c[(r >= a) & (r < a + s / 8)].mean()) for a in np.arange(0, s / 2, s / 8)]
+        feats.append([centre.max(), centre.mean(), centre.std(), c.std(), n, w, h, max(w, h) / max(1, min(w, h)),
+                      n / max(1, w * h), *profile])
+    return np.column_stack([np.log(areas), np.array(feats)])
+
+
+def baseline_cv(data, folds: int, seed: int) -> float:
+    """Gradient boosting on :func:`chip_features`, the same folds as the CNN's first run."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    x = chip_features(data.chips8, data.areas_m2)
+    accuracy = []
+    for test in fold_indices(data.groups, folds, seed):
+        train_i = np.setdiff1d(np.arange(len(data)), test)
+        model = HistGradientBoostingClassifier(random_state=seed).fit(x[train_i], data.labels[train_i])
+        accuracy.append(float(np.mean(model.predict(x[test]) == data.labels[test])))
+    return float(np.mean(accuracy))
+
+
+def pipeline_fps(folder: Path, model, config: PipelineConfig, spec, n: int) -> float:
+    """Frames per second of detection + chips + classification + tracking, frames in memory."""
+    frames = [f for f in sim_frames(folder) if f.path.with_suffix(".json").is_file()][:n]
+    poses = table_of(truth_pose_rows(frames))
+    images = [load_thermal(f) for f in frames]
+    cameras = [camera_from_pose(spec, poses.for_frame(f.name)) for f in frames]
+    norm = normalisation_of(iter(images))
+    detector = Detector(config.detector)
+    start = time.perf_counter()
+    records = []
+    for f, image, camera in zip(frames, images, cameras):
+        objects, _, _ = frame_objects(detector, image, norm, camera, config.chips)
+        if objects:
+            p = model.probabilities(np.stack([o["chip8"] for o in objects]),
+                                    np.array([o["geometry"].area_m2 for o in objects]))
+            for o, q in zip(objects, p):
+                records.append({"frame": f.name, "time_s": poses.for_frame(f.name).time_s,
+                                "lat_deg": o["geometry"].lat_deg, "lon_deg": o["geometry"].lon_deg,
+                                **{f"p_{c}": float(x) for c, x in zip(model.classes, q)}})
+    track(records, model.classes, config)
+    return len(frames) / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="2 repetitions, short training")
+    parser.add_argument("--sim", nargs="*", help="rendered thermal-flight sequences to reuse")
+    parser.add_argument("--work", default="/tmp/seacam-thermal-bench", help="cache folder")
+    args = parser.parse_args()
+    import torch
+
+    torch.set_num_threads(1)
+    work = Path(args.work)
+    work.mkdir(parents=True, exist_ok=True)
+    spec = load_camera("flir-tau2-19mm")
+    config = PipelineConfig()
+    sims = args.sim
+    if not sims:
+        sims = []
+        for seed in (6, 7):
+            out = work / f"sim-{seed}"
+            subprocess.run([sys.executable, "-m", "seacam", "sim", "render", "thermal-flight", "--out", str(out),
+                            "--frames", "2000", "--seed", str(seed)], check=True)
+            sims.append(str(out))
+    runs, folds = (2, 5) if args.quick else (10, 5)
+    settings = TrainSettings(max_epochs=30, patience=8) if args.quick else TrainSettings()
+    stats = sim_dataset(sims, work, config, spec)
+    data = read_dataset(work / "sim-dataset")
+    counts = {c: int(np.sum(data.labels == i)) for i, c in enumerate(data.classes)}
+    log(f"sim dataset: {len(data)} labelled objects {counts}")
+
+    def cv(name, chips, s, n_runs):
+        start = time.perf_counter()
+        result = cross_validate(chips, data.areas_m2, data.labels, data.classes, data.groups, s, folds, n_runs,
+                                lambda r, k, a: log(f"  {name} run {r + 1} fold {k + 1}: {a:.3f}"))
+        log(f"{name}: {result['accuracy_mean']:.4f} +- {result['accuracy_std']:.4f} "
+            f"({time.perf_counter() - start:.0f} s), recall {result['recall']}, confusion {result['confusion']}")
+        return result
+
+    main_cv = cv("area, 8 bit", data.chips8, settings, runs)
+    no_area = cv("no area, 8 bit", data.chips8, replace(settings, use_area=False), 1 if args.quick else runs)
+    bits16 = cv("area, 16 bit", data.chips16, replace(settings, bits=16), 1 if args.quick else runs)
+    model = train(data.chips8, data.areas_m2, data.labels, data.classes, settings)
+    fps = pipeline_fps(Path(sims[0]), model, config, spec, 200 if args.quick else 1000)
+    log(f"pipeline: {fps:.1f} frames/s (one core)")
+
+    hituav = read_dataset(hituav_dataset(work))
+    log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}")
+    h_cv = cross_validate(hituav.chips8, hituav.areas_m2, hituav.labels, hituav.classes, hituav.groups,
+                          settings, folds, 1, lambda r, k, a: log(f"  HIT-UAV fold {k + 1}: {a:.3f}"))
+    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f}, recall {h_cv['recall']}, confusion {h_cv['confusion']}")
+    try:
+        baseline = baseline_cv(hituav, folds, settings.seed)
+        log(f"HIT-UAV gradient boosting on chip features: {baseline:.4f}")
+    except ImportError:
+        baseline = None
+        log("scikit-learn is not installed: no gradient-boosting baseline")
+    recall = {c: stats["found"].get(c, 0) / n for c, n in stats["total"].items() if n}
+    found_all = sum(stats["found"].values()) / max(1, sum(stats["total"].values()))
+    person = "person" if "person" in data.classes else data.classes[0]
+    print(json.dumps({
+        "accuracy_mean": main_cv["accuracy_mean"], "accuracy_std": main_cv["accuracy_std"],
+        "accuracy_no_area": no_area["accuracy_mean"], "accuracy_16bit": bits16["accuracy_mean"],
+        "human_recall": main_cv["recall"][person], "detection_recall": found_all,
+        "detection_recall_per_class": recall, "false_detections_per_frame": stats["false"] / stats["frames"],
+        "labelled_objects": len(data), "pipeline_fps": fps, "hituav_cv_accuracy": h_cv["accuracy_mean"],
+        "hituav_baseline_accuracy": baseline, "ece": main_cv["ece"], "hituav_ece": h_cv["ece"],
+        "confusion": main_cv["confusion"], "classes": data.classes, "runs": runs, "folds": folds,
+        "quick": args.quick, "max_epochs": settings.max_epochs, "patience": settings.patience,
+    }))
+
+
+if __name__ == "__main__":
+    main()
