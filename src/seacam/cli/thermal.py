@@ -24,6 +24,23 @@ RANGE_HELP = ("LOW,HIGH counts mapped to 0 and 255 (skips the streaming pass ove
               "dataset-wide range, thesis 6.2).")
 
 
+def _method_option():
+    return typer.Option("mog", "--method", help="Background model: mog (bgsegm MOG) or mog2.")
+
+
+def _range_option():
+    return typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH")
+
+
+def _clip_option():
+    return number_option(1e-4, "--clip-fraction", "Fraction of pixels clipped at each end by the dataset-wide "
+                         "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49)
+
+
+def _annotate_option():
+    return typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames.")
+
+
 def _print_json(value) -> None:
     from seacam.io import dumps_json
 
@@ -83,11 +100,10 @@ def detect_command(
     poses: Path = typer.Option(..., "--poses", help=POSES_HELP),
     camera: str = camera_option(),
     out: Path = out_dir_option("Folder for detections.csv, annotated/ and the manifest.", required=True),
-    method: str = typer.Option("mog", "--method", help="Background model: mog (bgsegm MOG) or mog2."),
-    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
-    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction of pixels clipped at each end by "
-                                         "the dataset-wide 16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
-    annotate: bool = typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames."),
+    method: str = _method_option(),
+    range_counts: Optional[str] = _range_option(),
+    clip_fraction: float = _clip_option(),
+    annotate: bool = _annotate_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
 ) -> None:
@@ -131,9 +147,8 @@ def chips_command(
                                             "(sets the chip's ground size, thesis 6.5).", 0.1, 500.0, open_low=True),
     margin_m: float = number_option(1.0, "--margin-m", "Margin around it on each side, metres.", 0.0, 100.0),
     input_px: int = number_option(32, "--input-px", "Chip side after resampling, pixels.", 8, 256),
-    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
-    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction clipped at each end by the "
-                                         "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
+    range_counts: Optional[str] = _range_option(),
+    clip_fraction: float = _clip_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
 ) -> None:
@@ -262,11 +277,10 @@ def run_command(
     out: Path = out_dir_option("Folder for detections.csv, tracks.geojson, alerts.csv, annotated/.", required=True),
     person_alert: float = number_option(0.2, "--person-alert", "P(person) of a track that raises an alert "
                                         "(lower than for other classes, 6.5).", 0.0, 1.0, open_low=True),
-    method: str = typer.Option("mog", "--method", help="Background model: mog (bgsegm MOG) or mog2."),
-    range_counts: Optional[str] = typer.Option(None, "--range-counts", help=RANGE_HELP, metavar="LOW,HIGH"),
-    clip_fraction: float = number_option(1e-4, "--clip-fraction", "Fraction clipped at each end by the "
-                                         "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49),
-    annotate: bool = typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames."),
+    method: str = _method_option(),
+    range_counts: Optional[str] = _range_option(),
+    clip_fraction: float = _clip_option(),
+    annotate: bool = _annotate_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
 ) -> None:
