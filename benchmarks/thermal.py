@@ -10,7 +10,8 @@ a gradient-boosting baseline on hand-made chip features, same folds, same run.
 ``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
 variants 1), at most 30 epochs with patience 8 instead of 500 and 50. ``--sim`` reuses
 rendered sequences (``seacam sim render thermal-flight --out DIR --frames 2000 --seed S``);
-otherwise two seeds are rendered into ``--work``.
+otherwise ``--seeds`` (four: the scene holds 2,000 frames a seed and about 0.28
+labelled objects a frame) are rendered into ``--work``.
 
 Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
 accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
@@ -179,6 +180,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="2 repetitions, short training")
     parser.add_argument("--sim", nargs="*", help="rendered thermal-flight sequences to reuse")
     parser.add_argument("--work", default="/tmp/seacam-thermal-bench", help="cache folder")
+    # the scene holds 2000 frames a seed and about 0.28 labelled objects a frame (the
+    # aircraft circles; the objects are in view a part of each lap): 4 seeds for >= 2000
+    parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7, 8, 9], help="seeds to render")
     args = parser.parse_args()
     import torch
 
@@ -190,7 +194,7 @@ def main() -> None:
     sims = args.sim
     if not sims:
         sims = []
-        for seed in (6, 7):
+        for seed in args.seeds:
             out = work / f"sim-{seed}"
             subprocess.run([sys.executable, "-m", "seacam", "sim", "render", "thermal-flight", "--out", str(out),
                             "--frames", "2000", "--seed", str(seed)], check=True)

@@ -189,14 +189,14 @@ def track(records: list[dict], classes: list[str], config: PipelineConfig) -> li
                                         np.array([float(d["lon_deg"]) for d in detections]), 0.0)[:, :2]
         live = [t for t in tracks if time_s - t["last_time_s"] <= config.max_gap_s]
         taken = set()
-        pairs = sorted(((float(np.hypot(*(p - t["position"]))), i, id(t), t) for i, p in enumerate(points)
+        pairs = sorted(((float(np.hypot(*(p - t["position"]))), i, t["id"], t) for i, p in enumerate(points)
                         for t in live), key=lambda x: x[:3])
         assigned = {}
         for distance, i, _, t in pairs:
-            if distance > config.gate_m or i in assigned or id(t) in taken:
+            if distance > config.gate_m or i in assigned or t["id"] in taken:
                 continue
             assigned[i] = t
-            taken.add(id(t))
+            taken.add(t["id"])
         for i, d in enumerate(detections):
             t = assigned.get(i)
             if t is None:
