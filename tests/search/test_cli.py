@@ -2,12 +2,14 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from seacam.cli import main
 
 SMALL_AREA = ["--speed-mps", "16", "--search-endurance-min", "8", "--sweep-width-m", "400"]
 FAST = ["--particles", "32", "--iterations", "4"]
+WHERE = ["--datum", "63.7,9.0", "--altitude-m", "100"]
 
 
 def _json(capsys):
@@ -30,7 +32,7 @@ def test_area_reproduces_the_thesis_area(capsys, tmp_path):
 def test_pattern_writes_a_plan_and_refuses_to_overwrite(capsys, tmp_path):
     out = tmp_path / "sq.plan"
     args = ["search", "pattern", "--kind", "expanding-square", "--datum", "63.7,9.0", "--side-m", "2000",
-            "--out", str(out), "--json"]
+            "--altitude-m", "100", "--out", str(out), "--json"]
     assert main(args) == 0
     assert _json(capsys)["waypoints"] == 11
     assert json.loads(out.read_text())["fileType"] == "Plan"
@@ -38,16 +40,17 @@ def test_pattern_writes_a_plan_and_refuses_to_overwrite(capsys, tmp_path):
     assert "exists" in capsys.readouterr().err
     assert main(args + ["--force"]) == 0
     for kind, name in (("sector", "s.geojson"), ("parallel", "p.plan")):
-        assert main(["search", "pattern", "--kind", kind, "--out", str(tmp_path / name), "--json"]) == 0
+        assert main(["search", "pattern", "--kind", kind, *WHERE, "--out", str(tmp_path / name), "--json"]) == 0
 
 
 def test_simulate_writes_its_outputs(capsys, tmp_path):
     out = tmp_path / "sim"
-    assert main(["search", "simulate", "--uavs", "2", "--duration-min", "0.5", *SMALL_AREA, *FAST,
+    assert main(["search", "simulate", "--uavs", "2", "--duration-min", "0.5", *SMALL_AREA, *FAST, *WHERE,
                  "--out", str(out), "--animate", "html", "--json"]) == 0
     report = _json(capsys)
     assert report["uavs"] == 2 and report["grid"] == [18, 18]
-    for name in ("pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json", "mission.html"):
+    for name in ("pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json", "mission.html",
+                 "uav0.plan", "uav1.plan", "plans.kml", "plans.geojson"):
         assert (out / name).exists(), name
     geo = json.loads((out / "mission.geojson").read_text())
     assert sum(f["properties"]["kind"] == "track" for f in geo["features"]) == 2
@@ -88,9 +91,9 @@ def test_compare_prints_a_table(capsys):
     (["search", "simulate", "--minutes", "inf"], "--duration-min"),
     (["search", "simulate", "--seed", "-1"], "--seed"),
     (["search", "simulate", "--cell-m", "1000"], "--sensor-radius-m"),
-    (["search", "pattern", "--kind", "sector", "--datum", "95,0", "--out", "x.plan"], "--datum"),
-    (["search", "pattern", "--kind", "expanding-square", "--spacing-m", "1e-3", "--out", "x.plan"], "--spacing-m"),
-    (["search", "pattern", "--kind", "parallel", "--side-m", "1e9", "--out", "x.plan"], "--side-m"),
+    (["search", "pattern", "--kind", "sector", "--datum", "95,0", "--altitude-m", "100", "--out", "x.plan"], "--datum"),
+    (["search", "pattern", "--kind", "expanding-square", "--spacing-m", "1e-3", *WHERE, "--out", "x.plan"], "--spacing-m"),
+    (["search", "pattern", "--kind", "parallel", "--side-m", "1e9", *WHERE, "--out", "x.plan"], "--side-m"),
     (["search", "pattern", "--kind", "spiral", "--out", "x.plan"], "--kind"),
     (["search", "compare", "--uavs", "a,b"], "--uavs"),
     (["search", "compare", "--baseline", "zigzag"], "--baseline"),
@@ -139,3 +142,81 @@ def test_outputs_into_a_file_or_below_one_are_refused(capsys, tmp_path):
     assert main(["search", "pattern", "--kind", "sector", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0]
+
+
+def test_plan_writes_a_qgc_plan_kml_and_geojson_per_uav(capsys, tmp_path):
+    from tests.search.test_export import check_qgc_plan
+
+    out = tmp_path / "plans"
+    assert main(["search", "plan", "--kind", "parallel", "--uavs", "3", *WHERE, "--spacing-m", "400",
+                 "--side-m", "4800", "--out", str(out), "--json"]) == 0
+    report = _json(capsys)
+    assert report["altitude_m"] == 100 and report["datum_deg"] == [63.7, 9.0]
+    lanes = []
+    for k in range(3):
+        plan = json.loads((out / f"uav{k}.plan").read_text())
+        check_qgc_plan(plan)
+        commands = [i["command"] for i in plan["mission"]["items"]]
+        assert commands[0] == 22 and commands[-1] == 20 and set(commands[1:-1]) == {16}
+        lanes.append(len(commands) - 2)
+    assert sum(lanes) == 2 * 12  # 12 lanes of 400 m over 4800 m, two waypoints each
+    geo = json.loads((out / "plans.geojson").read_text())
+    assert sum(f["properties"]["kind"] == "plan" for f in geo["features"]) == 3
+    assert (out / "plans.kml").read_text().count("<LineString>") == 3
+
+
+def test_plan_from_one_mpc_mission_takes_off_at_the_loiter_exit(capsys, tmp_path):
+    from tests.search.test_export import check_qgc_plan
+
+    out = tmp_path / "mpc"
+    assert main(["search", "plan", "--kind", "mpc", "--uavs", "2", *WHERE, *SMALL_AREA, *FAST,
+                 "--duration-min", "0.5", "--out", str(out), "--json"]) == 0
+    for k in range(2):
+        plan = json.loads((out / f"uav{k}.plan").read_text())
+        check_qgc_plan(plan)
+        home = plan["mission"]["plannedHomePosition"]
+        # the loiter exits lie south-east of the area, so of the datum
+        assert home[0] < 63.7 and home[1] > 9.0
+        fence = np.array(plan["geoFence"]["polygons"][0]["polygon"])
+        assert fence[:, 0].min() < home[0] < fence[:, 0].max() and fence[:, 1].min() < home[1] < fence[:, 1].max()
+
+
+def test_a_route_longer_than_the_endurance_is_refused_or_warned(capsys, tmp_path):
+    args = ["search", "plan", "--kind", "expanding-square", *WHERE, "--side-m", "4800", "--sweep-width-m", "400",
+            "--endurance-min", "30", "--out", str(tmp_path / "p")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "--endurance-min" in err and "km" in err and "longer than the endurance of 30 min" in err
+    assert main(args + ["--allow-over-endurance"]) == 0
+    assert "warning: UAV 0's route is" in capsys.readouterr().err
+    # shared by four aircraft, each route fits
+    assert main(args + ["--uavs", "4", "--force"]) == 0
+
+
+@pytest.mark.parametrize("verb", [
+    ["search", "pattern", "--kind", "sector", "--out", "{tmp}/x.plan"],
+    ["search", "plan", "--kind", "sector", "--out", "{tmp}/p"],
+    ["search", "simulate", "--uavs", "1", "--duration-min", "0.2", "--out", "{tmp}/s"],
+])
+@pytest.mark.parametrize("missing", ["--datum", "--altitude-m"])
+def test_no_silent_datum_or_altitude(capsys, tmp_path, verb, missing):
+    given = {"--datum": ["--datum", "63.7,9.0"], "--altitude-m": ["--altitude-m", "100"]}
+    args = [a.replace("{tmp}", str(tmp_path)) for a in verb] + [*SMALL_AREA[:4], *FAST]
+    for flag, value in given.items():
+        if flag != missing:
+            args += value
+    if verb[1] == "pattern":
+        args = [a for a in args if a not in SMALL_AREA[:4] + FAST]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert missing in err and "no default" in err
+
+
+def test_printed_figures_say_what_they_used(capsys, tmp_path):
+    assert main(["search", "pattern", "--kind", "sector", *WHERE, "--out", str(tmp_path / "s.plan")]) == 0
+    text = capsys.readouterr().out
+    assert "datum 63.70000,9.00000 (--datum)" in text and "altitude 100 m above take-off (--altitude-m)" in text
+    assert "sweep width 400 m (default: the thesis's IR camera at 276 m" in text
+    assert main(["search", "pattern", "--kind", "sector", *WHERE, "--camera", "ir-640x480-7.5mm",
+                 "--out", str(tmp_path / "c.plan")]) == 0
+    assert "sweep width 145 m (--camera ir-640x480-7.5mm at --altitude-m 100)" in capsys.readouterr().out

@@ -3,10 +3,11 @@
 import math
 
 import numpy as np
+import shapely
 import pytest
 
 from seacam.errors import BadInputError
-from seacam.search.patterns import expanding_square, parallel_track, sector_search
+from seacam.search.patterns import expanding_square, parallel_track, sector_search, split_pattern
 
 ATOL_M = 1e-9
 
@@ -72,3 +73,39 @@ def test_patterns_beyond_the_waypoint_bound_are_refused_before_they_are_built():
         parallel_track(1e-3, (0.0, 0.0), (4800.0, 4800.0))
     # just inside the bound it is built, and has what the count promised
     assert len(parallel_track(4800.0 / (MAX_WAYPOINTS // 2), (0.0, 0.0), (100.0, 4800.0))) <= MAX_WAYPOINTS
+
+
+@pytest.mark.parametrize("count", [2, 3])
+def test_offset_expanding_squares_together_leave_no_gap(count):
+    """Square rings S apart leave a point at most S/2 from a track along the sides and
+    (2 - sqrt 2) S on the diagonals (between the corners of rings h and h + S, the point
+    x past the inner corner is sqrt(2) x from it and S - x from the outer ring). The
+    aircraft together keep that bound; one square of spacing N S alone does not."""
+    spacing, side = 300.0, 6000.0
+    routes = split_pattern("expanding-square", count, spacing, side)
+    assert len(routes) == count
+    grid = np.arange(-side / 2 + spacing, side / 2 - spacing + 1e-9, spacing / 8)
+    samples = shapely.points(np.array(np.meshgrid(grid, grid)).reshape(2, -1).T)
+    reach = shapely.distance(shapely.MultiLineString([shapely.LineString(r) for r in routes]), samples)
+    bound = (2.0 - math.sqrt(2.0)) * spacing
+    assert reach.max() <= bound + 1e-6
+    if count > 1:
+        alone = shapely.distance(shapely.LineString(expanding_square(count * spacing, side)), samples)
+        assert alone.max() > 1.5 * bound
+
+
+def test_parallel_sub_areas_tile_the_square_with_lanes_s_apart():
+    spacing, side, count = 400.0, 4800.0, 3
+    routes = split_pattern("parallel", count, spacing, side)
+    lanes = np.sort(np.concatenate([np.unique(r[:, 1]) for r in routes]))
+    # lanes S/2 inside each sub-area's edges: with 1600 m strips, S = 400 m, all S apart
+    np.testing.assert_allclose(lanes, -side / 2 + spacing / 2 + spacing * np.arange(side / spacing), atol=1e-9)
+    for k, route in enumerate(routes):
+        assert route[:, 1].min() > -side / 2 + k * side / count
+        assert route[:, 1].max() < -side / 2 + (k + 1) * side / count
+        assert route[:, 0].min() == -side / 2 and route[:, 0].max() == side / 2
+
+
+def test_split_sectors_are_turned():
+    one, two = split_pattern("sector", 2, 100.0, 2000.0)
+    np.testing.assert_allclose(np.vstack([one, two[1:]]), sector_search(1000.0), atol=1e-9)

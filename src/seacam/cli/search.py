@@ -23,9 +23,12 @@ from seacam.search.patterns import PATTERNS
 app = typer.Typer(help="Cooperative multi-UAV search planning by MPC (appendix A).",
                   no_args_is_help=True)
 
-DEFAULT_DATUM = "63.70,9.00"  # open sea off Trondelag, Norway (for maps and missions)
 MAX_SIDE_M = 1_000_000.0  # 1000 km: the local north-east plane of a datum stays exact well beyond
 MAX_RUNS = 1000
+#: The flown MPC track becomes waypoints within this distance of it (simulate's plans), m.
+PLAN_TOLERANCE_M = 10.0
+#: Room the geofence leaves around the area and the take-off points of MPC plans, m.
+FENCE_MARGIN_M = 200.0
 
 #: Old spellings every search verb still accepts (hidden; the same meaning).
 _OLD = {"--speed": "--speed-mps", "--sweep-width": "--sweep-width-m", "--altitude": "--altitude-m",
@@ -151,11 +154,25 @@ def _wind(speed_mps: float, from_deg: float, legacy: Optional[str]):
         raise BadInputError("--wind", error.problem) from None
 
 
-def _datum(text: str) -> tuple[float, float]:
+def _datum(text: Optional[str], why: str = "the mission files") -> tuple[float, float]:
     from seacam.search.export import parse_datum
 
+    if text is None:
+        raise BadInputError("--datum", f"required for {why}: LAT,LON in degrees (WGS84); there is no default")
     with _Flags():
         return parse_datum(text)
+
+
+def _datum_option(help: str = "Datum LAT,LON, degrees (WGS84); required, no default."):
+    return typer.Option(None, "--datum", metavar="LAT,LON", help=help)
+
+
+def _flight_altitude(altitude_m: Optional[float]) -> float:
+    """The altitude written into plans: always the operator's (the sweep width depends on it)."""
+    if altitude_m is None:
+        raise BadInputError("--altitude-m", "required for the plans: the flight altitude in metres above the "
+                            "take-off point (the usual limit is 120 m); there is no default")
+    return altitude_m
 
 
 @dataclass(frozen=True)
@@ -197,12 +214,16 @@ flight_options = opt.option_group("flight", Flight, {
 })
 
 
-def _sweep(sweep_width_m, camera, altitude_m, sensor_radius_m=None):
+def _sweep(sweep_width_m, camera, altitude_m, sensor_radius_m=None, flight_altitude=False):
+    """The Sweep of --sweep-width-m or of --camera at --altitude-m; with ``flight_altitude``
+    --altitude-m may also stand alone (the altitude of the plans, W from --sweep-width-m)."""
     spec = None if camera is None else opt.load_camera_option(camera)
     if camera is not None and altitude_m is None:
         raise BadInputError("--altitude-m", "--camera needs the altitude of the camera")
-    if camera is None and altitude_m is not None:
+    if camera is None and altitude_m is not None and not flight_altitude:
         raise BadInputError("--camera", "--altitude-m gives the sweep width only with --camera")
+    if camera is None:
+        altitude_m = None
     if camera is not None and sweep_width_m is not None:
         raise BadInputError("--sweep-width-m", "give either --sweep-width-m or --camera with --altitude-m")
     with _Flags():
@@ -284,13 +305,78 @@ def area_cmd(
         typer.echo(f"wrote {path}")
 
 
+def _sweep_source(sweep_width_m, camera, altitude_m) -> str:
+    """Where the sweep width came from, for every figure printed."""
+    if camera is not None:
+        return f"--camera {camera} at --altitude-m {altitude_m:g}"
+    if sweep_width_m is not None:
+        return "--sweep-width-m"
+    return (f"default: the thesis's IR camera at {setup.DEFAULT_SWEEP_ALTITUDE_M:.0f} m; "
+            "give --camera for another altitude")
+
+
+def _plan_routes(kind, uavs, spacing_m, side_m, first_course_deg, radius_m=None):
+    from seacam.search.patterns import split_pattern
+
+    with _Flags():
+        return split_pattern(kind, uavs, spacing_m, side_m, math.radians(first_course_deg), radius_m)
+
+
+def _check_endurance(routes, homes, speed_mps, endurance_min, allow_long) -> list:
+    """Route lengths (m) and minutes; refuse (exit 2) a route longer than the endurance
+    unless ``allow_long``, then warn on stderr with its length."""
+    from seacam.search.export import route_length_m
+
+    lengths = [route_length_m(r, None if homes is None else homes[k]) for k, r in enumerate(routes)]
+    if endurance_min is not None:
+        for k, length in enumerate(lengths):
+            minutes = length / speed_mps / 60.0
+            if minutes > endurance_min:
+                text = (f"UAV {k}'s route is {length / 1000:.1f} km, {minutes:.1f} min at {speed_mps:g} m/s, "
+                        f"longer than the endurance of {endurance_min:g} min")
+                if not allow_long:
+                    raise BadInputError("--endurance-min", text + " (more --uavs, a wider --spacing-m, a smaller "
+                                        "--side-m, or --allow-over-endurance)")
+                typer.echo(f"warning: {text}", err=True)
+    return lengths
+
+
+def _write_plans(out, frame, routes, homes, altitude_m, speed_mps, fence_ne, name, force) -> list[str]:
+    """uav{k}.plan (QGroundControl) per UAV, plans.kml and plans.geojson, into ``out``."""
+    from seacam.search.export import plans_geojson, plans_kml, qgc_plan, write_json, write_text
+
+    if homes is not None:  # the take-off must lie inside the inclusion fence too
+        points = np.vstack([fence_ne, *[np.reshape(h, (1, 2)) for h in homes]])
+        (n0, e0), (n1, e1) = points.min(axis=0) - FENCE_MARGIN_M, points.max(axis=0) + FENCE_MARGIN_M
+        fence_ne = np.array([[n0, e0], [n0, e1], [n1, e1], [n1, e0], [n0, e0]])
+    files = []
+    for k, route in enumerate(routes):
+        home = None if homes is None else homes[k]
+        plan = qgc_plan(frame, route, altitude_m, speed_mps, home, fence_ne)
+        files.append(str(write_json(out / f"uav{k}.plan", plan, force)))
+    files.append(str(write_text(out / "plans.kml", plans_kml(frame, routes, altitude_m, homes, fence_ne, name),
+                                force)))
+    files.append(str(write_json(out / "plans.geojson",
+                                plans_geojson(frame, routes, altitude_m, homes, fence_ne, name), force)))
+    return files
+
+
+def _plan_names(uavs: int) -> list[str]:
+    return [f"uav{k}.plan" for k in range(uavs)] + ["plans.kml", "plans.geojson"]
+
+
+def _echo_used(datum_text, altitude_m, sweep_text, width_m) -> None:
+    typer.echo(f"datum {datum_text}; altitude {altitude_m:g} m above take-off (--altitude-m); "
+               f"sweep width {width_m:.0f} m ({sweep_text})")
+
+
 @app.command("pattern")
 @opt.old_spellings(_OLD)
 def pattern_cmd(
     kind: Optional[str] = typer.Option(None, "--kind", metavar="|".join(PATTERNS),
                                        help="The pattern: expanding-square, sector or parallel."),
     kind_positional: Optional[str] = typer.Argument(None, hidden=True, help="Old form of --kind."),
-    datum: str = typer.Option(DEFAULT_DATUM, "--datum", metavar="LAT,LON", help="Datum LAT,LON, degrees (WGS84)."),
+    datum: Optional[str] = _datum_option(),
     spacing_m: Optional[float] = opt.number_option(None, "--spacing-m", "Track spacing S, m (default: sweep width).",
                                                    0.0, MAX_SIDE_M, open_low=True),
     sweep_width_m: Optional[float] = _sweep_width(),
@@ -302,9 +388,9 @@ def pattern_cmd(
     first_course_deg: float = opt.number_option(0.0, "--first-course-deg",
                                                 "Course of the first leg, degrees clockwise from north.",
                                                 -360.0, 360.0),
-    altitude_m: float = _camera_altitude(
-        400.0, "Flight altitude, metres above the take-off point (the plan's relative frame; at sea "
-               "about mean sea level); also the camera's for --camera."),
+    altitude_m: Optional[float] = _camera_altitude(
+        None, "Flight altitude, metres above the take-off point (the plan's relative frame; at sea "
+              "about mean sea level), required; also the camera's for --camera."),
     speed_mps: float = opt.number_option(16.0, "--speed-mps", "Cruise speed for the plan, m/s.", 0.0, 100.0,
                                          open_low=True),
     out: Path = opt.out_option("Mission file: .plan (QGroundControl) or .geojson.", required=True),
@@ -314,42 +400,145 @@ def pattern_cmd(
     """A standard search pattern around a datum, as a QGroundControl mission or GeoJSON."""
     from seacam.geometry import LocalFrame
     from seacam.search.export import qgc_plan, waypoints_geojson, write_json
-    from seacam.search.patterns import expanding_square, parallel_track, sector_search
+
+    from seacam.io.atomic import check_writable
 
     kind = opt.choice("--kind", opt.alias(kind, kind_positional, "--kind", "KIND (positional)", required=True),
                       PATTERNS)
-    lat, lon = _datum(datum)
     suffix = out.suffix.lower()
     if suffix not in (".plan", ".geojson", ".json"):
         raise BadInputError("--out", f"must end in .plan or .geojson, got {out.name}")
-    width = _sweep(sweep_width_m, camera, altitude_m if camera else None).width_m
+    check_writable(out, force, "--out")
+    if camera is not None:  # the camera's sweep width needs its altitude first
+        _flight_altitude(altitude_m)
+    width = _sweep(sweep_width_m, camera, altitude_m, flight_altitude=True).width_m
     track = width if spacing_m is None else spacing_m
-    first = math.radians(first_course_deg)
-    with _Flags():
-        if kind == "expanding-square":
-            waypoints = expanding_square(track, side_m, first_course_rad=first)
-        elif kind == "sector":
-            waypoints = sector_search(side_m / 2.0 if radius_m is None else radius_m, first_course_rad=first)
-        else:
-            waypoints = parallel_track(track, (-side_m / 2, -side_m / 2), (side_m, side_m))
+    waypoints = _plan_routes(kind, 1, track, side_m, first_course_deg, radius_m)[0]
+    lat, lon = _datum(datum, "the mission file")
+    altitude = _flight_altitude(altitude_m)
     frame = LocalFrame(lat, lon)
-    if suffix == ".plan":
-        document = qgc_plan(frame, waypoints, altitude_m, speed_mps)
-    else:
-        document = waypoints_geojson(frame, waypoints, altitude_m, kind)
+    fence = np.array([[-1, -1], [-1, 1], [1, 1], [1, -1], [-1, -1]]) * side_m / 2.0
+    with _Flags():
+        if suffix == ".plan":
+            document = qgc_plan(frame, waypoints, altitude, speed_mps, fence_ne=fence)
+        else:
+            document = waypoints_geojson(frame, waypoints, altitude, kind)
     write_json(out, document, force)
     length = float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1)))
     if kind == "sector":
         track = None
     report = {"pattern": kind, "waypoints": len(waypoints), "track_spacing_m": track,
-              "route_km": length / 1000, "flight_min_at_speed": length / speed_mps / 60, "file": str(out)}
+              "route_km": length / 1000, "flight_min_at_speed": length / speed_mps / 60, "file": str(out),
+              "datum_deg": [lat, lon], "altitude_m": altitude, "sweep_width_m": width,
+              "sweep_width_from": _sweep_source(sweep_width_m, camera, altitude)}
     if as_json:
         _echo_json(report)
         return
+    _echo_used(f"{lat:.5f},{lon:.5f} (--datum)", altitude, report["sweep_width_from"], width)
     spacing_text = "legs of the sector radius" if track is None else f"track spacing {track:.0f} m"
     typer.echo(f"{kind}: {len(waypoints)} waypoints, {spacing_text}, "
                f"route {length / 1000:.1f} km ({length / speed_mps / 60:.0f} min at {speed_mps:g} m/s)")
     typer.echo(f"wrote {out}")
+
+
+@app.command("plan")
+@opt.old_spellings(_OLD)
+@flight_options
+def plan_cmd(
+    kind: str = typer.Option(..., "--kind", metavar="|".join(PATTERNS) + "|mpc",
+                             help="IAMSAR pattern split over --uavs, or mpc: one seeded MPC mission's paths."),
+    uavs: int = opt.number_option(1, "--uavs", "Number of UAVs (one .plan each).", 1, 16),
+    flight: Flight = None,
+    datum: Optional[str] = _datum_option(),
+    altitude_m: Optional[float] = _camera_altitude(
+        None, "Flight altitude, metres above the take-off point (the plans' relative frame), required; "
+              "also the camera's for --camera."),
+    camera: Optional[str] = opt.camera_option(False, "Camera (name or TOML) for W and R_e, at --altitude-m."),
+    spacing_m: Optional[float] = opt.number_option(None, "--spacing-m",
+                                                   "Track spacing S of the whole pattern, m (default: sweep width).",
+                                                   0.0, MAX_SIDE_M, open_low=True),
+    side_m: Optional[float] = opt.number_option(None, "--side-m",
+                                                "Side of the square area, m (default: the IAMSAR area).",
+                                                0.0, MAX_SIDE_M, open_low=True),
+    first_course_deg: float = opt.number_option(0.0, "--first-course-deg",
+                                                "Course of the first leg, degrees clockwise from north.",
+                                                -360.0, 360.0),
+    allow_long: bool = typer.Option(False, "--allow-over-endurance",
+                                    help="Write a route longer than --endurance-min, with a warning."),
+    tolerance_m: float = opt.number_option(10.0, "--tolerance-m",
+                                           "mpc: waypoints keep the flown path within this distance, m.",
+                                           0.0, 10_000.0, open_low=True),
+    seed: int = opt.seed_option(),
+    out: Path = opt.out_dir_option("Folder for uav<k>.plan (QGroundControl), plans.kml, plans.geojson.",
+                                   required=True),
+    force: bool = opt.force_option(),
+    as_json: bool = opt.json_option(),
+) -> None:
+    """Mission files for every UAV without a Monte-Carlo: a split IAMSAR pattern or the MPC."""
+    from seacam.geometry import LocalFrame
+
+    kind = opt.choice("--kind", kind, (*PATTERNS, "mpc"))
+    lat, lon = _datum(datum)
+    altitude = _flight_altitude(altitude_m)
+    sweep_ = _sweep(flight.sweep_width_m, camera, altitude, flight_altitude=True)
+    grid, figures, _ = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
+                             flight.cell_m, "a19", facilities=uavs)
+    side = figures.side_m if side_m is None else side_m
+    fence = np.array([[-1, -1], [-1, 1], [1, 1], [1, -1], [-1, -1]]) * side / 2.0
+    check_writable_folder(out, _plan_names(uavs), force)
+    if kind == "mpc":
+        routes, homes = _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m)
+        fence = grid.corners_ne()
+    else:
+        routes = _plan_routes(kind, uavs, sweep_.width_m if spacing_m is None else spacing_m, side,
+                              first_course_deg)
+        homes = None
+    lengths = _check_endurance(routes, homes, flight.speed_mps, flight.endurance_min, allow_long)
+    with _Flags():
+        files = _write_plans(out, LocalFrame(lat, lon), routes, homes, altitude, flight.speed_mps, fence, kind,
+                             force)
+    report = {"kind": kind, "uavs": uavs, "datum_deg": [lat, lon], "altitude_m": altitude,
+              "sweep_width_m": sweep_.width_m, "sweep_width_from": _sweep_source(flight.sweep_width_m, camera, altitude),
+              "side_m": side, "waypoints": [len(r) for r in routes], "route_km": [x / 1000 for x in lengths],
+              "flight_min": [x / flight.speed_mps / 60 for x in lengths], "endurance_min": flight.endurance_min,
+              "files": files}
+    if as_json:
+        _echo_json(report)
+        return
+    _echo_used(f"{lat:.5f},{lon:.5f} (--datum)", altitude, report["sweep_width_from"], sweep_.width_m)
+    for k, (route, length) in enumerate(zip(routes, lengths)):
+        typer.echo(f"UAV {k}: {kind}, {len(route)} waypoints, route {length / 1000:.1f} km "
+                   f"({length / flight.speed_mps / 60:.1f} min at {flight.speed_mps:g} m/s)")
+    if flight.endurance_min is None:
+        typer.echo("endurance not checked (no --endurance-min)")
+    for path in files:
+        typer.echo(f"wrote {path}")
+
+
+def _simplified(track_ne, tolerance_m) -> np.ndarray:
+    """A flown track as waypoints: shapely's Douglas-Peucker keeps it within ``tolerance_m``."""
+    from shapely.geometry import LineString
+
+    return np.asarray(LineString(track_ne).simplify(tolerance_m, preserve_topology=False).coords)
+
+
+def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m):
+    """Waypoints (from the first reward on) and homes (the loiter exits) of one seeded MPC mission."""
+    from seacam.search.experiment import run_mpc
+    from seacam.search.pso import PSOConfig
+
+    with _Flags():
+        scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, flight.duration_min,
+                                  PSOConfig(particles=flight.particles, iterations=flight.iterations),
+                                  flight.limits())
+        result = run_mpc(scenario, uavs, 1, seed)[0]
+    return _track_routes(result, tolerance_m)
+
+
+def _track_routes(result, tolerance_m):
+    routes = [_simplified(track[:, :2], tolerance_m)[1:] for track in result.tracks]
+    homes = [track[0, :2] for track in result.tracks]
+    return routes, homes
 
 
 @app.command("simulate")
@@ -361,12 +550,14 @@ def simulate_cmd(
     runs: int = _runs(1),
     seed: int = opt.seed_option(),
     out: Optional[Path] = opt.out_dir_option("Folder for pos.csv, pos.png, map.png, mission.geojson, summary.json."),
-    datum: str = typer.Option(DEFAULT_DATUM, "--datum", metavar="LAT,LON",
-                              help="Datum LAT,LON for GeoJSON, degrees (WGS84)."),
+    datum: Optional[str] = _datum_option("Datum LAT,LON, degrees (WGS84), for the files of --out; no default "
+                                         "(a GeoTIFF --poc-map brings its centre)."),
     animate: Optional[str] = typer.Option(None, "--animate", metavar="gif|html",
                                           help="Also write mission.gif or mission.html."),
     camera: Optional[str] = opt.camera_option(False, "Camera (name or TOML) for W and R_e, at --altitude-m."),
-    altitude_m: Optional[float] = _camera_altitude(),
+    altitude_m: Optional[float] = _camera_altitude(
+        None, "Flight altitude, metres above the take-off point, for the plans of --out (required with "
+              "--out); also the camera's for --camera."),
     sensor_radius_m: Optional[float] = opt.number_option(None, "--sensor-radius-m",
                                                          "Sensor radius R_e, m (default W/2 or from the camera).",
                                                          0.0, 100_000.0, open_low=True),
@@ -387,17 +578,26 @@ def simulate_cmd(
     from seacam.search.pso import PSOConfig
 
     duration_min = flight.duration_min
-    sweep_ = _sweep(flight.sweep_width_m, camera, altitude_m, sensor_radius_m)
+    sweep_ = _sweep(flight.sweep_width_m, camera, altitude_m, sensor_radius_m, flight_altitude=True)
     grid, figures, centre = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
                                   flight.cell_m, poc_model, poc_map)
+    if out is not None:
+        _flight_altitude(altitude_m)
+        if centre is None:
+            _datum(datum)
     with _Flags():
         budget = None if time_budget_ms is None else time_budget_ms / 1000.0
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations,
                                             time_budget_s=budget),
                                   flight.limits(), separation_m, delay_s)
-    lat, lon = centre if centre is not None else _datum(datum)
-    names = ["pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json"]
+    if centre is not None:
+        lat, lon, datum_from = *centre, "the --poc-map GeoTIFF's centre"
+    elif datum is not None:
+        lat, lon, datum_from = *_datum(datum), "--datum"
+    else:
+        lat = lon = datum_from = None
+    names = ["pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json", *_plan_names(uavs)]
     if animate is not None:
         names.append(f"mission.{opt.choice('--animate', animate, ('gif', 'html'))}")
     if out is not None:
@@ -408,12 +608,28 @@ def simulate_cmd(
                           progress=lambda k, d, t: bar.update(task, completed=(k + d / t) / runs))
     label = f"MPC x{uavs}"
     summary = {"uavs": uavs, "grid": list(grid.shape), **_figures(figures),
-               **summarise(results, 0.5, duration_min)}
-    summary["files"] = _write_outputs(out, grid, {label: results}, results[0], duration_min,
-                                      lat, lon, animate, force, summary) if out else []
+               **summarise(results, 0.5, duration_min), "sweep_width_m": sweep_.width_m,
+               "sweep_width_from": _sweep_source(flight.sweep_width_m, camera, altitude_m),
+               "altitude_m": altitude_m, "datum_deg": None if lat is None else [lat, lon], "datum_from": datum_from}
+    summary["files"] = []
+    if out is not None:
+        from seacam.geometry import LocalFrame
+
+        routes, homes = _track_routes(results[0], PLAN_TOLERANCE_M)
+        _check_endurance(routes, homes, flight.speed_mps, flight.endurance_min, allow_long=True)
+        with _Flags():
+            plans = _write_plans(out, LocalFrame(lat, lon), routes, homes, altitude_m, flight.speed_mps,
+                                 grid.corners_ne(), label, force)
+        summary["files"] = plans + _write_outputs(out, grid, {label: results}, results[0], duration_min,
+                                                  lat, lon, animate, force, dict(summary, files=plans))
     if as_json:
         _echo_json(summary)
         return
+    if lat is not None:
+        typer.echo(f"datum {lat:.5f},{lon:.5f} ({datum_from})")
+    altitude_text = "" if altitude_m is None else f"altitude {altitude_m:g} m above take-off (--altitude-m); "
+    typer.echo(f"{altitude_text}sweep width {sweep_.width_m:.0f} m ({summary['sweep_width_from']}), "
+               f"sensor radius {sweep_.sensor_radius_m:.0f} m")
     _print_summary({label: summary}, duration_min)
     for path in summary["files"]:
         typer.echo(f"wrote {path}")
@@ -431,7 +647,7 @@ def _write_outputs(out, grid, curves, first, minutes, lat, lon, animate, force, 
     if animate is not None:
         files.append(animation_bytes(grid, first, out / f"mission.{animate}", force))
     files.append(out / "summary.json")
-    summary = dict(summary, files=[str(f) for f in files])
+    summary = dict(summary, files=summary.get("files", []) + [str(f) for f in files])
     write_json(out / "summary.json", summary, force)
     return [str(f) for f in files]
 

@@ -12,6 +12,7 @@ import csv
 import io
 import math
 from pathlib import Path
+from xml.sax.saxutils import escape
 
 import numpy as np
 
@@ -21,9 +22,14 @@ from seacam.io.jsonfile import dumps_json
 
 __all__ = ["parse_datum", "write_text", "write_json", "write_bytes",
            "pos_table_csv", "mission_geojson", "waypoints_geojson", "qgc_plan",
-           "MAV_CMD_NAV_WAYPOINT", "MAV_FRAME_GLOBAL_RELATIVE_ALT"]
+           "route_length_m", "plans_geojson", "plans_kml", "MAV_CMD_NAV_TAKEOFF",
+           "MAV_CMD_NAV_WAYPOINT", "MAV_CMD_NAV_RETURN_TO_LAUNCH", "MAV_FRAME_GLOBAL_RELATIVE_ALT"]
 
 MAV_CMD_NAV_WAYPOINT = 16
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_TAKEOFF = 22
+#: Minimum climb pitch of a fixed-wing take-off (MAV_CMD_NAV_TAKEOFF param 1), degrees.
+TAKEOFF_PITCH_DEG = 15
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_TYPE_FIXED_WING = 1
@@ -135,37 +141,58 @@ def waypoints_geojson(frame, waypoints_ne, altitude_m: float, name: str) -> dict
     return {"type": "FeatureCollection", "features": features}
 
 
+def route_length_m(waypoints_ne, home_ne=None) -> float:
+    """Length of a route (m): from ``home_ne`` through the waypoints and back to it, or
+    along the waypoints alone when there is no home."""
+    points = np.asarray(waypoints_ne, float).reshape(-1, 2)
+    if home_ne is not None:
+        home = np.asarray(home_ne, float).reshape(1, 2)
+        points = np.vstack([home, points, home])
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+
+def _simple_item(jump_id: int, command: int, params: list) -> dict:
+    return {"autoContinue": True, "command": command, "doJumpId": jump_id,
+            "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT, "params": params, "type": "SimpleItem"}
+
+
 def qgc_plan(frame, waypoints_ne, altitude_m: float, cruise_speed_mps: float,
-             home_ne=None) -> dict:
-    """A QGroundControl plan file (``fileType`` Plan, version 1): one MAV_CMD_NAV_WAYPOINT
-    (16) per waypoint in frame 3 (global, altitude relative to home), the planned home
-    position at ``home_ne`` (default: the first waypoint), empty geofence and rally points.
+             home_ne=None, fence_ne=None) -> dict:
+    """A QGroundControl plan file (``fileType`` Plan, version 1; QGC's "Plan File Format").
+
+    The mission (version 2, ArduPilot fixed-wing): MAV_CMD_NAV_TAKEOFF (22) at the home
+    position to ``altitude_m``, one MAV_CMD_NAV_WAYPOINT (16) per waypoint at
+    ``altitude_m``, MAV_CMD_NAV_RETURN_TO_LAUNCH (20); every item in frame 3 (global,
+    altitude relative to home). The planned home is ``home_ne`` (default: the first
+    waypoint); ``fence_ne`` (a closed (P, 2) outline, e.g. the search area) becomes an
+    inclusion geofence polygon.
     """
-    if not altitude_m > 0:
+    if not (math.isfinite(altitude_m) and altitude_m > 0):
         raise BadInputError("altitude_m", f"must be > 0, got {altitude_m}")
+    if not (math.isfinite(cruise_speed_mps) and cruise_speed_mps > 0):
+        raise BadInputError("speed_mps", f"must be > 0, got {cruise_speed_mps}")
     coords = _lonlat(frame, waypoints_ne)
+    if not coords:
+        raise BadInputError("waypoints", "a plan needs at least one waypoint")
     home = _lonlat(frame, home_ne)[0] if home_ne is not None else coords[0]
-    items = []
-    for k, (lon, lat) in enumerate(coords):
-        items.append({
-            "AMSLAltAboveTerrain": None,
-            "Altitude": float(altitude_m),
-            "AltitudeMode": 1,
-            "autoContinue": True,
-            "command": MAV_CMD_NAV_WAYPOINT,
-            "doJumpId": k + 1,
-            "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            "params": [0, 0, 0, None, lat, lon, float(altitude_m)],
-            "type": "SimpleItem",
-        })
+    alt = float(altitude_m)
+    items = [_simple_item(1, MAV_CMD_NAV_TAKEOFF, [TAKEOFF_PITCH_DEG, 0, 0, None, home[1], home[0], alt])]
+    for lon, lat in coords:
+        items.append(_simple_item(len(items) + 1, MAV_CMD_NAV_WAYPOINT, [0, 0, 0, None, lat, lon, alt]))
+    items.append(_simple_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, [0, 0, 0, 0, 0, 0, 0]))
+    polygons = []
+    if fence_ne is not None:
+        outline = _lonlat(frame, fence_ne)
+        if outline[0] == outline[-1]:
+            outline = outline[:-1]  # QGC's polygons are implicitly closed
+        polygons.append({"inclusion": True, "polygon": [[lat, lon] for lon, lat in outline], "version": 1})
     return {
         "fileType": "Plan",
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": {"circles": [], "polygons": polygons, "version": 2},
         "groundStation": "QGroundControl",
         "mission": {
             "cruiseSpeed": float(cruise_speed_mps),
             "firmwareType": MAV_AUTOPILOT_ARDUPILOTMEGA,
-            "globalPlanAltitudeMode": 1,
             "hoverSpeed": 5,
             "items": items,
             "plannedHomePosition": [home[1], home[0], 0],
@@ -175,3 +202,49 @@ def qgc_plan(frame, waypoints_ne, altitude_m: float, cruise_speed_mps: float,
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     }
+
+
+def plans_geojson(frame, routes_ne, altitude_m: float, homes_ne=None, fence_ne=None,
+                  name: str = "") -> dict:
+    """GeoJSON of the plans of several UAVs: the geofence polygon (if any) and, per UAV,
+    its route (home, waypoints, home) as a LineString with ``uav`` and ``altitude_m``."""
+    features = []
+    if fence_ne is not None:
+        features.append({"type": "Feature", "properties": {"kind": "geofence"},
+                         "geometry": {"type": "Polygon", "coordinates": [_lonlat(frame, fence_ne)]}})
+    for uav, route in enumerate(routes_ne):
+        points = np.asarray(route, float).reshape(-1, 2)
+        if homes_ne is not None:
+            home = np.asarray(homes_ne[uav], float).reshape(1, 2)
+            points = np.vstack([home, points, home])
+        features.append({"type": "Feature",
+                         "properties": {"kind": "plan", "uav": uav, "name": name, "altitude_m": float(altitude_m),
+                                        "route_m": route_length_m(points)},
+                         "geometry": {"type": "LineString", "coordinates": _lonlat(frame, points)}})
+    return {"type": "FeatureCollection", "features": features}
+
+
+def plans_kml(frame, routes_ne, altitude_m: float, homes_ne=None, fence_ne=None, name: str = "") -> str:
+    """KML 2.2 of the same plans as :func:`plans_geojson`: one Placemark LineString per UAV
+    at ``altitude_m`` relative to the ground (the sea), and the geofence as a Polygon."""
+    doc = plans_geojson(frame, routes_ne, altitude_m, homes_ne, fence_ne, name)
+    alt = float(altitude_m)
+
+    def coords(points, height):
+        return " ".join(f"{lon:.7f},{lat:.7f},{height:g}" for lon, lat in points)
+
+    marks = []
+    for feature in doc["features"]:
+        geometry = feature["geometry"]
+        if feature["properties"]["kind"] == "geofence":
+            marks.append("<Placemark><name>search area (geofence)</name><Polygon><outerBoundaryIs><LinearRing>"
+                         f"<coordinates>{coords(geometry['coordinates'][0], 0)}</coordinates>"
+                         "</LinearRing></outerBoundaryIs></Polygon></Placemark>")
+        else:
+            uav = feature["properties"]["uav"]
+            marks.append(f"<Placemark><name>{escape(name)} UAV {uav}</name><LineString>"
+                         "<altitudeMode>relativeToGround</altitudeMode>"
+                         f"<coordinates>{coords(geometry['coordinates'], alt)}</coordinates>"
+                         "</LineString></Placemark>")
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n<kml xmlns="http://www.opengis.net/kml/2.2">'
+            f"<Document><name>{escape(name)}</name>" + "".join(marks) + "</Document></kml>\n")

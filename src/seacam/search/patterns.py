@@ -13,7 +13,7 @@ import numpy as np
 from seacam.errors import BadInputError
 from seacam.validate import positive
 
-__all__ = ["expanding_square", "sector_search", "parallel_track", "PATTERNS", "MAX_WAYPOINTS"]
+__all__ = ["expanding_square", "sector_search", "parallel_track", "split_pattern", "PATTERNS", "MAX_WAYPOINTS"]
 
 #: The most waypoints a pattern may have (QGroundControl and autopilots hold far fewer).
 MAX_WAYPOINTS = 20_000
@@ -50,6 +50,20 @@ def expanding_square(spacing_m: float, side_m: float, datum_ne=(0.0, 0.0),
             course += math.pi / 2.0
         leg += 1
     return np.array(points)
+
+
+def _rings(half_widths_m, first_course_rad: float) -> np.ndarray:
+    """Closed square rings of the given half-widths around the datum, flown outwards: from
+    the datum (or the last ring's rear-left corner) diagonally out to the ring's rear-left
+    corner, then ahead, right, back and left round it (in the frame of the first course;
+    closed, because a spiral's step would leave a gap as long as the ring spacing).
+    Returns (W, 2) ne waypoints, the datum first."""
+    ahead, right = _unit(first_course_rad), _unit(first_course_rad + math.pi / 2.0)
+    points = [(0.0, 0.0)]
+    for h in half_widths_m:
+        points += [(-h, -h), (h, -h), (h, h), (-h, h), (-h, -h)]
+    local = np.array(points)
+    return local[:, :1] * ahead + local[:, 1:] * right
 
 
 def sector_search(radius_m: float, datum_ne=(0.0, 0.0), first_course_rad: float = 0.0,
@@ -111,6 +125,46 @@ def parallel_track(spacing_m: float, origin_ne, size_m, start_corner: str = "se"
                 ends = ends[::-1]
             points += [(north, ends[0]), (north, ends[1])]
     return np.array(points, float)
+
+
+def split_pattern(kind: str, aircraft: int, spacing_m: float, side_m: float,
+                  first_course_rad: float = 0.0, radius_m: float | None = None) -> list[np.ndarray]:
+    """One IAMSAR pattern over the square of side ``side_m`` centred on the datum, shared
+    by ``aircraft`` aircraft; returns a (W_k, 2) waypoint array per aircraft.
+
+    - ``parallel``: the square is cut into as many strips side by side (west to east),
+      each searched by parallel tracks ``spacing_m`` apart;
+    - ``expanding-square``: offset expanding squares from the datum, as closed square
+      rings of half-width (j + 1/2) S (the last S/2 inside the edge, as the parallel
+      tracks' first lane); aircraft k flies the rings with j = k (mod N), so each has
+      spacing N S and together they leave no point farther than S/2 from a track
+      (along the sides; (2 - sqrt 2) S on the diagonals); one aircraft flies the IAMSAR
+      spiral of :func:`expanding_square`;
+    - ``sector``: one pass each, the k-th turned by k x 60 / N degrees (two aircraft fly
+      the two passes of :func:`sector_search`).
+    """
+    count = int(aircraft)
+    if not 1 <= count <= 64:
+        raise BadInputError("uavs", f"must be in [1, 64], got {aircraft}")
+    spacing, side = positive("spacing_m", spacing_m), positive("side_m", side_m)
+    if kind == "parallel":
+        strip = side / count
+        return [parallel_track(spacing, (-side / 2.0, -side / 2.0 + k * strip), (side, strip),
+                               start_corner="sw") for k in range(count)]
+    if kind == "expanding-square" and count == 1:
+        return [expanding_square(spacing, side, first_course_rad=first_course_rad)]
+    if kind == "expanding-square":
+        if count * spacing > side / 2.0:
+            raise BadInputError("spacing_m", f"{count} squares of spacing {count} x {spacing:g} m do not fit "
+                                f"a side of {side:g} m")
+        _check_count(2.0 * side / spacing + 1.0, f"expanding squares of side {side:g} m and spacing {spacing:g} m")
+        return [_rings((np.arange(k, side / 2.0 / spacing - 0.5 + 1e-9, count) + 0.5) * spacing,
+                       first_course_rad) for k in range(count)]
+    if kind == "sector":
+        radius = side / 2.0 if radius_m is None else radius_m
+        return [sector_search(radius, first_course_rad=first_course_rad + math.radians(60.0 * k / count),
+                              passes=1 if count > 1 else 2) for k in range(count)]
+    raise BadInputError("pattern", f"must be one of {', '.join(PATTERNS)}, got {kind!r}")
 
 
 PATTERNS = ("expanding-square", "sector", "parallel")

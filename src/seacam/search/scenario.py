@@ -21,12 +21,15 @@ from seacam.search.pso import PSOConfig
 from seacam.search.vehicle import VehicleLimits, Wind
 from seacam.validate import positive
 
-__all__ = ["DEFAULT_SWEEP_WIDTH_M", "THESIS_SEARCH_ENDURANCE_MIN", "MAX_GRID_CELLS", "Sweep",
+__all__ = ["DEFAULT_SWEEP_WIDTH_M", "DEFAULT_SWEEP_ALTITUDE_M", "THESIS_SEARCH_ENDURANCE_MIN", "MAX_GRID_CELLS", "Sweep",
            "sweep_from_camera", "sweep", "AreaFigures", "area_figures", "check_grid_size", "area_grid",
            "scenario"]
 
 #: The thesis's sweep width W for the X8 with its infrared camera (A.7.2), m.
 DEFAULT_SWEEP_WIDTH_M = 400.0
+#: The altitude DEFAULT_SWEEP_WIDTH_M holds for: the thesis's IR camera
+#: (``ir-640x480-7.5mm``, 580 x 435 m at 400 m) sees 400 m across at 275.7 m, metres.
+DEFAULT_SWEEP_ALTITUDE_M = 275.7
 #: A.7.2: T = 60 min for the X8.
 THESIS_SEARCH_ENDURANCE_MIN = 60.0
 #: The largest POC grid built (2000 x 2000 cells: 32 MB a copy; the planner keeps a few).
