@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from pyproj import Transformer
+from scipy.stats import norm
 
 from seacam.errors import BadInputError
 from seacam.geometry import load_camera
@@ -70,6 +72,17 @@ def test_integrated_normal_reproduces_the_iamsar_table():
     assert np.abs(grid.rewards - iamsar_table_a1()).max() < ATOL_NORMAL_VS_TABLE
 
 
+def test_an_offset_datum_moves_the_normal_north_and_east():
+    """POC north of the grid's centre line is Phi(d_n / sigma) and east of it Phi(d_e / sigma)
+    (closed form; the grid spans +-7 sigma, so truncation is below 1e-11)."""
+    sigma, d_n, d_e = 400.0, 300.0, -500.0
+    grid = poc_normal((56, 56), 100.0, sigma, datum_ne=(d_n, d_e))
+    north = grid.rewards[28:].sum()  # rows count northwards from the southern edge
+    east = grid.rewards[:, 28:].sum()
+    assert north == pytest.approx(norm.cdf(d_n / sigma), abs=1e-9)
+    assert east == pytest.approx(norm.cdf(d_e / sigma), abs=1e-9)
+
+
 def test_sweep_width_from_the_appendix_camera():
     # 640 px x 17 um / 7.5 mm at 400 m: 580.3 m across, 435.2 m along
     width, radius = sweep_width_from_camera(load_camera("ir-640x480-7.5mm"), 400.0)
@@ -103,7 +116,13 @@ def test_user_poc_geotiff(tmp_path):
     assert grid.cell_m == 100.0
     assert grid.rewards[3, 5] == pytest.approx(0.75)
     assert grid.rewards[0, 0] == pytest.approx(0.25)
-    assert centre[0] == pytest.approx(63.67, abs=0.02)  # UTM 32N, 7059800 m north
+    # the datum is the map's centre: 300 m east and 200 m south of the north-west corner
+    # (UTM 32N), converted by pyproj here; half a cell (50 m) is 4.5e-4 deg of latitude
+    # and 1.0e-3 deg of longitude
+    to_wgs84 = Transformer.from_crs("EPSG:32632", "EPSG:4326", always_xy=True)
+    lon, lat = to_wgs84.transform(500300.0, 7059800.0)
+    assert centre[0] == pytest.approx(lat, abs=1e-7) and centre[1] == pytest.approx(lon, abs=1e-7)
+    assert grid.origin_ne == (-200.0, -300.0)
 
 
 @pytest.mark.parametrize("text", ["0,-1\n1,1\n", "0,nan\n1,1\n", "0,0\n0,0\n"])

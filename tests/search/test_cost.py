@@ -118,6 +118,21 @@ def test_separation_penalty_dominates():
     assert _terminal is not None and _terminal_max_reward is not None
 
 
+def test_a_deeper_separation_breach_costs_more():
+    """The depth term: among plans that all break r_c = 100 m at every step, the one that
+    comes closer costs more (the swarm climbs out of violations). The UAV's own path is
+    the same, so without the depth term the costs would be exactly equal."""
+    grid = poc_eq_a19()
+    state = np.array([0.0, 0.0, 0.0])
+    controls = np.tile([16.0, 0.0], 8)
+    path = plan_states(state, controls, 1.0, 9.9, math.radians(45))[1:, :2]
+    costs = [_context(grid, np.zeros(grid.shape, bool), state, CostWeights(), path[None] + [0.0, d])
+             .evaluate(controls[None])[0] for d in (90.0, 60.0, 30.0)]
+    assert costs[0] < costs[1] < costs[2]
+    # each 30 m deeper over 8 steps adds 8 x 0.3 penalties: far above the rest of the cost
+    assert costs[2] - costs[1] > 1e15 and costs[1] - costs[0] > 1e15
+
+
 def test_a_lone_target_cell_is_covered_not_orbited():
     """Regression (benchmark, 1 UAV, run 4): a lone unvisited cell inside covered ground,
     the nearest target of the terminal cost, next to a target 1.4 km away. Covering it

@@ -7,7 +7,7 @@ import pytest
 
 from seacam.search.area import poc_eq_a19
 from seacam.search.experiment import Scenario, run_pattern, summarise
-from seacam.search.mission import (MissionConfig, PlannerConfig, effective_sweep_width_m,
+from seacam.search.mission import (MissionConfig, MissionResult, PlannerConfig, effective_sweep_width_m, pos_at_min,
                                    simulate_mission, start_states, time_to_pos_min)
 from seacam.search.pso import PSOConfig
 
@@ -76,7 +76,27 @@ def test_expanding_square_baseline_and_summary():
     track = result.tracks[0, :, :2]
     for w in waypoints:
         assert np.linalg.norm(track - w, axis=1).min() < 60.0
-    summary = summarise([result], 0.5, 6.0)
-    assert summary["pos_at_6min"] == pytest.approx(result.pos[-1])
-    assert time_to_pos_min(result, 0.5) == summary["minutes_to_50pct"]
     assert effective_sweep_width_m(200.0, 100.0) == pytest.approx(2 * (math.sqrt(200**2 - 50**2) - 50))
+
+
+def _ramp(t_first_s):
+    """A mission whose POS rises by 1/600 a second from 0 at t = 0 to 1 at 600 s."""
+    times = np.arange(0.0, 601.0)
+    return MissionResult(times, times / 600.0, t_first_s, np.zeros((1, len(times), 5)), [],
+                         np.zeros((1, 1), bool), math.inf, np.zeros(0))
+
+
+def test_time_to_pos_and_the_summary_on_known_curves():
+    # POS first reaches 0.5 at t = 300 s: 4 min after a first reward at 60 s, 3 after one at 120 s
+    early, late = _ramp(60.0), _ramp(120.0)
+    assert time_to_pos_min(early, 0.5) == pytest.approx(4.0)
+    assert time_to_pos_min(late, 0.5) == pytest.approx(3.0)
+    assert math.isnan(time_to_pos_min(early, 1.01))
+    assert pos_at_min(early, 2.0) == pytest.approx(180.0 / 600.0)  # 60 s + 2 min
+    assert pos_at_min(early, 60.0) == 1.0  # after the end: the last value
+    summary = summarise([early, late], 0.5, 2.0)
+    assert summary["minutes_to_50pct"] == pytest.approx(3.5)
+    assert summary["minutes_to_50pct_runs"] == [4.0, 3.0]
+    assert summary["pos_at_2min"] == pytest.approx((180.0 + 240.0) / 2 / 600.0)
+    # a run that never gets there makes the mean unknown, not the others' mean
+    assert math.isnan(summarise([early, _ramp(60.0)], 1.01, 2.0)["minutes_to_101pct"])
