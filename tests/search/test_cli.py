@@ -1,6 +1,7 @@
 """``seacam search`` verbs end to end, with --json, and bad input exit code 2."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -220,3 +221,14 @@ def test_printed_figures_say_what_they_used(capsys, tmp_path):
     assert main(["search", "pattern", "--kind", "sector", *WHERE, "--camera", "ir-640x480-7.5mm",
                  "--out", str(tmp_path / "c.plan")]) == 0
     assert "sweep width 145 m (--camera ir-640x480-7.5mm at --altitude-m 100)" in capsys.readouterr().out
+
+
+def test_simulate_a_person_in_the_water_drifting(capsys):
+    assert main(["search", "simulate", "--uavs", "1", "--duration-min", "0.3", *SMALL_AREA, *FAST,
+                 "--target", "piw", "--current-speed-mps", "0.5", "--current-to-deg", "90", "--json"]) == 0
+    report = _json(capsys)
+    # 0.96 % of 9.9 m/s blowing to 45 deg, plus 0.5 m/s to the east
+    leeway = 0.0096 * 9.9 / math.sqrt(2.0)
+    assert report["drift_ne_mps"] == pytest.approx([leeway, 0.5 + leeway], abs=1e-12)
+    assert main(["search", "simulate", "--target", "raft"]) == 2
+    assert "--target" in capsys.readouterr().err

@@ -48,7 +48,8 @@ _FLAGS = {"speed_mps": "--speed-mps", "sweep_width_m": "--sweep-width-m", "altit
           "uavs": "--uavs", "runs": "--runs", "particles": "--particles", "iterations": "--iterations",
           "time_budget_s": "--time-budget-ms", "camera": "--camera", "poc_model": "--poc-model",
           "datum": "--datum", "pattern": "--kind", "facilities": "--facilities", "poc_map": "--poc-map",
-          "airspeed_mps": "--pattern-airspeed-mps",
+          "airspeed_mps": "--pattern-airspeed-mps", "current_speed_mps": "--current-speed-mps",
+          "current_to_deg": "--current-to-deg", "target": "--target",
           "start": "--airspeed-min-mps/--airspeed-max-mps/--roll-max-deg",
           "waypoints": "--pattern-airspeed-mps/--roll-max-deg"}
 
@@ -194,9 +195,21 @@ class Flight:
     airspeed_min_mps: float
     airspeed_max_mps: float
     roll_max_deg: float
+    target: str
+    current_speed_mps: float
+    current_to_deg: float
 
     def wind_value(self):
         return _wind(self.wind_speed_mps, self.wind_from_deg, self.wind)
+
+    def drift_ne(self):
+        """The target's drift, m/s (north, east): current plus leeway."""
+        from seacam.search.drift import TARGETS, drift_velocity_ne
+
+        opt.choice("--target", self.target, TARGETS)
+        with _Flags():
+            return tuple(drift_velocity_ne(self.wind_value(), self.current_speed_mps, self.current_to_deg,
+                                           self.target))
 
     def limits(self):
         from seacam.search.vehicle import VehicleLimits
@@ -211,6 +224,13 @@ flight_options = opt.option_group("flight", Flight, {
     "search_endurance_min": _search_endurance(), "sweep_width_m": _sweep_width(), "cell_m": _cell(),
     "particles": _particles(), "iterations": _iterations(), "airspeed_min_mps": _airspeed_min(),
     "airspeed_max_mps": _airspeed_max(), "roll_max_deg": _roll_max(),
+    "target": typer.Option("fixed", "--target", metavar="fixed|piw",
+                           help="fixed: the POC map stays; piw: a person in the water drifting with the current "
+                                "and 0.96% of the wind (IAMSAR leeway, PIW-1)."),
+    "current_speed_mps": opt.number_option(0.0, "--current-speed-mps", "Surface current, m/s (with --target piw).",
+                                           0.0, 10.0),
+    "current_to_deg": opt.number_option(0.0, "--current-to-deg",
+                                        "Where the current flows TO, degrees clockwise from north.", -360.0, 360.0),
 })
 
 
@@ -530,7 +550,7 @@ def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m):
     with _Flags():
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, flight.duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
-                                  flight.limits())
+                                  flight.limits(), drift_ne=flight.drift_ne())
         result = run_mpc(scenario, uavs, 1, seed)[0]
     return _track_routes(result, tolerance_m)
 
@@ -590,7 +610,7 @@ def simulate_cmd(
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations,
                                             time_budget_s=budget),
-                                  flight.limits(), separation_m, delay_s)
+                                  flight.limits(), separation_m, delay_s, flight.drift_ne())
     if centre is not None:
         lat, lon, datum_from = *centre, "the --poc-map GeoTIFF's centre"
     elif datum is not None:
@@ -610,7 +630,8 @@ def simulate_cmd(
     summary = {"uavs": uavs, "grid": list(grid.shape), **_figures(figures),
                **summarise(results, 0.5, duration_min), "sweep_width_m": sweep_.width_m,
                "sweep_width_from": _sweep_source(flight.sweep_width_m, camera, altitude_m),
-               "altitude_m": altitude_m, "datum_deg": None if lat is None else [lat, lon], "datum_from": datum_from}
+               "altitude_m": altitude_m, "datum_deg": None if lat is None else [lat, lon], "datum_from": datum_from,
+               "target": flight.target, "drift_ne_mps": list(scenario.drift_ne)}
     summary["files"] = []
     if out is not None:
         from seacam.geometry import LocalFrame
@@ -630,6 +651,10 @@ def simulate_cmd(
     altitude_text = "" if altitude_m is None else f"altitude {altitude_m:g} m above take-off (--altitude-m); "
     typer.echo(f"{altitude_text}sweep width {sweep_.width_m:.0f} m ({summary['sweep_width_from']}), "
                f"sensor radius {sweep_.sensor_radius_m:.0f} m")
+    if any(scenario.drift_ne):
+        typer.echo(f"target {flight.target} drifting {math.hypot(*scenario.drift_ne):.3f} m/s to "
+                   f"{math.degrees(math.atan2(scenario.drift_ne[1], scenario.drift_ne[0])) % 360:.0f} deg "
+                   "(current + leeway); the POC map and the POS drift with it")
     _print_summary({label: summary}, duration_min)
     for path in summary["files"]:
         typer.echo(f"wrote {path}")
@@ -708,7 +733,7 @@ def compare_cmd(
     with _Flags():
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), max(counts), duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
-                                  flight.limits())
+                                  flight.limits(), drift_ne=flight.drift_ne())
     if out is not None:
         check_writable_folder(out, ("compare.csv", "pos.png", "summary.json"), force)
     curves, rows = {}, {}

@@ -25,6 +25,18 @@ class Scenario:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     mission: MissionConfig = field(default_factory=MissionConfig)
     sweep_width_m: float = 400.0
+    #: Drift of the target (m/s, north and east). Non-zero: ``mission.wind`` is the wind
+    #: of the frame drifting with the POC map (seacam.search.drift), where every run is
+    #: flown; results come back in the earth frame.
+    drift_ne: tuple[float, float] = (0.0, 0.0)
+
+    def earth(self, result: MissionResult) -> MissionResult:
+        """``result`` (flown in the drifting frame) in the earth frame."""
+        if not any(self.drift_ne):
+            return result
+        from seacam.search.drift import to_earth
+
+        return to_earth(result, self.drift_ne, self.planner.ts_s, self.mission.wind)
 
 
 def run_mpc(scenario: Scenario, n_uavs: int, runs: int, seed: int = 0, progress=None,
@@ -40,8 +52,8 @@ def run_mpc(scenario: Scenario, n_uavs: int, runs: int, seed: int = 0, progress=
     for k in range(int(runs)):
         rng = np.random.default_rng([int(seed), int(n_uavs), k])
         callback = None if progress is None else (lambda d, t, k=k: progress(k, d, t))
-        results.append(simulate_mission(scenario.grid, config, scenario.planner, rng,
-                                        progress=callback))
+        results.append(scenario.earth(simulate_mission(scenario.grid, config, scenario.planner, rng,
+                                                       progress=callback)))
     return results
 
 
@@ -66,14 +78,15 @@ def pattern_waypoints(kind: str, grid: SearchGrid, spacing_m: float,
 def run_pattern(scenario: Scenario, kind: str, airspeed_mps: float, spacing_m: float | None = None,
                 stop_at_pos: float | None = None) -> MissionResult:
     """Fly a baseline from the single-UAV start (to the datum first for the square and the
-    sector), with the same model, wind and coverage rule; deterministic."""
+    sector), with the same model, wind and coverage rule; deterministic. With a drifting
+    target the pattern drifts with the datum (IAMSAR: the datum is updated for drift)."""
     start = start_states(1, scenario.grid)[0]
     spacing = scenario.sweep_width_m if spacing_m is None else spacing_m
     waypoints = pattern_waypoints(kind, scenario.grid, spacing, start[:2])
-    return fly_waypoints(scenario.grid, waypoints, airspeed_mps, scenario.mission.wind,
-                         scenario.planner.limits, start, scenario.planner.sensor_radius_m,
-                         scenario.mission.minutes, scenario.mission.sim_dt_s,
-                         label=f"{kind} S={spacing:.0f} m", stop_at_pos=stop_at_pos)
+    return scenario.earth(fly_waypoints(scenario.grid, waypoints, airspeed_mps, scenario.mission.wind,
+                                        scenario.planner.limits, start, scenario.planner.sensor_radius_m,
+                                        scenario.mission.minutes, scenario.mission.sim_dt_s,
+                                        label=f"{kind} S={spacing:.0f} m", stop_at_pos=stop_at_pos))
 
 
 def summarise(results: list[MissionResult], level: float = 0.5, minutes: float = 20.0) -> dict:

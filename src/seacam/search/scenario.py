@@ -15,6 +15,7 @@ from seacam.errors import BadInputError
 from seacam.geometry.cameras import CameraSpec
 from seacam.search.area import (SearchGrid, search_effort_m2, square_grid, square_side_m,
                                 sweep_width_from_camera, total_effort_m2)
+from seacam.search.drift import drift_frame_wind
 from seacam.search.experiment import Scenario
 from seacam.search.mission import MissionConfig, PlannerConfig
 from seacam.search.pso import PSOConfig
@@ -135,10 +136,12 @@ def area_grid(side_m: float, cell_m: float = 100.0, poc_model: str = "a19") -> S
 
 def scenario(grid: SearchGrid, sweep_: Sweep, wind: Wind, n_uavs: int = 3, minutes: float = 20.0,
              pso: PSOConfig | None = None, limits: VehicleLimits | None = None,
-             separation_m: float = 100.0, delay_s: float = 0.4) -> Scenario:
+             separation_m: float = 100.0, delay_s: float = 0.4, drift_ne=(0.0, 0.0)) -> Scenario:
     """The experiment flown by ``search simulate`` and ``search compare``: planner, mission
     and area, checked together (the sensor must cover a cell; the wind must stay below the
-    minimum airspeed, eq. A.3)."""
+    minimum airspeed, eq. A.3). ``drift_ne`` (m/s): the target's drift
+    (:func:`seacam.search.drift.drift_velocity_ne`); the missions are flown in the frame
+    drifting with the POC map, in the wind ``wind - drift``."""
     limits = VehicleLimits() if limits is None else limits
     pso = PSOConfig() if pso is None else pso
     radius = sweep_.sensor_radius_m
@@ -146,6 +149,9 @@ def scenario(grid: SearchGrid, sweep_: Sweep, wind: Wind, n_uavs: int = 3, minut
         raise BadInputError("sensor_radius_m", f"{radius:g} m cannot cover a {grid.cell_m:g} m cell "
                             f"(needs > cell / sqrt 2 = {grid.cell_m / math.sqrt(2):.1f} m)")
     planner = PlannerConfig(sensor_radius_m=radius, separation_m=separation_m, pso=pso, limits=limits)
+    drift = (float(drift_ne[0]), float(drift_ne[1]))
+    if any(drift):
+        wind = drift_frame_wind(wind, drift)
     mission = MissionConfig(n_uavs=n_uavs, minutes=minutes, wind=wind, delay_s=delay_s)
     limits.check_wind(mission.wind)
-    return Scenario(grid, planner, mission, sweep_.width_m)
+    return Scenario(grid, planner, mission, sweep_.width_m, drift)
