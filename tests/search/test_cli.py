@@ -197,7 +197,6 @@ def test_a_route_longer_than_the_endurance_is_refused_or_warned(capsys, tmp_path
 @pytest.mark.parametrize("verb", [
     ["search", "pattern", "--kind", "sector", "--out", "{tmp}/x.plan"],
     ["search", "plan", "--kind", "sector", "--out", "{tmp}/p"],
-    ["search", "simulate", "--uavs", "1", "--duration-min", "0.2", "--out", "{tmp}/s"],
 ])
 @pytest.mark.parametrize("missing", ["--datum", "--altitude-m"])
 def test_no_silent_datum_or_altitude(capsys, tmp_path, verb, missing):
@@ -211,6 +210,18 @@ def test_no_silent_datum_or_altitude(capsys, tmp_path, verb, missing):
     assert main(args) == 2
     err = capsys.readouterr().err
     assert missing in err and "no default" in err
+
+
+@pytest.mark.parametrize("missing", ["--datum", "--altitude-m"])
+def test_simulate_writes_no_geographic_file_without_datum_and_altitude(capsys, tmp_path, missing):
+    given = [a for a in WHERE if a not in (missing, {"--datum": "63.7,9.0", "--altitude-m": "100"}[missing])]
+    out = tmp_path / "s"
+    assert main(["search", "simulate", "--uavs", "1", "--duration-min", "0.2", *SMALL_AREA, *FAST, *given,
+                 "--out", str(out)]) == 0
+    assert "need --datum and --altitude-m" in capsys.readouterr().err
+    geojson = ["mission.geojson"] if missing == "--altitude-m" else []
+    assert sorted(p.name for p in out.iterdir()) == sorted(["map.png", "pos.csv", "pos.png", "summary.json",
+                                                            *geojson])
 
 
 def test_printed_figures_say_what_they_used(capsys, tmp_path):

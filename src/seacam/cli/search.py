@@ -601,10 +601,8 @@ def simulate_cmd(
     sweep_ = _sweep(flight.sweep_width_m, camera, altitude_m, sensor_radius_m, flight_altitude=True)
     grid, figures, centre = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
                                   flight.cell_m, poc_model, poc_map)
-    if out is not None:
-        _flight_altitude(altitude_m)
-        if centre is None:
-            _datum(datum)
+    if datum is not None:
+        _datum(datum)
     with _Flags():
         budget = None if time_budget_ms is None else time_budget_ms / 1000.0
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, duration_min,
@@ -617,7 +615,10 @@ def simulate_cmd(
         lat, lon, datum_from = *_datum(datum), "--datum"
     else:
         lat = lon = datum_from = None
-    names = ["pos.csv", "pos.png", "map.png", "mission.geojson", "summary.json", *_plan_names(uavs)]
+    geographic = lat is not None and altitude_m is not None  # no silent datum or altitude
+    names = ["pos.csv", "pos.png", "map.png", "summary.json"]
+    names += ["mission.geojson"] if lat is not None else []
+    names += _plan_names(uavs) if geographic else []
     if animate is not None:
         names.append(f"mission.{opt.choice('--animate', animate, ('gif', 'html'))}")
     if out is not None:
@@ -633,7 +634,10 @@ def simulate_cmd(
                "altitude_m": altitude_m, "datum_deg": None if lat is None else [lat, lon], "datum_from": datum_from,
                "target": flight.target, "drift_ne_mps": list(scenario.drift_ne)}
     summary["files"] = []
-    if out is not None:
+    if out is not None and not geographic:
+        typer.echo("note: no plans were written (and no mission.geojson without --datum): they need --datum "
+                   "and --altitude-m (there are no defaults)", err=True)
+    if out is not None and geographic:
         from seacam.geometry import LocalFrame
 
         routes, homes = _track_routes(results[0], PLAN_TOLERANCE_M)
@@ -641,8 +645,10 @@ def simulate_cmd(
         with _Flags():
             plans = _write_plans(out, LocalFrame(lat, lon), routes, homes, altitude_m, flight.speed_mps,
                                  grid.corners_ne(), label, force)
-        summary["files"] = plans + _write_outputs(out, grid, {label: results}, results[0], duration_min,
-                                                  lat, lon, animate, force, dict(summary, files=plans))
+        summary["files"] = plans
+    if out is not None:
+        summary["files"] += _write_outputs(out, grid, {label: results}, results[0], duration_min,
+                                           lat, lon, animate, force, summary)
     if as_json:
         _echo_json(summary)
         return
@@ -667,12 +673,14 @@ def _write_outputs(out, grid, curves, first, minutes, lat, lon, animate, force, 
 
     files = [write_text(out / "pos.csv", pos_table_csv(curves, minutes), force),
              save_figure(pos_figure(curves, minutes), out / "pos.png", force),
-             save_figure(map_figure(grid, first, title=f"{first.label}, first run"), out / "map.png", force),
-             write_json(out / "mission.geojson", mission_geojson(LocalFrame(lat, lon), grid, [first]), force)]
+             save_figure(map_figure(grid, first, title=f"{first.label}, first run"), out / "map.png", force)]
+    if lat is not None:
+        files.append(write_json(out / "mission.geojson", mission_geojson(LocalFrame(lat, lon), grid, [first]),
+                                force))
     if animate is not None:
         files.append(animation_bytes(grid, first, out / f"mission.{animate}", force))
     files.append(out / "summary.json")
-    summary = dict(summary, files=summary.get("files", []) + [str(f) for f in files])
+    summary = dict(summary, files=summary["files"] + [str(f) for f in files])
     write_json(out / "summary.json", summary, force)
     return [str(f) for f in files]
 
