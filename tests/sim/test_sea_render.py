@@ -286,3 +286,36 @@ def test_window_rle_is_the_full_masks_rle():
         full[r0:r0 + h, c0:c0 + w] = window
         assert rle_encode_window(window, r0, c0, height, width) == rle_encode(full)
         assert (rle_decode(rle_encode(full)) == full).all()
+
+
+def test_rolling_shutter_row_shift_matches_opencv_remap():
+    """The per-row bilinear shift (numba) against cv2.remap with the same maps (which
+    rounds positions to 1/32 px): equal within that rounding, exact for whole pixels."""
+    import cv2
+
+    from seacam.sim.sensor import _shift_rows
+
+    rng = np.random.default_rng(5)
+    image = cv2.GaussianBlur(rng.random((120, 160, 3), dtype=np.float32), (0, 0), 2.0)
+    shift = np.column_stack([np.linspace(-3.3, 2.7, 120), np.linspace(1.2, -4.6, 120)]).astype(np.float32)
+    map_u = np.arange(160, dtype=np.float32)[None, :] + shift[:, 0:1]
+    map_v = np.arange(120, dtype=np.float32)[:, None] + shift[:, 1:2] + np.zeros((1, 160), np.float32)
+    expected = cv2.remap(image, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+    got = _shift_rows(image, shift)
+    assert np.abs(got - expected).max() < 0.05 * float(np.ptp(image)) / 8
+    whole = np.tile(np.array([[2.0, -3.0]], np.float32), (120, 1))
+    padded = np.pad(image, ((3, 3), (3, 3), (0, 0)), mode="symmetric")
+    np.testing.assert_array_equal(_shift_rows(image, whole), padded[0:120, 5:165])
+
+
+def test_sensor_noise_from_table_is_gaussian_with_the_asked_std():
+    """The table-driven read noise: mean 0, std as asked, Gaussian tails (kurtosis 3)."""
+    from seacam.sim.sensor import SensorModel
+
+    sensor = SensorModel(noise_std=6.0, blur_sigma_px=0.0, bit_depth=16)
+    out = sensor.apply(np.full((400, 500), 0.5, np.float32), np.random.default_rng(3)).astype(np.float64)
+    noise = out - 0.5 * sensor.full_scale
+    std = 6.0 * sensor.full_scale / 255.0
+    assert abs(noise.mean()) < 0.01 * std
+    assert abs(noise.std() / std - 1.0) < 0.01
+    assert abs(np.mean(noise**4) / noise.var() ** 2 - 3.0) < 0.05

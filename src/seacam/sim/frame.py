@@ -111,7 +111,7 @@ def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, 
         return None
     if convex and camera.distortion.k1 == 0 and camera.distortion.k2 == 0 and camera.distortion.k3 == 0:
         # a convex prism seen by a pinhole: its silhouette is the hull of its corners' images
-        return shapely.MultiPoint(both).convex_hull
+        return shapely.convex_hull(shapely.multipoints(both))
     pieces = [shapely.Polygon(pb).buffer(0)]
     if height_m > 0:
         pieces.append(shapely.Polygon(pt).buffer(0))
@@ -138,7 +138,7 @@ def _sphere_silhouette(camera: Camera, centre_ned, radius_m, sea_down_m, n=48):
     pixels = camera.project_ned(points)
     if not np.isfinite(pixels).all():
         return None
-    return shapely.MultiPoint(pixels).convex_hull
+    return shapely.convex_hull(shapely.multipoints(pixels))
 
 
 def _is_convex(outline: np.ndarray) -> bool:

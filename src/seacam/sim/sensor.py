@@ -10,6 +10,7 @@ the image path of the exposure (:func:`motion_kernel`, thesis 2.2.2), optical bl
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -24,19 +25,34 @@ from seacam.validate import in_range
 __all__ = ["SensorModel", "pixel_coverage", "motion_kernel"]
 
 
+def _normal_table(bits: int = 16) -> np.ndarray:
+    """Standard normal quantiles at the mid-points of 2**bits equal probability cells,
+    scaled to unit variance: a uniform integer of ``bits`` bits indexes a Gaussian draw
+    (the inverse-CDF method; tails cut at 4.3 sigma, where 1 draw in 60 000 would fall)."""
+    from scipy.special import ndtri
+
+    table = ndtri((np.arange(2**bits) + 0.5) / 2**bits)
+    return (table / np.sqrt(np.mean(table**2))).astype(np.float32)
+
+
+_NORMAL = _normal_table()
+
+
 @njit(cache=True)
-def _quantise(signal, noise, full_scale, noise_scale, shot_scale, out):
-    """out = round(clip(signal * full_scale + noise * std, 0, full_scale)), one pass; std is
-    the read noise ``noise_scale`` with shot noise of variance ``signal * shot_scale`` added."""
-    with_noise = noise.shape[0] == signal.shape[0]
+def _quantise(signal, bits, table, full_scale, noise_scale, shot_scale, out):
+    """out = round(clip(signal * full_scale + noise * std, 0, full_scale)), one pass; the
+    noise is ``table[bits[i]]`` (standard normal); std is the read noise ``noise_scale``
+    with shot noise of variance ``signal * shot_scale`` added."""
+    with_noise = bits.shape[0] >= signal.shape[0]
     read2 = noise_scale * noise_scale
     for i in range(signal.shape[0]):
         value = signal[i] * full_scale + 0.5
         if with_noise:
+            noise = table[bits[i]]
             if shot_scale > 0.0 and signal[i] > 0.0:
-                value += noise[i] * np.sqrt(read2 + signal[i] * shot_scale)
+                value += noise * np.sqrt(read2 + signal[i] * shot_scale)
             else:
-                value += noise[i] * noise_scale
+                value += noise * noise_scale
         if value < 0.0:
             value = 0.0
         elif value > full_scale:
@@ -123,23 +139,59 @@ class SensorModel:
         out = np.empty(work.shape, dtype=self.dtype)
         noise_scale = self.noise_std * self.full_scale / 255.0
         if self.noise_std > 0 or self.full_well_e > 0:
-            noise = rng.standard_normal(work.size, dtype=np.float32)
+            # 16 random bits a pixel from the generator's raw stream, Gaussian by table: a
+            # quarter of the generator's work of standard_normal, which dominated the sensor
+            bits = rng.bit_generator.random_raw((work.size + 3) // 4).view(np.uint16)
         else:
-            noise = np.zeros(1, dtype=np.float32)
+            bits = np.zeros(0, dtype=np.uint16)
         # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
         shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
-        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
+        _quantise(work.reshape(-1), bits, _NORMAL, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
         return out
 
 
 def _shift_rows(image: np.ndarray, shift_px: np.ndarray) -> np.ndarray:
-    """Each row v resampled at (u + du_v, v + dv_v): a rolling shutter's per-row pose."""
-    height, width = image.shape[:2]
-    map_u = np.arange(width, dtype=np.float32)[None, :] + shift_px[:, 0:1]
-    map_v = np.arange(height, dtype=np.float32)[:, None] + shift_px[:, 1:2] + np.zeros((1, width), np.float32)
-    fixed_a, fixed_b = cv2.convertMaps(map_u.astype(np.float32) + np.zeros_like(map_v, np.float32),
-                                       map_v.astype(np.float32), cv2.CV_16SC2)
-    return cv2.remap(image, fixed_a, fixed_b, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+    """Each row v resampled at (u + du_v, v + dv_v): a rolling shutter's per-row pose
+    (bilinear, mirrored at the edges as cv2's BORDER_REFLECT)."""
+    work = np.ascontiguousarray(image, np.float32)
+    flat = work.reshape(work.shape[0], work.shape[1], -1)
+    out = np.empty_like(flat)
+    _shift_rows_kernel(flat, np.ascontiguousarray(shift_px, np.float64), out)
+    return out.reshape(work.shape)
+
+
+@njit(cache=True, inline="always")
+def _reflect(i, n):
+    """Index i mirrored into [0, n) with the edge repeated (fedcba|abcdef|fedcba)."""
+    i = i % (2 * n)
+    return i if i < n else 2 * n - 1 - i
+
+
+@njit(cache=True)
+def _shift_rows_kernel(image, shift, out):
+    """out[v, u] = image bilinear at (u + shift[v, 0], v + shift[v, 1]); one shift a row, so
+    its weights are the row's (a fraction of what a general remap costs)."""
+    height, width, channels = image.shape
+    for v in range(height):
+        y = v + shift[v, 1]
+        y0 = math.floor(y)
+        fy = np.float32(y - y0)
+        i0, i1 = _reflect(int(y0), height), _reflect(int(y0) + 1, height)
+        x = shift[v, 0]
+        x0 = math.floor(x)
+        fx = np.float32(x - x0)
+        base = int(x0)
+        w00, w01 = (1 - fy) * (1 - fx), (1 - fy) * fx
+        w10, w11 = fy * (1 - fx), fy * fx
+        row0, row1, dst = image[i0], image[i1], out[v]
+        for u in range(width):
+            j0 = u + base
+            if j0 >= 0 and j0 + 1 < width:
+                j1 = j0 + 1
+            else:
+                j0, j1 = _reflect(u + base, width), _reflect(u + base + 1, width)
+            for c in range(channels):
+                dst[u, c] = w00 * row0[j0, c] + w01 * row0[j1, c] + w10 * row1[j0, c] + w11 * row1[j1, c]
 
 
 def motion_kernel(path_px: np.ndarray, oversample: int = 8) -> tuple[np.ndarray, tuple[int, int]]:

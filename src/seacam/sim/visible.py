@@ -75,7 +75,8 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
         for u in range(width):
             dn, de, dd = pixel_ray(rays, step, u, v)
             cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
-            _sky(dn, de, dd, zenith, horizon, sun, sky)
+            if cover < 1.0:  # a pixel all sea shows none of the sky along its own ray
+                _sky(dn, de, dd, zenith, horizon, sun, sky)
             if cover <= 0.0:
                 for c in range(3):
                     out[v, u, c] = sky[c]
@@ -108,7 +109,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
                 sea = reflectance * refl[c] + (1.0 - reflectance) * water[c] + glint
                 sea = sea * (1.0 - foam) + foam * foam_rgb[c]
                 sea = sea * transmission + haze[c] * (1.0 - transmission)
-                out[v, u, c] = cover * sea + (1.0 - cover) * sky[c]
+                out[v, u, c] = sea if cover >= 1.0 else cover * sea + (1.0 - cover) * sky[c]
 
 
 @dataclass
