@@ -319,3 +319,28 @@ def test_sensor_noise_from_table_is_gaussian_with_the_asked_std():
     assert abs(noise.mean()) < 0.01 * std
     assert abs(noise.std() / std - 1.0) < 0.01
     assert abs(np.mean(noise**4) / noise.var() ** 2 - 3.0) < 0.05
+
+
+def test_pixel_coverage_equals_shapely_intersection_areas():
+    """The edge-accumulated coverage against shapely's area of each pixel square's
+    intersection with the polygon: star polygons, holes, two parts, cut by the image edge."""
+    import shapely
+
+    from seacam.sim.sensor import pixel_coverage
+
+    rng = np.random.default_rng(11)
+    for k in range(60):
+        n = int(rng.integers(3, 12))
+        a, r = np.sort(rng.uniform(0, 2 * np.pi, n)), rng.uniform(0.3, 15, n)
+        cx, cy = rng.uniform(-5, 70, 2)
+        polygon = shapely.Polygon(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)])).buffer(0)
+        if k % 3 == 0:
+            polygon = polygon.difference(shapely.Point(cx, cy).buffer(0.2 * r.min()))
+        if k % 5 == 0:
+            polygon = shapely.union_all([polygon, shapely.box(cx + 20, cy, cx + 23.3, cy + 1.7)])
+        r0, c0, got = pixel_coverage(polygon, 64, 48)
+        if got.size == 0:
+            continue
+        vv, uu = np.mgrid[r0:r0 + got.shape[0], c0:c0 + got.shape[1]].astype(float)
+        boxes = shapely.box(uu - 0.5, vv - 0.5, uu + 0.5, vv + 0.5)
+        np.testing.assert_allclose(got, shapely.area(shapely.intersection(boxes, polygon)), atol=1e-6)

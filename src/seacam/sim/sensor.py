@@ -239,7 +239,9 @@ def pixel_coverage(polygon_px: np.ndarray, width: int, height: int):
     ``polygon_px`` (M, 2) vertices (u, v), or a shapely (multi)polygon in pixels; pixel
     (u, v) is the unit square centred on it. Returns (row0, col0, coverage) with coverage
     a float32 (rows, cols) window of the image holding the polygon (empty when it lies
-    outside the image).
+    outside the image). The areas come from the polygon's edges, each adding its signed
+    area to the cells it crosses (the exact-coverage scan conversion of font rasterisers),
+    then summed along the rows: one pass over the window, no per-pixel clipping.
     """
     if isinstance(polygon_px, shapely.Geometry):
         polygon = polygon_px
@@ -254,12 +256,71 @@ def pixel_coverage(polygon_px: np.ndarray, width: int, height: int):
     c1, r1 = min(width - 1, int(np.floor(umax + 0.5))), min(height - 1, int(np.floor(vmax + 0.5)))
     if c1 < c0 or r1 < r0:
         return 0, 0, np.zeros((0, 0), np.float32)
-    uu, vv = np.meshgrid(np.arange(c0, c1 + 1, dtype=np.float64), np.arange(r0, r1 + 1, dtype=np.float64))
-    boxes = shapely.box(uu.ravel() - 0.5, vv.ravel() - 0.5, uu.ravel() + 0.5, vv.ravel() + 0.5)
-    shapely.prepare(polygon)
-    area = np.zeros(boxes.shape, np.float64)
-    inside = shapely.contains(polygon, boxes)
-    area[inside] = 1.0
-    edge = ~inside & shapely.intersects(polygon, boxes)
-    area[edge] = shapely.area(shapely.intersection(boxes[edge], polygon))
-    return r0, c0, area.reshape(uu.shape).astype(np.float32)
+    if umin < c0 - 0.5 or vmin < r0 - 0.5 or umax > c1 + 0.5 or vmax > r1 + 0.5:
+        polygon = shapely.intersection(polygon, shapely.box(c0 - 0.5, r0 - 0.5, c1 + 0.5, r1 + 0.5))
+        if polygon.is_empty:
+            return r0, c0, np.zeros((r1 - r0 + 1, c1 - c0 + 1), np.float32)
+    rings = []
+    for part in getattr(polygon, "geoms", [polygon]):
+        if isinstance(part, shapely.Polygon):
+            rings.append(np.asarray(part.exterior.coords, np.float64))
+            rings += [np.asarray(hole.coords, np.float64) for hole in part.interiors]
+    acc = np.zeros((r1 - r0 + 1, c1 - c0 + 3), np.float64)
+    for ring in rings:  # the signed sum: a hole's edges take back what its exterior added
+        _accumulate_edges(ring[:, 0] - (c0 - 0.5), ring[:, 1] - (r0 - 0.5), acc)
+    area = np.abs(np.cumsum(acc, axis=1)[:, :c1 - c0 + 1])
+    return r0, c0, np.minimum(area, 1.0).astype(np.float32)
+
+
+@njit(cache=True)
+def _accumulate_edges(xs, ys, acc):
+    """Add each edge (x_i, y_i) -> (x_i+1, y_i+1) of a closed ring (cell (row, col) spans
+    [col, col + 1) x [row, row + 1)) to ``acc``: the signed area between the edge and the
+    cells' left sides, as differences along each row (R. Levien's font-rs accumulator)."""
+    rows, cols = acc.shape
+    for e in range(xs.shape[0] - 1):
+        xa, ya, xb, yb = xs[e], ys[e], xs[e + 1], ys[e + 1]
+        if ya == yb:
+            continue
+        direction = 1.0
+        if ya > yb:
+            direction = -1.0
+            xa, ya, xb, yb = xb, yb, xa, ya
+        dxdy = (xb - xa) / (yb - ya)
+        x = xa
+        y_first = max(int(math.floor(ya)), 0)
+        if ya < 0.0:
+            x -= ya * dxdy
+        for y in range(y_first, min(rows, int(math.ceil(yb)))):
+            dy = min(y + 1.0, yb) - max(float(y), ya)
+            xnext = x + dxdy * dy
+            d = dy * direction
+            x0, x1 = (x, xnext) if x < xnext else (xnext, x)
+            x0 = max(x0, 0.0)
+            x1 = max(x1, 0.0)
+            x0floor = math.floor(x0)
+            x0i = int(x0floor)
+            x1ceil = math.ceil(x1)
+            x1i = int(x1ceil)
+            if x1i <= x0i + 1:
+                xmf = 0.5 * (x0 + x1) - x0floor
+                acc[y, x0i] += d - d * xmf
+                acc[y, x0i + 1] += d * xmf
+            else:
+                s = 1.0 / (x1 - x0)
+                x0f = x0 - x0floor
+                a0 = 0.5 * s * (1.0 - x0f) * (1.0 - x0f)
+                x1f = x1 - x1ceil + 1.0
+                am = 0.5 * s * x1f * x1f
+                acc[y, x0i] += d * a0
+                if x1i == x0i + 2:
+                    acc[y, x0i + 1] += d * (1.0 - a0 - am)
+                else:
+                    a1 = s * (1.5 - x0f)
+                    acc[y, x0i + 1] += d * (a1 - a0)
+                    for xi in range(x0i + 2, x1i - 1):
+                        acc[y, xi] += d * s
+                    a2 = a1 + (x1i - x0i - 3) * s
+                    acc[y, x1i - 1] += d * (1.0 - a2 - am)
+                acc[y, x1i] += d * am
+            x = xnext
