@@ -256,14 +256,16 @@ class WaveField:
             y = np.mod(north / np.float32(cascade.cell_m), cascade.n).astype(np.float32)
             ratio = np.asarray(min_wavelength_m, np.float32) / np.float32(2.0 * cascade.cell_m)
             weight = np.clip(2.0 - ratio, 0.0, 1.0).astype(np.float32)
-            if np.all(weight == 0):
+            if np.all(weight == 0) or x.size == 0:
                 continue
             shape = x.shape
             # cv2.remap wants maps under 32767 a side: lay the points out in rows of 4096
+            # (fewer points: one row of their number, not one padded to 4096)
             size = x.size
-            padded = -(-size // 4096) * 4096
-            xr = np.pad(x.ravel(), (0, padded - size)).reshape(-1, 4096)
-            yr = np.pad(y.ravel(), (0, padded - size)).reshape(-1, 4096)
+            row = max(min(size, 4096), 1)
+            padded = -(-size // row) * row
+            xr = np.pad(x.ravel(), (0, padded - size)).reshape(-1, row)
+            yr = np.pad(y.ravel(), (0, padded - size)).reshape(-1, row)
             values = [cv2.remap(tile, xr, yr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP).ravel()[:size]
                       .reshape(shape) for tile in tiles]
             height += values[0] * weight
