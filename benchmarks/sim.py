@@ -47,7 +47,8 @@ def frames_with_objects(scene, renderer, wanted, start, stop, step):
 
 
 def time_render(renderer, module, indices, scene):
-    """Mean seconds per frame, and per stage (kernel, the rest of the frame, truth)."""
+    """Mean seconds per frame (wall and this process's CPU: on a shared machine the CPU
+    time is the steadier figure), and per stage (kernel, the rest of the frame, truth)."""
     kernel = {"s": 0.0}
     original = module._shade
 
@@ -59,18 +60,18 @@ def time_render(renderer, module, indices, scene):
     module._shade = timed
     try:
         truth_s, objects = 0.0, []
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         for index in indices:
             frame = renderer.render(index)
             t0 = time.perf_counter()
             frame_truth(scene, index, frame, "x.png", "x_labels.png")
             truth_s += time.perf_counter() - t0
             objects.append(len(frame.views))
-        total = time.perf_counter() - start
+        total, cpu = time.perf_counter() - start, time.process_time() - cpu
     finally:
         module._shade = original
     n = len(indices)
-    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects))
+    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects)), cpu / n
 
 
 def sensor_alone(scene, shape, repeats):
@@ -244,14 +245,14 @@ def main():
     pass_t = frames_with_objects(scene_t, renderer_t, 4, 0, 120, 1)
     indices_t = [pass_t[i % len(pass_t)] for i in range(n_thermal)]
     renderer_t.render(indices_t[0])  # compile / warm up
-    t_frame, t_kernel, t_truth, t_objects = time_render(renderer_t, thermal, indices_t, scene_t)
+    t_frame, t_kernel, t_truth, t_objects, t_cpu = time_render(renderer_t, thermal, indices_t, scene_t)
 
     scene_v = load_scene("visible-flight")
     renderer_v = SceneRenderer(scene_v)
     pass_v = frames_with_objects(scene_v, renderer_v, 4, 1500, 2000, 50)
     indices_v = [pass_v[i % len(pass_v)] for i in range(n_visible)]
     renderer_v.render(indices_v[0])
-    v_frame, v_kernel, v_truth, v_objects = time_render(renderer_v, visible, indices_v, scene_v)
+    v_frame, v_kernel, v_truth, v_objects, v_cpu = time_render(renderer_v, visible, indices_v, scene_v)
 
     sensor_t = sensor_alone(scene_t, (512, 640), 10)
     sensor_v = sensor_alone(scene_v, (2160, 3840, 3), 2)
@@ -263,7 +264,7 @@ def main():
         "thermal_fps": round(1 / t_frame, 2), "visible_fps": round(1 / v_frame, 3),
         "thermal_ms": round(t_frame * 1e3, 2), "thermal_kernel_ms": round(t_kernel * 1e3, 2),
         "thermal_truth_ms": round(t_truth * 1e3, 2), "thermal_sensor_alone_ms": round(sensor_t * 1e3, 2),
-        "thermal_objects": t_objects,
+        "thermal_objects": t_objects, "thermal_cpu_fps": round(1 / t_cpu, 2), "visible_cpu_fps": round(1 / v_cpu, 3),
         "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
         "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
         "visible_objects": v_objects, "frames": [n_thermal, n_visible], **extra,
