@@ -308,8 +308,8 @@ def test_rolling_shutter_row_shift_matches_opencv_remap():
     np.testing.assert_array_equal(_shift_rows(image, whole), padded[0:120, 5:165])
 
 
-def test_sensor_noise_from_table_is_gaussian_with_the_asked_std():
-    """The table-driven read noise: mean 0, std as asked, Gaussian tails (kurtosis 3)."""
+def test_sensor_read_noise_is_gaussian_with_the_asked_std():
+    """The read noise: mean 0, std as asked, Gaussian tails (kurtosis 3)."""
     from seacam.sim.sensor import SensorModel
 
     sensor = SensorModel(noise_std=6.0, blur_sigma_px=0.0, bit_depth=16)

@@ -25,34 +25,19 @@ from seacam.validate import in_range
 __all__ = ["SensorModel", "pixel_coverage", "motion_kernel"]
 
 
-def _normal_table(bits: int = 16) -> np.ndarray:
-    """Standard normal quantiles at the mid-points of 2**bits equal probability cells,
-    scaled to unit variance: a uniform integer of ``bits`` bits indexes a Gaussian draw
-    (the inverse-CDF method; tails cut at 4.3 sigma, where 1 draw in 60 000 would fall)."""
-    from scipy.special import ndtri
-
-    table = ndtri((np.arange(2**bits) + 0.5) / 2**bits)
-    return (table / np.sqrt(np.mean(table**2))).astype(np.float32)
-
-
-_NORMAL = _normal_table()
-
-
 @njit(cache=True)
-def _quantise(signal, bits, table, full_scale, noise_scale, shot_scale, out):
-    """out = round(clip(signal * full_scale + noise * std, 0, full_scale)), one pass; the
-    noise is ``table[bits[i]]`` (standard normal); std is the read noise ``noise_scale``
-    with shot noise of variance ``signal * shot_scale`` added."""
-    with_noise = bits.shape[0] >= signal.shape[0]
+def _quantise(signal, noise, full_scale, noise_scale, shot_scale, out):
+    """out = round(clip(signal * full_scale + noise * std, 0, full_scale)), one pass; std is
+    the read noise ``noise_scale`` with shot noise of variance ``signal * shot_scale`` added."""
+    with_noise = noise.shape[0] == signal.shape[0]
     read2 = noise_scale * noise_scale
     for i in range(signal.shape[0]):
         value = signal[i] * full_scale + 0.5
         if with_noise:
-            noise = table[bits[i]]
             if shot_scale > 0.0 and signal[i] > 0.0:
-                value += noise * np.sqrt(read2 + signal[i] * shot_scale)
+                value += noise[i] * np.sqrt(read2 + signal[i] * shot_scale)
             else:
-                value += noise * noise_scale
+                value += noise[i] * noise_scale
         if value < 0.0:
             value = 0.0
         elif value > full_scale:
@@ -139,14 +124,12 @@ class SensorModel:
         out = np.empty(work.shape, dtype=self.dtype)
         noise_scale = self.noise_std * self.full_scale / 255.0
         if self.noise_std > 0 or self.full_well_e > 0:
-            # 16 random bits a pixel from the generator's raw stream, Gaussian by table: a
-            # quarter of the generator's work of standard_normal, which dominated the sensor
-            bits = rng.bit_generator.random_raw((work.size + 3) // 4).view(np.uint16)
+            noise = rng.standard_normal(work.size, dtype=np.float32)
         else:
-            bits = np.zeros(0, dtype=np.uint16)
+            noise = np.zeros(1, dtype=np.float32)
         # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
         shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
-        _quantise(work.reshape(-1), bits, _NORMAL, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
+        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
         return out
 
 
