@@ -286,3 +286,61 @@ def test_window_rle_is_the_full_masks_rle():
         full[r0:r0 + h, c0:c0 + w] = window
         assert rle_encode_window(window, r0, c0, height, width) == rle_encode(full)
         assert (rle_decode(rle_encode(full)) == full).all()
+
+
+def test_rolling_shutter_row_shift_matches_opencv_remap():
+    """The per-row bilinear shift (numba) against cv2.remap with the same maps (which
+    rounds positions to 1/32 px): equal within that rounding, exact for whole pixels."""
+    import cv2
+
+    from seacam.sim.sensor import _shift_rows
+
+    rng = np.random.default_rng(5)
+    image = cv2.GaussianBlur(rng.random((120, 160, 3), dtype=np.float32), (0, 0), 2.0)
+    shift = np.column_stack([np.linspace(-3.3, 2.7, 120), np.linspace(1.2, -4.6, 120)]).astype(np.float32)
+    map_u = np.arange(160, dtype=np.float32)[None, :] + shift[:, 0:1]
+    map_v = np.arange(120, dtype=np.float32)[:, None] + shift[:, 1:2] + np.zeros((1, 160), np.float32)
+    expected = cv2.remap(image, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+    got = _shift_rows(image, shift)
+    assert np.abs(got - expected).max() < 0.05 * float(np.ptp(image)) / 8
+    whole = np.tile(np.array([[2.0, -3.0]], np.float32), (120, 1))
+    padded = np.pad(image, ((3, 3), (3, 3), (0, 0)), mode="symmetric")
+    np.testing.assert_array_equal(_shift_rows(image, whole), padded[0:120, 5:165])
+
+
+def test_sensor_read_noise_is_gaussian_with_the_asked_std():
+    """The read noise: mean 0, std as asked, Gaussian tails (kurtosis 3)."""
+    from seacam.sim.sensor import SensorModel
+
+    sensor = SensorModel(noise_std=6.0, blur_sigma_px=0.0, bit_depth=16)
+    out = sensor.apply(np.full((400, 500), 0.5, np.float32), np.random.default_rng(3)).astype(np.float64)
+    noise = out - 0.5 * sensor.full_scale
+    std = 6.0 * sensor.full_scale / 255.0
+    assert abs(noise.mean()) < 0.01 * std
+    assert abs(noise.std() / std - 1.0) < 0.01
+    assert abs(np.mean(noise**4) / noise.var() ** 2 - 3.0) < 0.05
+
+
+def test_pixel_coverage_equals_shapely_intersection_areas():
+    """The edge-accumulated coverage against shapely's area of each pixel square's
+    intersection with the polygon: star polygons, holes, two parts, cut by the image edge."""
+    import shapely
+
+    from seacam.sim.sensor import pixel_coverage
+
+    rng = np.random.default_rng(11)
+    for k in range(60):
+        n = int(rng.integers(3, 12))
+        a, r = np.sort(rng.uniform(0, 2 * np.pi, n)), rng.uniform(0.3, 15, n)
+        cx, cy = rng.uniform(-5, 70, 2)
+        polygon = shapely.Polygon(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)])).buffer(0)
+        if k % 3 == 0:
+            polygon = polygon.difference(shapely.Point(cx, cy).buffer(0.2 * r.min()))
+        if k % 5 == 0:
+            polygon = shapely.union_all([polygon, shapely.box(cx + 20, cy, cx + 23.3, cy + 1.7)])
+        r0, c0, got = pixel_coverage(polygon, 64, 48)
+        if got.size == 0:
+            continue
+        vv, uu = np.mgrid[r0:r0 + got.shape[0], c0:c0 + got.shape[1]].astype(float)
+        boxes = shapely.box(uu - 0.5, vv - 0.5, uu + 0.5, vv + 0.5)
+        np.testing.assert_allclose(got, shapely.area(shapely.intersection(boxes, polygon)), atol=1e-6)
