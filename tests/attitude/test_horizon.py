@@ -226,7 +226,7 @@ def test_read_skyline_csv_with_and_without_header(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("0,10\n1,abc\n", r"bad.csv:2: row: must be a number, got 'abc'"),
+    ("0,10\n1,abc\n", r"bad.csv:2: row: 'abc' is not a number"),
     ("0,10\n700,11\n", r"bad.csv:2: column: outside the image \(0..639\), got 700"),
     ("0,10\n", r"needs at least 2 points, got 1"),
     ("0,10\n0,11\n", r"repeated column 0"),

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 
 import numpy as np
 
 from seacam.attitude.skyline.types import DetectedSkyline
 from seacam.errors import BadInputError
+from seacam.io.tables import cell_number
 
 __all__ = ["read_skyline_csv"]
 
@@ -69,15 +69,7 @@ def read_skyline_csv(path: str | Path, image_size: tuple[int, int] | None = None
             fields = [value.strip() for value in record]
             if len(fields) not in (2, 3):
                 raise BadInputError("skyline", f"expected column,row[,confidence], got {len(fields)} fields", line)
-        parsed = []
-        for name, value in zip(names, fields):
-            try:
-                number_value = float(value)
-            except ValueError:
-                raise BadInputError(name, f"must be a number, got {value!r}", line) from None
-            if not math.isfinite(number_value):
-                raise BadInputError(name, f"must be finite, got {value!r}", line)
-            parsed.append(number_value)
+        parsed = [cell_number(name, value, line) for name, value in zip(names, fields)]
         column, row = parsed[0], parsed[1]
         if image_size is not None:
             width, height = image_size
