@@ -19,6 +19,7 @@ from seacam.io.atomic import check_writable_folder
 from seacam.search import scenario as setup
 from seacam.search.mission import MAX_MISSION_MIN
 from seacam.search.patterns import PATTERNS
+from seacam.search.plans import PLAN_TOLERANCE_M, route_lengths_over_endurance, track_routes, write_plans
 
 app = typer.Typer(help="Cooperative multi-UAV search planning by MPC (appendix A).",
                   no_args_is_help=True)
@@ -26,9 +27,7 @@ app = typer.Typer(help="Cooperative multi-UAV search planning by MPC (appendix A
 MAX_SIDE_M = 1_000_000.0  # 1000 km: the local north-east plane of a datum stays exact well beyond
 MAX_RUNS = 1000
 #: The flown MPC track becomes waypoints within this distance of it (simulate's plans), m.
-PLAN_TOLERANCE_M = 10.0
 #: Room the geofence leaves around the area and the take-off points of MPC plans, m.
-FENCE_MARGIN_M = 200.0
 
 #: Old spellings every search verb still accepts (hidden; the same meaning).
 _OLD = {"--speed": "--speed-mps", "--sweep-width": "--sweep-width-m", "--altitude": "--altitude-m",
@@ -343,42 +342,15 @@ def _plan_routes(kind, uavs, spacing_m, side_m, first_course_deg, radius_m=None)
 
 
 def _check_endurance(routes, homes, speed_mps, endurance_min, allow_long) -> list:
-    """Route lengths (m) and minutes; refuse (exit 2) a route longer than the endurance
-    unless ``allow_long``, then warn on stderr with its length."""
-    from seacam.search.export import route_length_m
-
-    lengths = [route_length_m(r, None if homes is None else homes[k]) for k, r in enumerate(routes)]
-    if endurance_min is not None:
-        for k, length in enumerate(lengths):
-            minutes = length / speed_mps / 60.0
-            if minutes > endurance_min:
-                text = (f"UAV {k}'s route is {length / 1000:.1f} km, {minutes:.1f} min at {speed_mps:g} m/s, "
-                        f"longer than the endurance of {endurance_min:g} min")
-                if not allow_long:
-                    raise BadInputError("--endurance-min", text + " (more --uavs, a wider --spacing-m, a smaller "
-                                        "--side-m, or --allow-over-endurance)")
-                typer.echo(f"warning: {text}", err=True)
+    """Route lengths (m); refuse (exit 2) a route longer than the endurance unless
+    ``allow_long``, then warn on stderr with its length."""
+    lengths, too_long = route_lengths_over_endurance(routes, homes, speed_mps, endurance_min)
+    for text in too_long:
+        if not allow_long:
+            raise BadInputError("--endurance-min", text + " (more --uavs, a wider --spacing-m, a smaller "
+                                "--side-m, or --allow-over-endurance)")
+        typer.echo(f"warning: {text}", err=True)
     return lengths
-
-
-def _write_plans(out, frame, routes, homes, altitude_m, speed_mps, fence_ne, name, force) -> list[str]:
-    """uav{k}.plan (QGroundControl) per UAV, plans.kml and plans.geojson, into ``out``."""
-    from seacam.search.export import plans_geojson, plans_kml, qgc_plan, write_json, write_text
-
-    if homes is not None:  # the take-off must lie inside the inclusion fence too
-        points = np.vstack([fence_ne, *[np.reshape(h, (1, 2)) for h in homes]])
-        (n0, e0), (n1, e1) = points.min(axis=0) - FENCE_MARGIN_M, points.max(axis=0) + FENCE_MARGIN_M
-        fence_ne = np.array([[n0, e0], [n0, e1], [n1, e1], [n1, e0], [n0, e0]])
-    files = []
-    for k, route in enumerate(routes):
-        home = None if homes is None else homes[k]
-        plan = qgc_plan(frame, route, altitude_m, speed_mps, home, fence_ne)
-        files.append(str(write_json(out / f"uav{k}.plan", plan, force)))
-    files.append(str(write_text(out / "plans.kml", plans_kml(frame, routes, altitude_m, homes, fence_ne, name),
-                                force)))
-    files.append(str(write_json(out / "plans.geojson",
-                                plans_geojson(frame, routes, altitude_m, homes, fence_ne, name), force)))
-    return files
 
 
 def _plan_names(uavs: int) -> list[str]:
@@ -485,7 +457,7 @@ def plan_cmd(
                                                 -360.0, 360.0),
     allow_long: bool = typer.Option(False, "--allow-over-endurance",
                                     help="Write a route longer than --endurance-min, with a warning."),
-    tolerance_m: float = opt.number_option(10.0, "--tolerance-m",
+    tolerance_m: float = opt.number_option(PLAN_TOLERANCE_M, "--tolerance-m",
                                            "mpc: waypoints keep the flown path within this distance, m.",
                                            0.0, 10_000.0, open_low=True),
     seed: int = opt.seed_option(),
@@ -515,7 +487,7 @@ def plan_cmd(
         homes = None
     lengths = _check_endurance(routes, homes, flight.speed_mps, flight.endurance_min, allow_long)
     with _Flags():
-        files = _write_plans(out, LocalFrame(lat, lon), routes, homes, altitude, flight.speed_mps, fence, kind,
+        files = write_plans(out, LocalFrame(lat, lon), routes, homes, altitude, flight.speed_mps, fence, kind,
                              force)
     report = {"kind": kind, "uavs": uavs, "datum_deg": [lat, lon], "altitude_m": altitude,
               "sweep_width_m": sweep_.width_m, "sweep_width_from": _sweep_source(flight.sweep_width_m, camera, altitude),
@@ -535,13 +507,6 @@ def plan_cmd(
         typer.echo(f"wrote {path}")
 
 
-def _simplified(track_ne, tolerance_m) -> np.ndarray:
-    """A flown track as waypoints: shapely's Douglas-Peucker keeps it within ``tolerance_m``."""
-    from shapely.geometry import LineString
-
-    return np.asarray(LineString(track_ne).simplify(tolerance_m, preserve_topology=False).coords)
-
-
 def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m):
     """Waypoints (from the first reward on) and homes (the loiter exits) of one seeded MPC mission."""
     from seacam.search.experiment import run_mpc
@@ -552,13 +517,7 @@ def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m):
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
                                   flight.limits(), drift_ne=flight.drift_ne())
         result = run_mpc(scenario, uavs, 1, seed)[0]
-    return _track_routes(result, tolerance_m)
-
-
-def _track_routes(result, tolerance_m):
-    routes = [_simplified(track[:, :2], tolerance_m)[1:] for track in result.tracks]
-    homes = [track[0, :2] for track in result.tracks]
-    return routes, homes
+    return track_routes(result, tolerance_m)
 
 
 @app.command("simulate")
@@ -640,10 +599,10 @@ def simulate_cmd(
     if out is not None and geographic:
         from seacam.geometry import LocalFrame
 
-        routes, homes = _track_routes(results[0], PLAN_TOLERANCE_M)
+        routes, homes = track_routes(results[0], PLAN_TOLERANCE_M)
         _check_endurance(routes, homes, flight.speed_mps, flight.endurance_min, allow_long=True)
         with _Flags():
-            plans = _write_plans(out, LocalFrame(lat, lon), routes, homes, altitude_m, flight.speed_mps,
+            plans = write_plans(out, LocalFrame(lat, lon), routes, homes, altitude_m, flight.speed_mps,
                                  grid.corners_ne(), label, force)
         summary["files"] = plans
     if out is not None:
