@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 
 from seacam.sim import thermal, visible  # noqa: E402
 from seacam.sim.render import SceneRenderer  # noqa: E402
-from seacam.sim.scene import load_scene  # noqa: E402
+from seacam.sim.scene_file import load_scene  # noqa: E402
 from seacam.sim.truth import frame_truth  # noqa: E402
 
 cv2.setNumThreads(1)

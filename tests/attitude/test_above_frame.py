@@ -9,7 +9,6 @@ skyline above the frame (the renderer's exact skyline, NaN above the frame).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pytest
 from scipy.ndimage import map_coordinates
 from scipy.spatial.transform import Rotation
 

@@ -1,6 +1,5 @@
 """A drifting target (IAMSAR leeway): the drift, the drifting frame, the moving map."""
 
-import math
 
 import numpy as np
 import pytest

@@ -11,7 +11,7 @@ import shapely
 
 from seacam.errors import BadInputError
 from seacam.sim.render import SceneRenderer
-from seacam.sim.scene import load_scene, parse_scene
+from seacam.sim.scene_file import load_scene, parse_scene
 from seacam.sim.sequence import render_sequence
 from seacam.sim.truth import read_coco, read_frame_truth, rle_decode
 from seacam.sim.waves import G, WaveField, WaveSpectrum, significant_height_m

@@ -9,7 +9,7 @@ import pytest
 
 from seacam.cli import main
 from seacam.errors import BadInputError
-from seacam.sim.scene import load_scene, parse_scene, scene_names
+from seacam.sim.scene_file import load_scene, parse_scene, scene_names
 from seacam.sim.sun import sun_position_deg
 
 BASE = """

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from seacam.sim.render import SceneRenderer
-from seacam.sim.scene import load_scene
+from seacam.sim.scene_file import load_scene
 from seacam.sim.shading import fresnel_water
 from seacam.sim.thermal import ROUGH_ELEVATIONS, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES, band_radiance, rough_sea_lut
 

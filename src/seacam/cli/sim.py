@@ -111,7 +111,7 @@ def register_sea(app: typer.Typer) -> None:
     @app.command("scenes")
     def scenes_command(json_out: bool = opt.json_option()) -> None:
         """List the built-in sea scenes (the thesis set-ups)."""
-        from seacam.sim.scene import load_scene, scene_names
+        from seacam.sim.scene_file import load_scene, scene_names
 
         rows = []
         for name in scene_names():
@@ -140,7 +140,7 @@ def register_sea(app: typer.Typer) -> None:
         json_out: bool = opt.json_option(),
     ) -> None:
         """Render a sea scene (visible or thermal by its camera) with exact truth; resumes a stopped render."""
-        from seacam.sim.scene import load_scene
+        from seacam.sim.scene_file import load_scene
         from seacam.sim.sequence import TRUTH_TABLE, render_sequence, write_video
 
         if video is not None:

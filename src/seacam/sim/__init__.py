@@ -8,7 +8,8 @@ truth read back by ``read_frame_truth`` and ``read_coco``.
 """
 
 from seacam.sim.render import SceneRenderer
-from seacam.sim.scene import SeaScene, load_scene, parse_scene, scene_names
+from seacam.sim.scene import SeaScene
+from seacam.sim.scene_file import load_scene, parse_scene, scene_names
 from seacam.sim.sensor import SensorModel
 from seacam.sim.sequence import render_sequence
 from seacam.sim.skyline import (

@@ -16,7 +16,8 @@ import numpy as np
 import shapely
 
 from seacam.geometry import Camera
-from seacam.sim.scene import SceneObject, SeaScene, object_parts, sea_point_ned
+from seacam.sim.objects import object_parts
+from seacam.sim.scene import SceneObject, SeaScene, sea_point_ned
 from seacam.sim.sensor import pixel_coverage
 
 __all__ = ["LABELS", "FrameGeometry", "frame_geometry", "ObjectView", "object_views", "motion_path_px",
