@@ -68,6 +68,18 @@ class SearchGrid:
         object.__setattr__(self, "rewards", np.ascontiguousarray(rewards / total))
         object.__setattr__(self, "origin_ne", (float(self.origin_ne[0]), float(self.origin_ne[1])))
 
+    def with_rewards(self, rewards) -> "SearchGrid":
+        """This grid holding ``rewards`` (M, N) as given, not renormalised: the POC of a
+        moving map at one time (seacam.search.drift), whose sum is below 1 by the
+        probability that lies outside the grid then."""
+        rewards = np.ascontiguousarray(rewards, dtype=np.float64)
+        if rewards.shape != self.shape:
+            raise BadInputError("poc_map", f"must be {self.shape}, got {rewards.shape}")
+        grid = object.__new__(SearchGrid)
+        for name, value in (("rewards", rewards), ("cell_m", self.cell_m), ("origin_ne", self.origin_ne)):
+            object.__setattr__(grid, name, value)
+        return grid
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.rewards.shape

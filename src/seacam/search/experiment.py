@@ -40,8 +40,9 @@ class Scenario:
 
 
 def run_mpc(scenario: Scenario, n_uavs: int, runs: int, seed: int = 0, progress=None,
-            stop_at_pos: float | None = None) -> list[MissionResult]:
-    """``runs`` MPC missions of ``n_uavs`` UAVs; run k is seeded with (seed, n_uavs, k).
+            stop_at_pos: float | None = None, first: int = 0) -> list[MissionResult]:
+    """``runs`` MPC missions of ``n_uavs`` UAVs, runs ``first`` to ``first + runs - 1``;
+    run k is seeded with (seed, n_uavs, k).
 
     ``progress(run, done_s, total_s)`` is called once per cycle.
     """
@@ -49,7 +50,7 @@ def run_mpc(scenario: Scenario, n_uavs: int, runs: int, seed: int = 0, progress=
         raise BadInputError("runs", f"must be >= 1, got {runs}")
     config = replace(scenario.mission, n_uavs=int(n_uavs), stop_at_pos=stop_at_pos)
     results = []
-    for k in range(int(runs)):
+    for k in range(int(first), int(first) + int(runs)):
         rng = np.random.default_rng([int(seed), int(n_uavs), k])
         callback = None if progress is None else (lambda d, t, k=k: progress(k, d, t))
         results.append(scenario.earth(simulate_mission(scenario.grid, config, scenario.planner, rng,
@@ -86,7 +87,8 @@ def run_pattern(scenario: Scenario, kind: str, airspeed_mps: float, spacing_m: f
     return scenario.earth(fly_waypoints(scenario.grid, waypoints, airspeed_mps, scenario.mission.wind,
                                         scenario.planner.limits, start, scenario.planner.sensor_radius_m,
                                         scenario.mission.minutes, scenario.mission.sim_dt_s,
-                                        label=f"{kind} S={spacing:.0f} m", stop_at_pos=stop_at_pos))
+                                        label=f"{kind} S={spacing:.0f} m", stop_at_pos=stop_at_pos,
+                                        drift_target=scenario.mission.target))
 
 
 def summarise(results: list[MissionResult], level: float = 0.5, minutes: float = 20.0) -> dict:

@@ -74,7 +74,10 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class MissionConfig:
-    """A simulated mission: ``n_uavs`` flying ``minutes`` of mission time in ``wind``."""
+    """A simulated mission: ``n_uavs`` flying ``minutes`` of mission time in ``wind``.
+    ``target``: a drifting target (seacam.search.drift.DriftParticles) whose particles
+    are found within the sensor radius and whose unfound ones are the map the planner
+    reads at each plan step; None: the grid's rewards, a target that stays put."""
 
     n_uavs: int = 3
     minutes: float = 20.0
@@ -84,6 +87,7 @@ class MissionConfig:
     max_approach_s: float = 900.0
     stop_at_pos: float | None = None
     record_plans_every: int = 10
+    target: object | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         if not 1 <= int(self.n_uavs) <= 16:
@@ -233,7 +237,9 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
     min_sep = _min_separation(states)
     t, cycle = 0.0, 0
     mission_s = config.minutes * 60.0
+    search = None if config.target is None else config.target.start()
     while True:
+        here = grid if search is None else grid.with_rewards(search.poc_map(grid, t))  # the map of this step
         # plan in turn, each from its state predicted delay_s ahead
         t0 = t + config.delay_s
         for i in range(n_uavs):
@@ -243,13 +249,13 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                 if sub:
                     predicted = np.array(sub[-1])
             others = [plans[j] for j in range(n_uavs) if j != i]
-            y0 = visited.copy()
+            y0 = visited.copy() if search is None else np.zeros_like(visited)  # a found particle is off the map
             for p in others:
                 ahead = p.positions_at(t0, planner.steps + 1, wind)
-                covered_cells(ahead, params, grid.rewards.ravel(), y0)
+                covered_cells(ahead, params, here.rewards.ravel(), y0)
             others_ne = (np.stack([p.positions_at(t0 + ts, planner.steps, wind) for p in others])
                          if others else np.zeros((0, planner.steps, 2)))
-            context = CostContext(grid, y0, predicted, plans[i].control_at(t0), others_ne,
+            context = CostContext(here, y0, predicted, plans[i].control_at(t0), others_ne,
                                   planner.steps, ts, wind, planner.sensor_radius_m,
                                   planner.separation_m + planner.separation_margin_m,
                                   planner.weights,
@@ -274,8 +280,9 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                 states[i] = (n, e, c)
                 row.append((n, e, c, u[0], u[1]))
                 points.append((n, e))
-            gained = covered_cells(np.array(points), params, grid.rewards.ravel(), visited)
-            collected += float(gained.sum())
+            gained = covered_cells(np.array(points), params, here.rewards.ravel(), visited)
+            collected += (float(gained.sum()) if search is None else
+                          search.find(np.array(points), planner.sensor_radius_m, now + dt))
             if t_first is None and collected > 0:
                 t_first = now + dt
             times.append(now + dt)
@@ -341,12 +348,13 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
                   limits: VehicleLimits, start: np.ndarray, sensor_radius_m: float,
                   minutes: float, sim_dt_s: float = 0.1, lookahead_m: float = 150.0,
                   max_approach_s: float = 900.0, label: str = "pattern",
-                  stop_at_pos: float | None = None) -> MissionResult:
+                  stop_at_pos: float | None = None, drift_target=None) -> MissionResult:
     """Fly waypoints with an L1 guidance law (a = 2 v_g^2 sin(eta) / L1, roll =
     atan(a / g), limited) at constant airspeed, the same model and coverage as the MPC.
 
     ``start`` (3,) north_m, east_m, course_rad; ``waypoints_ne`` (W, 2) metres from the
-    datum. After the last waypoint the UAV holds its course.
+    datum. After the last waypoint the UAV holds its course. ``drift_target``: a
+    drifting target, as :class:`MissionConfig`'s ``target``.
     """
     limits.check_wind(wind)
     if not limits.airspeed_min_mps <= airspeed_mps <= limits.airspeed_max_mps:
@@ -362,6 +370,7 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
     times, pos, track = [0.0], [0.0], [(*state, airspeed_mps, 0.0)]
     collected, t_first, t = 0.0, None, 0.0
     points = []
+    search = None if drift_target is None else drift_target.start()
     while True:
         roll = 0.0
         if target < len(waypoints):
@@ -386,7 +395,7 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
         state[:] = (n, e, c)
         t += sim_dt_s
         gained = covered_cells(np.array([[n, e]]), params, grid.rewards.ravel(), visited)
-        collected += float(gained[0])
+        collected += float(gained[0]) if search is None else search.find(np.array([[n, e]]), sensor_radius_m, t)
         if t_first is None and collected > 0:
             t_first = t
         times.append(t)

@@ -10,12 +10,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.geometry.cameras import CameraSpec
 from seacam.search.area import (SearchGrid, search_effort_m2, square_grid, square_side_m,
                                 sweep_width_from_camera, total_effort_m2)
-from seacam.search.drift import drift_frame_wind
+from seacam.search import drift as drifting
+from seacam.search.drift import DriftParticles, drift_frame_wind
 from seacam.search.experiment import Scenario
 from seacam.search.mission import MissionConfig, PlannerConfig
 from seacam.search.pso import PSOConfig
@@ -24,7 +28,7 @@ from seacam.validate import positive
 
 __all__ = ["DEFAULT_SWEEP_WIDTH_M", "DEFAULT_SWEEP_ALTITUDE_M", "THESIS_SEARCH_ENDURANCE_MIN", "MAX_GRID_CELLS", "Sweep",
            "sweep_from_camera", "sweep", "AreaFigures", "area_figures", "check_grid_size", "area_grid",
-           "scenario"]
+           "Drift", "leeway_drift", "opendrift_datum", "opendrift_drift", "poc_horizon_s", "scenario"]
 
 #: The thesis's sweep width W for the X8 with its infrared camera (A.7.2), m.
 DEFAULT_SWEEP_WIDTH_M = 400.0
@@ -134,14 +138,92 @@ def area_grid(side_m: float, cell_m: float = 100.0, poc_model: str = "a19") -> S
     return square_grid(side, cell, poc_model)
 
 
+@dataclass(frozen=True)
+class Drift:
+    """How the target moves: ``drift_ne`` (m/s), the mean drift whose frame the missions
+    are flown in, and ``particles``, where the target may be in that frame over the
+    mission (None: it stands still there, the grid's rewards); ``source`` says where it
+    came from, for the reports."""
+
+    drift_ne: tuple[float, float] = (0.0, 0.0)
+    particles: DriftParticles | None = None
+    source: str = "fixed"
+
+
+#: Times of a leeway drift's particle positions (straight lines in between), s apart.
+LEEWAY_STEP_S = 60.0
+#: Particles of a leeway drift by default.
+LEEWAY_PARTICLES = 20_000
+
+
+def poc_horizon_s(minutes: float, max_approach_s: float = 900.0) -> float:
+    """How long after launch a drifting target is followed: the longest approach to the
+    area plus the mission, s."""
+    return positive("minutes", minutes) * 60.0 + max_approach_s
+
+
+def leeway_drift(grid: SearchGrid, wind: Wind, target: str, current_speed_mps: float = 0.0,
+                 current_to_deg: float = 0.0, diffusivity_m2ps: float = 0.0, horizon_s: float = 2100.0,
+                 particles: int = LEEWAY_PARTICLES, seed: int = 0) -> Drift:
+    """The drift of ``target`` (seacam.search.drift.TARGETS) in ``wind`` and the current:
+    flown in the frame of its mean drift, where ``particles`` drawn from the launch map
+    ``grid.rewards`` spread by the leeway's scatter, right and left of downwind, and by
+    the diffusivity, over ``horizon_s``; a ``fixed`` target does not move."""
+    mean = drifting.drift_velocity_ne(wind, current_speed_mps, current_to_deg, target)
+    if target == "fixed":
+        return Drift()
+    times = np.linspace(0.0, horizon_s, int(math.ceil(horizon_s / LEEWAY_STEP_S)) + 1)
+    current = mean - drifting.leeway_ne(wind, target)
+    cloud = drifting.leeway_particles(grid, times, wind, drifting.LEEWAY[target], current, diffusivity_m2ps,
+                                      frame_drift_ne=mean, count=particles, seed=seed)
+    return Drift((float(mean[0]), float(mean[1])), cloud, f"{target} leeway ({drifting.LEEWAY[target].name})")
+
+
+def opendrift_datum(path: Path, offset_s: float = 0.0) -> tuple[float, float]:
+    """The centroid (lat, lon degrees) of an OpenDrift run's particles ``offset_s`` into
+    the run: the datum of a search launched then."""
+    from seacam.geometry import LocalFrame
+
+    trajectories = drifting.read_trajectories(path)
+    first = np.flatnonzero(np.isfinite(trajectories.lat_deg).any(axis=0))[0]
+    frame = LocalFrame(float(np.nanmean(trajectories.lat_deg[:, first])),
+                       float(np.nanmean(trajectories.lon_deg[:, first])))
+    centre, _ = drifting.mean_drift_ne(trajectories, frame, offset_s, 0.0)
+    lat, lon = frame.destination(math.atan2(centre[1], centre[0]), float(np.hypot(*centre)))
+    return float(lat), float(lon)
+
+
+def opendrift_drift(path: Path, datum: tuple[float, float], side_m: float, cell_m: float, offset_s: float,
+                    horizon_s: float) -> tuple[SearchGrid, Drift]:
+    """The search grid (the square of ``side_m`` around ``datum``, lat and lon degrees)
+    and the drift of an OpenDrift run's particles: flown in the frame of their mean drift
+    over the mission; the grid's rewards are the particles at launch, ``offset_s`` into
+    the run."""
+    from seacam.geometry import LocalFrame
+
+    trajectories = drifting.read_trajectories(path)
+    frame = LocalFrame(*datum)
+    _, velocity = drifting.mean_drift_ne(trajectories, frame, offset_s, horizon_s)
+    square = area_grid(side_m, cell_m)
+    cloud = drifting.opendrift_particles(trajectories, frame, offset_s, velocity)
+    launch = cloud.poc_map(square, 0.0)
+    if not launch.sum() > 0:
+        raise BadInputError("drift_netcdf", f"no particle lies in the {side_m / 1000:.2f} km search area around "
+                                            f"{datum[0]:.5f},{datum[1]:.5f} at launch")
+    grid = SearchGrid(launch, square.cell_m, square.origin_ne)
+    return grid, Drift((float(velocity[0]), float(velocity[1])), cloud, f"OpenDrift particles ({Path(path).name})")
+
+
 def scenario(grid: SearchGrid, sweep_: Sweep, wind: Wind, n_uavs: int = 3, minutes: float = 20.0,
              pso: PSOConfig | None = None, limits: VehicleLimits | None = None,
-             separation_m: float = 100.0, delay_s: float = 0.4, drift_ne=(0.0, 0.0)) -> Scenario:
+             separation_m: float = 100.0, delay_s: float = 0.4, drift_ne=(0.0, 0.0),
+             target: DriftParticles | None = None) -> Scenario:
     """The experiment flown by ``search simulate`` and ``search compare``: planner, mission
     and area, checked together (the sensor must cover a cell; the wind must stay below the
     minimum airspeed, eq. A.3). ``drift_ne`` (m/s): the target's drift
     (:func:`seacam.search.drift.drift_velocity_ne`); the missions are flown in the frame
-    drifting with the POC map, in the wind ``wind - drift``."""
+    drifting with the POC map, in the wind ``wind - drift``; ``target``, the particles
+    of a target that still moves in that frame (:class:`Drift`)."""
     limits = VehicleLimits() if limits is None else limits
     pso = PSOConfig() if pso is None else pso
     radius = sweep_.sensor_radius_m
@@ -152,6 +234,6 @@ def scenario(grid: SearchGrid, sweep_: Sweep, wind: Wind, n_uavs: int = 3, minut
     drift = (float(drift_ne[0]), float(drift_ne[1]))
     if any(drift):
         wind = drift_frame_wind(wind, drift)
-    mission = MissionConfig(n_uavs=n_uavs, minutes=minutes, wind=wind, delay_s=delay_s)
+    mission = MissionConfig(n_uavs=n_uavs, minutes=minutes, wind=wind, delay_s=delay_s, target=target)
     limits.check_wind(mission.wind)
     return Scenario(grid, planner, mission, sweep_.width_m, drift)
