@@ -220,8 +220,9 @@ def test_simulate_writes_no_geographic_file_without_datum_and_altitude(capsys, t
                  "--out", str(out)]) == 0
     assert "need --datum and --altitude-m" in capsys.readouterr().err
     geojson = ["mission.geojson"] if missing == "--altitude-m" else []
+    runs = ["runs.csv", "runs.csv.journal.jsonl", "runs.csv.manifest.json"]  # the runs' table, journal, manifest
     assert sorted(p.name for p in out.iterdir()) == sorted(["map.png", "pos.csv", "pos.png", "summary.json",
-                                                            *geojson])
+                                                            *geojson, *runs])
 
 
 def test_printed_figures_say_what_they_used(capsys, tmp_path):

@@ -147,13 +147,18 @@ def test_leeway_scatter_spreads_the_cloud_linearly_in_time_and_splits_it():
 
 
 def test_a_found_particle_is_off_the_map_and_counted_once():
+    """A UAV over the datum with R_e = 200 m covers the 50 m cells whose four corners are
+    within 200 m: the 6 x 6 cells around it less its 4 corner cells (a corner at 150,
+    150 m is 212 m out); the particles in those 32 cells are found, once."""
     grid = centred_grid(20)
     cloud = leeway_particles(grid, [0.0, 60.0], Wind(), None, count=2000)
     search = cloud.start()
-    found = search.find([[0.0, 0.0]], 200.0, 0.0)
-    near = np.hypot(*cloud.positions(0.0).T) <= 200.0
-    assert found == pytest.approx(cloud.weights[near].sum(), abs=1e-12) and found > 0.5
-    assert search.find([[0.0, 0.0]], 200.0, 0.0) == 0.0
+    found = search.find([[0.0, 0.0]], 200.0, 0.0, grid)
+    cell = np.floor(cloud.positions(0.0) / CELL_M)  # -3..2 are the six rows/columns around the datum
+    block = np.all((cell >= -3) & (cell <= 2), axis=1)
+    corner = np.all((cell == -3) | (cell == 2), axis=1)
+    assert found == pytest.approx(cloud.weights[block & ~corner].sum(), abs=1e-12) and found > 0.3
+    assert search.find([[0.0, 0.0]], 200.0, 0.0, grid) == 0.0
     assert search.poc_map(grid, 0.0).sum() == pytest.approx(1.0 - found, abs=1e-12)
 
 

@@ -4,6 +4,7 @@ area, sweep and scenario are built by :mod:`seacam.search.scenario`."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,16 +17,24 @@ from seacam.cli import options as opt
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 from seacam.io.atomic import check_writable_folder
+from seacam.io.batch import BatchOptions, check_batch_options
+from seacam.io.manifest import Manifest
+from seacam.cli.attitude.shared import interruption_reported
+from seacam.search.runs import mpc_runs, run_missions
 from seacam.search import scenario as setup
 from seacam.search.mission import MAX_MISSION_MIN
 from seacam.search.patterns import PATTERNS
+from seacam.search.drift import MAX_PARTICLES, TARGETS
 from seacam.search.plans import PLAN_TOLERANCE_M, route_lengths_over_endurance, track_routes, write_plans
+from seacam.search.scenario import LEEWAY_PARTICLES
 
 app = typer.Typer(help="Cooperative multi-UAV search planning by MPC (appendix A).",
                   no_args_is_help=True)
 
 MAX_SIDE_M = 1_000_000.0  # 1000 km: the local north-east plane of a datum stays exact well beyond
 MAX_RUNS = 1000
+#: The table of seeded runs in --out (its journal and manifest beside it: a killed run resumes).
+RUNS_TABLE = "runs.csv"
 #: The flown MPC track becomes waypoints within this distance of it (simulate's plans), m.
 #: Room the geofence leaves around the area and the take-off points of MPC plans, m.
 
@@ -48,7 +57,9 @@ _FLAGS = {"speed_mps": "--speed-mps", "sweep_width_m": "--sweep-width-m", "altit
           "time_budget_s": "--time-budget-ms", "camera": "--camera", "poc_model": "--poc-model",
           "datum": "--datum", "pattern": "--kind", "facilities": "--facilities", "poc_map": "--poc-map",
           "airspeed_mps": "--pattern-airspeed-mps", "current_speed_mps": "--current-speed-mps",
-          "current_to_deg": "--current-to-deg", "target": "--target",
+          "current_to_deg": "--current-to-deg", "target": "--target", "drift_netcdf": "--drift-netcdf",
+          "offset_s": "--drift-offset-min", "diffusivity_m2ps": "--diffusivity-m2ps",
+          "drift_particles": "--drift-particles",
           "start": "--airspeed-min-mps/--airspeed-max-mps/--roll-max-deg",
           "waypoints": "--pattern-airspeed-mps/--roll-max-deg"}
 
@@ -197,24 +208,48 @@ class Flight:
     target: str
     current_speed_mps: float
     current_to_deg: float
+    diffusivity_m2ps: float
+    drift_particles: int
+    drift_netcdf: Optional[Path]
+    drift_offset_min: float
 
     def wind_value(self):
         return _wind(self.wind_speed_mps, self.wind_from_deg, self.wind)
-
-    def drift_ne(self):
-        """The target's drift, m/s (north, east): current plus leeway."""
-        from seacam.search.drift import TARGETS, drift_velocity_ne
-
-        opt.choice("--target", self.target, TARGETS)
-        with _Flags():
-            return tuple(drift_velocity_ne(self.wind_value(), self.current_speed_mps, self.current_to_deg,
-                                           self.target))
 
     def limits(self):
         from seacam.search.vehicle import VehicleLimits
 
         with _Flags():
             return VehicleLimits(self.airspeed_min_mps, self.airspeed_max_mps, self.roll_max_deg)
+
+    def drift(self, grid, side_m: float, datum, seed: int, poc_map=None):
+        """(grid, Drift, datum): the target's drift over the mission (--target's leeway or
+        the --drift-netcdf particles, whose grid is the square around the datum: --datum,
+        else the particles' centre at launch)."""
+        horizon = setup.poc_horizon_s(self.duration_min)
+        opt.choice("--target", self.target, TARGETS)
+        with _Flags():
+            if self.drift_netcdf is None:
+                return grid, setup.leeway_drift(grid, self.wind_value(), self.target, self.current_speed_mps,
+                                                self.current_to_deg, self.diffusivity_m2ps, horizon,
+                                                self.drift_particles, seed), datum
+            if self.target != "fixed" or self.current_speed_mps > 0:
+                raise BadInputError("--drift-netcdf", "the OpenDrift run is the drift: give it without --target "
+                                                      "and --current-speed-mps")
+            if poc_map is not None:
+                raise BadInputError("--drift-netcdf", "the OpenDrift particles are the POC map: give it without "
+                                                      "--poc-map")
+            offset = self.drift_offset_min * 60.0
+            if datum is None:
+                datum = setup.opendrift_datum(self.drift_netcdf, offset)
+            grid, drift = setup.opendrift_drift(self.drift_netcdf, datum, side_m, self.cell_m, offset, horizon)
+            return grid, drift, datum
+
+    def settings(self) -> dict:
+        """The options as the run manifest keeps them (a resume must have the same)."""
+        values = {flag: getattr(self, name) for name, flag in _FLIGHT_FLAGS.items()}
+        values["--drift-netcdf"] = _file_identity(self.drift_netcdf)
+        return values
 
 
 flight_options = opt.option_group("flight", Flight, {
@@ -225,12 +260,95 @@ flight_options = opt.option_group("flight", Flight, {
     "airspeed_max_mps": _airspeed_max(), "roll_max_deg": _roll_max(),
     "target": typer.Option("fixed", "--target", metavar="fixed|piw",
                            help="fixed: the POC map stays; piw: a person in the water drifting with the current "
-                                "and 0.96% of the wind (IAMSAR leeway, PIW-1)."),
+                                "and the IAMSAR leeway of PIW-1 (0.96% of the wind downwind, +-0.54% crosswind, "
+                                "with their scatter): the map moves and spreads."),
     "current_speed_mps": opt.number_option(0.0, "--current-speed-mps", "Surface current, m/s (with --target piw).",
                                            0.0, 10.0),
     "current_to_deg": opt.number_option(0.0, "--current-to-deg",
                                         "Where the current flows TO, degrees clockwise from north.", -360.0, 360.0),
+    "diffusivity_m2ps": opt.number_option(0.0, "--diffusivity-m2ps",
+                                          "Horizontal diffusivity K of the drift, m^2/s (a random walk; spread "
+                                          "sqrt(2 K t); with --target piw).", 0.0, 1000.0),
+    "drift_particles": opt.number_option(LEEWAY_PARTICLES, "--drift-particles",
+                                         "Particles that stand for the drifting target (with --target piw).",
+                                         2, MAX_PARTICLES),
+    "drift_netcdf": typer.Option(None, "--drift-netcdf", metavar="FILE.nc", dir_okay=False,
+                                 help="The particles of an OpenDrift Leeway run (its CF trajectory netCDF: lon, "
+                                      "lat, time, status) as the drifting target and its POC map."),
+    "drift_offset_min": opt.number_option(0.0, "--drift-offset-min",
+                                          "Launch this many minutes after the start of the --drift-netcdf run.",
+                                          0.0, 1_000_000.0),
 })
+
+#: The Flight fields a run's results depend on, and their flags (the run manifest's keys).
+_FLIGHT_FLAGS = {"duration_min": "--duration-min", "wind_speed_mps": "--wind-speed-mps",
+                 "wind_from_deg": "--wind-from-deg", "wind": "--wind", "speed_mps": "--speed-mps",
+                 "endurance_min": "--endurance-min", "search_endurance_min": "--search-endurance-min",
+                 "sweep_width_m": "--sweep-width-m", "cell_m": "--cell-m", "particles": "--particles",
+                 "iterations": "--iterations", "airspeed_min_mps": "--airspeed-min-mps",
+                 "airspeed_max_mps": "--airspeed-max-mps", "roll_max_deg": "--roll-max-deg", "target": "--target",
+                 "current_speed_mps": "--current-speed-mps", "current_to_deg": "--current-to-deg",
+                 "diffusivity_m2ps": "--diffusivity-m2ps", "drift_particles": "--drift-particles",
+                 "drift_offset_min": "--drift-offset-min"}
+
+
+def _file_identity(path: Optional[Path]):
+    """A file the results depend on, as the manifest keeps it: its name and SHA-256."""
+    import hashlib
+
+    if path is None:
+        return None
+    try:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as error:
+        raise BadInputError("--drift-netcdf" if str(path).endswith(".nc") else "--poc-map",
+                            f"cannot be read: {error.strerror or error}", str(path)) from None
+    return {"name": Path(path).name, "sha256": digest}
+
+
+def _workers():
+    return opt.number_option(None, "--workers", "Fly the runs on a local Dask cluster of this many single-thread "
+                             "worker processes (default: one after the other in this process); the rows are the "
+                             "same.", 1, 1024)
+
+
+def _scheduler():
+    return typer.Option(None, "--scheduler", metavar="ADDRESS",
+                        help="Fly the runs on an existing Dask cluster at this address (tcp://host:8786); its "
+                             "workers must have seacam.")
+
+
+def _runs_table(out: Optional[Path], names: list[str], force: bool):
+    """The runs table's folder: --out (checked; an earlier run there of this command is
+    resumed, its files rewritten) or a temporary one. Yields (table path, resuming)."""
+    import contextlib
+    import tempfile
+
+    from seacam.io.manifest import manifest_path
+
+    @contextlib.contextmanager
+    def folder():
+        if out is None:
+            with tempfile.TemporaryDirectory(prefix="seacam-runs-") as temporary:
+                yield Path(temporary) / RUNS_TABLE, False
+            return
+        table = Path(out) / RUNS_TABLE
+        resuming = not force and manifest_path(table).is_file()
+        if not resuming:
+            check_writable_folder(out, [*names, RUNS_TABLE], force)
+        yield table, resuming
+
+    return folder()
+
+
+def _failed(batch) -> None:
+    """A mission that failed (each is the same setup's failure): exit 2 naming the flag."""
+    if not batch.failed:
+        return
+    text = batch.failed[0]["error"]
+    field, _, problem = text.partition(": ")
+    raise BadInputError(_FLAGS.get(field, field) if problem else "--runs", problem or text)
+
 
 
 def _sweep(sweep_width_m, camera, altitude_m, sensor_radius_m=None, flight_altitude=False):
@@ -479,7 +597,7 @@ def plan_cmd(
     fence = np.array([[-1, -1], [-1, 1], [1, 1], [1, -1], [-1, -1]]) * side / 2.0
     check_writable_folder(out, _plan_names(uavs), force)
     if kind == "mpc":
-        routes, homes = _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m)
+        routes, homes = _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m, figures.side_m, (lat, lon))
         fence = grid.corners_ne()
     else:
         routes = _plan_routes(kind, uavs, sweep_.width_m if spacing_m is None else spacing_m, side,
@@ -507,15 +625,16 @@ def plan_cmd(
         typer.echo(f"wrote {path}")
 
 
-def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m):
+def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m, side_m, datum):
     """Waypoints (from the first reward on) and homes (the loiter exits) of one seeded MPC mission."""
     from seacam.search.experiment import run_mpc
     from seacam.search.pso import PSOConfig
 
+    grid, drift, _ = flight.drift(grid, side_m, datum, seed)
     with _Flags():
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, flight.duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
-                                  flight.limits(), drift_ne=flight.drift_ne())
+                                  flight.limits(), drift_ne=drift.drift_ne, target=drift.particles)
         result = run_mpc(scenario, uavs, 1, seed)[0]
     return track_routes(result, tolerance_m)
 
@@ -549,29 +668,36 @@ def simulate_cmd(
     separation_m: float = opt.number_option(100.0, "--separation-m", "Separation r_c between UAVs, m.",
                                             0.0, 10_000.0),
     delay_s: float = opt.number_option(0.4, "--delay-s", "Solve + message delay compensated, s.", 0.0, 0.99),
+    workers: Optional[int] = _workers(),
+    scheduler: Optional[str] = _scheduler(),
     force: bool = opt.force_option(),
     as_json: bool = opt.json_option(),
 ) -> None:
-    """Fly MPC-planned UAVs over the POC grid (progress bar); POS curve, map, GeoJSON."""
-    from seacam.search.experiment import run_mpc, summarise
+    """Fly MPC-planned UAVs over the POC grid (progress bar); POS curve, map, GeoJSON.
+    With --out, each run is journaled as it finishes: rerun the same command to resume."""
+    from seacam.search.experiment import summarise
     from seacam.search.pso import PSOConfig
 
     duration_min = flight.duration_min
     sweep_ = _sweep(flight.sweep_width_m, camera, altitude_m, sensor_radius_m, flight_altitude=True)
     grid, figures, centre = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
                                   flight.cell_m, poc_model, poc_map)
-    if datum is not None:
-        _datum(datum)
+    lat_lon = None if datum is None else _datum(datum)
+    if centre is not None:
+        lat_lon = centre
+    grid, drift, lat_lon = flight.drift(grid, figures.side_m, lat_lon, seed, poc_map)
     with _Flags():
         budget = None if time_budget_ms is None else time_budget_ms / 1000.0
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations,
                                             time_budget_s=budget),
-                                  flight.limits(), separation_m, delay_s, flight.drift_ne())
+                                  flight.limits(), separation_m, delay_s, drift.drift_ne, drift.particles)
     if centre is not None:
         lat, lon, datum_from = *centre, "the --poc-map GeoTIFF's centre"
     elif datum is not None:
-        lat, lon, datum_from = *_datum(datum), "--datum"
+        lat, lon, datum_from = *lat_lon, "--datum"
+    elif lat_lon is not None:
+        lat, lon, datum_from = *lat_lon, "the --drift-netcdf particles' centre at launch"
     else:
         lat = lon = datum_from = None
     geographic = lat is not None and altitude_m is not None  # no silent datum or altitude
@@ -580,19 +706,30 @@ def simulate_cmd(
     names += _plan_names(uavs) if geographic else []
     if animate is not None:
         names.append(f"mission.{opt.choice('--animate', animate, ('gif', 'html'))}")
-    if out is not None:
-        check_writable_folder(out, names, force)
-    with _Flags(), _progress() as bar:
-        task = bar.add_task(f"{uavs} UAV(s), {runs} run(s)", total=1.0)
-        results = run_mpc(scenario, uavs, runs, seed,
-                          progress=lambda k, d, t: bar.update(task, completed=(k + d / t) / runs))
+    settings = {**flight.settings(), "--uavs": uavs, "--seed": seed, "--camera": camera, "--altitude-m": altitude_m,
+                "--sensor-radius-m": sensor_radius_m, "--poc-model": poc_model,
+                "--poc-map": _file_identity(poc_map), "--time-budget-ms": time_budget_ms,
+                "--separation-m": separation_m, "--delay-s": delay_s, "--datum": datum}
+    in_process = workers is None and scheduler is None
+    options = BatchOptions(workers, scheduler, force, progress=not in_process, label="search runs")
+    check_batch_options(options)
+    with _runs_table(out, names, force) as (table, resuming), _Flags(), interruption_reported(), \
+            (_progress() if in_process else contextlib.nullcontext()) as bar:
+        task = None if bar is None else bar.add_task(f"{uavs} UAV(s), {runs} run(s)", total=1.0)
+        progress = None if bar is None else (lambda run, d, t: bar.update(task, completed=(run.k + d / t) / runs))
+        curves, batch = run_missions(scenario, mpc_runs([uavs], runs, seed, tracks_of_first=True), duration_min,
+                                     table, Manifest("search simulate", settings), options, progress)
+    _failed(batch)
+    force = force or resuming  # the files of the run resumed are its own
+    results = curves[f"MPC x{uavs}"]
     label = f"MPC x{uavs}"
     summary = {"uavs": uavs, "grid": list(grid.shape), **_figures(figures),
                **summarise(results, 0.5, duration_min), "sweep_width_m": sweep_.width_m,
                "sweep_width_from": _sweep_source(flight.sweep_width_m, camera, altitude_m),
                "altitude_m": altitude_m, "datum_deg": None if lat is None else [lat, lon], "datum_from": datum_from,
-               "target": flight.target, "drift_ne_mps": list(scenario.drift_ne)}
-    summary["files"] = []
+               "target": flight.target, "drift": drift.source, "drift_ne_mps": list(scenario.drift_ne),
+               "runs_resumed": batch.resumed}
+    summary["files"] = [] if out is None else [str(table)]
     if out is not None and not geographic:
         typer.echo("note: no plans were written (and no mission.geojson without --datum): they need --datum "
                    "and --altitude-m (there are no defaults)", err=True)
@@ -604,7 +741,7 @@ def simulate_cmd(
         with _Flags():
             plans = write_plans(out, LocalFrame(lat, lon), routes, homes, altitude_m, flight.speed_mps,
                                  grid.corners_ne(), label, force)
-        summary["files"] = plans
+        summary["files"] += plans
     if out is not None:
         summary["files"] += _write_outputs(out, grid, {label: results}, results[0], duration_min,
                                            lat, lon, animate, force, summary)
@@ -616,10 +753,13 @@ def simulate_cmd(
     altitude_text = "" if altitude_m is None else f"altitude {altitude_m:g} m above take-off (--altitude-m); "
     typer.echo(f"{altitude_text}sweep width {sweep_.width_m:.0f} m ({summary['sweep_width_from']}), "
                f"sensor radius {sweep_.sensor_radius_m:.0f} m")
-    if any(scenario.drift_ne):
-        typer.echo(f"target {flight.target} drifting {math.hypot(*scenario.drift_ne):.3f} m/s to "
-                   f"{math.degrees(math.atan2(scenario.drift_ne[1], scenario.drift_ne[0])) % 360:.0f} deg "
-                   "(current + leeway); the POC map and the POS drift with it")
+    if drift.particles is not None:
+        typer.echo(f"target: {drift.source}, drifting {math.hypot(*scenario.drift_ne):.3f} m/s to "
+                   f"{math.degrees(math.atan2(scenario.drift_ne[1], scenario.drift_ne[0])) % 360:.0f} deg on "
+                   f"average; {drift.particles.weights.size} particles: the map moves and spreads, the planner "
+                   "and the POS follow it")
+    if batch.resumed:
+        typer.echo(f"resumed {batch.resumed} of {runs} run(s) from {table}")
     _print_summary({label: summary}, duration_min)
     for path in summary["files"]:
         typer.echo(f"wrote {path}")
@@ -682,13 +822,17 @@ def compare_cmd(
     pattern_airspeed_mps: Optional[float] = opt.number_option(None, "--pattern-airspeed-mps",
                                                               "Pattern airspeed, m/s (default: the MPC's mean).",
                                                               0.0, 100.0, open_low=True),
-    out: Optional[Path] = opt.out_dir_option("Folder for compare.csv, pos.png, summary.json."),
+    out: Optional[Path] = opt.out_dir_option("Folder for compare.csv, pos.png, summary.json and runs.csv (the "
+                                             "runs' journal: rerun the same command to resume)."),
+    workers: Optional[int] = _workers(),
+    scheduler: Optional[str] = _scheduler(),
     force: bool = opt.force_option(),
     as_json: bool = opt.json_option(),
 ) -> None:
-    """Time to 50% POS and POS at --duration-min for MPC with each UAV count and the baselines."""
+    """Time to 50% POS and POS at --duration-min for MPC with each UAV count and the baselines.
+    Each Monte-Carlo run is an item of the batch runner: --workers/--scheduler fly them on Dask."""
     from seacam.io import csv_text
-    from seacam.search.experiment import run_mpc, run_pattern, summarise
+    from seacam.search.experiment import run_pattern, summarise
     from seacam.search.pso import PSOConfig
 
     duration_min = flight.duration_min
@@ -697,23 +841,29 @@ def compare_cmd(
     sweep_ = _sweep(flight.sweep_width_m, None, None)
     grid, _, _ = _area(flight.speed_mps, sweep_, flight.endurance_min, flight.search_endurance_min,
                        flight.cell_m, "a19")
+    grid, drift, _ = flight.drift(grid, grid.size_m[0], None, seed)
     with _Flags():
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), max(counts), duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
-                                  flight.limits(), drift_ne=flight.drift_ne())
-    if out is not None:
-        check_writable_folder(out, ("compare.csv", "pos.png", "summary.json"), force)
-    curves, rows = {}, {}
-    with _Flags(), _progress() as bar:
-        task = bar.add_task("MPC missions", total=sum(counts) * runs)
-        done = 0
-        for n in counts:
-            results = run_mpc(scenario, n, runs, seed,
-                              progress=lambda k, d, t, n=n, base=done: bar.update(
-                                  task, completed=base + n * (k + d / t)))
-            done += n * runs
-            curves[f"MPC x{n}"] = results
-            rows[f"MPC x{n}"] = summarise(results, 0.5, duration_min)
+                                  flight.limits(), drift_ne=drift.drift_ne, target=drift.particles)
+    settings = {**flight.settings(), "--seed": seed}
+    in_process = workers is None and scheduler is None
+    options = BatchOptions(workers, scheduler, force, progress=not in_process, label="search runs")
+    check_batch_options(options)
+    planned = mpc_runs(counts, runs, seed)
+    base = dict(zip((r.name for r in planned), np.cumsum([0] + [r.uavs for r in planned])[:-1]))
+    rows = {}
+    with _runs_table(out, ["compare.csv", "pos.png", "summary.json"], force) as (runs_table, resuming), _Flags(), \
+            interruption_reported(), (_progress() if in_process else contextlib.nullcontext()) as bar:
+        task = None if bar is None else bar.add_task("MPC missions", total=sum(counts) * runs)
+        progress = None if bar is None else (lambda run, d, t: bar.update(task, completed=base[run.name]
+                                                                              + run.uavs * d / t))
+        curves, batch = run_missions(scenario, planned, duration_min, runs_table, Manifest("search compare", settings),
+                                     options, progress)
+    _failed(batch)
+    force = force or resuming  # the files of the run resumed are its own
+    for n in counts:
+        rows[f"MPC x{n}"] = summarise(curves[f"MPC x{n}"], 0.5, duration_min)
     airspeed = pattern_airspeed_mps
     if airspeed is None:
         airspeed = rows[f"MPC x{min(counts)}"]["mean_airspeed_mps"]
@@ -737,11 +887,14 @@ def compare_cmd(
                   row["mean_airspeed_mps"], _float(row["speedup_vs_1uav_at_50pct"])] for label, row in rows.items()]
         files.append(str(write_text(out / "compare.csv", csv_text(header, table), force)))
         files.append(str(save_figure(pos_figure(curves, duration_min), out / "pos.png", force)))
-        files.append(str(out / "summary.json"))
-        write_json(out / "summary.json", {"profiles": rows, "files": files}, force)
+        files += [str(out / "summary.json"), str(runs_table)]
+        write_json(out / "summary.json", {"profiles": rows, "files": files, "drift": drift.source}, force)
     if as_json:
-        _echo_json({"profiles": rows, "pattern_airspeed_mps": airspeed, "files": files})
+        _echo_json({"profiles": rows, "pattern_airspeed_mps": airspeed, "files": files, "drift": drift.source,
+                    "runs_resumed": batch.resumed})
         return
+    if batch.resumed:
+        typer.echo(f"resumed {batch.resumed} of {len(planned)} run(s) from {runs_table}")
     _print_summary(rows, duration_min)
     for label, row in rows.items():
         if row["speedup_vs_1uav_at_50pct"] is not None and label != "MPC x1":

@@ -189,8 +189,9 @@ class DriftParticles:
 
 
 class TargetSearch:
-    """One mission's search for a drifting target (POD = 1 within the sensor radius): a
-    particle within ``radius_m`` of a UAV is found, its weight is the probability
+    """One mission's search for a drifting target (POD = 1): a particle is found when the
+    cell it is in is covered by a UAV (the four corners within the sensor radius, the
+    rule the grid's cells are collected by, A.16), its weight is the probability
     collected, and it leaves the map the planner reads (the search's Bayesian update:
     the map is the target's probability given that it has not been found)."""
 
@@ -202,16 +203,20 @@ class TargetSearch:
         """(M, N) probability that the target is in each cell at ``t_s`` and not found yet."""
         return self.particles.poc_map(grid, t_s, self.unfound)
 
-    def find(self, points_ne, radius_m: float, t_s: float) -> float:
-        """The probability found at ``t_s`` by sensors at ``points_ne`` (U, 2), metres."""
+    def find(self, points_ne, radius_m: float, t_s: float, grid) -> float:
+        """The probability found at ``t_s`` by sensors at ``points_ne`` (U, 2), metres,
+        over the cells of ``grid`` (and their continuation beyond it)."""
         index = np.flatnonzero(self.unfound)
         if index.size == 0:
             return 0.0
         here = self.particles.positions(t_s)[index]
+        origin, cell = np.asarray(grid.origin_ne, float), grid.cell_m
+        centres = origin + (np.floor((here - origin) / cell) + 0.5) * cell  # NaN stays NaN: never found
         found = np.zeros(index.size, dtype=bool)
         for point in np.asarray(points_ne, float).reshape(-1, 2):
+            far = np.abs(centres - point) + 0.5 * cell  # the farthest corner of each particle's cell
             with np.errstate(invalid="ignore"):
-                found |= (here[:, 0] - point[0]) ** 2 + (here[:, 1] - point[1]) ** 2 <= radius_m**2
+                found |= far[:, 0] ** 2 + far[:, 1] ** 2 <= radius_m**2
         self.unfound[index[found]] = False
         return float(self.particles.weights[index[found]].sum())
 

@@ -280,10 +280,10 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                 states[i] = (n, e, c)
                 row.append((n, e, c, u[0], u[1]))
                 points.append((n, e))
-            gained = covered_cells(np.array(points), params, here.rewards.ravel(), visited)
+            gained = covered_cells(np.array(points), params, grid.rewards.ravel(), visited)
             collected += (float(gained.sum()) if search is None else
-                          search.find(np.array(points), planner.sensor_radius_m, now + dt))
-            if t_first is None and collected > 0:
+                          search.find(np.array(points), planner.sensor_radius_m, now + dt, grid))
+            if t_first is None and (collected > 0 or gained.sum() > 0):  # in the area: the mission clock starts
                 t_first = now + dt
             times.append(now + dt)
             pos.append(collected)
@@ -395,8 +395,8 @@ def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: floa
         state[:] = (n, e, c)
         t += sim_dt_s
         gained = covered_cells(np.array([[n, e]]), params, grid.rewards.ravel(), visited)
-        collected += float(gained[0]) if search is None else search.find(np.array([[n, e]]), sensor_radius_m, t)
-        if t_first is None and collected > 0:
+        collected += float(gained[0]) if search is None else search.find(np.array([[n, e]]), sensor_radius_m, t, grid)
+        if t_first is None and (collected > 0 or gained[0] > 0):
             t_first = t
         times.append(t)
         pos.append(collected)
