@@ -316,3 +316,56 @@ def test_the_mpc_goes_where_the_moving_target_goes():
         return result.tracks[0, late, 1].mean()
 
     assert mean_east(jump) > mean_east(still) + 300.0
+
+
+# ------------------------------------------------------------------ the command line
+def drifting_cloud_file(tmp_path):
+    """An OpenDrift-like run: 600 particles around DATUM drifting 0.4 m/s north for 1 h."""
+    from seacam.geometry import LocalFrame
+
+    rng = np.random.default_rng(8)
+    start = rng.normal(0.0, 400.0, (600, 2))
+    times = np.arange(0.0, 3601.0, 300.0)
+    ne = start[:, None, :] + np.array([0.4, 0.0])[None, None, :] * times[None, :, None]
+    lat, lon, _ = LocalFrame(*DATUM).ned_to_geodetic(np.concatenate([ne, np.zeros((*ne.shape[:2], 1))], axis=-1))
+    path = tmp_path / "run.nc"
+    write_netcdf3(path, lat, lon, np.zeros(lat.shape, np.int32), times)
+    return path
+
+
+def test_simulate_searches_the_particles_of_an_opendrift_run(tmp_path, capsys):
+    import json
+
+    from seacam.cli.main import main
+
+    path = drifting_cloud_file(tmp_path)
+    args = ["search", "simulate", "--uavs", "1", "--duration-min", "0.5", "--speed-mps", "16",
+            "--search-endurance-min", "6", "--particles", "16", "--iterations", "3", "--drift-netcdf", str(path)]
+    assert main([*args, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["drift"].startswith("OpenDrift particles")
+    assert report["datum_from"].startswith("the --drift-netcdf particles")
+    np.testing.assert_allclose(report["datum_deg"], DATUM, atol=2e-4)  # their centre at launch (~20 m)
+    np.testing.assert_allclose(report["drift_ne_mps"], [0.4, 0.0], atol=2e-3)
+    assert 0.0 < report["pos_at_0.5min"] <= 1.0
+
+
+@pytest.mark.parametrize("extra, flag", [(["--target", "piw"], "--drift-netcdf"),
+                                         (["--drift-offset-min", "600"], "--drift-offset-min")])
+def test_simulate_refuses_a_drift_file_with_what_contradicts_it(tmp_path, capsys, extra, flag):
+    from seacam.cli.main import main
+
+    path = drifting_cloud_file(tmp_path)
+    assert main(["search", "simulate", "--drift-netcdf", str(path), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flag in err[0]
+
+
+def test_simulate_refuses_a_file_that_is_not_netcdf(tmp_path, capsys):
+    from seacam.cli.main import main
+
+    path = tmp_path / "run.nc"
+    path.write_text("lon,lat\n1,2\n")
+    assert main(["search", "simulate", "--drift-netcdf", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--drift-netcdf" in err[0] and "not a netCDF" in err[0]
