@@ -350,22 +350,15 @@ def test_simulate_searches_the_particles_of_an_opendrift_run(tmp_path, capsys):
     assert 0.0 < report["pos_at_0.5min"] <= 1.0
 
 
-@pytest.mark.parametrize("extra, flag", [(["--target", "piw"], "--drift-netcdf"),
-                                         (["--drift-offset-min", "600"], "--drift-offset-min")])
-def test_simulate_refuses_a_drift_file_with_what_contradicts_it(tmp_path, capsys, extra, flag):
+@pytest.mark.parametrize("extra, flag, text", [(["--target", "piw"], "--drift-netcdf", "without --target"),
+                                               (["--drift-offset-min", "600"], "--drift-offset-min", "within"),
+                                               ([], "--drift-netcdf", "not a netCDF")])
+def test_simulate_refuses_a_drift_file_that_is_none_or_what_contradicts_it(tmp_path, capsys, extra, flag, text):
     from seacam.cli.main import main
 
     path = drifting_cloud_file(tmp_path)
+    if not extra:
+        path.write_text("lon,lat\n1,2\n")
     assert main(["search", "simulate", "--drift-netcdf", str(path), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and flag in err[0]
-
-
-def test_simulate_refuses_a_file_that_is_not_netcdf(tmp_path, capsys):
-    from seacam.cli.main import main
-
-    path = tmp_path / "run.nc"
-    path.write_text("lon,lat\n1,2\n")
-    assert main(["search", "simulate", "--drift-netcdf", str(path)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--drift-netcdf" in err[0] and "not a netCDF" in err[0]
+    assert len(err) == 1 and flag in err[0] and text in err[0]
