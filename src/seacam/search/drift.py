@@ -43,17 +43,17 @@ __all__ = ["PIW_DOWNWIND_SLOPE", "TARGETS", "Leeway", "PIW_1", "LEEWAY", "leeway
 
 #: What may be searched for: a target that stays put, or a person in the water.
 TARGETS = ("fixed", "piw")
-#: The most particles a drift holds, and particle positions (particles x times; 800 MB).
+#: The most particles a drift holds, and particle positions (particles x times: 160 MB a copy).
 MAX_PARTICLES = 1_000_000
-MAX_PARTICLE_STEPS = 50_000_000
+MAX_PARTICLE_STEPS = 10_000_000
 
 
 @dataclass(frozen=True)
 class Leeway:
-    """Leeway coefficients of one object class: downwind, right-of-downwind and
-    left-of-downwind leeway = ``slope`` x W10 + ``offset_mps``, each with the residual's
-    standard deviation ``std_mps`` (Allen and Plourde 1999; OpenDrift's OBJECTPROP.DAT
-    gives slopes in % and offsets and deviations in cm/s)."""
+    """Leeway coefficients of one object class: ``downwind``, ``right`` and ``left`` (of
+    downwind) are each (slope, a fraction of the 10 m wind speed W; offset, m/s; the
+    residual's standard deviation, m/s): leeway = slope x W + offset (Allen and Plourde
+    1999; OpenDrift's OBJECTPROP.DAT gives slopes in % and offsets and deviations in cm/s)."""
 
     name: str
     downwind: tuple[float, float, float]
@@ -150,12 +150,12 @@ class DriftParticles:
         positions = np.asarray(self.positions_ne, float)
         weights = np.asarray(self.weights, float).ravel()
         if positions.ndim != 3 or positions.shape[1:] != (times.size, 2) or weights.size != positions.shape[0]:
-            raise BadInputError("particles", f"need (P, {times.size}, 2) positions and P weights, got "
+            raise BadInputError("drift_particles", f"need (P, {times.size}, 2) positions and P weights, got "
                                              f"{positions.shape} and {weights.size}")
         if times.size < 1 or not (np.all(np.isfinite(times)) and np.all(np.diff(times) > 0)):
-            raise BadInputError("particles", "times must be finite and increasing")
+            raise BadInputError("drift_particles", "times must be finite and increasing")
         if not (np.all(np.isfinite(weights)) and weights.min(initial=0.0) >= 0 and weights.sum() > 0):
-            raise BadInputError("particles", "weights must be finite, >= 0 and not all zero")
+            raise BadInputError("drift_particles", "weights must be finite, >= 0 and not all zero")
         object.__setattr__(self, "times_s", times)
         object.__setattr__(self, "positions_ne", np.ascontiguousarray(positions))
         object.__setattr__(self, "weights", weights / weights.sum())
@@ -245,8 +245,8 @@ def leeway_particles(grid, times_s, wind: Wind, leeway: Leeway | None = PIW_1, c
     if diffusivity < 0:
         raise BadInputError("diffusivity_m2ps", f"must be >= 0, got {diffusivity_m2ps}")
     if not 2 <= int(count) <= MAX_PARTICLES:
-        raise BadInputError("particles", f"must be 2 to {MAX_PARTICLES:,}, got {count}")
-    _check_size(int(count), times.size, "particles")
+        raise BadInputError("drift_particles", f"must be 2 to {MAX_PARTICLES:,}, got {count}")
+    _check_size(int(count), times.size, "drift_particles")
     rng = np.random.default_rng(int(seed))
     poc = grid.rewards.ravel()
     pairs = int(count) // 2
@@ -268,11 +268,12 @@ def leeway_particles(grid, times_s, wind: Wind, leeway: Leeway | None = PIW_1, c
         mean = np.where((np.arange(pairs) % 2 == 0)[:, None], right, left)  # each pair: this side and the other
         scatter = rng.standard_normal((pairs, 2)) @ np.linalg.cholesky(cov + 1e-18 * np.eye(2)).T
     if times[0] < 0:
-        raise BadInputError("particles", "times start at launch or later")
-    steps = np.diff(times, prepend=0.0)
-    walk = np.cumsum(rng.standard_normal((pairs, times.size, 2)) * np.sqrt(2.0 * diffusivity * steps)[None, :, None],
-                     axis=1)
+        raise BadInputError("drift_particles", "times start at launch or later")
     t = times[None, :, None]
+    walk = 0.0
+    if diffusivity > 0:
+        steps = np.sqrt(2.0 * diffusivity * np.diff(times, prepend=0.0))[None, :, None]
+        walk = np.cumsum(rng.standard_normal((pairs, times.size, 2)) * steps, axis=1)
     base = start[:, None, :] + (current - frame)[None, None, :] * t
     motion = scatter[:, None, :] * t + walk
     if leeway is None:

@@ -150,7 +150,7 @@ class Drift:
     source: str = "fixed"
 
 
-#: Times of a leeway drift's particle positions (straight lines in between), s apart.
+#: Times of a leeway drift's particle positions (straight lines in between), s apart at most.
 LEEWAY_STEP_S = 60.0
 #: Particles of a leeway drift by default.
 LEEWAY_PARTICLES = 20_000
@@ -172,7 +172,8 @@ def leeway_drift(grid: SearchGrid, wind: Wind, target: str, current_speed_mps: f
     mean = drifting.drift_velocity_ne(wind, current_speed_mps, current_to_deg, target)
     if target == "fixed":
         return Drift()
-    times = np.linspace(0.0, horizon_s, int(math.ceil(horizon_s / LEEWAY_STEP_S)) + 1)
+    steps = min(int(math.ceil(horizon_s / LEEWAY_STEP_S)) + 1, drifting.MAX_PARTICLE_STEPS // max(int(particles), 1))
+    times = np.linspace(0.0, horizon_s, max(steps, 2))  # coarser for many particles: the scatter stays exact
     current = mean - drifting.leeway_ne(wind, target)
     cloud = drifting.leeway_particles(grid, times, wind, drifting.LEEWAY[target], current, diffusivity_m2ps,
                                       frame_drift_ne=mean, count=particles, seed=seed)
