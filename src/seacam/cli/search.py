@@ -248,7 +248,7 @@ class Flight:
     def settings(self) -> dict:
         """The options as the run manifest keeps them (a resume must have the same)."""
         values = {flag: getattr(self, name) for name, flag in _FLIGHT_FLAGS.items()}
-        values["--drift-netcdf"] = _file_identity(self.drift_netcdf)
+        values["--drift-netcdf"] = _file_identity(self.drift_netcdf, "--drift-netcdf")
         return values
 
 
@@ -292,7 +292,7 @@ _FLIGHT_FLAGS = {"duration_min": "--duration-min", "wind_speed_mps": "--wind-spe
                  "drift_offset_min": "--drift-offset-min"}
 
 
-def _file_identity(path: Optional[Path]):
+def _file_identity(path: Optional[Path], flag: str):
     """A file the results depend on, as the manifest keeps it: its name and SHA-256."""
     import hashlib
 
@@ -301,8 +301,7 @@ def _file_identity(path: Optional[Path]):
     try:
         digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError as error:
-        raise BadInputError("--drift-netcdf" if str(path).endswith(".nc") else "--poc-map",
-                            f"cannot be read: {error.strerror or error}", str(path)) from None
+        raise BadInputError(flag, f"cannot be read: {error.strerror or error}", str(path)) from None
     return {"name": Path(path).name, "sha256": digest}
 
 
@@ -708,7 +707,7 @@ def simulate_cmd(
         names.append(f"mission.{opt.choice('--animate', animate, ('gif', 'html'))}")
     settings = {**flight.settings(), "--uavs": uavs, "--seed": seed, "--camera": camera, "--altitude-m": altitude_m,
                 "--sensor-radius-m": sensor_radius_m, "--poc-model": poc_model,
-                "--poc-map": _file_identity(poc_map), "--time-budget-ms": time_budget_ms,
+                "--poc-map": _file_identity(poc_map, "--poc-map"), "--time-budget-ms": time_budget_ms,
                 "--separation-m": separation_m, "--delay-s": delay_s, "--datum": datum}
     in_process = workers is None and scheduler is None
     options = BatchOptions(workers, scheduler, force, progress=not in_process, label="search runs")
