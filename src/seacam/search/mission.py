@@ -76,7 +76,7 @@ class PlannerConfig:
 class MissionConfig:
     """A simulated mission: ``n_uavs`` flying ``minutes`` of mission time in ``wind``.
     ``target``: a drifting target (seacam.search.drift.DriftParticles) whose particles
-    are found within the sensor radius and whose unfound ones are the map the planner
+    are found when a UAV covers their cell and whose unfound ones are the map the planner
     reads at each plan step; None: the grid's rewards, a target that stays put."""
 
     n_uavs: int = 3
