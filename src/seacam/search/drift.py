@@ -159,17 +159,19 @@ class DriftParticles:
         object.__setattr__(self, "times_s", times)
         object.__setattr__(self, "positions_ne", np.ascontiguousarray(positions))
         object.__setattr__(self, "weights", weights / weights.sum())
+        # (K, P, 2): one time's positions side by side, read at every simulation step
+        object.__setattr__(self, "_by_time", np.ascontiguousarray(positions.transpose(1, 0, 2)))
 
     def positions(self, t_s: float) -> np.ndarray:
         """(P, 2) north, east of every particle at ``t_s`` (NaN: not in the water)."""
-        times = self.times_s
+        times, by_time = self.times_s, self._by_time
         if t_s <= times[0]:
-            return self.positions_ne[:, 0]
+            return by_time[0]
         if t_s >= times[-1]:
-            return self.positions_ne[:, -1]
+            return by_time[-1]
         k = int(np.searchsorted(times, t_s, side="right")) - 1
         a = (t_s - times[k]) / (times[k + 1] - times[k])
-        return (1.0 - a) * self.positions_ne[:, k] + a * self.positions_ne[:, k + 1]
+        return by_time[k] + a * (by_time[k + 1] - by_time[k])
 
     def poc_map(self, grid, t_s: float, unfound: np.ndarray | None = None) -> np.ndarray:
         """(M, N) probability that the target is in each cell of ``grid`` at ``t_s`` (and,
@@ -206,19 +208,21 @@ class TargetSearch:
     def find(self, points_ne, radius_m: float, t_s: float, grid) -> float:
         """The probability found at ``t_s`` by sensors at ``points_ne`` (U, 2), metres,
         over the cells of ``grid`` (and their continuation beyond it)."""
-        index = np.flatnonzero(self.unfound)
-        if index.size == 0:
-            return 0.0
-        here = self.particles.positions(t_s)[index]
+        here = self.particles.positions(t_s)
+        north, east = here[:, 0], here[:, 1]
         origin, cell = np.asarray(grid.origin_ne, float), grid.cell_m
-        centres = origin + (np.floor((here - origin) / cell) + 0.5) * cell  # NaN stays NaN: never found
-        found = np.zeros(index.size, dtype=bool)
+        reach = radius_m + cell
+        found = []
         for point in np.asarray(points_ne, float).reshape(-1, 2):
+            with np.errstate(invalid="ignore"):  # NaN (not in the water) is never near
+                near = np.flatnonzero((np.abs(north - point[0]) <= reach) & (np.abs(east - point[1]) <= reach)
+                                      & self.unfound)
+            centres = origin + (np.floor((here[near] - origin) / cell) + 0.5) * cell
             far = np.abs(centres - point) + 0.5 * cell  # the farthest corner of each particle's cell
-            with np.errstate(invalid="ignore"):
-                found |= far[:, 0] ** 2 + far[:, 1] ** 2 <= radius_m**2
-        self.unfound[index[found]] = False
-        return float(self.particles.weights[index[found]].sum())
+            found.append(near[far[:, 0] ** 2 + far[:, 1] ** 2 <= radius_m**2])
+        hit = np.unique(np.concatenate(found)) if found else np.zeros(0, np.int64)
+        self.unfound[hit] = False
+        return float(self.particles.weights[hit].sum())
 
 
 def _check_size(particles: int, steps: int, field: str) -> None:
