@@ -17,15 +17,27 @@ __all__ = ["SAFE_FASTMATH", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap",
 
 
 def wave_tiles(waves, time_s: float):
-    """The wave field's tiles at a time as kernel inputs: (C, 5, n, n) float32 tiles,
-    (C, 3) cell sizes and the cosine and sine of each tile's turn, (C,) slope variances."""
+    """The wave field's tiles at a time as kernel inputs: (C, n, n, 2) float32 slopes
+    (x, y on each tile's axes), (n, n, 3) float32 of the coarse tile (height and its long
+    waves' slopes x, y), (C, 4) cell sizes, the cosine and sine of each tile's turn and
+    the cells per metre, (C,) slope variances. The values of a cell lie side by side and
+    the finer tiles carry only what the kernels read of them: a pixel's bilinear fetch
+    reads four cells that stay in the cache."""
     waves.at(time_s)
-    # channels 3, 4: the coarse tile's long-wave slopes (zeros in the finer tiles)
-    zeros = np.zeros_like(waves._tiles[0][0])
-    tiles = np.stack([np.stack(list(t) + [zeros] * (5 - len(t))) for t in waves._tiles]).astype(np.float32)
-    cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad)] for c in waves.cascades])
+    n = waves._tiles[0][0].shape[0]
+    if n & (n - 1):
+        raise ValueError(f"wave tiles must be a power of two a side, got {n}")
+    slopes = np.empty((len(waves._tiles), n, n, 2), np.float32)
+    for c, layers in enumerate(waves._tiles):
+        slopes[c, :, :, 0], slopes[c, :, :, 1] = layers[1], layers[2]
+    coarse = np.empty((n, n, 3), np.float32)
+    first = waves._tiles[0]
+    coarse[:, :, 0] = first[0]
+    coarse[:, :, 1], coarse[:, :, 2] = (first[3], first[4]) if len(first) > 3 else (0.0, 0.0)
+    cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad), 1.0 / c.cell_m]
+                      for c in waves.cascades])
     variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in waves._tiles], np.float64)
-    return tiles, cells, variances
+    return slopes, coarse, cells, variances
 
 
 @njit(cache=True, inline="always")
@@ -89,26 +101,26 @@ def sea_hit(rd, altitude, max_distance):
 
 @njit(cache=True, inline="always")
 def _corners(n, x, y):
-    """Periodic bilinear corners and weights on an n x n tile (x along columns)."""
+    """Periodic bilinear corners and weights on an n x n tile (x along columns); n is a
+    power of two, so the wrap is a mask (two's complement: -1 & (n - 1) = n - 1)."""
     x0, y0 = math.floor(x), math.floor(y)
     fx, fy = x - x0, y - y0
-    j0 = int(x0 - n * math.floor(x0 / n))
-    i0 = int(y0 - n * math.floor(y0 / n))
-    j1 = j0 + 1 if j0 + 1 < n else 0
-    i1 = i0 + 1 if i0 + 1 < n else 0
-    return i0, i1, j0, j1, fx, fy
+    mask = n - 1
+    j0, i0 = int(x0) & mask, int(y0) & mask
+    return i0, (i0 + 1) & mask, j0, (j0 + 1) & mask, fx, fy
 
 
 @njit(cache=True, inline="always")
-def _lerp(tiles, c, k, i0, i1, j0, j1, fx, fy):
-    return ((1 - fy) * ((1 - fx) * tiles[c, k, i0, j0] + fx * tiles[c, k, i0, j1])
-            + fy * ((1 - fx) * tiles[c, k, i1, j0] + fx * tiles[c, k, i1, j1]))
+def _lerp(tile, k, i0, i1, j0, j1, fx, fy):
+    """Channel k of an (n, n, K) tile, bilinear between the corners."""
+    return ((1 - fy) * ((1 - fx) * tile[i0, j0, k] + fx * tile[i0, j1, k])
+            + fy * ((1 - fx) * tile[i1, j0, k] + fx * tile[i1, j1, k]))
 
 
 @njit(cache=True, inline="always")
-def wave_sample(tiles, cells, variances, north, east, footprint_m):
+def wave_sample(slopes, coarse, cells, variances, north, east, footprint_m):
     """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
-    slope_n, slope_e of the long waves alone) at a point.
+    slope_n, slope_e of the long waves alone) at a point (tiles of :func:`wave_tiles`).
 
     A tile fades out as the pixel's footprint grows from one to two of its cells (its
     shortest waves are then below the pixel, would alias, and belong to the unresolved
@@ -120,8 +132,8 @@ def wave_sample(tiles, cells, variances, north, east, footprint_m):
     resolved = 0.0
     sn0 = 0.0
     se0 = 0.0
-    n = tiles.shape[2]
-    for c in range(tiles.shape[0]):
+    n = slopes.shape[1]
+    for c in range(slopes.shape[0]):
         cell, cs, sn_ = cells[c, 0], cells[c, 1], cells[c, 2]
         w = 2.0 - footprint_m / cell
         if w <= 0.0:
@@ -129,16 +141,16 @@ def wave_sample(tiles, cells, variances, north, east, footprint_m):
         if w > 1.0:
             w = 1.0
         x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
-        i0, i1, j0, j1, fx, fy = _corners(n, y / cell, x / cell)
-        if c == 0:
-            height = _lerp(tiles, c, 0, i0, i1, j0, j1, fx, fy)
-        gx = _lerp(tiles, c, 1, i0, i1, j0, j1, fx, fy)
-        gy = _lerp(tiles, c, 2, i0, i1, j0, j1, fx, fy)
+        i0, i1, j0, j1, fx, fy = _corners(n, y * cells[c, 3], x * cells[c, 3])
+        tile = slopes[c]
+        gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
+        gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
         sn += w * (cs * gx - sn_ * gy)
         se += w * (sn_ * gx + cs * gy)
         if c == 0:
-            lx = _lerp(tiles, c, 3, i0, i1, j0, j1, fx, fy)
-            ly = _lerp(tiles, c, 4, i0, i1, j0, j1, fx, fy)
+            height = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
+            lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
+            ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
             sn0, se0 = cs * lx - sn_ * ly, sn_ * lx + cs * ly
         resolved += w * variances[c]
     return height, sn, se, resolved, sn0, se0

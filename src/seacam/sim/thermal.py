@@ -113,12 +113,31 @@ def rough_sea_lut(sea_l: float, air_l: float, log_clear: float, nodes: int = 48)
     return out
 
 
+ROUGH_SINES = 1025  # the kernels' copy of the look-up: view elevations by their sine 0, 1/1024, ..., 1
+
+
+@lru_cache(maxsize=8)
+def rough_sea_lut_by_sine(sea_l: float, air_l: float, log_clear: float) -> np.ndarray:
+    """:func:`rough_sea_lut` resampled to even steps of the view elevation's sine,
+    (2, ROUGH_VARIANCES, ROUGH_SINES): the kernels index it by the incidence cosine
+    directly (no arcsine a pixel). Near nadir the look-up is flat in elevation, so it is
+    linear in the sine there; towards grazing a step of the sine is 0.06 deg."""
+    lut = rough_sea_lut(sea_l, air_l, log_clear)
+    elevation_deg = np.linspace(0.0, 90.0, ROUGH_ELEVATIONS)
+    at = np.degrees(np.arcsin(np.linspace(0.0, 1.0, ROUGH_SINES)))
+    out = np.empty((2, ROUGH_VARIANCES, ROUGH_SINES))
+    for q in range(2):
+        for i in range(ROUGH_VARIANCES):
+            out[q, i] = np.interp(at, elevation_deg, lut[q, i])
+    return out
+
+
 @njit(cache=True, inline="always")
 def _rough(lut, variance, sin_e):
-    """(emissivity, reflected clear sky) of :func:`rough_sea_lut`, bilinear at an
+    """(emissivity, reflected clear sky) of :func:`rough_sea_lut_by_sine`, bilinear at an
     unresolved variance and the sine of the view elevation."""
     x = min(max(variance / ROUGH_MAX_VARIANCE, 0.0), 1.0) * (lut.shape[1] - 1)
-    y = math.asin(min(max(sin_e, 0.0), 1.0)) / (0.5 * math.pi) * (lut.shape[2] - 1)
+    y = min(max(sin_e, 0.0), 1.0) * (lut.shape[2] - 1)
     i, j = min(int(x), lut.shape[1] - 2), min(int(y), lut.shape[2] - 2)
     fx, fy = x - i, y - j
     w00, w01, w10, w11 = (1 - fx) * (1 - fy), (1 - fx) * fy, fx * (1 - fy), fx * fy
@@ -166,7 +185,7 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
+           tiles, coarse, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
            cloud_height, cloud_threshold, cloud_fraction, extinction):
     """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction t),
     the air's own radiance filling the rest). The sea's radiance is the average over the
@@ -191,7 +210,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             # the footprint along the line of sight, t / (f sin e): the slopes along it are what
             # tilt the view elevation (across it only to second order), and it averages them
             footprint = t / (fpx * max(dd, 1e-4))
-            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, cells, variances, north, east, footprint)
+            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, coarse, cells, variances, north, east, footprint)
             cos_i = mirror(dn, de, dd, sn, se)[0]
             unresolved = max(slope_total - resolved, 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
@@ -250,7 +269,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera, step=8)
-    tiles, cells, variances = wave_tiles(waves, time_s)
+    tiles, coarse, cells, variances = wave_tiles(waves, time_s)
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
@@ -265,11 +284,11 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
     radiance = np.empty((k.height, k.width), np.float32)
     extinction = scene.sky.lwir_extinction_per_km / 1000.0
-    _shade(radiance, rough_sea_lut(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
+    _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
            float(camera.position_ned[1]), geometry.altitude_m,
-           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, cells,
-           variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
+           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, coarse,
+           cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
            extinction)
     labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
