@@ -75,11 +75,15 @@ def time_render(renderer, module, indices, scene):
 
 
 def sensor_alone(scene, shape, repeats):
+    """Seconds of the sensor model the renderers use (its noise drawn as a stream) on one image."""
+    from dataclasses import replace
+
+    sensor = replace(scene.sensor, noise_draw="stream")
     image = np.random.default_rng(0).random(shape, dtype=np.float32)
     rng = np.random.default_rng(1)
     start = time.perf_counter()
     for _ in range(repeats):
-        scene.sensor.apply(image, rng)
+        sensor.apply(image, rng)
     return (time.perf_counter() - start) / repeats
 
 

@@ -63,18 +63,21 @@ def frame_geometry(camera: Camera, step: int = RAY_STEP_PX) -> FrameGeometry:
     return FrameGeometry(camera, rays.astype(np.float64), step, horizon_v, all_sea, camera.altitude_m)
 
 
-def sea_coverage(geometry: FrameGeometry) -> np.ndarray:
-    """Fraction of each pixel below the horizon (H, W) float32 — a pixel is cut by the
-    horizon line, taken straight across the pixel at its column's row, with the sky
-    above (rays above the horizon) as for an upright camera."""
+def sea_labels(geometry: FrameGeometry) -> np.ndarray:
+    """The label mask of the sky and the sea (H, W) uint8 (LABELS): a pixel is sea where
+    at least half of it lies below the horizon, the line taken straight across the pixel
+    at its column's row (v + 0.5 - h >= 0.5 for an upright camera: v >= h), with the sky
+    above (rays above the horizon); a column without a horizon is all sea or all sky."""
     k = geometry.camera.intrinsics
-    v = np.arange(k.height, dtype=np.float32)[:, None]
-    h = geometry.horizon_v.astype(np.float32)[None, :]
-    up = _sky_is_up(geometry)
+    v = np.arange(k.height, dtype=np.float64)[:, None]
+    h = geometry.horizon_v[None, :]
     with np.errstate(invalid="ignore"):
-        below = np.clip(v + 0.5 - h, 0.0, 1.0) if up else np.clip(h - v + 0.5, 0.0, 1.0)
-    fill = np.float32(1.0 if geometry.all_sea else 0.0)
-    return np.where(np.isnan(h), fill, below).astype(np.float32)
+        sea = (v >= h) if _sky_is_up(geometry) else (v <= h)
+    sea[:, np.isnan(geometry.horizon_v)] = geometry.all_sea
+    labels = sea.view(np.uint8)
+    labels *= np.uint8(LABELS["sea"] - LABELS["sky"])
+    labels += np.uint8(LABELS["sky"])
+    return labels
 
 
 def _sky_is_up(geometry: FrameGeometry) -> bool:

@@ -45,6 +45,91 @@ def _quantise(signal, noise, full_scale, noise_scale, shot_scale, out):
         out[i] = int(value)  # value >= 0: truncation of value + 0.5 rounds half up
 
 
+def _ziggurat_tables(layers: int = 128):
+    """Marsaglia & Tsang's (2000) ziggurat for the standard normal: (k, w, f) per layer,
+    k the integer bound under which a draw lies inside the layer's rectangle, w the
+    scale from a signed 32-bit integer to x, f the density at the layer's edge."""
+    m1 = 2.0**31
+    dn = tn = 3.442619855899  # the base layer's right edge r
+    vn = 9.91256303526217e-3  # each layer's area
+    k, w, f = np.zeros(layers, np.int64), np.zeros(layers), np.zeros(layers)
+    q = vn / math.exp(-0.5 * dn * dn)
+    k[0], w[0], w[-1] = int(dn / q * m1), q / m1, dn / m1
+    f[0], f[-1] = 1.0, math.exp(-0.5 * dn * dn)
+    for i in range(layers - 2, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(vn / dn + math.exp(-0.5 * dn * dn)))
+        k[i + 1] = int(dn / tn * m1)
+        tn = dn
+        f[i], w[i] = math.exp(-0.5 * dn * dn), dn / m1
+    return k, w, f
+
+
+_ZIG_K, _ZIG_W, _ZIG_F = _ziggurat_tables()
+_ZIG_R = 3.442619855899
+_GOLDEN, _MIX1, _MIX2 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+
+
+@njit(cache=True, inline="always")
+def _splitmix64(state):
+    """Steele, Lea & Flood's SplitMix64: (next state, 64 random bits)."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    return state, z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True, inline="always")
+def _uniform(state):
+    """(next state, a uniform draw in (0, 1])."""
+    state, bits = _splitmix64(state)
+    return state, (float(bits >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
+def _normal(state, zk, zw, zf):
+    """(next state, a standard normal draw): the ziggurat, its layer from the low 7 bits
+    and the position in it from the high 32 of one 64-bit draw; the wedges and the tail
+    (Marsaglia's exponential method beyond r) are exact."""
+    while True:
+        state, bits = _splitmix64(state)
+        layer = int(bits & np.uint64(127))
+        hz = int(bits >> np.uint64(32)) - 2147483648  # a signed 32-bit integer
+        if abs(hz) < zk[layer]:
+            return state, hz * zw[layer]
+        if layer == 0:  # the tail beyond r
+            while True:
+                state, u1 = _uniform(state)
+                state, u2 = _uniform(state)
+                x = -math.log(u1) / _ZIG_R
+                if -2.0 * math.log(u2) >= x * x:
+                    return state, (_ZIG_R + x) if hz > 0 else -(_ZIG_R + x)
+        x = hz * zw[layer]
+        state, u = _uniform(state)
+        if zf[layer] + u * (zf[layer - 1] - zf[layer]) < math.exp(-0.5 * x * x):
+            return state, x
+
+
+@njit(cache=True)
+def _quantise_streamed(signal, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out):
+    """:func:`_quantise` with the noise drawn in the same pass (one SplitMix64 stream from
+    ``seed``): no 4-byte normal per value written and read back."""
+    read2 = noise_scale * noise_scale
+    state = np.uint64(seed)
+    for i in range(signal.shape[0]):
+        value = signal[i] * full_scale + 0.5
+        state, z = _normal(state, zk, zw, zf)
+        if shot_scale > 0.0 and signal[i] > 0.0:
+            value += z * np.sqrt(read2 + signal[i] * shot_scale)
+        else:
+            value += z * noise_scale
+        if value < 0.0:
+            value = 0.0
+        elif value > full_scale:
+            value = full_scale
+        out[i] = int(value)
+
+
 @dataclass(frozen=True)
 class SensorModel:
     """What the sensor does to the ideal image.
@@ -68,6 +153,12 @@ class SensorModel:
         ``motion_px`` path given to :meth:`apply`.
     rolling_shutter_s : float
         Readout time from the first row to the last (0 = global shutter).
+    noise_draw : str
+        "generator": the normals come from numpy's Generator (``rng.standard_normal``);
+        "stream": from one SplitMix64 stream seeded by ``rng``, drawn by a ziggurat in the
+        quantising pass (the same distribution, several times faster on large frames; the
+        sea renderers use it). Either is bit-identical for a given ``rng``; they give
+        different bytes.
     """
 
     noise_std: float = 2.0
@@ -77,6 +168,7 @@ class SensorModel:
     full_well_e: float = 0.0
     exposure_s: float = 0.0
     rolling_shutter_s: float = 0.0
+    noise_draw: str = "generator"
 
     def __post_init__(self):
         in_range("noise_std", self.noise_std, 0.0, 255.0)
@@ -86,6 +178,8 @@ class SensorModel:
         in_range("rolling_shutter_s", self.rolling_shutter_s, 0.0, 1.0)
         if int(self.bit_depth) != self.bit_depth or not 8 <= self.bit_depth <= 16:
             raise BadInputError("bit_depth", f"must be an integer in [8, 16], got {self.bit_depth!r}")
+        if self.noise_draw not in ("generator", "stream"):
+            raise BadInputError("noise_draw", f"must be 'generator' or 'stream', got {self.noise_draw!r}")
 
     @property
     def full_scale(self) -> int:
@@ -119,17 +213,22 @@ class SensorModel:
             size = 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
             work = cv2.GaussianBlur(work, (size, size), self.blur_sigma_px,
                                     borderType=cv2.BORDER_REFLECT)
-        else:
-            work = work.copy()
         out = np.empty(work.shape, dtype=self.dtype)
         noise_scale = self.noise_std * self.full_scale / 255.0
-        if self.noise_std > 0 or self.full_well_e > 0:
+        # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
+        shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
+        signal = np.ascontiguousarray(work).reshape(-1)
+        noisy = self.noise_std > 0 or self.full_well_e > 0
+        if noisy and self.noise_draw == "stream":
+            seed = int(rng.integers(0, 2**63))
+            _quantise_streamed(signal, seed, float(self.full_scale), noise_scale, shot_scale, _ZIG_K, _ZIG_W,
+                               _ZIG_F, out.reshape(-1))
+            return out
+        if noisy:
             noise = rng.standard_normal(work.size, dtype=np.float32)
         else:
             noise = np.zeros(1, dtype=np.float32)
-        # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
-        shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
-        _quantise(work.reshape(-1), noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
+        _quantise(signal, noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
         return out
 
 
@@ -153,7 +252,9 @@ def _reflect(i, n):
 @njit(cache=True)
 def _shift_rows_kernel(image, shift, out):
     """out[v, u] = image bilinear at (u + shift[v, 0], v + shift[v, 1]); one shift a row, so
-    its weights are the row's (a fraction of what a general remap costs)."""
+    its weights are the row's (a fraction of what a general remap costs): inside the row
+    the output is a fixed blend of four source values at one offset, a loop over the
+    row's values that the compiler vectorises; only the columns near the edges mirror."""
     height, width, channels = image.shape
     for v in range(height):
         y = v + shift[v, 1]
@@ -166,15 +267,18 @@ def _shift_rows_kernel(image, shift, out):
         base = int(x0)
         w00, w01 = (1 - fy) * (1 - fx), (1 - fy) * fx
         w10, w11 = fy * (1 - fx), fy * fx
-        row0, row1, dst = image[i0], image[i1], out[v]
-        for u in range(width):
-            j0 = u + base
-            if j0 >= 0 and j0 + 1 < width:
-                j1 = j0 + 1
-            else:
-                j0, j1 = _reflect(u + base, width), _reflect(u + base + 1, width)
+        row0, row1, dst = image[i0].reshape(-1), image[i1].reshape(-1), out[v].reshape(-1)
+        # columns u whose source columns u + base and u + base + 1 both lie inside
+        lo, hi = min(max(-base, 0), width), min(max(width - 1 - base, 0), width)
+        offset = base * channels
+        for q in range(lo * channels, hi * channels):
+            dst[q] = (w00 * row0[q + offset] + w01 * row0[q + offset + channels]
+                      + w10 * row1[q + offset] + w11 * row1[q + offset + channels])
+        for u in list(range(0, lo)) + list(range(max(hi, lo), width)):
+            j0, j1 = _reflect(u + base, width), _reflect(u + base + 1, width)
             for c in range(channels):
-                dst[u, c] = w00 * row0[j0, c] + w01 * row0[j1, c] + w10 * row1[j0, c] + w11 * row1[j1, c]
+                dst[u * channels + c] = (w00 * row0[j0 * channels + c] + w01 * row0[j1 * channels + c]
+                                         + w10 * row1[j0 * channels + c] + w11 * row1[j1 * channels + c])
 
 
 def motion_kernel(path_px: np.ndarray, oversample: int = 8) -> tuple[np.ndarray, tuple[int, int]]:

@@ -28,7 +28,7 @@ from seacam.sim.frame import (
     frame_geometry,
     motion_path_px,
     object_views,
-    sea_coverage,
+    sea_labels,
 )
 from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
@@ -291,7 +291,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
            extinction)
-    labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
+    labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
     coverage = []
@@ -311,7 +311,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     counts = (model.offset_counts + model.counts_per_k * ((radiance - sea_l) / dl_dt + offset_k
                                                           + model.fixed_pattern_k * pattern))
     full = 65535.0
-    sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0,
+    sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0, noise_draw="stream",
                      noise_std=min(model.netd_k * model.counts_per_k * 255.0 / full, 255.0))
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     raw = sensor.apply((counts / full).astype(np.float32), rng, motion_px=path)

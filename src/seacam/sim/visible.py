@@ -13,7 +13,7 @@ through a gamma-1/2 tone curve, then :class:`~seacam.sim.sensor.SensorModel`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
@@ -26,7 +26,7 @@ from seacam.sim.frame import (
     frame_geometry,
     motion_path_px,
     object_views,
-    sea_coverage,
+    sea_labels,
 )
 from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
@@ -130,7 +130,8 @@ class RenderedFrame:
 def _tone(linear: np.ndarray) -> np.ndarray:
     """The camera's tone curve: gamma 1/2 (near sRGB's 1/2.2, and a square root is cheap)
     of linear radiance clipped to [0, 1]."""
-    return np.sqrt(np.clip(linear, 0.0, 1.0, out=linear))
+    np.clip(linear, 0.0, 1.0, out=linear)
+    return np.sqrt(linear, out=linear)
 
 
 def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:
@@ -157,7 +158,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            np.asarray(scene.sky.zenith_rgb, float), np.asarray(scene.sky.horizon_rgb, float), sun, sun_up,
            WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
            3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))
-    labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
+    labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     # far objects first, so that near ones cover them
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
@@ -172,7 +173,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
-    raw = scene.sensor.apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
+    raw = replace(scene.sensor, noise_draw="stream").apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, {})
 
 
