@@ -56,17 +56,21 @@ def test_roughness_raises_the_emissivity_towards_grazing_views():
 
 
 def test_far_sea_is_smooth_and_the_shared_detector_finds_the_horizon():
+    """Just below the horizon a pixel covers hundreds of metres of waves: only the sensor's
+    noise is left from pixel to pixel; and the horizon detector finds the horizon in most
+    frames to within a pixel (the far sea shows its long waves, as a real one: the
+    detector misses it in some frames, as it misses 10 % of the real ones by 2 px)."""
     from seacam.attitude.skyline.detect import detect_skyline
 
     scene = load_scene("shore-horizon")
     renderer = SceneRenderer(scene)
-    for index in range(2):
+    errors = []
+    for index in range(6):
         frame = renderer.render(index)
         raw = frame.image.astype(np.float64)
         row = int(np.nanmax(frame.horizon_v))
-        # within 10 rows below the horizon a pixel covers hundreds of metres of waves:
-        # what is left is the sensor's noise (NETD 50 mK at 60 counts/K = 3 counts)
-        # (pixel-to-pixel differences: the fixed pattern across the frame is smooth)
+        # within 10 rows below the horizon: the sensor's noise (NETD 50 mK at 60 counts/K =
+        # 3 counts; pixel-to-pixel differences: the fixed pattern across the frame is smooth)
         band = raw[row + 3:row + 10]
         assert np.std(np.diff(band, axis=1)) / math.sqrt(2.0) < 1.5 * 0.05 * 60.0
         lo, hi = np.percentile(raw, [0.5, 99.5])
@@ -74,4 +78,22 @@ def test_far_sea_is_smooth_and_the_shared_detector_finds_the_horizon():
         found = detect_skyline(image)
         columns = np.flatnonzero(np.isfinite(frame.horizon_v))
         rows = np.interp(columns, found.columns, found.rows)
-        assert np.median(np.abs(rows - frame.horizon_v[columns])) < 1.0
+        errors.append(float(np.median(np.abs(rows - frame.horizon_v[columns]))))
+    assert np.median(errors) < 1.0
+    assert np.mean(np.asarray(errors) < 1.0) >= 2 / 3
+
+
+def test_a_far_pixel_still_sees_the_long_waves_it_resolves():
+    """20-40 rows below the horizon (300-600 m from a camera 12 m up) a pixel's footprint
+    along the line of sight is 5-20 m: it averages the short waves but resolves the
+    long ones (peak 30 m at 6 m/s), whose slopes tilt the view and modulate the sea's
+    radiance from row to row well above the sensor's noise (NETD 50 mK = 3 counts).
+    Without the footprint levels the sea there is the noise alone."""
+    scene = load_scene("shore-horizon")
+    frame = SceneRenderer(scene).render(0)
+    raw = frame.image.astype(np.float64)
+    row = int(np.nanmax(frame.horizon_v))
+    band = raw[row + 20:row + 40]
+    noise = scene.netd_k * scene.counts_per_k
+    assert np.std(np.diff(band, axis=1)) / math.sqrt(2.0) < 1.2 * noise  # across: smooth
+    assert np.std(np.diff(band, axis=0)) / math.sqrt(2.0) > 2.0 * noise  # along: the long waves

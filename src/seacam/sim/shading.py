@@ -19,10 +19,13 @@ __all__ = ["SAFE_FASTMATH", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap",
 def wave_tiles(waves, time_s: float):
     """The wave field's tiles at a time as kernel inputs: (C, n, n, 2) float32 slopes
     (x, y on each tile's axes), (n, n, 3) float32 of the coarse tile (height and its long
-    waves' slopes x, y), (C, 4) cell sizes, the cosine and sine of each tile's turn and
-    the cells per metre, (C,) slope variances. The values of a cell lie side by side and
-    the finer tiles carry only what the kernels read of them: a pixel's bilinear fetch
-    reads four cells that stay in the cache."""
+    waves' slopes x, y), (L, n/2, n/2, 5) float32 the coarse tile's footprint levels 1..L
+    (slopes x, y, height, long slopes x, y; level l fills the first n / 2^l cells a side,
+    see :meth:`WaveField.at`), (L + 1,) the coarse tile's slope variance at each level,
+    (C, 4) cell sizes, the cosine and sine of each tile's turn and the cells per metre,
+    (C,) slope variances. The values of a cell lie side by side and the finer tiles carry
+    only what the kernels read of them: a pixel's bilinear fetch reads four cells that
+    stay in the cache."""
     waves.at(time_s)
     n = waves._tiles[0][0].shape[0]
     if n & (n - 1):
@@ -34,10 +37,17 @@ def wave_tiles(waves, time_s: float):
     first = waves._tiles[0]
     coarse[:, :, 0] = first[0]
     coarse[:, :, 1], coarse[:, :, 2] = (first[3], first[4]) if len(first) > 3 else (0.0, 0.0)
+    levels = waves._levels[0]
+    mips = np.zeros((max(len(levels) - 1, 1), n // 2, n // 2, 5), np.float32)
+    for level, layers in enumerate(levels[1:]):
+        m = layers[0].shape[0]
+        for k, channel in enumerate((1, 2, 0, 3, 4)):
+            mips[level, :m, :m, k] = layers[channel]
+    mip_variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in levels])
     cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad), 1.0 / c.cell_m]
                       for c in waves.cascades])
     variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in waves._tiles], np.float64)
-    return slopes, coarse, cells, variances
+    return slopes, coarse, mips, mip_variances, cells, variances
 
 
 @njit(cache=True, inline="always")
@@ -118,11 +128,38 @@ def _lerp(tile, k, i0, i1, j0, j1, fx, fy):
 
 
 @njit(cache=True, inline="always")
-def wave_sample(slopes, coarse, cells, variances, north, east, footprint_m):
-    """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
-    slope_n, slope_e of the long waves alone) at a point (tiles of :func:`wave_tiles`).
+def _mip(mips, level, k, i0, i1, j0, j1, fx, fy):
+    """Channel k of footprint level ``level`` (1, 2, ...) of the coarse tile, bilinear."""
+    return ((1 - fy) * ((1 - fx) * mips[level - 1, i0, j0, k] + fx * mips[level - 1, i0, j1, k])
+            + fy * ((1 - fx) * mips[level - 1, i1, j0, k] + fx * mips[level - 1, i1, j1, k]))
 
-    A tile fades out as the pixel's footprint grows from one to two of its cells (its
+
+@njit(cache=True, inline="always")
+def _coarse_level(slopes, coarse, mips, level, x, y, inv_cell):
+    """(slope x, slope y, height, long slope x, long slope y) of the coarse tile at
+    (x, y) on its axes, metres, at footprint level ``level`` (0: the tile itself)."""
+    if level == 0:
+        i0, i1, j0, j1, fx, fy = _corners(slopes.shape[1], y * inv_cell, x * inv_cell)
+        return (_lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy), _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy),
+                _lerp(coarse, 0, i0, i1, j0, j1, fx, fy), _lerp(coarse, 1, i0, i1, j0, j1, fx, fy),
+                _lerp(coarse, 2, i0, i1, j0, j1, fx, fy))
+    scale = inv_cell / (1 << level)
+    i0, i1, j0, j1, fx, fy = _corners(slopes.shape[1] >> level, y * scale, x * scale)
+    return (_mip(mips, level, 0, i0, i1, j0, j1, fx, fy), _mip(mips, level, 1, i0, i1, j0, j1, fx, fy),
+            _mip(mips, level, 2, i0, i1, j0, j1, fx, fy), _mip(mips, level, 3, i0, i1, j0, j1, fx, fy),
+            _mip(mips, level, 4, i0, i1, j0, j1, fx, fy))
+
+
+@njit(cache=True, inline="always")
+def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
+    """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
+    slope_n, slope_e of the long waves alone) at a point, seen by a pixel of this
+    footprint (tiles of :func:`wave_tiles`).
+
+    The coarse tile (the long waves) is read at the footprint level whose cells match the
+    footprint (2^l cells: the surface averaged over it), linearly between two levels, so
+    a far pixel still sees the long waves it resolves; past its last level it fades out.
+    A finer tile fades out as the footprint grows from one to two of its cells (its
     shortest waves are then below the pixel, would alias, and belong to the unresolved
     slope statistics instead).
     """
@@ -133,26 +170,54 @@ def wave_sample(slopes, coarse, cells, variances, north, east, footprint_m):
     sn0 = 0.0
     se0 = 0.0
     n = slopes.shape[1]
+    top = mip_variances.shape[0] - 1
     for c in range(slopes.shape[0]):
-        cell, cs, sn_ = cells[c, 0], cells[c, 1], cells[c, 2]
-        w = 2.0 - footprint_m / cell
-        if w <= 0.0:
-            continue
-        if w > 1.0:
-            w = 1.0
+        cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
+        ratio = footprint_m * inv_cell
         x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
-        i0, i1, j0, j1, fx, fy = _corners(n, y * cells[c, 3], x * cells[c, 3])
-        tile = slopes[c]
-        gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
-        gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
-        sn += w * (cs * gx - sn_ * gy)
-        se += w * (sn_ * gx + cs * gy)
-        if c == 0:
+        if c == 0 and ratio <= 1.0:  # the tile itself: near the camera, the common case
+            i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+            gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
+            gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
             height = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
             lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
             ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
             sn0, se0 = cs * lx - sn_ * ly, sn_ * lx + cs * ly
-        resolved += w * variances[c]
+            w, var = 1.0, variances[0]
+        elif c == 0:
+            level = 0
+            while ratio > 2.0 and level < top:
+                ratio *= 0.5
+                level += 1
+            w, f = 1.0, 0.0  # the tile's weight, the next level's share
+            if ratio > 1.0:
+                if level < top:
+                    f = ratio - 1.0
+                else:
+                    w = max(2.0 - ratio, 0.0)
+            gx, gy, h, lx, ly = _coarse_level(slopes, coarse, mips, level, x, y, inv_cell)
+            var = mip_variances[level]
+            if f > 0.0:
+                gx1, gy1, h1, lx1, ly1 = _coarse_level(slopes, coarse, mips, level + 1, x, y, inv_cell)
+                gx, gy, h = gx + f * (gx1 - gx), gy + f * (gy1 - gy), h + f * (h1 - h)
+                lx, ly = lx + f * (lx1 - lx), ly + f * (ly1 - ly)
+                var += f * (mip_variances[level + 1] - var)
+            height = w * h
+            sn0, se0 = w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly)
+        else:
+            w = 2.0 - ratio
+            if w <= 0.0:
+                continue
+            if w > 1.0:
+                w = 1.0
+            i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+            tile = slopes[c]
+            gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
+            gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
+            var = variances[c]
+        sn += w * (cs * gx - sn_ * gy)
+        se += w * (sn_ * gx + cs * gy)
+        resolved += w * var
     return height, sn, se, resolved, sn0, se0
 
 

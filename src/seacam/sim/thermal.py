@@ -185,7 +185,7 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, coarse, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
+           tiles, coarse, mips, mip_variances, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
            cloud_height, cloud_threshold, cloud_fraction, extinction):
     """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction t),
     the air's own radiance filling the rest). The sea's radiance is the average over the
@@ -210,7 +210,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             # the footprint along the line of sight, t / (f sin e): the slopes along it are what
             # tilt the view elevation (across it only to second order), and it averages them
             footprint = t / (fpx * max(dd, 1e-4))
-            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, coarse, cells, variances, north, east, footprint)
+            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
             cos_i = mirror(dn, de, dd, sn, se)[0]
             unresolved = max(slope_total - resolved, 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
@@ -269,7 +269,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera, step=8)
-    tiles, coarse, cells, variances = wave_tiles(waves, time_s)
+    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
@@ -288,7 +288,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
            float(camera.position_ned[1]), geometry.altitude_m,
            horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, coarse,
-           cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
+           mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
            extinction)
     labels = sea_labels(geometry)

@@ -66,7 +66,7 @@ def _sky(dn, de, dd, zenith, horizon, sun, out):
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, coarse, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
+           tiles, coarse, mips, mip_variances, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
            foam_soft, extinction, haze):
     height, width = out.shape[0], out.shape[1]
     sky = np.empty(3)
@@ -84,7 +84,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             t = sea_hit(dd, altitude, max_distance)
             north, east = cam_n + t * dn, cam_e + t * de
             footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
-            h0, sn, se, resolved, _, _ = wave_sample(tiles, coarse, cells, variances, north, east, footprint)
+            h0, sn, se, resolved, _, _ = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
             sigma2 = max(slope_total - resolved, 0.002)
             cos_i, rn, re, rd, nn, ne, nd = mirror(dn, de, dd, sn, se)
             reflectance = lut_reflectance(lut, cos_i)
@@ -140,7 +140,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera)
-    tiles, coarse, cells, variances = wave_tiles(waves, time_s)
+    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
     sun = sun_direction_ned(scene.sun_elevation_deg, scene.sun_azimuth_deg)
     sun_up = max(math.sin(math.radians(scene.sun_elevation_deg)), 0.0)
     light = 0.3 + 0.9 * sun_up
@@ -154,7 +154,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     _shade(image, _WATER_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v, _sky_is_up(geometry),
            geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]), geometry.altitude_m,
            horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy),
-           tiles, coarse, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
+           tiles, coarse, mips, mip_variances, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
            np.asarray(scene.sky.zenith_rgb, float), np.asarray(scene.sky.horizon_rgb, float), sun, sun_up,
            WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
            3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))

@@ -171,6 +171,14 @@ class _Cascade:
         """(height, d height/d x, d height/d y[, the long waves' d/dx, d/dy]) on the tile's
         grid (its own axes: rows x, columns y, turned by ``rotation_rad`` from north/east),
         float32 (n, n)."""
+        return self.levels(time_s, 1)[0]
+
+    def levels(self, time_s: float, count: int) -> list[tuple[np.ndarray, ...]]:
+        """:meth:`fields` averaged over footprints of 1, 2, 4, ... cells: level L is the
+        surface low-passed by a pixel footprint of 2^L cells (a box's equivalent Gaussian,
+        sigma = 2^L cell / sqrt 12, on its wavenumbers) and sampled on n / 2^L cells of
+        2^L cells each, as a mip-map but exact (the sum of the tile's own modes). The long
+        waves' slopes take the wider of the two filters. Level 0 is :meth:`fields`."""
         half = self.n // 2 + 1  # the fields are real: the half spectrum holds them (irfft2)
         if not hasattr(self, "_half"):
             cut = (slice(None), slice(0, half))
@@ -182,10 +190,24 @@ class _Cascade:
         layers = [h, ikn * h, ike * h]
         if long_pass is not None:  # the long waves' slopes alone (see WaveField)
             layers += [layers[1] * long_pass, layers[2] * long_pass]
-        n2 = self.n * self.n  # numpy's inverse FFT divides by n^2; the sum of modes wants none
         spectra = np.stack(layers).astype(np.complex64)
-        out = scipy.fft.irfft2(spectra, s=(self.n, self.n), axes=(1, 2), workers=1) * n2
-        return tuple(out.astype(np.float32))
+        out = []
+        k2 = (self.kn**2 + self.ke**2)[:, :half]
+        for level in range(count):
+            m = self.n >> level
+            if level == 0:
+                part = spectra
+            else:
+                rows = np.r_[0:m // 2, self.n - m // 2:self.n]  # the wavenumbers below the level's Nyquist
+                sigma2 = (2.0**level * self.cell_m) ** 2 / 12.0
+                box = np.exp(-0.5 * sigma2 * k2[rows, :m // 2 + 1]).astype(np.float32)
+                part = spectra[:, rows, :m // 2 + 1] * box
+                if long_pass is not None:  # the long waves' slopes: the wider filter of the two
+                    part[3:] = spectra[1:3, rows, :m // 2 + 1] * np.minimum(box, long_pass[rows, :m // 2 + 1])
+            # numpy's inverse FFT divides by m^2; the sum of modes wants none
+            fields = scipy.fft.irfft2(part, s=(m, m), axes=(1, 2), workers=1) * (m * m)
+            out.append(tuple(fields.astype(np.float32)))
+        return out
 
 
 class WaveField:
@@ -219,8 +241,13 @@ class WaveField:
                                           rotation_rad=2.39996 * len(self.cascades)))
             cell = next_cell
         self.resolved_variance_m2 = sum(c.variance_m2 for c in self.cascades)
+        # footprint levels of the coarse tile, down to tiles of 8 x 8 cells: it holds the
+        # long waves, which a far pixel still resolves (the finer tiles fade out below a
+        # pixel, their waves going to the unresolved slopes)
+        self.level_counts = [max(1, int(math.log2(n)) - 2)] + [1] * (len(self.cascades) - 1)
         self.time_s = None
         self._tiles = None
+        self._levels = None
 
     @property
     def shortest_wavelength_m(self) -> float:
@@ -229,7 +256,8 @@ class WaveField:
     def at(self, time_s: float) -> "WaveField":
         """Evaluate the tiles at ``time_s`` (cached for the same time)."""
         if self.time_s != time_s:
-            self._tiles = [c.fields(time_s) for c in self.cascades]
+            self._levels = [c.levels(time_s, count) for c, count in zip(self.cascades, self.level_counts)]
+            self._tiles = [levels[0] for levels in self._levels]
             self.time_s = time_s
         return self
 
