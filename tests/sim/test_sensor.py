@@ -54,7 +54,8 @@ def test_seeded_and_clipped():
 
 
 @pytest.mark.parametrize("kwargs, field", [({"noise_std": -1}, "noise_std"), ({"bit_depth": 7}, "bit_depth"),
-                                           ({"blur_sigma_px": float("nan")}, "blur_sigma_px")])
+                                           ({"blur_sigma_px": float("nan")}, "blur_sigma_px"),
+                                           ({"noise_draw": "fast"}, "noise_draw")])
 def test_bad_settings_are_bad_input(kwargs, field):
     with pytest.raises(BadInputError, match=field):
         SensorModel(**kwargs)
@@ -63,3 +64,24 @@ def test_bad_settings_are_bad_input(kwargs, field):
 def test_bad_image_shape():
     with pytest.raises(BadInputError, match="image_float"):
         SensorModel().apply(np.zeros(10), np.random.default_rng(0))
+
+
+def test_streamed_noise_is_gaussian_with_the_asked_std_and_seeded():
+    """noise_draw='stream' (the sea renderers'): the same distribution as numpy's draw —
+    mean 0, the asked std, the normal's mass in each band out to the ziggurat's tail
+    (|z| > 3.44) — and the same bytes for the same Generator, others for another."""
+    from scipy import stats
+
+    sensor = SensorModel(noise_std=6.0, blur_sigma_px=0.0, bit_depth=16, noise_draw="stream")
+    flat = np.full((1000, 1000), 0.5, np.float32)
+    out = sensor.apply(flat, np.random.default_rng(3))
+    std = 6.0 * sensor.full_scale / 255.0
+    z = (out.astype(np.float64) - 0.5 * sensor.full_scale) / std
+    assert abs(z.mean()) < 0.005 and abs(z.std() - 1.0) < 0.005
+    edges = np.array([0.0, 0.5, 1.0, 2.0, 3.0, 3.44, np.inf])
+    expected = 2.0 * np.diff(stats.norm.cdf(edges))
+    got = np.histogram(np.abs(z), edges)[0] / z.size
+    # 5 binomial standard errors of 1e6 draws (rounding to counts is 0.006 sigma wide)
+    assert np.all(np.abs(got - expected) < 5.0 * np.sqrt(expected * (1 - expected) / z.size) + 1e-4)
+    np.testing.assert_array_equal(out, sensor.apply(flat, np.random.default_rng(3)))
+    assert not np.array_equal(out, sensor.apply(flat, np.random.default_rng(4)))
