@@ -4,7 +4,7 @@ the built-in scenes; the time split into the sea/sky kernel, objects and truth, 
 
     python benchmarks/sim.py [--quick] [--figures DIR]
 
-``--realism`` also puts real and simulated infrared sea frames through the same horizon
+``--realism [--plot F.png]`` also puts real and simulated infrared sea frames through the same horizon
 detector (seacam.attitude's detect_skyline) against their truths, and compares the sea
 background's spatial power-spectrum slope and grey-level spread (real: shared/data
 ir-horizon; simulated: the thermal scenes). ``--figures DIR`` also writes the sample frames of docs/sim.md (each built-in scene, and a
@@ -146,8 +146,9 @@ REALISM_SCENE = "shore-horizon"  # built in: like the InfML-HDD frames, from the
 REAL_SIZE = (384, 288)  # the InfML-HDD frames' size: the simulated ones are resampled to it
 
 
-def _radial_slope(patch):
-    """Log-log slope of the radially averaged power spectrum of a patch (mean removed)."""
+def _radial_spectrum(patch):
+    """Radially averaged power spectrum (K,) of a patch (mean removed, Hann window) at
+    radii 1..K in frequency cells, and the log-log slope fitted over radii 2..K/2."""
     patch = patch.astype(np.float64) - patch.mean()
     power = np.abs(np.fft.fftshift(np.fft.fft2(patch * np.hanning(patch.shape[0])[:, None]
                                                * np.hanning(patch.shape[1])[None, :]))) ** 2
@@ -159,17 +160,61 @@ def _radial_slope(patch):
     radial = sums[1:min(cy, cx)] / counts[1:min(cy, cx)]
     k = np.arange(1, len(radial) + 1)
     keep = (k >= 2) & (k <= len(radial) // 2)
-    return float(np.polyfit(np.log(k[keep]), np.log(radial[keep]), 1)[0])
+    return radial, float(np.polyfit(np.log(k[keep]), np.log(radial[keep]), 1)[0])
 
 
-def realism():
-    """Horizon-detection error and background statistics, real against simulated."""
+def _radial_slope(patch):
+    """Log-log slope of the radially averaged power spectrum of a patch (mean removed)."""
+    return _radial_spectrum(patch)[1]
+
+
+def plot_realism(patches, path):
+    """The sea patches' radial power spectra (median over images, each normalised to its
+    total power) and grey-level histograms (each patch about its own mean), real
+    against simulated."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplot_mosaic([["real", "sim"], ["spectrum", "histogram"]], figsize=(10, 5.6),
+                                   height_ratios=[1, 2.2])
+    left, right = axes["spectrum"], axes["histogram"]
+    for (name, found), key in zip(patches.items(), ("real", "sim")):
+        axes[key].imshow(found[len(found) // 2], cmap="gray", vmin=0, vmax=255, interpolation="nearest")
+        axes[key].set_title(f"{name}: a patch", fontsize=9)
+        axes[key].axis("off")
+    for (name, found), colour in zip(patches.items(), ("tab:blue", "tab:orange")):
+        spectra = np.array([(lambda r: r / r.sum())(_radial_spectrum(p)[0]) for p in found])
+        slopes = [_radial_spectrum(p)[1] for p in found]
+        k = np.arange(1, spectra.shape[1] + 1)
+        left.loglog(k, np.median(spectra, axis=0), color=colour,
+                    label=f"{name} ({len(found)} patches, slope {np.median(slopes):.2f})")
+        left.fill_between(k, *np.percentile(spectra, [25, 75], axis=0), color=colour, alpha=0.2)
+        grey = np.concatenate([(p.astype(np.float64) - p.mean()).ravel() for p in found])
+        right.hist(grey, bins=np.arange(-40.5, 41.5, 1.0), density=True, histtype="step", color=colour,
+                   label=f"{name} (std {np.median([p.std() for p in found]):.1f})")
+    left.axvspan(2, 15, color="0.9", zorder=0)
+    left.set(xlabel="radius, frequency cells of the 64 x 256 patch", ylabel="power (share of the total)",
+             title="sea patch 8 rows below the horizon: spectrum")
+    right.set(xlabel="grey level - patch mean (8 bit, 0.5-99.5 % stretch)", ylabel="density",
+              title="grey-level histogram")
+    left.legend(fontsize=8)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def realism(plot=None):
+    """Horizon-detection error and background statistics, real against simulated
+    (``plot``: also a picture of the patches' spectra and histograms, :func:`plot_realism`)."""
     from seacam.attitude.skyline.detect import detect_skyline
     from seacam.errors import SeacamError
     from seacam.io import data_dir
 
     folder = data_dir() / "ir-horizon"
-    real_errors, real_slopes, real_spread = [], [], []
+    real_errors, real_slopes, real_spread, real_patches, sim_patches = [], [], [], [], []
     for line in (folder / "horizon_truth.jsonl").read_text().splitlines():
         record = json.loads(line)
         image = cv2.imread(str(folder / record["image"]), cv2.IMREAD_GRAYSCALE)
@@ -183,6 +228,7 @@ def realism():
         below = int(truth.max()) + 8
         patch = image[below:below + 64, :256] if image.shape[0] - below >= 64 else None
         if patch is not None:
+            real_patches.append(patch)
             real_slopes.append(_radial_slope(patch))
             real_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
     scene = load_scene(REALISM_SCENE)
@@ -209,12 +255,17 @@ def realism():
         below = int(np.nanmax(horizon)) + 8
         if image.shape[0] - below >= 64:
             patch = image[below:below + 64, :256]
+            sim_patches.append(patch)
             sim_slopes.append(_radial_slope(patch))
             sim_spread.append(float(np.std(patch) / max(np.mean(patch), 1.0)))
     nadir = load_scene("thermal-flight")
     nadir_frame = SceneRenderer(nadir).render(60)
     sea = _stretch(nadir_frame.image)[:, :, 0]
     nadir_slope = _radial_slope(sea[128:384, 192:448])
+
+    if plot:
+        plot_realism({"real (InfML-HDD, from the shore)": real_patches, f"simulated ({REALISM_SCENE})": sim_patches},
+                     plot)
 
     def within(errors, px):
         return float(np.mean(np.asarray(errors) <= px)) if errors else None
@@ -234,10 +285,12 @@ def main():
     parser.add_argument("--quick", action="store_true", help="fewer frames")
     parser.add_argument("--figures", help="also write the docs' sample frames into this folder")
     parser.add_argument("--realism", action="store_true", help="also compare with real infrared sea frames")
+    parser.add_argument("--plot", help="with --realism: a picture (PNG) of the real and simulated sea patches' "
+                                       "spectra and grey-level histograms")
     args = parser.parse_args()
     extra = {}
     if args.realism:
-        extra = realism()
+        extra = realism(args.plot)
         print("realism: " + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
                                       for k, v in extra.items()))
     if args.figures:
