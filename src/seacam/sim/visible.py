@@ -13,7 +13,7 @@ through a gamma-1/2 tone curve, then :class:`~seacam.sim.sensor.SensorModel`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
@@ -26,7 +26,7 @@ from seacam.sim.frame import (
     frame_geometry,
     motion_path_px,
     object_views,
-    sea_coverage,
+    sea_labels,
 )
 from seacam.sim.scene import SeaScene
 from seacam.sim.shading import (
@@ -66,7 +66,7 @@ def _sky(dn, de, dd, zenith, horizon, sun, out):
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
+           tiles, coarse, mips, mip_variances, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
            foam_soft, extinction, haze):
     height, width = out.shape[0], out.shape[1]
     sky = np.empty(3)
@@ -84,7 +84,7 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             t = sea_hit(dd, altitude, max_distance)
             north, east = cam_n + t * dn, cam_e + t * de
             footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
-            h0, sn, se, resolved, _, _ = wave_sample(tiles, cells, variances, north, east, footprint)
+            h0, sn, se, resolved, _, _ = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
             sigma2 = max(slope_total - resolved, 0.002)
             cos_i, rn, re, rd, nn, ne, nd = mirror(dn, de, dd, sn, se)
             reflectance = lut_reflectance(lut, cos_i)
@@ -95,8 +95,8 @@ def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altit
             hn, he, hd = hn / hnorm, he / hnorm, hd / hnorm
             ch = hn * nn + he * ne + hd * nd
             glint = 0.0
-            if ch > 0.05 and sun_irr > 0.0:
-                tan2 = (1.0 - ch * ch) / (ch * ch)
+            tan2 = (1.0 - ch * ch) / (ch * ch) if ch > 0.05 else 1e9
+            if sun_irr > 0.0 and tan2 < 40.0 * sigma2:  # beyond, the facets' density is below exp(-40)
                 p = math.exp(-tan2 / sigma2) / (math.pi * sigma2)
                 cos_sun = hn * sun[0] + he * sun[1] + hd * sun[2]
                 glint = min(sun_irr * lut_reflectance(lut, cos_sun) * p / (4.0 * cos_i * ch ** 4)
@@ -130,7 +130,8 @@ class RenderedFrame:
 def _tone(linear: np.ndarray) -> np.ndarray:
     """The camera's tone curve: gamma 1/2 (near sRGB's 1/2.2, and a square root is cheap)
     of linear radiance clipped to [0, 1]."""
-    return np.sqrt(np.clip(linear, 0.0, 1.0, out=linear))
+    np.clip(linear, 0.0, 1.0, out=linear)
+    return np.sqrt(linear, out=linear)
 
 
 def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:
@@ -139,13 +140,13 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera)
-    tiles, cells, variances = wave_tiles(waves, time_s)
+    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
     sun = sun_direction_ned(scene.sun_elevation_deg, scene.sun_azimuth_deg)
     sun_up = max(math.sin(math.radians(scene.sun_elevation_deg)), 0.0)
     light = 0.3 + 0.9 * sun_up
     sea = scene.sea
     wc = whitecap_fraction(sea.wind_speed_mps) if sea.whitecaps else 0.0
-    sigma_h = float(np.std(tiles[0, 0]))
+    sigma_h = float(np.std(coarse[:, :, 0]))
     threshold = sigma_h * float(ndtri(1.0 - wc)) if wc > 0 else 0.0
     image = np.empty((k.height, k.width, 3), np.float32)
     from seacam.sim.frame import _sky_is_up
@@ -153,11 +154,11 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     _shade(image, _WATER_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v, _sky_is_up(geometry),
            geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]), geometry.altitude_m,
            horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy),
-           tiles, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
+           tiles, coarse, mips, mip_variances, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
            np.asarray(scene.sky.zenith_rgb, float), np.asarray(scene.sky.horizon_rgb, float), sun, sun_up,
            WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
            3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))
-    labels = np.where(sea_coverage(geometry) >= 0.5, LABELS["sea"], LABELS["sky"]).astype(np.uint8)
+    labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     # far objects first, so that near ones cover them
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
@@ -172,7 +173,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
-    raw = scene.sensor.apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
+    raw = replace(scene.sensor, noise_draw="stream").apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, {})
 
 
