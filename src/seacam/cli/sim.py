@@ -135,7 +135,8 @@ def register_sea(app: typer.Typer) -> None:
         seed: Optional[int] = opt.number_option(None, "--seed", "Seed of every random draw (default: the scene's); "
                                                 "the same seed gives the same bytes.", 0, 2**63 - 1),
         force: bool = opt.force_option(),
-        video: Optional[Path] = typer.Option(None, "--video", help="Also write an MP4 of the frames.",
+        video: Optional[Path] = typer.Option(None, "--video", help="Also write an MP4 of the frames (8 bit; thermal "
+                                             "mapped by the first frame's 0.5-99.5 % grey levels).",
                                              metavar="FILE.mp4", dir_okay=False),
         json_out: bool = opt.json_option(),
     ) -> None:

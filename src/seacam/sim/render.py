@@ -11,6 +11,7 @@ import numpy as np
 
 from seacam.sim.scene import SeaScene
 from seacam.sim.thermal import _cloud_tile, fixed_pattern, render_thermal
+from seacam.sim.video import compress
 from seacam.sim.visible import RenderedFrame, render_visible
 from seacam.sim.waves import WaveField, WaveSpectrum
 
@@ -38,5 +39,8 @@ class SceneRenderer:
         """Frame ``index`` (0-based) with its truth."""
         rng = np.random.default_rng([self.seed, 2, int(index)])
         if self.scene.kind == "thermal":
-            return render_thermal(self.scene, index, self.waves, rng, motion, self._pattern, self._clouds)
-        return render_visible(self.scene, index, self.waves, rng, motion)
+            frame = render_thermal(self.scene, index, self.waves, rng, motion, self._pattern, self._clouds)
+        else:
+            frame = render_visible(self.scene, index, self.waves, rng, motion)
+        frame.image = compress(frame.image, self.scene.compression)  # hook: seacam.sim.video
+        return frame

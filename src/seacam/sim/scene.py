@@ -30,6 +30,7 @@ from seacam.geometry import (
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.sim.sensor import SensorModel
+from seacam.sim.video import Compression
 
 __all__ = ["SeaState", "Sky", "Haze", "Vibration", "Track", "PoseTable", "SceneObject", "Part", "SeaScene",
            "sea_point_ned", "OBJECT_CLASSES", "PERSON_POSES", "COLOURS"]
@@ -198,6 +199,7 @@ class SeaScene:
     netd_k: float = 0.05
     counts_per_k: float = 60.0
     fixed_pattern_k: float = 0.6
+    compression: Compression | None = None  # video compression of each frame (None: raw)
     frame: LocalFrame = field(init=False, repr=False)
 
     def __post_init__(self):

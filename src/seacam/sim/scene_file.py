@@ -23,6 +23,7 @@ from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
 from seacam.sim.sensor import SensorModel
 from seacam.sim.sun import sun_position_deg
+from seacam.sim.video import CODECS, Compression
 
 from seacam.sim.scene import (
     COLOURS,
@@ -171,11 +172,15 @@ def _parse_camera(fields: _Fields, base: Path | None, kind_default: str):
         exposure_s=fields.number("exposure_ms", 10.0, 0.0, 10000.0) / 1000.0,
         rolling_shutter_s=fields.number("rolling_shutter_ms", 0.0, 0.0, 1000.0) / 1000.0,
     )
-    thermal = {"netd_k": fields.number("netd_mk", 50.0, 0.0, 5000.0) / 1000.0,
+    settings = {"netd_k": fields.number("netd_mk", 50.0, 0.0, 5000.0) / 1000.0,
                "counts_per_k": fields.number("counts_per_k", 60.0, 0.01, 10000.0, positive=True),
                "ffc_interval_s": fields.number("ffc_interval_s", 90.0, 0.0, 1e6),
                "fixed_pattern_k": fields.number("fixed_pattern_k", 0.6, 0.0, 50.0)}
-    return spec, kind, sensor, thermal
+    if fields.has("compression"):
+        c = fields.table_of("compression")
+        settings["compression"] = Compression(c.text("codec", "mjpeg", CODECS), c.integer("quality", 75, 1, 100))
+        c.done()
+    return spec, kind, sensor, settings
 
 
 def _angle_amplitude(fields: _Fields, spec: CameraSpec) -> float:
@@ -340,7 +345,7 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
         raise f.bad("start_time", f"must be an ISO 8601 time like 2017-06-15T12:00:00Z, got {when_text!r}") from None
     if when.tzinfo is None:
         when = when.replace(tzinfo=timezone.utc)
-    spec, kind, sensor, thermal = _parse_camera(f.table_of("camera"), base, "visible")
+    spec, kind, sensor, settings = _parse_camera(f.table_of("camera"), base, "visible")
     frame = LocalFrame(lat, lon, 0.0)
     radius = local_radius_m(lat)
     path = _parse_path(f.table_of("path"), spec, frame, base, radius)
@@ -391,7 +396,7 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
                      sun_azimuth_deg=azimuth, sky=sky, haze=haze, objects=tuple(objects),
                      refraction=f.number("refraction", DEFAULT_REFRACTION, -1.0, 0.99),
                      description=f.text("description", ""), source=source, seed=seed,
-                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), **thermal)
+                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), **settings)
     f.done()
     check_sees_sea(scene)
     return scene

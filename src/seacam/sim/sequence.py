@@ -24,6 +24,7 @@ from seacam.io import atomic_write_bytes, atomic_write_text, dumps_json
 from seacam.io.batch import BatchOptions, BatchResult, Item, Table, run_batch
 from seacam.io.manifest import Manifest
 from seacam.sim.render import SceneRenderer
+from seacam.sim import video
 from seacam.sim.scene import SeaScene
 from seacam.sim.truth import coco_dataset, frame_names, frame_truth
 
@@ -104,25 +105,5 @@ def render_sequence(scene: SeaScene, out_dir: Path, frames: int | None = None, s
 
 
 def write_video(out_dir: Path, frames: int, video_path: Path, fps: float) -> None:
-    """An MP4 (mp4v) of the rendered frames; 16-bit thermal frames are stretched to 8 bit
-    by the first frame's 0.5-99.5 % grey levels, the same for every frame."""
-    writer = None
-    stretch = None
-    for index in range(frames):
-        image = cv2.imread(str(Path(out_dir) / frame_names(index)[0]), cv2.IMREAD_UNCHANGED)
-        if image.dtype == np.uint16:
-            if stretch is None:
-                stretch = np.percentile(image, [0.5, 99.5])
-            lo, hi = stretch
-            image = np.clip((image.astype(np.float32) - lo) / max(hi - lo, 1.0) * 255, 0, 255).astype(np.uint8)
-        if image.ndim == 2:
-            image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-        if writer is None:
-            video_path.parent.mkdir(parents=True, exist_ok=True)
-            writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), fps,
-                                     (image.shape[1], image.shape[0]))
-            if not writer.isOpened():
-                raise BadInputError("--video", f"cannot write {video_path}")
-        writer.write(image)
-    if writer is not None:
-        writer.release()
+    """An MP4 of frames 0..frames-1 rendered into ``out_dir`` (:func:`seacam.sim.video.write_video`)."""
+    video.write_video([Path(out_dir) / frame_names(index)[0] for index in range(frames)], Path(video_path), fps)
