@@ -29,6 +29,7 @@ from seacam.geometry import (
     sphere_point_ned,
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
+from seacam.sim.coast import Terrain
 from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
 
@@ -200,6 +201,7 @@ class SeaScene:
     counts_per_k: float = 60.0
     fixed_pattern_k: float = 0.6
     compression: Compression | None = None  # video compression of each frame (None: raw)
+    terrain: Terrain | None = None  # a coast's DSM (None: open sea)
     frame: LocalFrame = field(init=False, repr=False)
 
     def __post_init__(self):

@@ -21,6 +21,7 @@ from seacam.geometry import (
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
+from seacam.sim.coast import TERRAIN_COLOURS, Terrain, land_view, read_terrain_dsm, terrain_shading
 from seacam.sim.sensor import SensorModel
 from seacam.sim.sun import sun_position_deg
 from seacam.sim.video import CODECS, Compression
@@ -328,6 +329,28 @@ def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
     return floes
 
 
+def _parse_terrain(f: _Fields, base: Path | None, source: str, sea: SeaState, sun_elevation_deg: float,
+                   sun_azimuth_deg: float, seed: int) -> Terrain:
+    """``[terrain]``: a coast's DSM, the land's colour and temperature."""
+    value = f.text("dsm")
+    if value is None:
+        raise f.bad("dsm", "missing (a DSM file: GeoTIFF or SRTM .hgt, beside the scene or in the data folder's dem/)")
+    dsm = read_terrain_dsm(value, base, source)
+    colour = f.table.get("colour", "rock")
+    f.used.add("colour")
+    if isinstance(colour, str):
+        if colour not in TERRAIN_COLOURS:
+            raise f.bad("colour", f"must be one of {', '.join(TERRAIN_COLOURS)} or [r, g, b], got {colour!r}")
+        rgb = TERRAIN_COLOURS[colour]
+    else:
+        rgb = f.numbers("colour", 3)
+        if not all(0 <= v <= 1 for v in rgb):
+            raise f.bad("colour", f"must be in [0, 1], got {list(rgb)}")
+    temperature = f.number("temperature_c", sea.temperature_c + 4.0, -60.0, 80.0)
+    f.done()
+    return Terrain(dsm, rgb, temperature, terrain_shading(dsm, sun_elevation_deg, sun_azimuth_deg, seed))
+
+
 def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) -> SeaScene:
     """Parse and validate a scene's TOML text; errors name the field and ``source``."""
     try:
@@ -382,6 +405,9 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
                 rgb=_colour(haze_f, "rgb", Haze.rgb))
     haze_f.done()
     seed = f.integer("seed", 0, 0, 2**63)
+    terrain = None
+    if f.has("terrain"):
+        terrain = _parse_terrain(f.table_of("terrain"), base, source, sea, elevation, azimuth, seed)
     objects = []
     for item in f.list_of("objects"):
         objects += _parse_object(item)
@@ -396,22 +422,31 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
                      sun_azimuth_deg=azimuth, sky=sky, haze=haze, objects=tuple(objects),
                      refraction=f.number("refraction", DEFAULT_REFRACTION, -1.0, 0.99),
                      description=f.text("description", ""), source=source, seed=seed,
-                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), **settings)
+                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), terrain=terrain, **settings)
     f.done()
     check_sees_sea(scene)
     return scene
 
 
 def check_sees_sea(scene: SeaScene) -> None:
-    """BadInputError if the camera of frame 0 sees no sea at all (it looks only at the sky)."""
+    """BadInputError naming the scene and its camera if the camera of frame 0 sees no sea
+    at all: it looks only at the sky, or (with a coast) only at land and sky."""
     camera = scene.camera_at(scene.frame_time_s(0), 0)
     k = camera.intrinsics
-    uu, vv = np.meshgrid(np.linspace(0, k.width - 1, 17), np.linspace(0, k.height - 1, 17))
-    hits = camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))
-    if not np.isfinite(hits[:, 0]).any():
+    if scene.terrain is None:
+        uu, vv = np.meshgrid(np.linspace(0, k.width - 1, 17), np.linspace(0, k.height - 1, 17))
+        sea = np.isfinite(camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))[:, 0])
+        what = "the whole image is sky"
+    else:
+        land = land_view(scene.terrain, camera).mask
+        uu, vv = np.meshgrid(np.arange(k.width, dtype=float), np.arange(k.height, dtype=float))
+        sea = np.isfinite(camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))[:, 0]) & ~land.ravel()
+        what = f"the image is {100.0 * land.mean():.0f} % land and the rest sky"
+    if not sea.any():
         yaw, pitch, roll = camera.attitude_deg
-        raise BadInputError("path.camera_attitude_deg", f"the camera sees no sea in frame 0 (pitch {pitch:.1f} deg, "
-                            f"altitude {camera.altitude_m:.0f} m): the whole image is sky", scene.source)
+        raise BadInputError("path.camera_attitude_deg", f"the camera sees no sea in frame 0 of scene {scene.name!r} "
+                            f"(camera {scene.camera.source}, pitch {pitch:.1f} deg, altitude {camera.altitude_m:.0f} "
+                            f"m): {what}", scene.source)
 
 
 # ----------------------------------------------------------------------------- the built-in scenes

@@ -20,6 +20,7 @@ from numba import njit
 from scipy.special import ndtri
 
 from seacam.geometry.earth import horizon_distance_m
+from seacam.sim.coast import draw_land
 from seacam.sim.frame import (
     LABELS,
     composite,
@@ -170,6 +171,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         colours = [np.asarray(p.rgb) * light * transmission + haze * (1 - transmission) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
+    draw_land(scene, camera, image, labels, views, coverage, "visible", light)  # hook: seacam.sim.coast
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
     raw = scene.sensor.apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)

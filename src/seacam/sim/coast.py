@@ -1,0 +1,225 @@
+"""Land in sea scenes: a coast's DSM seen from the camera (the scene's ``[terrain]``).
+
+Per frame, the DSM's drawn surface is marched outward from the camera along profiles in
+true azimuths covering the image, every half pixel angle (the profiles of
+:func:`seacam.terrain.skyline_elements.profile_nodes` and the one ray march,
+:func:`seacam.terrain.ray_march.march_profile`, that the skyline elements and the
+skyline renderer use). Each rise of a profile's running maximum of tan(elevation) is
+the terrain a line of sight of that elevation meets first: a pixel whose ray (through
+the lens, :meth:`Camera.pixel_rays_ned`) has elevation e in the azimuth of profile i
+sees the first rise j of profile i with tan(e) <= its tan(elevation). That sample is
+land when its height is above the sea (h > 0), else the DSM's own sea; a ray above
+every rise sees past the terrain (the sea beyond the DSM, or sky) and keeps what the
+sea renderer drew. Land is decided at pixel centres (no sub-pixel coverage at its
+edges) and is labelled ``land`` in the label mask; an object nearer than the land in
+a pixel stays in front.
+
+Land radiance: visible, the terrain's colour (``rgb``: rock, vegetation, ...) times the
+sun shading and texture of :mod:`seacam.sim.skyline`'s terrain (Lambert by the DSM's
+slopes), lit like the objects and hazed by Koschmieder over the distance; thermal, a
+grey body at ``temperature_c`` (emissivity 0.95, the rest reflecting the clear zenith
+sky) through the air path, as the objects.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from seacam.errors import BadInputError
+from seacam.geometry import effective_radius_m
+from seacam.geometry.camera import Camera
+from seacam.terrain.dsm import Dsm
+from seacam.terrain.ray_march import EXACT, march_profile, new_rises
+from seacam.terrain.skyline_elements import SkylineConfig, profile_nodes
+
+__all__ = ["Terrain", "LandView", "TERRAIN_COLOURS", "land_view", "draw_land", "terrain_shading", "read_terrain_dsm"]
+
+TERRAIN_COLOURS = {  # linear reflectance in R, G, B
+    "rock": (0.16, 0.15, 0.13), "vegetation": (0.05, 0.09, 0.035), "tundra": (0.12, 0.11, 0.07),
+    "snow": (0.8, 0.82, 0.86),
+}
+MAX_PROFILES = 16384  # a view all round (near nadir) at half a pixel angle would ask for more
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """A coast: the DSM (its drawn surface), the land's colour (linear RGB) and its
+    temperature; ``shading`` (rows, cols) the per-cell brightness of sun shading and
+    texture, mean ~1 (built from the scene's sun by :func:`seacam.sim.scene_file`)."""
+
+    dsm: Dsm
+    rgb: tuple = TERRAIN_COLOURS["rock"]
+    temperature_c: float = 12.0
+    shading: np.ndarray = field(default=None, repr=False)
+
+
+@dataclass
+class LandView:
+    """Where a frame sees land: ``mask`` (H, W) bool, ``distance_m`` (H, W) ground distance
+    of the land seen (inf elsewhere) and ``brightness`` (H, W) its shading (0 elsewhere)."""
+
+    mask: np.ndarray
+    distance_m: np.ndarray
+    brightness: np.ndarray
+
+
+def terrain_shading(dsm: Dsm, sun_elevation_deg: float, sun_azimuth_deg: float, seed: int) -> np.ndarray:
+    """Per-cell brightness (rows, cols) float32 of land under the sun: the skyline
+    renderer's Lambert shading and texture, scaled to a flat cell's 1."""
+    from seacam.sim.skyline import SkylineScene, _radiance_grid
+
+    scene = SkylineScene(terrain_brightness=0.5, sea_brightness=0.5, shading=0.6, texture=0.12, texture_seed=seed,
+                         sun_azimuth_deg=sun_azimuth_deg % 360.0, sun_elevation_deg=max(sun_elevation_deg, 1.0))
+    return np.nan_to_num(_radiance_grid(dsm, scene) / np.float32(0.5)).astype(np.float32)
+
+
+@njit(cache=True)
+def _march_all(heights, block_max, node_row, node_col, node_dist, step, alt, radius, h_max):
+    """Every profile's rises: (offsets (n + 1,), rises (total, 7)) in RISE_FIELDS order."""
+    n = node_row.shape[0]
+    offsets = np.zeros(n + 1, np.int64)
+    store = np.empty((4096, 7))
+    rises = new_rises()
+    for i in range(n):
+        count, _, rises = march_profile(heights, block_max, node_row[i], node_col[i], node_dist[i], step, alt,
+                                        radius, h_max, np.inf, EXACT, rises)
+        start = offsets[i]
+        if start + count > store.shape[0]:
+            grown = np.empty((max(2 * store.shape[0], start + count), 7))
+            grown[:start] = store[:start]
+            store = grown
+        store[start:start + count] = rises[:count]
+        offsets[i + 1] = start + count
+    return offsets, store[:offsets[n]]
+
+
+@njit(cache=True)
+def _look_up(az_index, tan_el, offsets, rises, shading, mask, distance, brightness):
+    """Per pixel: the first rise of its profile at or above its elevation (module docstring)."""
+    rows, cols = shading.shape
+    for p in range(az_index.shape[0]):
+        i = az_index[p]
+        lo, hi = offsets[i], offsets[i + 1]
+        t = tan_el[p]
+        if lo == hi or rises[hi - 1, 0] < t:
+            continue  # above all the terrain of that azimuth
+        while lo < hi:  # binary search: the rises' tan(elevation) increase
+            mid = (lo + hi) // 2
+            if rises[mid, 0] < t:
+                lo = mid + 1
+            else:
+                hi = mid
+        if not rises[lo, 2] > 0.0:
+            continue  # the DSM's own sea
+        mask[p] = True
+        distance[p] = rises[lo, 1]
+        r = min(max(int(rises[lo, 5]), 0), rows - 1)
+        c = min(max(int(rises[lo, 6]), 0), cols - 1)
+        brightness[p] = shading[r, c]
+
+
+def land_view(terrain: Terrain, camera: Camera) -> LandView:
+    """Which pixels of ``camera``'s image see land, how far and how bright (module docstring)."""
+    dsm = terrain.dsm
+    k = camera.intrinsics
+    lat, lon, _ = camera.frame.ned_to_geodetic(camera.position_ned)
+    lat, lon, alt = float(lat), float(lon), camera.altitude_m
+    ground = float(dsm.sample_bilinear(*dsm.position_xy(lat, lon)))
+    if math.isfinite(ground) and alt <= ground:
+        raise BadInputError("terrain.dsm", f"the camera ({alt:.1f} m) is below the DSM's surface ({ground:.1f} m)")
+    uu, vv = np.meshgrid(np.arange(k.width, dtype=np.float64), np.arange(k.height, dtype=np.float64))
+    rays = camera.pixel_rays_ned(np.column_stack([uu.ravel(), vv.ravel()]))
+    azimuth = np.arctan2(rays[:, 1], rays[:, 0])
+    tan_el = -rays[:, 2] / np.hypot(rays[:, 0], rays[:, 1])
+    # azimuths relative to the view's centre, so that a view across north does not wrap
+    centre = camera.pixel_rays_ned(np.array([[k.cx, k.cy]]))[0]
+    yaw = math.atan2(centre[1], centre[0])
+    relative = np.mod(azimuth - yaw + math.pi, 2.0 * math.pi) - math.pi
+    step = 0.5 * k.pixel_angle_rad()
+    low, high = float(relative.min()), float(relative.max())
+    n_az = int(min(math.ceil((high - low) / step) + 1, MAX_PROFILES))
+    step = (high - low) / max(n_az - 1, 1)
+    profiles = yaw + low + step * np.arange(n_az)
+    config = SkylineConfig(n_lines=n_az, refraction=camera.refraction)
+    node_row, node_col, node_dist = profile_nodes(dsm, lat, lon, np.mod(profiles, 2.0 * math.pi), config)
+    offsets, rises = _march_all(dsm.heights_m, dsm.block_max_m(), np.ascontiguousarray(node_row),
+                                np.ascontiguousarray(node_col), np.ascontiguousarray(node_dist),
+                                config.step_cells, alt, effective_radius_m(camera.radius_m, camera.refraction),
+                                dsm.max_height_m())
+    index = np.clip(np.rint((relative - low) / step), 0, n_az - 1).astype(np.int64) if n_az > 1 \
+        else np.zeros(len(relative), np.int64)
+    size = k.width * k.height
+    mask, distance, brightness = np.zeros(size, bool), np.full(size, np.inf), np.zeros(size, np.float32)
+    _look_up(index, tan_el, offsets, rises, terrain.shading, mask, distance, brightness)
+    shape = (k.height, k.width)
+    return LandView(mask.reshape(shape), distance.reshape(shape), brightness.reshape(shape))
+
+
+def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, views: list, coverage: list,
+              kind: str, light: float = 1.0) -> LandView | None:
+    """Draw the scene's land into ``image`` (linear radiance: visible (H, W, 3) RGB,
+    thermal (H, W) band radiance) and label it in ``labels``, in front of the sea and of
+    the objects farther than it. ``light`` the visible renderer's light level. None
+    when the scene has no terrain."""
+    terrain = scene.terrain
+    if terrain is None:
+        return None
+    view = land_view(terrain, camera)
+    mask = view.mask.copy()
+    for obj, (row0, col0, cover) in zip(views, coverage):
+        if cover.size == 0:
+            continue
+        rows, cols = slice(row0, row0 + cover.shape[0]), slice(col0, col0 + cover.shape[1])
+        foot = obj.foot_ned - camera.position_ned
+        ground = math.hypot(foot[0], foot[1])  # nearer than the land in its pixels: in front
+        mask[rows, cols] &= ~((cover > 0) & (view.distance_m[rows, cols] > ground))
+    if not mask.any():
+        return view
+    distance = view.distance_m[mask]
+    if kind == "visible":
+        extinction = 3.912 / (scene.haze.visibility_km * 1000.0)
+        through = np.exp(-extinction * distance)[:, None]
+        from seacam.sim.scene import COLOURS
+
+        haze = np.asarray(COLOURS.get(scene.haze.rgb) if isinstance(scene.haze.rgb, str) else scene.haze.rgb,
+                          np.float32)
+        colour = np.asarray(terrain.rgb, np.float32) * light * view.brightness[mask][:, None]
+        image[mask] = colour * through + haze * (1.0 - through)
+    else:
+        from seacam.sim.thermal import band_radiance
+
+        extinction = scene.sky.lwir_extinction_per_km / 1000.0
+        t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
+                 else scene.sea.temperature_c - 3.0) + 273.15
+        land_l, clear_l, air_l = band_radiance(np.array([terrain.temperature_c + 273.15,
+                                                         scene.sky.clear_sky_temperature_c + 273.15, t_air]))
+        through = np.exp(-extinction * distance)
+        image[mask] = (0.95 * land_l + 0.05 * clear_l) * through + air_l * (1.0 - through)
+    from seacam.sim.frame import LABELS
+
+    labels[mask] = LABELS["land"]
+    return view
+
+
+def read_terrain_dsm(value: str, base: Path | None, source: str) -> Dsm:
+    """The DSM of ``[terrain] dsm``: a path (relative to the scene file), or the name of a
+    tile in the real-data folder's ``dem/`` (e.g. ``N69E018.hgt``)."""
+    from seacam.io.data import data_dir
+    from seacam.terrain import read_dsm
+
+    path = Path(value).expanduser()
+    candidates = [path] if path.is_absolute() else ([base / path] if base is not None else []) + [
+        data_dir() / "dem" / path, path]
+    for candidate in candidates:
+        if candidate.is_file():
+            try:
+                return read_dsm(candidate).drawn()
+            except BadInputError as error:
+                raise BadInputError("terrain.dsm", error.problem, source) from None
+    raise BadInputError("terrain.dsm", f"no DSM file {value!r} beside the scene or in the data folder's dem/",
+                        source)

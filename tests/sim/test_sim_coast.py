@@ -1,0 +1,187 @@
+"""Land in sea scenes (a coast's DSM) against a terrain whose outline has a closed form.
+
+The terrain: a ring ridge round the camera at geodesic distance D = 2.5 km, crest
+H(theta) = 200 + 80 sin(2 theta) m by true azimuth, a Gaussian cross-section of 250 m,
+heights under 1 cm set to the sea's 0, drawn bilinear on a 10 m UTM grid (each node's
+geodesic distance and azimuth from pyproj.Geod); the camera 100 m above the sea at its
+centre. On the effective earth R' = R / (1 - k), a point of height h at ground distance
+r is seen at the elevation asin((T - C) . up / |T - C|), C = (0, R' + a),
+T = (R' + h)(sin psi, cos psi), psi = r / R'. A line of sight of elevation e in azimuth
+theta sees land when it lies between the ridge's foot (the 1 cm contour, nearer side)
+and its skyline (the largest elevation over the profile, scipy's bounded search); below
+the foot it meets the sea first, above the skyline the sky. None of this uses the march.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import affine
+import numpy as np
+import pyproj
+import pytest
+from scipy.optimize import minimize_scalar
+
+from seacam.errors import BadInputError
+from seacam.geometry import effective_radius_m
+from seacam.geometry.earth import local_radius_m
+from seacam.sim.coast import Terrain, terrain_shading
+from seacam.sim.frame import LABELS
+from seacam.sim.render import SceneRenderer
+from seacam.sim.scene_file import check_sees_sea, parse_scene
+from seacam.terrain import Dsm
+
+LAT, LON, ALT, K = 63.45, 9.55, 100.0, 0.13
+D_M, WIDTH_M, CELL_M, FOOT_M = 2500.0, 250.0, 10.0, 0.01
+GEOD = pyproj.Geod(ellps="WGS84")
+
+SCENE = f"""
+name = "ring"
+lat_deg = {LAT}
+lon_deg = {LON}
+refraction = {K}
+frames = 1
+seed = 1
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+blur_sigma_px = 0.0
+netd_mk = 0.0
+fixed_pattern_k = 0.0
+ffc_interval_s = 0.0
+exposure_ms = 0.0
+[path]
+altitude_m = {ALT}
+heading_deg = 30.0
+camera_attitude_deg = [3.0, -2.0, 0.0]
+[sea]
+temperature_c = 8.0
+[sky]
+cloud_fraction = 0.0
+"""
+
+
+def crest_m(theta):
+    return 200.0 + 80.0 * np.sin(2.0 * theta)
+
+
+def ridge_m(r, theta):
+    return crest_m(theta) * np.exp(-0.5 * ((r - D_M) / WIDTH_M) ** 2)
+
+
+def elevation_rad(h, r, r_eff):
+    psi = r / r_eff
+    los = np.array([(r_eff + h) * math.sin(psi), (r_eff + h) * math.cos(psi) - (r_eff + ALT)])
+    return math.asin(los[1] / math.hypot(*los))
+
+
+def land_band_rad(theta, r_eff):
+    """(foot, skyline, nearest land) elevations of the ridge in true azimuth ``theta``:
+    bilinear drawing between a node at the sea's 0 and one above 1 cm raises the land
+    anywhere between them, so land may begin up to a cell's diagonal nearer than the foot."""
+    sky = -minimize_scalar(lambda r: -elevation_rad(ridge_m(r, theta), r, r_eff),
+                           bounds=(D_M - 3 * WIDTH_M, D_M + 3 * WIDTH_M), method="bounded",
+                           options={"xatol": 1e-3}).fun
+    foot_r = D_M - WIDTH_M * math.sqrt(2.0 * math.log(crest_m(theta) / FOOT_M))
+    return elevation_rad(FOOT_M, foot_r, r_eff), sky, elevation_rad(0.0, foot_r - math.sqrt(2.0) * CELL_M, r_eff)
+
+
+@pytest.fixture(scope="module")
+def ring():
+    crs = pyproj.CRS.from_epsg(25832)
+    to_grid = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+    to_geo = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    x0, y0 = to_grid.transform(LON, LAT)
+    half = int((D_M + 5 * WIDTH_M) / CELL_M)
+    n = 2 * half + 1
+    transform = affine.Affine(CELL_M, 0.0, x0 - (half + 0.5) * CELL_M, 0.0, -CELL_M, y0 + (half + 0.5) * CELL_M)
+    jj, ii = np.meshgrid(np.arange(n), np.arange(n))
+    lon, lat = to_geo.transform((x0 + (jj - half) * CELL_M).ravel(), (y0 - (ii - half) * CELL_M).ravel())
+    azimuth_deg, _, distance_m = GEOD.inv(np.full(lon.size, LON), np.full(lon.size, LAT), lon, lat)
+    heights = ridge_m(distance_m, np.radians(azimuth_deg)).reshape(n, n)
+    heights[heights < FOOT_M] = 0.0
+    return Dsm(heights.astype(np.float32), transform, crs, "closed-form ring", surface="bilinear")
+
+
+def with_ring(scene, dsm, temperature_c=20.0):
+    terrain = Terrain(dsm, (0.1, 0.1, 0.1), temperature_c, terrain_shading(dsm, 30.0, 180.0, 0))
+    return dataclasses.replace(scene, terrain=terrain)
+
+
+def test_land_in_the_label_mask_is_the_closed_form_ridge(ring):
+    scene = with_ring(parse_scene(SCENE), ring)
+    frame = SceneRenderer(scene).render(0)
+    camera = frame.camera
+    k = camera.intrinsics
+    uu, vv = np.meshgrid(np.arange(k.width, dtype=float), np.arange(k.height, dtype=float))
+    rays = camera.pixel_rays_ned(np.column_stack([uu.ravel(), vv.ravel()]))
+    theta = np.arctan2(rays[:, 1], rays[:, 0])
+    e = np.arctan2(-rays[:, 2], np.hypot(rays[:, 0], rays[:, 1]))
+    r_eff = effective_radius_m(local_radius_m(LAT), K)
+    grid = np.linspace(theta.min() - 0.01, theta.max() + 0.01, 400)
+    bands = np.array([land_band_rad(t, r_eff) for t in grid])
+    foot, sky, nearest = (np.interp(theta, grid, bands[:, i]) for i in range(3))
+    truth = (e > foot) & (e <= sky)
+    land = frame.labels.ravel() == LABELS["land"]
+    pixel = k.pixel_angle_rad()
+    # not on the outline: half a pixel either side of it (at the foot, of the cell it may begin in)
+    sure = ((e < nearest - 0.5 * pixel) | (e > foot + 0.5 * pixel)) & (np.abs(e - sky) > 0.5 * pixel)
+    assert truth.sum() > 0.2 * truth.size and (~truth).sum() > 0.2 * truth.size  # land, sea and sky in view
+    assert sure.mean() > 0.97
+    assert np.array_equal(land[sure], truth[sure])
+    # below the foot the sea, above the skyline the sky
+    labels = frame.labels.ravel()
+    assert np.all(labels[sure & (e <= foot)] == LABELS["sea"])
+    assert np.all(labels[sure & (e > sky)] == LABELS["sky"])
+
+
+def test_thermal_land_is_as_much_warmer_as_its_temperature(ring):
+    scene = parse_scene(SCENE)
+    warm = SceneRenderer(with_ring(scene, ring, 25.0)).render(0)
+    cool = SceneRenderer(with_ring(scene, ring, 15.0)).render(0)
+    land = warm.labels == LABELS["land"]
+    step = (warm.image[land].astype(float) - cool.image[land].astype(float)).mean()
+    # 10 K at counts_per_k = 60: 600 counts, less the 5 % the land reflects and what the
+    # ~2.5 km of air (transmission ~0.88) takes
+    assert 0.75 * 600 < step < 600
+    sea = warm.labels == LABELS["sea"]
+    assert np.array_equal(warm.image[sea], cool.image[sea])  # the sea does not change
+
+
+def test_a_camera_looking_only_at_land_sees_no_sea(ring):
+    # the Tau2 19 mm sees +-13 deg vertically: 12 deg up, its lowest rows (-1 deg) see the
+    # sea below the horizon (dip 0.3 deg) on open sea, the ridge's land (-3.5 to +5 deg) here
+    up = parse_scene(SCENE.replace("[3.0, -2.0, 0.0]", "[0.0, 12.0, 0.0]"))
+    check_sees_sea(up)  # open sea: there is sea at the bottom of the frame
+    scene = with_ring(up, ring)
+    with pytest.raises(BadInputError, match="sees no sea.*ring.*flir-tau2-19mm"):
+        check_sees_sea(scene)
+
+
+def test_visible_land_is_lit_where_its_slopes_face_the_sun(ring):
+    # the ring's inner slopes face the camera: looking north they face south, into a
+    # southern sun (Lambert: brighter); looking south they face north, away from it
+    visible = SCENE.replace('render = "thermal"', 'render = "visible"\nread_noise = 0.0\nfull_well_e = 0.0') + \
+        "[sun]\nelevation_deg = 30.0\nazimuth_deg = 180.0\n[haze]\nvisibility_km = 1000.0\n"
+    means = {}
+    for heading in (0.0, 180.0):
+        frame = SceneRenderer(with_ring(parse_scene(visible.replace("heading_deg = 30.0",
+                                                                    f"heading_deg = {heading}")), ring)).render(0)
+        means[heading] = frame.image[frame.labels == LABELS["land"]].astype(float).mean()
+    assert means[0.0] > 1.1 * means[180.0]  # measured 1.20 (after the tone curve); 1 without the sun
+
+
+def test_a_coast_scene_file_that_sees_only_land_exits_2_naming_scene_and_camera(ring, tmp_path, capsys):
+    from seacam.cli import main
+    from seacam.terrain import write_dsm
+
+    write_dsm(ring, tmp_path / "ring.tif")
+    path = tmp_path / "up.toml"
+    path.write_text(SCENE.replace("[3.0, -2.0, 0.0]", "[0.0, 12.0, 0.0]") + "[terrain]\ndsm = 'ring.tif'\n")
+    assert main(["sim", "render", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "sees no sea" in err and "'ring'" in err and "flir-tau2-19mm" in err
+    path.write_text(SCENE + "[terrain]\ndsm = 'ring.tif'\ncolour = 'lava'\n")
+    assert main(["sim", "render", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "terrain.colour" in capsys.readouterr().err
