@@ -106,7 +106,7 @@ def write_figures(folder):
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     picks = {"visible-flight": 1900, "thermal-flight": None, "aerostat-ice": 0, "vibration-5um": 0,
-             "vibration-40um": 0}
+             "vibration-40um": 0, "coast-tromso": 0, "brash-ice": 0}
     thermal_frame = None
     for name, index in picks.items():
         scene = load_scene(name)

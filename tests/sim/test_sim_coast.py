@@ -185,3 +185,19 @@ def test_a_coast_scene_file_that_sees_only_land_exits_2_naming_scene_and_camera(
     path.write_text(SCENE + "[terrain]\ndsm = 'ring.tif'\ncolour = 'lava'\n")
     assert main(["sim", "render", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "terrain.colour" in capsys.readouterr().err
+
+
+def test_the_builtin_coast_scene_sees_land_sea_and_sky_or_says_its_dsm_is_missing(tmp_path, monkeypatch, capsys):
+    from seacam.cli import main
+    from seacam.io import data_dir
+    from seacam.sim.scene_file import load_scene
+
+    if (data_dir() / "dem" / "N69E018.hgt").is_file():
+        scene = load_scene("coast-tromso")
+        labels = SceneRenderer(scene).render(0).labels
+        shares = np.bincount(labels.ravel(), minlength=5) / labels.size
+        assert shares[LABELS["land"]] > 0.05 and shares[LABELS["sea"]] > 0.3 and shares[LABELS["sky"]] > 0.2
+    monkeypatch.setenv("SEACAM_DATA", str(tmp_path))
+    assert main(["sim", "scenes"]) == 0
+    out = capsys.readouterr().out
+    assert "coast-tromso     unavailable here: terrain.dsm" in out and "brash-ice" in out

@@ -115,7 +115,11 @@ def register_sea(app: typer.Typer) -> None:
 
         rows = []
         for name in scene_names():
-            scene = load_scene(name)
+            try:
+                scene = load_scene(name)
+            except BadInputError as error:  # e.g. a coast whose DSM is in a data folder not here
+                rows.append({"name": name, "unavailable": f"{error.field}: {error.problem}"})
+                continue
             k = scene.camera.intrinsics
             rows.append({"name": name, "kind": scene.kind, "frames": scene.frames, "camera": scene.camera.name,
                          "size_px": [k.width, k.height], "description": scene.description})
@@ -123,7 +127,10 @@ def register_sea(app: typer.Typer) -> None:
             typer.echo(dumps_json(rows))
             return
         for row in rows:
-            typer.echo(f"{row['name']:<16} {row['kind']:<8} {row['frames']:>5} frames  {row['description']}")
+            if "unavailable" in row:
+                typer.echo(f"{row['name']:<16} unavailable here: {row['unavailable']}")
+            else:
+                typer.echo(f"{row['name']:<16} {row['kind']:<8} {row['frames']:>5} frames  {row['description']}")
 
     @app.command("render")
     def render_command(

@@ -8,9 +8,12 @@ import math
 import numpy as np
 
 
+from seacam.sim.ice import melt_ponds
 from seacam.sim.scene import COLOURS, Part, SceneObject
 
-__all__ = ["object_parts"]
+__all__ = ["object_parts", "MELT_POND_RGB"]
+
+MELT_POND_RGB = (0.22, 0.42, 0.55)  # linear; melt ponds' albedo ~0.2-0.4 against bare ice's ~0.6-0.8
 
 
 def _rect(length, width, centre=(0.0, 0.0)):
@@ -55,6 +58,12 @@ def _class_parts(obj: SceneObject, time_s: float) -> list[Part]:
         # upright: only head and shoulders out, down to 20 cm across (thesis 5.2.6, 6.1)
         return [Part("shoulders", "prism", _ellipse(0.3, 0.5), 0.12, suit, 5.0),
                 Part("head", "sphere", np.zeros((1, 2)), 0.2, (0.6, 0.45, 0.35), 15.0, 0.11)]
+    if obj.cls == "brash":  # a small piece, wet all over (awash), outline offsets from its foot
+        colour = obj.colour if isinstance(obj.colour, tuple) else COLOURS.get(obj.colour or "ice")
+        delta = obj.delta_t_k if obj.delta_t_k is not None else -2.0
+        height = (size or (0, 0, 0.1))[2]
+        return [Part("brash", "prism", np.asarray(obj.outline_m, float), height, tuple(0.8 * c for c in colour),
+                     delta)]
     colour = obj.colour if isinstance(obj.colour, tuple) else COLOURS.get(obj.colour or ("ice" if obj.cls == "ice"
                                                                                           else "grey"))
     height = (size or (0, 0, 0.3 if obj.cls == "ice" else 0.5))[2]
@@ -62,13 +71,17 @@ def _class_parts(obj: SceneObject, time_s: float) -> list[Part]:
     outline = np.asarray(obj.outline_m, float)
     if obj.cls != "ice":
         return [Part(obj.cls, "prism", outline, height, colour, delta)]
-    # a floe: its wet, darker rim (awash, melting) around the dry top, 0.6 m in from the edge
+    # a floe: its wet, darker rim (awash, melting) around the dry top, 0.6 m in from the edge,
+    # melt ponds on the top (darker, bluish: melt water over ice, near 0 C)
     import shapely
 
     dry = shapely.Polygon(outline).buffer(-0.6, join_style="mitre")
     parts = [Part("wet edge", "prism", outline, height, tuple(0.55 * c for c in colour), delta + 1.5)]
     if isinstance(dry, shapely.Polygon) and not dry.is_empty:
-        parts.append(Part("ice", "prism", np.asarray(dry.exterior.coords)[:-1], height * 1.01, colour, delta))
+        top = np.asarray(dry.exterior.coords)[:-1]
+        parts.append(Part("ice", "prism", top, height * 1.01, colour, delta))
+        for pond in melt_ponds(top, obj.melt_pond_fraction):
+            parts.append(Part("melt pond", "prism", pond, height * 1.02, MELT_POND_RGB, delta + 2.0))
     return parts
 
 

@@ -34,9 +34,10 @@ from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
 
 __all__ = ["SeaState", "Sky", "Haze", "Vibration", "Track", "PoseTable", "SceneObject", "Part", "SeaScene",
-           "sea_point_ned", "OBJECT_CLASSES", "PERSON_POSES", "COLOURS"]
+           "sea_point_ned", "OBJECT_CLASSES", "ICE_CLASSES", "PERSON_POSES", "COLOURS"]
 
-OBJECT_CLASSES = ("boat", "pallet", "person", "buoy", "ice", "polygon")
+OBJECT_CLASSES = ("boat", "pallet", "person", "buoy", "ice", "brash", "polygon")
+ICE_CLASSES = ("ice", "brash")  # labelled ice in the label mask
 PERSON_POSES = ("floating", "swimming", "upright")
 COLOURS = {  # linear reflectance in R, G, B
     "red": (0.55, 0.04, 0.03), "yellow": (0.75, 0.6, 0.05), "orange": (0.8, 0.25, 0.03), "white": (0.8, 0.8, 0.78),
@@ -145,7 +146,9 @@ class SceneObject:
     ``cls`` one of OBJECT_CLASSES; position of its foot at time 0, its heading (its
     length along it), drift (speed and the direction it drifts to); ``size_m``
     (length, width, height) overriding the class's; ``poses`` a person's sequence,
-    one every ``pose_period_s``; ``outline_m`` the polygon of ice and user polygons.
+    one every ``pose_period_s``; ``outline_m`` the polygon of ice and user polygons (a
+    brash piece's: offsets from its foot); ``melt_pond_fraction`` of a floe's dry top
+    covered by melt ponds.
     """
 
     cls: str
@@ -161,6 +164,7 @@ class SceneObject:
     outline_m: np.ndarray | None = None
     delta_t_k: float | None = None
     name: str = ""
+    melt_pond_fraction: float = 0.0
 
     def foot_ne(self, time_s: float) -> tuple[float, float]:
         drift = math.radians(self.drift_to_deg)

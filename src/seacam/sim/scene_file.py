@@ -10,6 +10,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import shapely
 from scipy.spatial.transform import Rotation
 
 from seacam.errors import BadInputError
@@ -23,6 +24,7 @@ from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
 from seacam.sim.coast import TERRAIN_COLOURS, Terrain, land_view, read_terrain_dsm, terrain_shading
 from seacam.sim.sensor import SensorModel
+from seacam.sim.ice import MAX_COVERAGE, MAX_PIECES, brash_pieces
 from seacam.sim.sun import sun_position_deg
 from seacam.sim.video import CODECS, Compression
 
@@ -109,7 +111,6 @@ class _Fields:
             raise self.bad(key, "must be a list of [north_m, east_m] pairs") from None
         if array.ndim != 2 or array.shape[1] != 2 or len(array) < 3 or not np.isfinite(array).all():
             raise self.bad(key, "must be a list of at least 3 [north_m, east_m] pairs")
-        import shapely
 
         polygon = shapely.Polygon(array)
         if not polygon.is_valid or polygon.area <= 0:
@@ -247,12 +248,14 @@ def _parse_path(fields: _Fields, spec: CameraSpec, frame: LocalFrame, base: Path
     return track
 
 
-def _parse_object(f: _Fields) -> list[SceneObject]:
+def _parse_object(f: _Fields, seed) -> list[SceneObject]:
     cls = f.text("class")
     if cls is None:
         raise f.bad("class", f"missing (one of {', '.join(OBJECT_CLASSES)})")
     if cls not in OBJECT_CLASSES:
         raise f.bad("class", f"must be one of {', '.join(OBJECT_CLASSES)}, got {cls!r}")
+    if cls == "brash":
+        return _brash_field(f, seed)
     size = None
     if any(f.has(k) for k in ("length_m", "width_m", "height_m", "diameter_m")):
         if cls == "buoy":
@@ -275,6 +278,8 @@ def _parse_object(f: _Fields) -> list[SceneObject]:
         else:
             poses = (f.text("pose", "floating", PERSON_POSES),)
     outline = None
+    if cls != "ice" and f.has("melt_pond_fraction"):
+        raise f.bad("melt_pond_fraction", "only ice floes have melt ponds")
     if cls in ("ice", "polygon"):
         if not f.has("outline_m"):
             raise f.bad("outline_m", "missing (a list of [north_m, east_m] vertices)")
@@ -294,9 +299,38 @@ def _parse_object(f: _Fields) -> list[SceneObject]:
         size_m=size, colour=_colour(f, "colour", ""), poses=poses,
         pose_period_s=f.number("pose_period_s", 20.0, 0.0, 1e6, positive=True),
         outline_m=outline, delta_t_k=f.number("delta_t_k", None, -100.0, 200.0), name=f.text("name", cls),
+        melt_pond_fraction=f.number("melt_pond_fraction", 0.0, 0.0, 0.8),
     )
     f.done()
     return [obj]
+
+
+def _brash_field(f: _Fields, seed) -> list[SceneObject]:
+    """``class = "brash"``: a field of small pieces in a polygon (seacam.sim.ice)."""
+    if not f.has("outline_m"):
+        raise f.bad("outline_m", "missing (the field's polygon: a list of [north_m, east_m] vertices)")
+    outline = f.polygon("outline_m")
+    coverage = f.number("coverage", 0.3, 0.0, MAX_COVERAGE, positive=True)
+    size = f.numbers("piece_size_m", 2, (0.3, 2.0))
+    if not 0.05 <= size[0] <= size[1] <= 20.0:
+        raise f.bad("piece_size_m", f"must be [smallest, largest] with 0.05 <= smallest <= largest <= 20, got "
+                                    f"{list(size)}")
+    alpha = f.number("size_exponent", 2.0, 0.0, 5.0)
+    height = f.number("height_m", 0.1, 0.0, 5.0)
+    drift = f.number("drift_mps", 0.0, 0.0, 10.0)
+    drift_to = f.number("drift_to_deg", 0.0, -360.0, 360.0)
+    name = f.text("name", "brash")
+    f.done()
+    field_area = shapely.Polygon(outline).area
+    if coverage * field_area / (0.4 * size[0] ** 2) > MAX_PIECES:
+        raise f.bad("coverage", f"would need more than {MAX_PIECES} pieces of {size[0]:g} m in a field of "
+                                f"{field_area:.0f} m^2: a smaller field or larger pieces")
+    pieces = brash_pieces(outline, coverage, size, alpha, height, seed, drift, drift_to, name)
+    reached = sum(shapely.Polygon(p.outline_m).area for p in pieces) / field_area
+    if reached < 0.95 * coverage:
+        raise f.bad("coverage", f"the pieces jam at {reached:.2f} of the field, short of {coverage:g}: ask for less "
+                                "or a wider piece_size_m")
+    return pieces
 
 
 def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
@@ -309,6 +343,7 @@ def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
         raise f.bad("radius_m", "must be [min, max] with 0 < min <= max")
     drift = f.number("drift_mps", 0.0, 0.0, 10.0)
     drift_to = f.number("drift_to_deg", 0.0, -360.0, 360.0)
+    ponds = f.number("melt_pond_fraction", 0.0, 0.0, 0.8)
     f.done()
     rng = np.random.default_rng([seed, 104729])
     floes, placed = [], []
@@ -325,7 +360,7 @@ def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
         outline = np.column_stack([n + radii * np.cos(angles), e + radii * np.sin(angles)])
         placed.append((n, e, r))
         floes.append(SceneObject("ice", 0.0, 0.0, drift_mps=drift, drift_to_deg=drift_to, outline_m=outline,
-                                 size_m=(0.0, 0.0, 0.3), name=f"floe {len(floes)}"))
+                                 size_m=(0.0, 0.0, 0.3), name=f"floe {len(floes)}", melt_pond_fraction=ponds))
     return floes
 
 
@@ -409,8 +444,8 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
     if f.has("terrain"):
         terrain = _parse_terrain(f.table_of("terrain"), base, source, sea, elevation, azimuth, seed)
     objects = []
-    for item in f.list_of("objects"):
-        objects += _parse_object(item)
+    for i, item in enumerate(f.list_of("objects")):
+        objects += _parse_object(item, [seed, 7727, i])
     for item in f.list_of("ice_field"):
         objects += _ice_field(item, seed + len(objects))
     frames = f.integer("frames", 100, 1, 10**7)

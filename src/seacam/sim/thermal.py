@@ -31,7 +31,7 @@ from seacam.sim.frame import (
     object_views,
     sea_coverage,
 )
-from seacam.sim.scene import SeaScene
+from seacam.sim.scene import ICE_CLASSES, SeaScene
 from seacam.sim.shading import (
     SAFE_FASTMATH,
     bilinear_wrap,
@@ -282,7 +282,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         through = math.exp(-extinction * float(np.linalg.norm(view.foot_ned - camera.position_ned)))
         colours = [(0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l) * through
                    + air_l * (1.0 - through) for p in view.parts]
-        label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
+        label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
     draw_land(scene, camera, radiance, labels, views, coverage, "thermal")  # hook: seacam.sim.coast
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,

@@ -26,7 +26,7 @@ from seacam.sim.frame import LABELS
 __all__ = ["frame_truth", "frame_names", "coco_dataset", "read_frame_truth", "read_coco", "rle_encode", "rle_encode_window", "rle_decode",
            "FrameTruth", "ObjectTruth"]
 
-CATEGORIES = ["boat", "pallet", "person", "buoy", "ice", "polygon"]
+CATEGORIES = ["boat", "pallet", "person", "buoy", "ice", "polygon", "brash"]  # brash last: the ids stay
 
 
 def frame_names(index: int) -> tuple[str, str, str]:

@@ -29,7 +29,7 @@ from seacam.sim.frame import (
     object_views,
     sea_coverage,
 )
-from seacam.sim.scene import SeaScene
+from seacam.sim.scene import ICE_CLASSES, SeaScene
 from seacam.sim.shading import (
     SAFE_FASTMATH,
     fresnel_lut,
@@ -169,7 +169,7 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         distance = float(np.linalg.norm(view.foot_ned - camera.position_ned))
         transmission = math.exp(-extinction * distance)
         colours = [np.asarray(p.rgb) * light * transmission + haze * (1 - transmission) for p in view.parts]
-        label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
+        label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     draw_land(scene, camera, image, labels, views, coverage, "visible", light)  # hook: seacam.sim.coast
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
