@@ -145,8 +145,37 @@ def test_thermal_land_is_as_much_warmer_as_its_temperature(ring):
     # 10 K at counts_per_k = 60: 600 counts, less the 5 % the land reflects and what the
     # ~2.5 km of air (transmission ~0.88) takes
     assert 0.75 * 600 < step < 600
-    sea = warm.labels == LABELS["sea"]
+    from scipy.ndimage import binary_dilation
+
+    sea = (warm.labels == LABELS["sea"]) & ~binary_dilation(land)  # not on the coast's outline
     assert np.array_equal(warm.image[sea], cool.image[sea])  # the sea does not change
+
+
+def test_land_coverage_on_its_outline_is_the_closed_form_fraction(ring):
+    from seacam.sim.coast import land_view
+
+    scene = with_ring(parse_scene(SCENE), ring)
+    camera = scene.camera_at(0.0, 0)
+    view = land_view(scene.terrain, camera)
+    rows, cols = np.nonzero((view.coverage > 0) & (view.coverage < 1))
+    assert len(rows) > camera.intrinsics.width  # the skyline and the foot cross the image
+    r_eff = effective_radius_m(local_radius_m(LAT), K)
+    grid = np.linspace(-math.pi, math.pi, 3601)
+    bands = np.array([land_band_rad(t, r_eff) for t in grid])
+    n = 8  # the closed form's fraction of each pixel from 8 x 8 samples
+    offsets = (np.arange(n) + 0.5) / n - 0.5
+    du, dv = (a.ravel() for a in np.meshgrid(offsets, offsets))
+    sub = np.column_stack([(cols[:, None] + du).ravel(), (rows[:, None] + dv).ravel()])
+    rays = camera.pixel_rays_ned(sub)
+    theta = np.arctan2(rays[:, 1], rays[:, 0])
+    e = np.arctan2(-rays[:, 2], np.hypot(rays[:, 0], rays[:, 1]))
+    foot, sky = np.interp(theta, grid, bands[:, 0]), np.interp(theta, grid, bands[:, 1])
+    truth = ((e > foot) & (e <= sky)).reshape(len(rows), -1).mean(axis=1)
+    on_skyline = np.abs(e - sky).reshape(len(rows), -1).min(axis=1) < camera.intrinsics.pixel_angle_rad()
+    error = np.abs(view.coverage[rows, cols] - truth)[on_skyline]
+    # 4 x 4 samples: steps of 1/16; the drawn DSM's bilinear crest lies within ~0.1 px of the
+    # analytic one
+    assert error.mean() < 0.06 and np.percentile(error, 95) < 0.2
 
 
 def test_a_camera_looking_only_at_land_sees_no_sea(ring):

@@ -10,9 +10,10 @@ the lens, :meth:`Camera.pixel_rays_ned`) has elevation e in the azimuth of profi
 sees the first rise j of profile i with tan(e) <= its tan(elevation). That sample is
 land when its height is above the sea (h > 0), else the DSM's own sea; a ray above
 every rise sees past the terrain (the sea beyond the DSM, or sky) and keeps what the
-sea renderer drew. Land is decided at pixel centres (no sub-pixel coverage at its
-edges) and is labelled ``land`` in the label mask; an object nearer than the land in
-a pixel stays in front.
+sea renderer drew. Land is decided at pixel centres, and on its outline (pixels whose
+neighbour differs) from 4 x 4 samples per pixel: the fraction of land blends with what
+is behind it, and a pixel at least half land is ``land`` in the label mask. An object
+nearer than the land in a pixel stays in front of it.
 
 Land radiance: visible, the terrain's colour (``rgb``: rock, vegetation, ...) times the
 sun shading and texture of :mod:`seacam.sim.skyline`'s terrain (Lambert by the DSM's
@@ -60,12 +61,18 @@ class Terrain:
 
 @dataclass
 class LandView:
-    """Where a frame sees land: ``mask`` (H, W) bool, ``distance_m`` (H, W) ground distance
-    of the land seen (inf elsewhere) and ``brightness`` (H, W) its shading (0 elsewhere)."""
+    """Where a frame sees land: ``coverage`` (H, W) float32 the fraction of each pixel that
+    is land, ``distance_m`` (H, W) the mean ground distance of the land seen in it (inf
+    where none) and ``brightness`` (H, W) its shading (0 where none)."""
 
-    mask: np.ndarray
+    coverage: np.ndarray
     distance_m: np.ndarray
     brightness: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(H, W) bool: pixels at least half land (the label mask's land)."""
+        return self.coverage >= 0.5
 
 
 def terrain_shading(dsm: Dsm, sun_elevation_deg: float, sun_azimuth_deg: float, seed: int) -> np.ndarray:
@@ -123,8 +130,10 @@ def _look_up(az_index, tan_el, offsets, rises, shading, mask, distance, brightne
         brightness[p] = shading[r, c]
 
 
-def land_view(terrain: Terrain, camera: Camera) -> LandView:
-    """Which pixels of ``camera``'s image see land, how far and how bright (module docstring)."""
+def land_view(terrain: Terrain, camera: Camera, supersample: int = 4) -> LandView:
+    """Which pixels of ``camera``'s image see land, how much of them, how far and how
+    bright (module docstring); pixels on the land's outline (a 4-neighbour differs) are
+    sampled ``supersample`` x ``supersample`` times for their coverage."""
     dsm = terrain.dsm
     k = camera.intrinsics
     lat, lon, _ = camera.frame.ned_to_geodetic(camera.position_ned)
@@ -133,17 +142,14 @@ def land_view(terrain: Terrain, camera: Camera) -> LandView:
     if math.isfinite(ground) and alt <= ground:
         raise BadInputError("terrain.dsm", f"the camera ({alt:.1f} m) is below the DSM's surface ({ground:.1f} m)")
     uu, vv = np.meshgrid(np.arange(k.width, dtype=np.float64), np.arange(k.height, dtype=np.float64))
-    rays = camera.pixel_rays_ned(np.column_stack([uu.ravel(), vv.ravel()]))
-    azimuth = np.arctan2(rays[:, 1], rays[:, 0])
-    tan_el = -rays[:, 2] / np.hypot(rays[:, 0], rays[:, 1])
-    # azimuths relative to the view's centre, so that a view across north does not wrap
+    pixels = np.column_stack([uu.ravel(), vv.ravel()])
     centre = camera.pixel_rays_ned(np.array([[k.cx, k.cy]]))[0]
-    yaw = math.atan2(centre[1], centre[0])
-    relative = np.mod(azimuth - yaw + math.pi, 2.0 * math.pi) - math.pi
+    yaw = math.atan2(centre[1], centre[0])  # azimuths relative to the view's centre: no wrap across north
+    relative, tan_el = _directions(camera, pixels, yaw)
     step = 0.5 * k.pixel_angle_rad()
-    low, high = float(relative.min()), float(relative.max())
+    low, high = float(relative.min()) - step, float(relative.max()) + step
     n_az = int(min(math.ceil((high - low) / step) + 1, MAX_PROFILES))
-    step = (high - low) / max(n_az - 1, 1)
+    step = (high - low) / (n_az - 1)
     profiles = yaw + low + step * np.arange(n_az)
     config = SkylineConfig(n_lines=n_az, refraction=camera.refraction)
     node_row, node_col, node_dist = profile_nodes(dsm, lat, lon, np.mod(profiles, 2.0 * math.pi), config)
@@ -151,13 +157,41 @@ def land_view(terrain: Terrain, camera: Camera) -> LandView:
                                 np.ascontiguousarray(node_col), np.ascontiguousarray(node_dist),
                                 config.step_cells, alt, effective_radius_m(camera.radius_m, camera.refraction),
                                 dsm.max_height_m())
-    index = np.clip(np.rint((relative - low) / step), 0, n_az - 1).astype(np.int64) if n_az > 1 \
-        else np.zeros(len(relative), np.int64)
-    size = k.width * k.height
-    mask, distance, brightness = np.zeros(size, bool), np.full(size, np.inf), np.zeros(size, np.float32)
-    _look_up(index, tan_el, offsets, rises, terrain.shading, mask, distance, brightness)
+
+    def look(relative, tan_el):
+        index = np.clip(np.rint((relative - low) / step), 0, n_az - 1).astype(np.int64)
+        n = len(index)
+        mask, distance, brightness = np.zeros(n, bool), np.full(n, np.inf), np.zeros(n, np.float32)
+        _look_up(index, tan_el, offsets, rises, terrain.shading, mask, distance, brightness)
+        return mask, distance, brightness
+
     shape = (k.height, k.width)
-    return LandView(mask.reshape(shape), distance.reshape(shape), brightness.reshape(shape))
+    mask, distance, brightness = (a.reshape(shape) for a in look(relative, tan_el))
+    coverage = mask.astype(np.float32)
+    edge = np.zeros(shape, bool)
+    edge[:, 1:] |= mask[:, 1:] != mask[:, :-1]
+    edge[:, :-1] |= mask[:, 1:] != mask[:, :-1]
+    edge[1:] |= mask[1:] != mask[:-1]
+    edge[:-1] |= mask[1:] != mask[:-1]
+    if supersample > 1 and edge.any():
+        rows, cols = np.nonzero(edge)
+        offsets_px = (np.arange(supersample) + 0.5) / supersample - 0.5
+        du, dv = (a.ravel() for a in np.meshgrid(offsets_px, offsets_px))
+        sub = np.column_stack([(cols[:, None] + du[None, :]).ravel(), (rows[:, None] + dv[None, :]).ravel()])
+        m, d, b = (a.reshape(len(rows), -1) for a in look(*_directions(camera, sub, yaw)))
+        count = m.sum(axis=1)
+        coverage[rows, cols] = count / m.shape[1]
+        seen = count > 0
+        distance[rows[seen], cols[seen]] = np.where(m, d, 0.0)[seen].sum(axis=1) / count[seen]
+        brightness[rows[seen], cols[seen]] = np.where(m, b, 0.0)[seen].sum(axis=1) / count[seen]
+    return LandView(coverage, distance, brightness)
+
+
+def _directions(camera: Camera, pixels: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """(azimuth relative to ``yaw`` in (-pi, pi], tan(elevation)) of the pixels' rays."""
+    rays = camera.pixel_rays_ned(pixels)
+    relative = np.mod(np.arctan2(rays[:, 1], rays[:, 0]) - yaw + math.pi, 2.0 * math.pi) - math.pi
+    return relative, -rays[:, 2] / np.hypot(rays[:, 0], rays[:, 1])
 
 
 def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, views: list, coverage: list,
@@ -170,17 +204,19 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
     if terrain is None:
         return None
     view = land_view(terrain, camera)
-    mask = view.mask.copy()
-    for obj, (row0, col0, cover) in zip(views, coverage):
-        if cover.size == 0:
+    cover = view.coverage.copy()
+    for obj, (row0, col0, window) in zip(views, coverage):
+        if window.size == 0:
             continue
-        rows, cols = slice(row0, row0 + cover.shape[0]), slice(col0, col0 + cover.shape[1])
+        rows, cols = slice(row0, row0 + window.shape[0]), slice(col0, col0 + window.shape[1])
         foot = obj.foot_ned - camera.position_ned
         ground = math.hypot(foot[0], foot[1])  # nearer than the land in its pixels: in front
-        mask[rows, cols] &= ~((cover > 0) & (view.distance_m[rows, cols] > ground))
+        cover[rows, cols] *= 1.0 - window * (view.distance_m[rows, cols] > ground)
+    mask = cover > 0
     if not mask.any():
         return view
     distance = view.distance_m[mask]
+    share = cover[mask]
     if kind == "visible":
         extinction = 3.912 / (scene.haze.visibility_km * 1000.0)
         through = np.exp(-extinction * distance)[:, None]
@@ -189,7 +225,8 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
         haze = np.asarray(COLOURS.get(scene.haze.rgb) if isinstance(scene.haze.rgb, str) else scene.haze.rgb,
                           np.float32)
         colour = np.asarray(terrain.rgb, np.float32) * light * view.brightness[mask][:, None]
-        image[mask] = colour * through + haze * (1.0 - through)
+        land = colour * through + haze * (1.0 - through)
+        image[mask] = share[:, None] * land + (1.0 - share[:, None]) * image[mask]
     else:
         from seacam.sim.thermal import band_radiance
 
@@ -199,10 +236,11 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
         land_l, clear_l, air_l = band_radiance(np.array([terrain.temperature_c + 273.15,
                                                          scene.sky.clear_sky_temperature_c + 273.15, t_air]))
         through = np.exp(-extinction * distance)
-        image[mask] = (0.95 * land_l + 0.05 * clear_l) * through + air_l * (1.0 - through)
+        land = (0.95 * land_l + 0.05 * clear_l) * through + air_l * (1.0 - through)
+        image[mask] = share * land + (1.0 - share) * image[mask]
     from seacam.sim.frame import LABELS
 
-    labels[mask] = LABELS["land"]
+    labels[cover >= 0.5] = LABELS["land"]
     return view
 
 
