@@ -230,3 +230,14 @@ def test_the_builtin_coast_scene_sees_land_sea_and_sky_or_says_its_dsm_is_missin
     assert main(["sim", "scenes"]) == 0
     out = capsys.readouterr().out
     assert "coast-tromso     unavailable here: terrain.dsm" in out and "brash-ice" in out
+
+
+def test_frame_truth_names_the_dsm_and_counts_the_land(ring, tmp_path):
+    from seacam.sim.sequence import render_sequence
+    from seacam.sim.truth import read_frame_truth
+
+    scene = with_ring(parse_scene(SCENE), ring)
+    render_sequence(scene, tmp_path, 1, progress=False)
+    truth = read_frame_truth(tmp_path / "frame_000000.json")
+    assert truth["terrain"]["dsm"] == "closed-form ring"
+    assert truth["terrain"]["land_px"] == int((truth.labels() == LABELS["land"]).sum()) > 1000

@@ -142,6 +142,11 @@ def frame_truth(scene, index: int, frame, image_name: str, labels_name: str) -> 
         "motion_px": frame.motion_px if frame.motion_px is not None else [],
         "objects": objects,
         "thermal": frame.extra or None,
+        # the coast's DSM and the pixels labelled land (its outline is the label mask's)
+        "terrain": None if scene.terrain is None else {
+            "dsm": scene.terrain.dsm.source, "land_px": int((frame.labels == LABELS["land"]).sum())},
+        "compression": None if scene.compression is None else {
+            "codec": scene.compression.codec, "quality": scene.compression.quality},
     }
 
 
