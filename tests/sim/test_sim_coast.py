@@ -26,9 +26,10 @@ from scipy.optimize import minimize_scalar
 from seacam.errors import BadInputError
 from seacam.geometry import effective_radius_m
 from seacam.geometry.earth import local_radius_m
-from seacam.sim.coast import Terrain, terrain_shading
+from seacam.sim.coast import terrain_shading
 from seacam.sim.frame import LABELS
 from seacam.sim.render import SceneRenderer
+from seacam.sim.scene import Terrain
 from seacam.sim.scene_file import check_sees_sea, parse_scene
 from seacam.terrain import Dsm
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 import shapely
@@ -121,7 +119,7 @@ def test_wet_edges_are_darker_than_the_dry_top():
     k = frame.camera.intrinsics
     centre = frame.image[int(k.cy) - 5:int(k.cy) + 5, int(k.cx) - 5:int(k.cx) + 5].astype(float).mean()
     ice = frame.labels == LABELS["ice"]
-    v, u = np.nonzero(ice)
+    _, u = np.nonzero(ice)
     rim = ice & (np.abs(np.arange(k.width)[None, :] - u.min()) < 4)  # 4 px = 0.2 m of the 0.6 m rim
     assert frame.image[rim].astype(float).mean() < 0.85 * centre
 

@@ -25,7 +25,7 @@ sky) through the air path, as the objects.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,29 +34,15 @@ from numba import njit
 from seacam.errors import BadInputError
 from seacam.geometry import effective_radius_m
 from seacam.geometry.camera import Camera
+from seacam.sim.frame import LABELS
+from seacam.sim.scene import COLOURS, Terrain
 from seacam.terrain.dsm import Dsm
 from seacam.terrain.ray_march import EXACT, march_profile, new_rises
 from seacam.terrain.skyline_elements import SkylineConfig, profile_nodes
 
-__all__ = ["Terrain", "LandView", "TERRAIN_COLOURS", "land_view", "draw_land", "terrain_shading", "read_terrain_dsm"]
+__all__ = ["LandView", "land_view", "draw_land", "terrain_shading", "read_terrain_dsm"]
 
-TERRAIN_COLOURS = {  # linear reflectance in R, G, B
-    "rock": (0.16, 0.15, 0.13), "vegetation": (0.05, 0.09, 0.035), "tundra": (0.12, 0.11, 0.07),
-    "snow": (0.8, 0.82, 0.86),
-}
 MAX_PROFILES = 16384  # a view all round (near nadir) at half a pixel angle would ask for more
-
-
-@dataclass(frozen=True)
-class Terrain:
-    """A coast: the DSM (its drawn surface), the land's colour (linear RGB) and its
-    temperature; ``shading`` (rows, cols) the per-cell brightness of sun shading and
-    texture, mean ~1 (built from the scene's sun by :func:`seacam.sim.scene_file`)."""
-
-    dsm: Dsm
-    rgb: tuple = TERRAIN_COLOURS["rock"]
-    temperature_c: float = 12.0
-    shading: np.ndarray = field(default=None, repr=False)
 
 
 @dataclass
@@ -195,11 +181,12 @@ def _directions(camera: Camera, pixels: np.ndarray, yaw: float) -> tuple[np.ndar
 
 
 def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, views: list, coverage: list,
-              kind: str, light: float = 1.0) -> LandView | None:
+              kind: str, light: float = 1.0, radiance_of=None) -> LandView | None:
     """Draw the scene's land into ``image`` (linear radiance: visible (H, W, 3) RGB,
     thermal (H, W) band radiance) and label it in ``labels``, in front of the sea and of
-    the objects farther than it. ``light`` the visible renderer's light level. None
-    when the scene has no terrain."""
+    the objects farther than it. ``light`` the visible renderer's light level;
+    ``radiance_of`` the thermal renderer's band radiance of temperatures (K -> W m^-2
+    sr^-1, :func:`seacam.sim.thermal.band_radiance`). None when the scene has no terrain."""
     terrain = scene.terrain
     if terrain is None:
         return None
@@ -220,26 +207,20 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
     if kind == "visible":
         extinction = 3.912 / (scene.haze.visibility_km * 1000.0)
         through = np.exp(-extinction * distance)[:, None]
-        from seacam.sim.scene import COLOURS
-
         haze = np.asarray(COLOURS.get(scene.haze.rgb) if isinstance(scene.haze.rgb, str) else scene.haze.rgb,
                           np.float32)
         colour = np.asarray(terrain.rgb, np.float32) * light * view.brightness[mask][:, None]
         land = colour * through + haze * (1.0 - through)
         image[mask] = share[:, None] * land + (1.0 - share[:, None]) * image[mask]
     else:
-        from seacam.sim.thermal import band_radiance
-
         extinction = scene.sky.lwir_extinction_per_km / 1000.0
         t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
                  else scene.sea.temperature_c - 3.0) + 273.15
-        land_l, clear_l, air_l = band_radiance(np.array([terrain.temperature_c + 273.15,
+        land_l, clear_l, air_l = radiance_of(np.array([terrain.temperature_c + 273.15,
                                                          scene.sky.clear_sky_temperature_c + 273.15, t_air]))
         through = np.exp(-extinction * distance)
         land = (0.95 * land_l + 0.05 * clear_l) * through + air_l * (1.0 - through)
         image[mask] = share * land + (1.0 - share) * image[mask]
-    from seacam.sim.frame import LABELS
-
     labels[cover >= 0.5] = LABELS["land"]
     return view
 

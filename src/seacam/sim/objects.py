@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 
-
 from seacam.sim.ice import melt_ponds
 from seacam.sim.scene import COLOURS, Part, SceneObject
 

@@ -29,12 +29,12 @@ from seacam.geometry import (
     sphere_point_ned,
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
-from seacam.sim.coast import Terrain
 from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
+from seacam.terrain.dsm import Dsm
 
 __all__ = ["SeaState", "Sky", "Haze", "Vibration", "Track", "PoseTable", "SceneObject", "Part", "SeaScene",
-           "sea_point_ned", "OBJECT_CLASSES", "ICE_CLASSES", "PERSON_POSES", "COLOURS"]
+           "Terrain", "sea_point_ned", "OBJECT_CLASSES", "ICE_CLASSES", "TERRAIN_COLOURS", "PERSON_POSES", "COLOURS"]
 
 OBJECT_CLASSES = ("boat", "pallet", "person", "buoy", "ice", "brash", "polygon")
 ICE_CLASSES = ("ice", "brash")  # labelled ice in the label mask
@@ -81,6 +81,24 @@ class Haze:
 
     visibility_km: float = 30.0
     rgb: tuple = (0.7, 0.75, 0.8)
+
+
+TERRAIN_COLOURS = {  # linear reflectance in R, G, B
+    "rock": (0.16, 0.15, 0.13), "vegetation": (0.05, 0.09, 0.035), "tundra": (0.12, 0.11, 0.07),
+    "snow": (0.8, 0.82, 0.86),
+}
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """A coast: the DSM (its drawn surface), the land's colour (linear RGB) and its
+    temperature; ``shading`` (rows, cols) the per-cell brightness of sun shading and
+    texture, mean ~1 (:func:`seacam.sim.coast.terrain_shading`); drawn by :mod:`seacam.sim.coast`."""
+
+    dsm: Dsm
+    rgb: tuple = TERRAIN_COLOURS["rock"]
+    temperature_c: float = 12.0
+    shading: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)

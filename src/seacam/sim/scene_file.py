@@ -22,26 +22,27 @@ from seacam.geometry import (
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
-from seacam.sim.coast import TERRAIN_COLOURS, Terrain, land_view, read_terrain_dsm, terrain_shading
-from seacam.sim.sensor import SensorModel
+from seacam.sim.coast import land_view, read_terrain_dsm, terrain_shading
 from seacam.sim.ice import MAX_COVERAGE, MAX_PIECES, brash_pieces
-from seacam.sim.sun import sun_position_deg
-from seacam.sim.video import CODECS, Compression
-
 from seacam.sim.scene import (
     COLOURS,
     OBJECT_CLASSES,
     PERSON_POSES,
+    TERRAIN_COLOURS,
     Haze,
     PoseTable,
     SceneObject,
     SeaScene,
     SeaState,
     Sky,
+    Terrain,
     Track,
     Vibration,
     sea_point_ned,
 )
+from seacam.sim.sensor import SensorModel
+from seacam.sim.sun import sun_position_deg
+from seacam.sim.video import CODECS, Compression
 
 __all__ = ["parse_scene", "load_scene", "scene_names", "check_sees_sea"]
 

@@ -23,8 +23,8 @@ from seacam.errors import BadInputError
 from seacam.io import atomic_write_bytes, atomic_write_text, dumps_json
 from seacam.io.batch import BatchOptions, BatchResult, Item, Table, run_batch
 from seacam.io.manifest import Manifest
-from seacam.sim.render import SceneRenderer
 from seacam.sim import video
+from seacam.sim.render import SceneRenderer
 from seacam.sim.scene import SeaScene
 from seacam.sim.truth import coco_dataset, frame_names, frame_truth
 

@@ -284,7 +284,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
                    + air_l * (1.0 - through) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
-    draw_land(scene, camera, radiance, labels, views, coverage, "thermal")  # hook: seacam.sim.coast
+    draw_land(scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,
                           ffc_interval_s=scene.ffc_interval_s, netd_k=scene.netd_k)
     if pattern is None:
