@@ -242,3 +242,18 @@ def test_frame_truth_names_the_dsm_and_counts_the_land(ring, tmp_path):
     truth = read_frame_truth(tmp_path / "frame_000000.json")
     assert truth["terrain"]["dsm"] == "closed-form ring"
     assert truth["terrain"]["land_px"] == int((truth.labels() == LABELS["land"]).sum()) > 1000
+
+
+def test_an_object_behind_the_ridge_is_hidden_in_the_image_and_its_truth(ring):
+    # a 20 m square, 15 m high block at 3.6 km in the view's azimuth, beyond the ridge (crest
+    # at 2.5 km): below the skyline and above the ridge's foot, so the land hides it; on
+    # open sea it shows
+    n, e = 3600.0 * math.cos(math.radians(30.0)), 3600.0 * math.sin(math.radians(30.0))
+    square = [[n - 10, e - 10], [n + 10, e - 10], [n + 10, e + 10], [n - 10, e + 10]]
+    scene = parse_scene(SCENE + f"[[objects]]\nclass = 'polygon'\noutline_m = {square}\nheight_m = 15.0\n")
+    open_sea = SceneRenderer(scene).render(0)
+    assert len(open_sea.views) == 1 and open_sea.coverage[0][2].sum() > 10.0
+    assert (open_sea.labels == LABELS["object"]).any()
+    coast = SceneRenderer(with_ring(scene, ring)).render(0)
+    assert len(coast.views) == 1 and coast.coverage[0][2].sum() < 1e-6
+    assert not (coast.labels == LABELS["object"]).any()

@@ -13,7 +13,8 @@ every rise sees past the terrain (the sea beyond the DSM, or sky) and keeps what
 sea renderer drew. Land is decided at pixel centres, and on its outline (pixels whose
 neighbour differs) from 4 x 4 samples per pixel: the fraction of land blends with what
 is behind it, and a pixel at least half land is ``land`` in the label mask. An object
-nearer than the land in a pixel stays in front of it.
+nearer than the land in a pixel stays in front of it; one farther is hidden by it, in
+the image and in its truth (its coverage, area and mask are what the land leaves).
 
 Land radiance: visible, the terrain's colour (``rgb``: rock, vegetation, ...) times the
 sun shading and texture of :mod:`seacam.sim.skyline`'s terrain (Lambert by the DSM's
@@ -196,9 +197,12 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
         if window.size == 0:
             continue
         rows, cols = slice(row0, row0 + window.shape[0]), slice(col0, col0 + window.shape[1])
-        foot = obj.foot_ned - camera.position_ned
-        ground = math.hypot(foot[0], foot[1])  # nearer than the land in its pixels: in front
-        cover[rows, cols] *= 1.0 - window * (view.distance_m[rows, cols] > ground)
+        # the object's nearest point (its world outline: ice and polygons have no foot)
+        ground = float(np.hypot(*(obj.world_outline_ne - camera.position_ned[:2]).T).min())
+        behind = view.distance_m[rows, cols] < ground
+        hidden = view.coverage[rows, cols] * behind  # land in front of the object
+        cover[rows, cols] *= 1.0 - window * ~behind  # the object in front of the land
+        window *= 1.0 - hidden  # in place: the truth's coverage (area, mask) is what is seen
     mask = cover > 0
     if not mask.any():
         return view
