@@ -115,7 +115,11 @@ def register_sea(app: typer.Typer) -> None:
 
         rows = []
         for name in scene_names():
-            scene = load_scene(name)
+            try:
+                scene = load_scene(name)
+            except BadInputError as error:  # e.g. a coast whose DSM is in a data folder not here
+                rows.append({"name": name, "unavailable": f"{error.field}: {error.problem}"})
+                continue
             k = scene.camera.intrinsics
             rows.append({"name": name, "kind": scene.kind, "frames": scene.frames, "camera": scene.camera.name,
                          "size_px": [k.width, k.height], "description": scene.description})
@@ -123,7 +127,10 @@ def register_sea(app: typer.Typer) -> None:
             typer.echo(dumps_json(rows))
             return
         for row in rows:
-            typer.echo(f"{row['name']:<16} {row['kind']:<8} {row['frames']:>5} frames  {row['description']}")
+            if "unavailable" in row:
+                typer.echo(f"{row['name']:<16} unavailable here: {row['unavailable']}")
+            else:
+                typer.echo(f"{row['name']:<16} {row['kind']:<8} {row['frames']:>5} frames  {row['description']}")
 
     @app.command("render")
     def render_command(
@@ -135,7 +142,8 @@ def register_sea(app: typer.Typer) -> None:
         seed: Optional[int] = opt.number_option(None, "--seed", "Seed of every random draw (default: the scene's); "
                                                 "the same seed gives the same bytes.", 0, 2**63 - 1),
         force: bool = opt.force_option(),
-        video: Optional[Path] = typer.Option(None, "--video", help="Also write an MP4 of the frames.",
+        video: Optional[Path] = typer.Option(None, "--video", help="Also write an MP4 of the frames (8 bit; thermal "
+                                             "mapped by the first frame's 0.5-99.5 % grey levels).",
                                              metavar="FILE.mp4", dir_okay=False),
         json_out: bool = opt.json_option(),
     ) -> None:

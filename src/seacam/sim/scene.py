@@ -30,11 +30,14 @@ from seacam.geometry import (
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.sim.sensor import SensorModel
+from seacam.sim.video import Compression
+from seacam.terrain.dsm import Dsm
 
 __all__ = ["SeaState", "Sky", "Haze", "Vibration", "Track", "PoseTable", "SceneObject", "Part", "SeaScene",
-           "sea_point_ned", "OBJECT_CLASSES", "PERSON_POSES", "COLOURS"]
+           "Terrain", "sea_point_ned", "OBJECT_CLASSES", "ICE_CLASSES", "TERRAIN_COLOURS", "PERSON_POSES", "COLOURS"]
 
-OBJECT_CLASSES = ("boat", "pallet", "person", "buoy", "ice", "polygon")
+OBJECT_CLASSES = ("boat", "pallet", "person", "buoy", "ice", "brash", "polygon")
+ICE_CLASSES = ("ice", "brash")  # labelled ice in the label mask
 PERSON_POSES = ("floating", "swimming", "upright")
 COLOURS = {  # linear reflectance in R, G, B
     "red": (0.55, 0.04, 0.03), "yellow": (0.75, 0.6, 0.05), "orange": (0.8, 0.25, 0.03), "white": (0.8, 0.8, 0.78),
@@ -78,6 +81,24 @@ class Haze:
 
     visibility_km: float = 30.0
     rgb: tuple = (0.7, 0.75, 0.8)
+
+
+TERRAIN_COLOURS = {  # linear reflectance in R, G, B
+    "rock": (0.16, 0.15, 0.13), "vegetation": (0.05, 0.09, 0.035), "tundra": (0.12, 0.11, 0.07),
+    "snow": (0.8, 0.82, 0.86),
+}
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """A coast: the DSM (its drawn surface), the land's colour (linear RGB) and its
+    temperature; ``shading`` (rows, cols) the per-cell brightness of sun shading and
+    texture, mean ~1 (:func:`seacam.sim.coast.terrain_shading`); drawn by :mod:`seacam.sim.coast`."""
+
+    dsm: Dsm
+    rgb: tuple = TERRAIN_COLOURS["rock"]
+    temperature_c: float = 12.0
+    shading: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -143,7 +164,9 @@ class SceneObject:
     ``cls`` one of OBJECT_CLASSES; position of its foot at time 0, its heading (its
     length along it), drift (speed and the direction it drifts to); ``size_m``
     (length, width, height) overriding the class's; ``poses`` a person's sequence,
-    one every ``pose_period_s``; ``outline_m`` the polygon of ice and user polygons.
+    one every ``pose_period_s``; ``outline_m`` the polygon of ice and user polygons (a
+    brash piece's: offsets from its foot); ``melt_pond_fraction`` of a floe's dry top
+    covered by melt ponds.
     """
 
     cls: str
@@ -159,6 +182,7 @@ class SceneObject:
     outline_m: np.ndarray | None = None
     delta_t_k: float | None = None
     name: str = ""
+    melt_pond_fraction: float = 0.0
 
     def foot_ne(self, time_s: float) -> tuple[float, float]:
         drift = math.radians(self.drift_to_deg)
@@ -198,6 +222,8 @@ class SeaScene:
     netd_k: float = 0.05
     counts_per_k: float = 60.0
     fixed_pattern_k: float = 0.6
+    compression: Compression | None = None  # video compression of each frame (None: raw)
+    terrain: Terrain | None = None  # a coast's DSM (None: open sea)
     frame: LocalFrame = field(init=False, repr=False)
 
     def __post_init__(self):

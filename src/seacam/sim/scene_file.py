@@ -10,6 +10,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import shapely
 from scipy.spatial.transform import Rotation
 
 from seacam.errors import BadInputError
@@ -21,23 +22,27 @@ from seacam.geometry import (
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
 from seacam.io import read_csv_rows
-from seacam.sim.sensor import SensorModel
-from seacam.sim.sun import sun_position_deg
-
+from seacam.sim.coast import land_view, read_terrain_dsm, terrain_shading
+from seacam.sim.ice import MAX_COVERAGE, MAX_PIECES, brash_pieces
 from seacam.sim.scene import (
     COLOURS,
     OBJECT_CLASSES,
     PERSON_POSES,
+    TERRAIN_COLOURS,
     Haze,
     PoseTable,
     SceneObject,
     SeaScene,
     SeaState,
     Sky,
+    Terrain,
     Track,
     Vibration,
     sea_point_ned,
 )
+from seacam.sim.sensor import SensorModel
+from seacam.sim.sun import sun_position_deg
+from seacam.sim.video import CODECS, Compression
 
 __all__ = ["parse_scene", "load_scene", "scene_names", "check_sees_sea"]
 
@@ -107,7 +112,6 @@ class _Fields:
             raise self.bad(key, "must be a list of [north_m, east_m] pairs") from None
         if array.ndim != 2 or array.shape[1] != 2 or len(array) < 3 or not np.isfinite(array).all():
             raise self.bad(key, "must be a list of at least 3 [north_m, east_m] pairs")
-        import shapely
 
         polygon = shapely.Polygon(array)
         if not polygon.is_valid or polygon.area <= 0:
@@ -171,11 +175,15 @@ def _parse_camera(fields: _Fields, base: Path | None, kind_default: str):
         exposure_s=fields.number("exposure_ms", 10.0, 0.0, 10000.0) / 1000.0,
         rolling_shutter_s=fields.number("rolling_shutter_ms", 0.0, 0.0, 1000.0) / 1000.0,
     )
-    thermal = {"netd_k": fields.number("netd_mk", 50.0, 0.0, 5000.0) / 1000.0,
+    settings = {"netd_k": fields.number("netd_mk", 50.0, 0.0, 5000.0) / 1000.0,
                "counts_per_k": fields.number("counts_per_k", 60.0, 0.01, 10000.0, positive=True),
                "ffc_interval_s": fields.number("ffc_interval_s", 90.0, 0.0, 1e6),
                "fixed_pattern_k": fields.number("fixed_pattern_k", 0.6, 0.0, 50.0)}
-    return spec, kind, sensor, thermal
+    if fields.has("compression"):
+        c = fields.table_of("compression")
+        settings["compression"] = Compression(c.text("codec", "mjpeg", CODECS), c.integer("quality", 75, 1, 100))
+        c.done()
+    return spec, kind, sensor, settings
 
 
 def _angle_amplitude(fields: _Fields, spec: CameraSpec) -> float:
@@ -241,12 +249,14 @@ def _parse_path(fields: _Fields, spec: CameraSpec, frame: LocalFrame, base: Path
     return track
 
 
-def _parse_object(f: _Fields) -> list[SceneObject]:
+def _parse_object(f: _Fields, seed) -> list[SceneObject]:
     cls = f.text("class")
     if cls is None:
         raise f.bad("class", f"missing (one of {', '.join(OBJECT_CLASSES)})")
     if cls not in OBJECT_CLASSES:
         raise f.bad("class", f"must be one of {', '.join(OBJECT_CLASSES)}, got {cls!r}")
+    if cls == "brash":
+        return _brash_field(f, seed)
     size = None
     if any(f.has(k) for k in ("length_m", "width_m", "height_m", "diameter_m")):
         if cls == "buoy":
@@ -269,6 +279,8 @@ def _parse_object(f: _Fields) -> list[SceneObject]:
         else:
             poses = (f.text("pose", "floating", PERSON_POSES),)
     outline = None
+    if cls != "ice" and f.has("melt_pond_fraction"):
+        raise f.bad("melt_pond_fraction", "only ice floes have melt ponds")
     if cls in ("ice", "polygon"):
         if not f.has("outline_m"):
             raise f.bad("outline_m", "missing (a list of [north_m, east_m] vertices)")
@@ -288,9 +300,38 @@ def _parse_object(f: _Fields) -> list[SceneObject]:
         size_m=size, colour=_colour(f, "colour", ""), poses=poses,
         pose_period_s=f.number("pose_period_s", 20.0, 0.0, 1e6, positive=True),
         outline_m=outline, delta_t_k=f.number("delta_t_k", None, -100.0, 200.0), name=f.text("name", cls),
+        melt_pond_fraction=f.number("melt_pond_fraction", 0.0, 0.0, 0.8),
     )
     f.done()
     return [obj]
+
+
+def _brash_field(f: _Fields, seed) -> list[SceneObject]:
+    """``class = "brash"``: a field of small pieces in a polygon (seacam.sim.ice)."""
+    if not f.has("outline_m"):
+        raise f.bad("outline_m", "missing (the field's polygon: a list of [north_m, east_m] vertices)")
+    outline = f.polygon("outline_m")
+    coverage = f.number("coverage", 0.3, 0.0, MAX_COVERAGE, positive=True)
+    size = f.numbers("piece_size_m", 2, (0.3, 2.0))
+    if not 0.05 <= size[0] <= size[1] <= 20.0:
+        raise f.bad("piece_size_m", f"must be [smallest, largest] with 0.05 <= smallest <= largest <= 20, got "
+                                    f"{list(size)}")
+    alpha = f.number("size_exponent", 2.0, 0.0, 5.0)
+    height = f.number("height_m", 0.1, 0.0, 5.0)
+    drift = f.number("drift_mps", 0.0, 0.0, 10.0)
+    drift_to = f.number("drift_to_deg", 0.0, -360.0, 360.0)
+    name = f.text("name", "brash")
+    f.done()
+    field_area = shapely.Polygon(outline).area
+    if coverage * field_area / (0.4 * size[0] ** 2) > MAX_PIECES:
+        raise f.bad("coverage", f"would need more than {MAX_PIECES} pieces of {size[0]:g} m in a field of "
+                                f"{field_area:.0f} m^2: a smaller field or larger pieces")
+    pieces = brash_pieces(outline, coverage, size, alpha, height, seed, drift, drift_to, name)
+    reached = sum(shapely.Polygon(p.outline_m).area for p in pieces) / field_area
+    if reached < 0.95 * coverage:
+        raise f.bad("coverage", f"the pieces jam at {reached:.2f} of the field, short of {coverage:g}: ask for less "
+                                "or a wider piece_size_m")
+    return pieces
 
 
 def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
@@ -303,6 +344,7 @@ def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
         raise f.bad("radius_m", "must be [min, max] with 0 < min <= max")
     drift = f.number("drift_mps", 0.0, 0.0, 10.0)
     drift_to = f.number("drift_to_deg", 0.0, -360.0, 360.0)
+    ponds = f.number("melt_pond_fraction", 0.0, 0.0, 0.8)
     f.done()
     rng = np.random.default_rng([seed, 104729])
     floes, placed = [], []
@@ -319,8 +361,30 @@ def _ice_field(f: _Fields, seed: int) -> list[SceneObject]:
         outline = np.column_stack([n + radii * np.cos(angles), e + radii * np.sin(angles)])
         placed.append((n, e, r))
         floes.append(SceneObject("ice", 0.0, 0.0, drift_mps=drift, drift_to_deg=drift_to, outline_m=outline,
-                                 size_m=(0.0, 0.0, 0.3), name=f"floe {len(floes)}"))
+                                 size_m=(0.0, 0.0, 0.3), name=f"floe {len(floes)}", melt_pond_fraction=ponds))
     return floes
+
+
+def _parse_terrain(f: _Fields, base: Path | None, source: str, sea: SeaState, sun_elevation_deg: float,
+                   sun_azimuth_deg: float, seed: int) -> Terrain:
+    """``[terrain]``: a coast's DSM, the land's colour and temperature."""
+    value = f.text("dsm")
+    if value is None:
+        raise f.bad("dsm", "missing (a DSM file: GeoTIFF or SRTM .hgt, beside the scene or in the data folder's dem/)")
+    dsm = read_terrain_dsm(value, base, source)
+    colour = f.table.get("colour", "rock")
+    f.used.add("colour")
+    if isinstance(colour, str):
+        if colour not in TERRAIN_COLOURS:
+            raise f.bad("colour", f"must be one of {', '.join(TERRAIN_COLOURS)} or [r, g, b], got {colour!r}")
+        rgb = TERRAIN_COLOURS[colour]
+    else:
+        rgb = f.numbers("colour", 3)
+        if not all(0 <= v <= 1 for v in rgb):
+            raise f.bad("colour", f"must be in [0, 1], got {list(rgb)}")
+    temperature = f.number("temperature_c", sea.temperature_c + 4.0, -60.0, 80.0)
+    f.done()
+    return Terrain(dsm, rgb, temperature, terrain_shading(dsm, sun_elevation_deg, sun_azimuth_deg, seed))
 
 
 def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) -> SeaScene:
@@ -340,7 +404,7 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
         raise f.bad("start_time", f"must be an ISO 8601 time like 2017-06-15T12:00:00Z, got {when_text!r}") from None
     if when.tzinfo is None:
         when = when.replace(tzinfo=timezone.utc)
-    spec, kind, sensor, thermal = _parse_camera(f.table_of("camera"), base, "visible")
+    spec, kind, sensor, settings = _parse_camera(f.table_of("camera"), base, "visible")
     frame = LocalFrame(lat, lon, 0.0)
     radius = local_radius_m(lat)
     path = _parse_path(f.table_of("path"), spec, frame, base, radius)
@@ -377,9 +441,12 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
                 rgb=_colour(haze_f, "rgb", Haze.rgb))
     haze_f.done()
     seed = f.integer("seed", 0, 0, 2**63)
+    terrain = None
+    if f.has("terrain"):
+        terrain = _parse_terrain(f.table_of("terrain"), base, source, sea, elevation, azimuth, seed)
     objects = []
-    for item in f.list_of("objects"):
-        objects += _parse_object(item)
+    for i, item in enumerate(f.list_of("objects")):
+        objects += _parse_object(item, [seed, 7727, i])
     for item in f.list_of("ice_field"):
         objects += _ice_field(item, seed + len(objects))
     frames = f.integer("frames", 100, 1, 10**7)
@@ -391,22 +458,31 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
                      sun_azimuth_deg=azimuth, sky=sky, haze=haze, objects=tuple(objects),
                      refraction=f.number("refraction", DEFAULT_REFRACTION, -1.0, 0.99),
                      description=f.text("description", ""), source=source, seed=seed,
-                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), **thermal)
+                     frame_offset=f.integer("frame_offset", 0, 0, 10**9), terrain=terrain, **settings)
     f.done()
     check_sees_sea(scene)
     return scene
 
 
 def check_sees_sea(scene: SeaScene) -> None:
-    """BadInputError if the camera of frame 0 sees no sea at all (it looks only at the sky)."""
+    """BadInputError naming the scene and its camera if the camera of frame 0 sees no sea
+    at all: it looks only at the sky, or (with a coast) only at land and sky."""
     camera = scene.camera_at(scene.frame_time_s(0), 0)
     k = camera.intrinsics
-    uu, vv = np.meshgrid(np.linspace(0, k.width - 1, 17), np.linspace(0, k.height - 1, 17))
-    hits = camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))
-    if not np.isfinite(hits[:, 0]).any():
+    if scene.terrain is None:
+        uu, vv = np.meshgrid(np.linspace(0, k.width - 1, 17), np.linspace(0, k.height - 1, 17))
+        sea = np.isfinite(camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))[:, 0])
+        what = "the whole image is sky"
+    else:
+        land = land_view(scene.terrain, camera).mask
+        uu, vv = np.meshgrid(np.arange(k.width, dtype=float), np.arange(k.height, dtype=float))
+        sea = np.isfinite(camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]))[:, 0]) & ~land.ravel()
+        what = f"the image is {100.0 * land.mean():.0f} % land and the rest sky"
+    if not sea.any():
         yaw, pitch, roll = camera.attitude_deg
-        raise BadInputError("path.camera_attitude_deg", f"the camera sees no sea in frame 0 (pitch {pitch:.1f} deg, "
-                            f"altitude {camera.altitude_m:.0f} m): the whole image is sky", scene.source)
+        raise BadInputError("path.camera_attitude_deg", f"the camera sees no sea in frame 0 of scene {scene.name!r} "
+                            f"(camera {scene.camera.source}, pitch {pitch:.1f} deg, altitude {camera.altitude_m:.0f} "
+                            f"m): {what}", scene.source)
 
 
 # ----------------------------------------------------------------------------- the built-in scenes

@@ -20,6 +20,7 @@ from numba import njit
 from scipy.special import ndtri
 
 from seacam.geometry.earth import horizon_distance_m
+from seacam.sim.coast import draw_land
 from seacam.sim.frame import (
     LABELS,
     composite,
@@ -28,7 +29,7 @@ from seacam.sim.frame import (
     object_views,
     sea_labels,
 )
-from seacam.sim.scene import SeaScene
+from seacam.sim.scene import ICE_CLASSES, SeaScene
 from seacam.sim.shading import (
     SAFE_FASTMATH,
     fresnel_lut,
@@ -169,8 +170,9 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         distance = float(np.linalg.norm(view.foot_ned - camera.position_ned))
         transmission = math.exp(-extinction * distance)
         colours = [np.asarray(p.rgb) * light * transmission + haze * (1 - transmission) for p in view.parts]
-        label = LABELS["ice"] if view.obj.cls == "ice" else LABELS["object"]
+        label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
+    draw_land(scene, camera, image, labels, views, coverage, "visible", light)  # hook: seacam.sim.coast
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
     shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
     raw = replace(scene.sensor, noise_draw="stream").apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
