@@ -84,10 +84,10 @@ def trusted_r2(intrinsics, distortion) -> float:
 def distort(x, y, k1, k2, p1, p2, k3):
     """Ideal normalised (x, y) -> distorted normalised (OpenCV's Brown-Conrady model)."""
     r2 = x * x + y * y
-    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-    return xd, yd
+    # x radial + 2 p1 x y + p2 (r2 + 2 x^2) and its y twin, with the shared factor
+    # radial + 2 (p1 y + p2 x) taken out: fewer operations, the same polynomial
+    common = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3)) + 2.0 * (p1 * y + p2 * x)
+    return x * common + p2 * r2, y * common + p1 * r2
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -189,6 +189,14 @@ def _sin_cos_ratios(x2):
     return sine, cosine
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
+def _sqrt_excess_ratio(t2):
+    """(sqrt(1 + t^2) - 1) / t^2 from t^2 (binomial series, to t^14), exact to rounding
+    for t <= 1/16: a point's height over a sphere without a square root."""
+    return 1.0 / 2.0 + t2 * (-1.0 / 8.0 + t2 * (1.0 / 16.0 + t2 * (-5.0 / 128.0 + t2 * (7.0 / 256.0 + t2 * (
+        -21.0 / 1024.0 + t2 * (33.0 / 2048.0 + t2 * (-429.0 / 32768.0)))))))
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, height_, inv_):
     """Points (columns ``bn``, ``be``, ``bd``: NED over a sphere of radius ``r_from``
@@ -219,7 +227,8 @@ def _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_,
         a = _atan_ratio(t2)
         x2 = ratio * ratio * t2 * a * a  # (the arc angle on the new sphere)^2
         x2_[j], a_[j] = x2, ratio * a * inv  # new arc angle / old horizontal distance
-        height_[j] = 0.0 if on_sphere else math.sqrt(h2 + vertical * vertical) - r_from
+        # height = vertical sqrt(1 + t^2) - r_from = -d + (h2 / vertical) (sqrt(1 + t^2) - 1) / t^2
+        height_[j] = 0.0 if on_sphere else h2 * inv * _sqrt_excess_ratio(t2) - d
         ok[j] = ok[j] & (not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0))
     for j in range(size):
         x2, height = x2_[j], height_[j]
@@ -346,11 +355,11 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
 def _chord_step(x, y, xd, yd, i11, i12, i22, k1, k2, p1, p2, k3):
-    """One step of the chord method (Newton with the Jacobian's inverse ``i`` kept from
-    the start) and the residual (L1) at the point it started from."""
+    """One step of the chord method (Newton with a fixed approximate inverse ``i`` of the
+    Jacobian) towards distort(x, y) = (xd, yd)."""
     ex, ey = distort(x, y, k1, k2, p1, p2, k3)
     fx, fy = ex - xd, ey - yd
-    return x - (i11 * fx + i12 * fy), y - (i12 * fx + i22 * fy), abs(fx) + abs(fy)
+    return x - (i11 * fx + i12 * fy), y - (i12 * fx + i22 * fy)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -376,30 +385,29 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
     for j in range(size):
         yd = (bv[j] - cy) * ify
         xd = (bu[j] - cx - skew * yd) * ifx
-        # the radial polynomial's inverse series (Drap & Lefevre 2016) less the first-order
-        # tangential terms: within ~1e-7 of the root for a lens like the thesis cameras'
+        # the start: the radial polynomial's inverse series less the first-order
+        # tangential terms (within ~1e-7 of the root for a lens like the thesis cameras'),
+        # with distort's shared factor taken out
         rd2 = xd * xd + yd * yd
         inverse = 1.0 + rd2 * (a1 + rd2 * (a2 + rd2 * a3))
-        x = xd * inverse - (2.0 * p1 * xd * yd + p2 * (rd2 + 2.0 * xd * xd))
-        y = yd * inverse - (p1 * (rd2 + 2.0 * yd * yd) + 2.0 * p2 * xd * yd)
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        slope = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
-        j11 = radial + 2.0 * x * x * slope + 2.0 * p1 * y + 6.0 * p2 * x
-        j12 = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y
-        j22 = radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x
-        inv = 1.0 / (j11 * j22 - j12 * j12)
-        i11, i12, i22 = j22 * inv, -j12 * inv, j11 * inv
-        # the first step, with the radial polynomial already evaluated at the start
-        fx = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd
-        fy = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd
-        dx, dy = i11 * fx + i12 * fy, i12 * fx + i22 * fy
-        i11_[j], i12_[j], i22_[j] = i11, i12, i22
-        xd_[j], yd_[j], bx[j], by[j], step_[j] = xd, yd, x - dx, y - dy, abs(dx) + abs(dy)
+        common = inverse - 2.0 * (p1 * yd + p2 * xd)
+        # the chord: the start's own Jacobian (d start / d distorted), an inverse of the
+        # lens's Jacobian near the root without a division
+        slope = a1 + rd2 * (2.0 * a2 + 3.0 * a3 * rd2)
+        i11_[j] = common + 2.0 * xd * (xd * slope - 2.0 * p2)
+        i12_[j] = 2.0 * (xd * (yd * slope - p1) - p2 * yd)
+        i22_[j] = common + 2.0 * yd * (yd * slope - 2.0 * p1)
+        xd_[j], yd_[j] = xd, yd
+        bx[j], by[j] = xd * common - p2 * rd2, yd * common - p1 * rd2
+    # two chord steps, one loop each (short loops: the processor overlaps many pixels)
     for j in range(size):
-        x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
-        first, second = step_[j], abs(x - bx[j]) + abs(y - by[j])
-        bx[j], by[j] = x, y
+        x, y = bx[j], by[j]
+        bx[j], by[j] = _chord_step(x, y, xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        step_[j] = abs(bx[j] - x) + abs(by[j] - y)
+    for j in range(size):
+        x, y = bx[j], by[j]
+        bx[j], by[j] = _chord_step(x, y, xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        first, second = step_[j], abs(bx[j] - x) + abs(by[j] - y)
         fine[j] = (second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second))
 
 
