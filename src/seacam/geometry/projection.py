@@ -339,7 +339,10 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
             keep = (Z > 0.0) & (x * x + y * y < r2_max)
             bu[j] = fx * xd + skew * yd + cx if keep else np.nan
             bv[j] = fy * yd + cy if keep else np.nan
-        for j in range(size):
+        n_bad = 0
+        for j in range(size if refract else 0):  # a count (vectorised), so that the usual block skips the loop below
+            n_bad += not fine[j]
+        for j in range(size if n_bad else 0):
             if fine[j]:
                 continue
             n_slow += 1
