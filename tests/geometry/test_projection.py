@@ -193,3 +193,67 @@ def test_search_kernel_projects_skew_as_opencv():
                      lens_array(SKEWED, LENS), 1e-6, u, v)
     expected = opencv_pixels(in_camera, SKEWED, LENS)
     assert np.allclose(np.column_stack([u[0], v[0]]), expected, atol=1e-8, rtol=0)
+
+
+def test_wide_lens_settles_every_pixel_in_the_vectorised_pass():
+    """A wide angle with all five coefficients (dji-fc350, corners at r = 1.0): the series
+    start is 2e-2 off in the corners, so the fixed chord steps leave most pixels
+    unsettled; the vectorised Newton polish settles every one of them (none falls to the
+    scalar pass), and the sea points lie on OpenCV's rays."""
+    spec = replace(load_camera("dji-fc350"), distortion=LENS)
+    camera = Camera.from_pose(spec, 63.0, 9.0, 150.0, camera_attitude(40.0, -89.0, 5.0), refraction=0.0)
+    k = spec.intrinsics
+    u, v = np.meshgrid(np.arange(0.0, k.width, 7.0), np.arange(0.0, k.height, 7.0))
+    pixels = np.ascontiguousarray(np.column_stack([u.ravel(), v.ravel()]))
+    points = np.empty((len(pixels), 3))
+    slow = back_project_kernel(pixels, camera._ned_from_camera, camera._apparent_position(),
+                               camera.effective_radius_m, camera.radius_m, camera.effective_radius_m, False,
+                               camera._lens, points)
+    assert slow == 0
+    assert np.isfinite(points).all()
+    rays = camera.ned_from_camera.apply(np.column_stack([opencv_normalized(pixels, k, LENS), np.ones(len(pixels))]))
+    along = points - camera.position_ned
+    cross = np.linalg.norm(np.cross(along, rays), axis=1) / np.linalg.norm(rays, axis=1)
+    assert cross.max() < 1e-9 * np.linalg.norm(along, axis=1).max()
+    assert np.abs(camera.project_ned(points) - pixels).max() < 1e-9
+
+
+def test_thesis_lens_settles_in_the_fixed_chord_steps():
+    """The benchmark's lens on the table 3.1 camera: the start and its own Jacobian
+    settle every pixel in two chord steps (no Newton polish, no scalar pass) to 1e-11 px."""
+    spec = replace(load_camera("lumix-gf6-45mm"), distortion=Distortion(-0.05, 0.01, 0.0005, -0.0005, 0.0))
+    camera = Camera.from_pose(spec, 69.6, 18.9, 120.0, camera_attitude(30.0, -35.0, 1.0))
+    k = spec.intrinsics
+    u, v = np.meshgrid(np.arange(0.0, k.width, 11.0), np.arange(0.0, k.height, 11.0))
+    pixels = np.ascontiguousarray(np.column_stack([u.ravel(), v.ravel()]))
+    points = np.empty((len(pixels), 3))
+    slow = back_project_kernel(pixels, camera._ned_from_camera, camera._apparent_position(),
+                               camera.effective_radius_m, camera.radius_m, camera.effective_radius_m, True,
+                               camera._lens, points)
+    assert slow == 0
+    finite = np.isfinite(points[:, 0])
+    assert finite.mean() > 0.9
+    assert np.abs(camera.project_ned(points[finite]) - pixels[finite]).max() < 1e-10
+    assert np.allclose(spec.distortion.undistort(pixels, k), opencv_normalized(pixels, k, spec.distortion),
+                       atol=1e-13, rtol=0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.0, 0.95), st.floats(0.0, 360.0), st.floats(-500.0, 12000.0), st.floats(-0.5, 0.9))
+def test_refraction_series_height_is_exact(arc_fraction, azimuth_deg, height_m, refraction):
+    """The kernels' refraction of a point at any height (the height from its binomial
+    series, no square root) within the series' arcs (1/16 rad on both spheres) is the
+    closed-form effective-earth point to 1e-8 m, both ways."""
+    from seacam.geometry.earth import effective_radius_m, local_radius_m, sphere_point_ned
+    from seacam.geometry.projection import rescale_kernel
+
+    radius = local_radius_m(63.0)
+    r_eff = effective_radius_m(radius, refraction)
+    distance_m = arc_fraction * min(radius, r_eff) / 16.0
+    true = sphere_point_ned(distance_m, math.radians(azimuth_deg), height_m, radius)[None]
+    apparent = sphere_point_ned(distance_m, math.radians(azimuth_deg), height_m, r_eff)[None]
+    out = np.empty((1, 3))
+    assert rescale_kernel(np.ascontiguousarray(true), radius, r_eff, out) == 0  # the series, not libm
+    assert np.allclose(out, apparent, atol=1e-8, rtol=0)
+    assert rescale_kernel(np.ascontiguousarray(apparent), r_eff, radius, out) == 0
+    assert np.allclose(out, true, atol=1e-8, rtol=0)

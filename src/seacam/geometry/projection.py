@@ -51,6 +51,7 @@ _FMA = {"contract"}
 _SERIES_LIMIT2 = 1.0 / 256.0  # (1/16 rad, 400 km)^2: the series below are exact to rounding inside it
 _CONVERGED = 1e-14  # normalised units: 4e-11 px on a 4000 px focal length
 _NEWTON_STEPS = 100
+_POLISH_STEPS = 3  # vectorised Newton steps for the pixels the fixed chord steps leave unsettled
 _BLOCK = 256  # points per block: the kernels' column buffers stay in L1
 
 
@@ -372,7 +373,9 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
     polynomial (less the tangential terms to first order), then two chord
     steps (Newton with the Jacobian kept from the start: a contraction). ``fine`` False
     unless the steps contract and the error bound of a contraction, s2^2 / (s1 - s2) for
-    steps s1, s2, is at most 1e-14: the caller redoes those pixels with Newton's method.
+    steps s1, s2, is at most 1e-14; the pixels that fail take up to three Newton steps
+    (vectorised, the same test on their last two steps), and the caller redoes those
+    still unsettled with Newton's method one by one.
     One short loop per step, so that the processor overlaps many pixels (``xd_`` ...
     ``step_`` are scratch columns)."""
     ifx, ify, cx, cy, skew = 1.0 / lens[0], 1.0 / lens[1], lens[2], lens[3], lens[4]
@@ -412,6 +415,27 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
         bx[j], by[j] = _chord_step(x, y, xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
         first, second = step_[j], abs(bx[j] - x) + abs(by[j] - y)
         fine[j] = (second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second))
+        step_[j] = second
+    n_bad = 0
+    for j in range(size):  # a count (vectorised), so that the usual block skips the polish
+        n_bad += not fine[j]
+    # a strong lens (a wide angle's corners): the pixels the chord did not settle take
+    # Newton steps (the Jacobian at each), vectorised over the block, before any of them
+    # falls to the scalar pass
+    for _ in range(_POLISH_STEPS):
+        if n_bad == 0:
+            break
+        n_bad = 0
+        for j in range(size):
+            x, y, first = bx[j], by[j], step_[j]
+            nx, ny, _ = _newton_step(x, y, xd_[j], yd_[j], k1, k2, p1, p2, k3)
+            second = abs(nx - x) + abs(ny - y)
+            settled = fine[j]
+            bx[j] = x if settled else nx
+            by[j] = y if settled else ny
+            step_[j] = first if settled else second
+            fine[j] = settled | ((second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second)))
+            n_bad += not fine[j]
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
