@@ -22,7 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 __all__ = [
     "LENS_SIZE",
@@ -53,6 +54,24 @@ _CONVERGED = 1e-14  # normalised units: 4e-11 px on a 4000 px focal length
 _NEWTON_STEPS = 100
 _POLISH_STEPS = 3  # vectorised Newton steps for the pixels the fixed chord steps leave unsettled
 _BLOCK = 256  # points per block: the kernels' column buffers stay in L1
+
+
+@intrinsic
+def _wide_vectors(typingctx):
+    """Let LLVM use the CPU's widest vectors (512 bits with AVX-512) in the function that
+    calls this: LLVM prefers 256 bits on Intel's AVX-512 parts unless a function asks
+    (its attribute ``prefer-vector-width``). The same operations on more lanes at once,
+    the same results; no effect on a CPU without AVX-512."""
+    def codegen(context, builder, signature, args):
+        # llvmlite checks attribute names against a fixed list that lacks LLVM's
+        # key="value" attributes; the set underneath writes it into the IR as given (and
+        # should llvmlite change that, the kernels keep LLVM's default width)
+        attributes = builder.function.attributes
+        if isinstance(attributes, set):
+            set.add(attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return types.void(), codegen
 
 
 def lens_array(intrinsics, distortion, r2_max: float | None = None) -> np.ndarray:
@@ -209,6 +228,7 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, heigh
     (height 0, known without a square root). Two short loops (the arc angle, then its sine
     and cosine) so that the processor overlaps many points' polynomial chains; ``x2_``,
     ``a_``, ``height_``, ``inv_`` are scratch columns."""
+    _wide_vectors()
     for j in range(size):
         inv_[j] = 1.0 / (r_from - bd[j])
     _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_)
@@ -218,6 +238,7 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, heigh
 def _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_):
     """:func:`_rescale_block` given ``inv_``, the column of 1 / (r_from - down) (the
     back-projection has it from the sphere intersection's division)."""
+    _wide_vectors()
     ratio = r_from / r_to
     for j in range(size):
         n, e, d = bn[j], be[j], bd[j]
@@ -262,6 +283,7 @@ def rescale_kernel(points, r_from, r_to, out):
     (true earth -> effective earth) and its inverse, the map every refraction in seacam
     uses (:func:`seacam.geometry.earth.refract_ned`). Returns how many points the scalar
     pass (libm) redid."""
+    _wide_vectors()
     bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     s1, s2, s3, s4 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     fine = np.empty(_BLOCK, dtype=np.bool_)
@@ -285,6 +307,7 @@ def rescale_kernel(points, r_from, r_to, out):
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def distort_kernel(normalized, lens, out):
     """Ideal normalised (N, 2) -> observed pixels (N, 2) into ``out``; NaN beyond r2_max."""
+    _wide_vectors()
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
     for i in range(normalized.shape[0]):
@@ -311,6 +334,7 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
     ``origin`` (3,) is the camera's apparent position. NaN behind the camera or beyond
     the lens's trusted radius. Returns how many points the scalar pass redid.
     """
+    _wide_vectors()
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
     m = camera_from_ned
@@ -378,6 +402,7 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
     still unsettled with Newton's method one by one.
     One short loop per step, so that the processor overlaps many pixels (``xd_`` ...
     ``step_`` are scratch columns)."""
+    _wide_vectors()
     ifx, ify, cx, cy, skew = 1.0 / lens[0], 1.0 / lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3 = lens[5], lens[6], lens[7], lens[8], lens[9]
     if k1 == 0.0 and k2 == 0.0 and p1 == 0.0 and p2 == 0.0 and k3 == 0.0:  # a pinhole: K^-1 only
@@ -485,6 +510,7 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     earth to the true one. NaN where the ray misses the sea or no ray reaches the pixel.
     Returns how many pixels the scalar pass redid.
     """
+    _wide_vectors()
     r = ned_from_camera
     m = (r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2])
     o0, o1, o2 = origin[0], origin[1], origin[2]
