@@ -9,7 +9,9 @@ curved sea and refraction (k = 0.13); ``*_pinhole`` are the same without distort
 peer is CameraTransform's ``imageFromSpace`` and ``spaceFromImage(Z=0)`` on a flat plane
 without distortion (its rectilinear camera; the harder comparison for seacam), on the
 same pixels in the same chunks. Both run single-threaded (numba's kernels are serial;
-BLAS/OpenMP/OpenCV threads set to 1).
+BLAS/OpenMP/OpenCV threads set to 1); each figure is the best of five rounds, the rounds
+alternating between seacam and the peer (on a shared machine the best round is the one
+least disturbed, for both).
 
 The peer is optional. CameraTransform's own requirements pull ``opencv-python``, which
 would shadow the ``opencv-contrib-python-headless`` seacam needs (cv2.bgsegm), so the
@@ -116,7 +118,7 @@ def main():
     peer = peer_camera(spec)
     if peer is not None:
         cases["peer"] = (peer.imageFromSpace, lambda p: peer.spaceFromImage(p, Z=0))
-    rates, points = timings(cases, pixels, repeats=3)
+    rates, points = timings(cases, pixels, repeats=5)
     for label, camera in cameras.items():
         forward, back = rates[label]
         error = np.abs(chunked(camera.project_ned, points[label]) - pixels).max(axis=1)

@@ -10,11 +10,14 @@ inner loop, which turns thousands of candidate attitudes, builds eq. 3.7's matri
 
 Scalar kernels (``@njit``, called from other kernels): :func:`distort`, :func:`undistort`,
 :func:`camera_to_pixel`, :func:`pixel_to_normalized`. Array kernels (``*_kernel``) fill
-preallocated outputs; each is one fused loop that LLVM vectorises (no transcendental
-function in the common path: refraction maps a point between two spheres with short
-series for the arc angle, exact to rounding for arcs up to 1/16 rad, 400 km; longer
-arcs and slowly converging pixels are redone by a scalar pass with libm and up to 100
-Newton steps).
+preallocated outputs, in blocks of 256 points taken through short loops over columns
+that LLVM vectorises (with AVX-512 where the CPU has it: :func:`_wide_vectors`). No
+transcendental function and no branch in the common path: refraction maps a point
+between two spheres with short series for the arc angle and the height, exact to
+rounding for arcs up to 1/16 rad, 400 km; undistortion takes two chord steps from the
+inverse series with that series' own Jacobian, then, for the pixels a strong lens leaves
+unsettled, up to three Newton steps; longer arcs and pixels still unsettled are redone by
+a scalar pass with libm and up to 100 Newton steps.
 """
 
 from __future__ import annotations
@@ -394,8 +397,9 @@ def _chord_step(x, y, xd, yd, i11, i12, i22, k1, k2, p1, p2, k3):
 def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22_, step_):
     """:func:`pixel_to_normalized` for ``size`` pixels (columns ``bu``, ``bv``) in a fixed
     number of steps, into ``bx``, ``by``: start at the inverse series of the radial
-    polynomial (less the tangential terms to first order), then two chord
-    steps (Newton with the Jacobian kept from the start: a contraction). ``fine`` False
+    polynomial (less the tangential terms to first order), then two chord steps with
+    the start's own Jacobian d start / d distorted (an inverse of the lens's Jacobian
+    near the root, without a division). ``fine`` False
     unless the steps contract and the error bound of a contraction, s2^2 / (s1 - s2) for
     steps s1, s2, is at most 1e-14; the pixels that fail take up to three Newton steps
     (vectorised, the same test on their last two steps), and the caller redoes those
