@@ -195,6 +195,19 @@ def test_search_kernel_projects_skew_as_opencv():
     assert np.allclose(np.column_stack([u[0], v[0]]), expected, atol=1e-8, rtol=0)
 
 
+def back_project_grid(camera, step_px):
+    """Every ``step_px``-th pixel of the image back-projected by the kernel: the pixels,
+    their sea points and how many pixels the kernel's scalar pass redid."""
+    k = camera.intrinsics
+    u, v = np.meshgrid(np.arange(0.0, k.width, step_px), np.arange(0.0, k.height, step_px))
+    pixels = np.ascontiguousarray(np.column_stack([u.ravel(), v.ravel()]))
+    points = np.empty((len(pixels), 3))
+    slow = back_project_kernel(pixels, camera._ned_from_camera, camera._apparent_position(),
+                               camera.effective_radius_m, camera.radius_m, camera.effective_radius_m,
+                               camera.refraction != 0.0, camera._lens, points)
+    return pixels, points, slow
+
+
 def test_wide_lens_settles_every_pixel_in_the_vectorised_pass():
     """A wide angle with all five coefficients (dji-fc350, corners at r = 1.0): the series
     start is 2e-2 off in the corners, so the fixed chord steps leave most pixels
@@ -203,12 +216,7 @@ def test_wide_lens_settles_every_pixel_in_the_vectorised_pass():
     spec = replace(load_camera("dji-fc350"), distortion=LENS)
     camera = Camera.from_pose(spec, 63.0, 9.0, 150.0, camera_attitude(40.0, -89.0, 5.0), refraction=0.0)
     k = spec.intrinsics
-    u, v = np.meshgrid(np.arange(0.0, k.width, 7.0), np.arange(0.0, k.height, 7.0))
-    pixels = np.ascontiguousarray(np.column_stack([u.ravel(), v.ravel()]))
-    points = np.empty((len(pixels), 3))
-    slow = back_project_kernel(pixels, camera._ned_from_camera, camera._apparent_position(),
-                               camera.effective_radius_m, camera.radius_m, camera.effective_radius_m, False,
-                               camera._lens, points)
+    pixels, points, slow = back_project_grid(camera, 7.0)
     assert slow == 0
     assert np.isfinite(points).all()
     rays = camera.ned_from_camera.apply(np.column_stack([opencv_normalized(pixels, k, LENS), np.ones(len(pixels))]))
@@ -224,12 +232,7 @@ def test_thesis_lens_settles_in_the_fixed_chord_steps():
     spec = replace(load_camera("lumix-gf6-45mm"), distortion=Distortion(-0.05, 0.01, 0.0005, -0.0005, 0.0))
     camera = Camera.from_pose(spec, 69.6, 18.9, 120.0, camera_attitude(30.0, -35.0, 1.0))
     k = spec.intrinsics
-    u, v = np.meshgrid(np.arange(0.0, k.width, 11.0), np.arange(0.0, k.height, 11.0))
-    pixels = np.ascontiguousarray(np.column_stack([u.ravel(), v.ravel()]))
-    points = np.empty((len(pixels), 3))
-    slow = back_project_kernel(pixels, camera._ned_from_camera, camera._apparent_position(),
-                               camera.effective_radius_m, camera.radius_m, camera.effective_radius_m, True,
-                               camera._lens, points)
+    pixels, points, slow = back_project_grid(camera, 11.0)
     assert slow == 0
     finite = np.isfinite(points[:, 0])
     assert finite.mean() > 0.9
