@@ -10,11 +10,14 @@ inner loop, which turns thousands of candidate attitudes, builds eq. 3.7's matri
 
 Scalar kernels (``@njit``, called from other kernels): :func:`distort`, :func:`undistort`,
 :func:`camera_to_pixel`, :func:`pixel_to_normalized`. Array kernels (``*_kernel``) fill
-preallocated outputs; each is one fused loop that LLVM vectorises (no transcendental
-function in the common path: refraction maps a point between two spheres with short
-series for the arc angle, exact to rounding for arcs up to 1/16 rad, 400 km; longer
-arcs and slowly converging pixels are redone by a scalar pass with libm and up to 100
-Newton steps).
+preallocated outputs, in blocks of 256 points taken through short loops over columns
+that LLVM vectorises (with AVX-512 where the CPU has it: :func:`_wide_vectors`). No
+transcendental function and no branch in the common path: refraction maps a point
+between two spheres with short series for the arc angle and the height, exact to
+rounding for arcs up to 1/16 rad, 400 km; undistortion takes two chord steps from the
+inverse series with that series' own Jacobian, then, for the pixels a strong lens leaves
+unsettled, up to three Newton steps; longer arcs and pixels still unsettled are redone by
+a scalar pass with libm and up to 100 Newton steps.
 """
 
 from __future__ import annotations
@@ -22,7 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 __all__ = [
     "LENS_SIZE",
@@ -51,7 +55,26 @@ _FMA = {"contract"}
 _SERIES_LIMIT2 = 1.0 / 256.0  # (1/16 rad, 400 km)^2: the series below are exact to rounding inside it
 _CONVERGED = 1e-14  # normalised units: 4e-11 px on a 4000 px focal length
 _NEWTON_STEPS = 100
+_POLISH_STEPS = 3  # vectorised Newton steps for the pixels the fixed chord steps leave unsettled
 _BLOCK = 256  # points per block: the kernels' column buffers stay in L1
+
+
+@intrinsic
+def _wide_vectors(typingctx):
+    """Let LLVM use the CPU's widest vectors (512 bits with AVX-512) in the function that
+    calls this: LLVM prefers 256 bits on Intel's AVX-512 parts unless a function asks
+    (its attribute ``prefer-vector-width``). The same operations on more lanes at once,
+    the same results; no effect on a CPU without AVX-512."""
+    def codegen(context, builder, signature, args):
+        # llvmlite checks attribute names against a fixed list that lacks LLVM's
+        # key="value" attributes; the set underneath writes it into the IR as given (and
+        # should llvmlite change that, the kernels keep LLVM's default width)
+        attributes = builder.function.attributes
+        if isinstance(attributes, set):
+            set.add(attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return types.void(), codegen
 
 
 def lens_array(intrinsics, distortion, r2_max: float | None = None) -> np.ndarray:
@@ -84,10 +107,10 @@ def trusted_r2(intrinsics, distortion) -> float:
 def distort(x, y, k1, k2, p1, p2, k3):
     """Ideal normalised (x, y) -> distorted normalised (OpenCV's Brown-Conrady model)."""
     r2 = x * x + y * y
-    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-    return xd, yd
+    # x radial + 2 p1 x y + p2 (r2 + 2 x^2) and its y twin, with the shared factor
+    # radial + 2 (p1 y + p2 x) taken out: fewer operations, the same polynomial
+    common = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3)) + 2.0 * (p1 * y + p2 * x)
+    return x * common + p2 * r2, y * common + p1 * r2
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -189,6 +212,14 @@ def _sin_cos_ratios(x2):
     return sine, cosine
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
+def _sqrt_excess_ratio(t2):
+    """(sqrt(1 + t^2) - 1) / t^2 from t^2 (binomial series, to t^14), exact to rounding
+    for t <= 1/16: a point's height over a sphere without a square root."""
+    return 1.0 / 2.0 + t2 * (-1.0 / 8.0 + t2 * (1.0 / 16.0 + t2 * (-5.0 / 128.0 + t2 * (7.0 / 256.0 + t2 * (
+        -21.0 / 1024.0 + t2 * (33.0 / 2048.0 + t2 * (-429.0 / 32768.0)))))))
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, height_, inv_):
     """Points (columns ``bn``, ``be``, ``bd``: NED over a sphere of radius ``r_from``
@@ -200,6 +231,7 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, heigh
     (height 0, known without a square root). Two short loops (the arc angle, then its sine
     and cosine) so that the processor overlaps many points' polynomial chains; ``x2_``,
     ``a_``, ``height_``, ``inv_`` are scratch columns."""
+    _wide_vectors()
     for j in range(size):
         inv_[j] = 1.0 / (r_from - bd[j])
     _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_)
@@ -209,6 +241,7 @@ def _rescale_block(bn, be, bd, size, r_from, r_to, on_sphere, ok, x2_, a_, heigh
 def _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_, a_, height_):
     """:func:`_rescale_block` given ``inv_``, the column of 1 / (r_from - down) (the
     back-projection has it from the sphere intersection's division)."""
+    _wide_vectors()
     ratio = r_from / r_to
     for j in range(size):
         n, e, d = bn[j], be[j], bd[j]
@@ -219,7 +252,8 @@ def _rescale_block_inv(bn, be, bd, inv_, size, r_from, r_to, on_sphere, ok, x2_,
         a = _atan_ratio(t2)
         x2 = ratio * ratio * t2 * a * a  # (the arc angle on the new sphere)^2
         x2_[j], a_[j] = x2, ratio * a * inv  # new arc angle / old horizontal distance
-        height_[j] = 0.0 if on_sphere else math.sqrt(h2 + vertical * vertical) - r_from
+        # height = vertical sqrt(1 + t^2) - r_from = -d + (h2 / vertical) (sqrt(1 + t^2) - 1) / t^2
+        height_[j] = 0.0 if on_sphere else h2 * inv * _sqrt_excess_ratio(t2) - d
         ok[j] = ok[j] & (not (t2 >= _SERIES_LIMIT2 or x2 >= _SERIES_LIMIT2 or vertical <= 0.0))
     for j in range(size):
         x2, height = x2_[j], height_[j]
@@ -252,6 +286,7 @@ def rescale_kernel(points, r_from, r_to, out):
     (true earth -> effective earth) and its inverse, the map every refraction in seacam
     uses (:func:`seacam.geometry.earth.refract_ned`). Returns how many points the scalar
     pass (libm) redid."""
+    _wide_vectors()
     bn, be, bd = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     s1, s2, s3, s4 = np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK), np.empty(_BLOCK)
     fine = np.empty(_BLOCK, dtype=np.bool_)
@@ -275,6 +310,7 @@ def rescale_kernel(points, r_from, r_to, out):
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def distort_kernel(normalized, lens, out):
     """Ideal normalised (N, 2) -> observed pixels (N, 2) into ``out``; NaN beyond r2_max."""
+    _wide_vectors()
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
     for i in range(normalized.shape[0]):
@@ -301,6 +337,7 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
     ``origin`` (3,) is the camera's apparent position. NaN behind the camera or beyond
     the lens's trusted radius. Returns how many points the scalar pass redid.
     """
+    _wide_vectors()
     fx, fy, cx, cy, skew = lens[0], lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3, r2_max = lens[5], lens[6], lens[7], lens[8], lens[9], lens[10]
     m = camera_from_ned
@@ -330,7 +367,10 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
             keep = (Z > 0.0) & (x * x + y * y < r2_max)
             bu[j] = fx * xd + skew * yd + cx if keep else np.nan
             bv[j] = fy * yd + cy if keep else np.nan
-        for j in range(size):
+        n_bad = 0
+        for j in range(size if refract else 0):  # a count (vectorised), so that the usual block skips the loop below
+            n_bad += not fine[j]
+        for j in range(size if n_bad else 0):
             if fine[j]:
                 continue
             n_slow += 1
@@ -346,23 +386,27 @@ def project_kernel(points, camera_from_ned, origin, radius_m, effective_radius_m
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA, inline="always")
 def _chord_step(x, y, xd, yd, i11, i12, i22, k1, k2, p1, p2, k3):
-    """One step of the chord method (Newton with the Jacobian's inverse ``i`` kept from
-    the start) and the residual (L1) at the point it started from."""
+    """One step of the chord method (Newton with a fixed approximate inverse ``i`` of the
+    Jacobian) towards distort(x, y) = (xd, yd)."""
     ex, ey = distort(x, y, k1, k2, p1, p2, k3)
     fx, fy = ex - xd, ey - yd
-    return x - (i11 * fx + i12 * fy), y - (i12 * fx + i22 * fy), abs(fx) + abs(fy)
+    return x - (i11 * fx + i12 * fy), y - (i12 * fx + i22 * fy)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
 def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22_, step_):
     """:func:`pixel_to_normalized` for ``size`` pixels (columns ``bu``, ``bv``) in a fixed
     number of steps, into ``bx``, ``by``: start at the inverse series of the radial
-    polynomial (less the tangential terms to first order), then two chord
-    steps (Newton with the Jacobian kept from the start: a contraction). ``fine`` False
+    polynomial (less the tangential terms to first order), then two chord steps with
+    the start's own Jacobian d start / d distorted (an inverse of the lens's Jacobian
+    near the root, without a division). ``fine`` False
     unless the steps contract and the error bound of a contraction, s2^2 / (s1 - s2) for
-    steps s1, s2, is at most 1e-14: the caller redoes those pixels with Newton's method.
+    steps s1, s2, is at most 1e-14; the pixels that fail take up to three Newton steps
+    (vectorised, the same test on their last two steps), and the caller redoes those
+    still unsettled with Newton's method one by one.
     One short loop per step, so that the processor overlaps many pixels (``xd_`` ...
     ``step_`` are scratch columns)."""
+    _wide_vectors()
     ifx, ify, cx, cy, skew = 1.0 / lens[0], 1.0 / lens[1], lens[2], lens[3], lens[4]
     k1, k2, p1, p2, k3 = lens[5], lens[6], lens[7], lens[8], lens[9]
     if k1 == 0.0 and k2 == 0.0 and p1 == 0.0 and p2 == 0.0 and k3 == 0.0:  # a pinhole: K^-1 only
@@ -376,31 +420,51 @@ def _undistort_block(bu, bv, size, lens, bx, by, fine, xd_, yd_, i11_, i12_, i22
     for j in range(size):
         yd = (bv[j] - cy) * ify
         xd = (bu[j] - cx - skew * yd) * ifx
-        # the radial polynomial's inverse series (Drap & Lefevre 2016) less the first-order
-        # tangential terms: within ~1e-7 of the root for a lens like the thesis cameras'
+        # the start: the radial polynomial's inverse series less the first-order
+        # tangential terms (within ~1e-7 of the root for a lens like the thesis cameras'),
+        # with distort's shared factor taken out
         rd2 = xd * xd + yd * yd
         inverse = 1.0 + rd2 * (a1 + rd2 * (a2 + rd2 * a3))
-        x = xd * inverse - (2.0 * p1 * xd * yd + p2 * (rd2 + 2.0 * xd * xd))
-        y = yd * inverse - (p1 * (rd2 + 2.0 * yd * yd) + 2.0 * p2 * xd * yd)
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        slope = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
-        j11 = radial + 2.0 * x * x * slope + 2.0 * p1 * y + 6.0 * p2 * x
-        j12 = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y
-        j22 = radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x
-        inv = 1.0 / (j11 * j22 - j12 * j12)
-        i11, i12, i22 = j22 * inv, -j12 * inv, j11 * inv
-        # the first step, with the radial polynomial already evaluated at the start
-        fx = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd
-        fy = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd
-        dx, dy = i11 * fx + i12 * fy, i12 * fx + i22 * fy
-        i11_[j], i12_[j], i22_[j] = i11, i12, i22
-        xd_[j], yd_[j], bx[j], by[j], step_[j] = xd, yd, x - dx, y - dy, abs(dx) + abs(dy)
+        common = inverse - 2.0 * (p1 * yd + p2 * xd)
+        # the chord: the start's own Jacobian (d start / d distorted), an inverse of the
+        # lens's Jacobian near the root without a division
+        slope = a1 + rd2 * (2.0 * a2 + 3.0 * a3 * rd2)
+        i11_[j] = common + 2.0 * xd * (xd * slope - 2.0 * p2)
+        i12_[j] = 2.0 * (xd * (yd * slope - p1) - p2 * yd)
+        i22_[j] = common + 2.0 * yd * (yd * slope - 2.0 * p1)
+        xd_[j], yd_[j] = xd, yd
+        bx[j], by[j] = xd * common - p2 * rd2, yd * common - p1 * rd2
+    # two chord steps, one loop each (short loops: the processor overlaps many pixels)
     for j in range(size):
-        x, y, _ = _chord_step(bx[j], by[j], xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
-        first, second = step_[j], abs(x - bx[j]) + abs(y - by[j])
-        bx[j], by[j] = x, y
+        x, y = bx[j], by[j]
+        bx[j], by[j] = _chord_step(x, y, xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        step_[j] = abs(bx[j] - x) + abs(by[j] - y)
+    for j in range(size):
+        x, y = bx[j], by[j]
+        bx[j], by[j] = _chord_step(x, y, xd_[j], yd_[j], i11_[j], i12_[j], i22_[j], k1, k2, p1, p2, k3)
+        first, second = step_[j], abs(bx[j] - x) + abs(by[j] - y)
         fine[j] = (second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second))
+        step_[j] = second
+    n_bad = 0
+    for j in range(size):  # a count (vectorised), so that the usual block skips the polish
+        n_bad += not fine[j]
+    # a strong lens (a wide angle's corners): the pixels the chord did not settle take
+    # Newton steps (the Jacobian at each), vectorised over the block, before any of them
+    # falls to the scalar pass
+    for _ in range(_POLISH_STEPS):
+        if n_bad == 0:
+            break
+        n_bad = 0
+        for j in range(size):
+            x, y, first = bx[j], by[j], step_[j]
+            nx, ny, _ = _newton_step(x, y, xd_[j], yd_[j], k1, k2, p1, p2, k3)
+            second = abs(nx - x) + abs(ny - y)
+            settled = fine[j]
+            bx[j] = x if settled else nx
+            by[j] = y if settled else ny
+            step_[j] = first if settled else second
+            fine[j] = settled | ((second <= 0.5 * first) & (second * second <= _CONVERGED * (first - second)))
+            n_bad += not fine[j]
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FMA)
@@ -450,6 +514,7 @@ def back_project_kernel(pixels, ned_from_camera, origin, sphere_radius_m, radius
     earth to the true one. NaN where the ray misses the sea or no ray reaches the pixel.
     Returns how many pixels the scalar pass redid.
     """
+    _wide_vectors()
     r = ned_from_camera
     m = (r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2])
     o0, o1, o2 = origin[0], origin[1], origin[2]
