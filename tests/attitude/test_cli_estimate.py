@@ -226,6 +226,8 @@ def test_rejected_attitude_is_a_failed_frame_not_a_row(scene, capsys):
     captured = capsys.readouterr()
     assert code == 2, captured
     assert "photo0.png" in captured.err and "attitude rejected" in captured.err
+    # the reason names the flag that sets the limit, never the config field behind it
+    assert "--max-residual-px" in captured.err and "max_residual_px" not in captured.err
     assert captured.err.count("\n") == 1
     assert read_rows(out) == []
     good = scene["folder"] / "good.csv"

@@ -60,7 +60,7 @@ def test_upside_down_photo_is_rejected(scene):
     photo, camera = _photo(scene, GOOD[0])
     estimate = estimate_attitude(detect_skyline(photo.image[::-1, ::-1].copy()), elements, camera,
                                  init=_guess(GOOD[0]))
-    assert estimate.verdict == "rejected" and "max_residual_px" in estimate.verdict_reason
+    assert estimate.verdict == "rejected" and "--max-residual-px" in estimate.verdict_reason
 
 
 def test_wrong_altitude_is_rejected(scene):

@@ -427,12 +427,13 @@ class AttitudeEstimator(RefinementMixin):
         reject_px = max(c.max_residual_px, c.max_residual_ratio * expected)
         doubt_px = max(c.doubtful_residual_px, c.doubtful_residual_ratio * expected)
         if residual > reject_px and median > doubt_px / 2:
-            rejected.append(f"residual {residual:.2f} px > {reject_px:.2f} px (max_residual_px "
-                            f"{c.max_residual_px:g}, {c.max_residual_ratio:g} x the expected {expected:.2f}; "
+            # the user's flag, not the field: this reason is what the command prints
+            rejected.append(f"residual {residual:.2f} px > {reject_px:.2f} px (--max-residual-px "
+                            f"{c.max_residual_px:g}, or {c.max_residual_ratio:g} x the expected {expected:.2f}; "
                             f"median {median:.2f} px)")
         elif residual > doubt_px:
-            doubtful.append(f"residual {residual:.2f} px > {doubt_px:.2f} px (doubtful_residual_px "
-                            f"{c.doubtful_residual_px:g}, {c.doubtful_residual_ratio:g} x the expected "
+            doubtful.append(f"residual {residual:.2f} px > {doubt_px:.2f} px (the larger of "
+                            f"{c.doubtful_residual_px:g} px and {c.doubtful_residual_ratio:g} x the expected "
                             f"{expected:.2f}; median {median:.2f} px)")
         if above_share > c.max_above_frame_share:
             rejected.append(f"{above_share:.0%} of the synthetic skyline is in the image where the terrain "
