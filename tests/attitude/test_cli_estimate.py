@@ -233,3 +233,28 @@ def test_rejected_attitude_is_a_failed_frame_not_a_row(scene, capsys):
     good = scene["folder"] / "good.csv"
     assert main(base_args(scene, good) + [str(scene["images"][0])]) == 0
     assert [r["verdict"] for r in read_rows(good)] == ["ok"]
+
+
+@pytest.mark.parametrize("method, reason", [
+    ("threshold", "attitude rejected: the image is"),
+    # auto takes a sea line there, which no attitude matches with the terrain's elements
+    ("auto", "meets the detected one in only"),
+])
+def test_upside_down_photo_is_rejected(scene, capsys, method, reason):
+    """The first photo turned upside down: the estimate (roll -15 deg, residual 8 px, yaw
+    not unique) was only doubtful, the residual being within what the DSM's cell allows;
+    the sky side of its skyline is rougher than the ground side, so it is rejected: exit 2
+    with its reason, no row."""
+    upside_down = scene["folder"] / "upside_down.png"
+    cv2.imwrite(str(upside_down), cv2.imread(str(scene["images"][0]), cv2.IMREAD_UNCHANGED)[::-1, ::-1])
+    out = scene["folder"] / f"upside_down_{method}.csv"
+    args = base_args(scene, out)
+    args[args.index("--method") + 1] = method
+    code = main(args + [str(upside_down)])
+    captured = capsys.readouterr()
+    assert code == 2, captured
+    assert captured.err.count("\n") == 1 and "upside_down.png" in captured.err
+    assert reason in captured.err
+    if method == "threshold":
+        assert "rougher above the skyline than below it" in captured.err
+    assert read_rows(out) == []

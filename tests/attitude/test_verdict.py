@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from seacam.attitude.estimator.estimate import AttitudeGuess, EstimateConfig, estimate_attitude
-from seacam.attitude.skyline import detect_skyline
+from seacam.attitude.skyline import SkylineDetectConfig, detect_skyline
 from seacam.errors import BadInputError
 from seacam.geometry import camera_attitude, crs_to_geodetic, load_camera
 from seacam.geometry.camera import Camera
@@ -83,17 +83,12 @@ def test_dsm_of_another_place_is_rejected(scene, real_data):
     assert estimate.verdict == "rejected" and "residual" in estimate.verdict_reason
 
 
-@pytest.mark.parametrize("attitude", [
-    GOOD[0], GOOD[1],
-    # 0.27 deg roll error, residual 6 px against the 6 px the DSM's 30 m cell allows 3-5 km
-    # off: the residual cannot tell it from a real photo's; its structure (the detector on
-    # nearer ridges over runs of columns) could. Known limitation, see docs/attitude.md.
-    pytest.param(GOOD[2], marks=pytest.mark.xfail(strict=True, reason="within the DSM's expected error")),
-])
+@pytest.mark.parametrize("attitude", GOOD[:3])
 def test_hazy_photos_are_not_ok(scene, attitude):
     """Haze of 0.25 / km: the far ridges fade into the sky and the thesis method follows
-    nearer ones, residuals 4-40 px: a residual beyond what the DSM's errors allow, or a
-    yaw that is no longer unique."""
+    nearer ones, residuals 4-40 px: a residual beyond what the DSM's errors allow, a yaw
+    that is no longer unique, or (GOOD[2]: 6.7 px against the 6 px the DSM's cell allows,
+    roll 0.27 deg off) a residual on a skyline whose contrast fades along it."""
     hazy = SkylineRenderer(scene[0], SkylineScene(haze_per_km=0.25))
     photo, camera = _photo(scene, attitude, hazy, seed=3)
     try:
@@ -103,6 +98,24 @@ def test_hazy_photos_are_not_ok(scene, attitude):
         return
     assert estimate.verdict in ("doubtful", "rejected")
     assert "residual" in estimate.verdict_reason or "yaw uniqueness" in estimate.verdict_reason
+
+
+def test_the_sides_of_a_detected_skyline(scene):
+    """What the detector measures for the verdict: the sky side is smooth (roughness ratio
+    below 1, above 1.5 upside down) and a clear skyline is clear everywhere (contrast
+    spread 0.6-0.9 here, 0.2-0.45 in haze of 0.25 / km)."""
+    hazy = SkylineRenderer(scene[0], SkylineScene(haze_per_km=0.25))
+    for attitude in GOOD[:3]:
+        photo, _ = _photo(scene, attitude)
+        clear = detect_skyline(photo.image, SkylineDetectConfig(method="threshold"))
+        assert clear.sky_roughness_ratio < 0.6 and clear.contrast_spread > 0.6
+        flipped = detect_skyline(photo.image[::-1, ::-1].copy(), SkylineDetectConfig(method="threshold"))
+        assert flipped.sky_roughness_ratio > 2.0
+        faded = detect_skyline(_photo(scene, attitude, hazy, seed=3)[0].image, SkylineDetectConfig(method="threshold"))
+        assert faded.contrast_spread < 0.45
+    csv_like = (clear.columns, clear.rows)
+    estimate = estimate_attitude(csv_like, scene[2], _photo(scene, GOOD[2])[1], init=_guess(GOOD[2]))
+    assert estimate.verdict == "ok"  # a skyline with no sides measured is judged without them
 
 
 def test_looking_down_with_the_terrain_above_the_frame_is_rejected(scene):

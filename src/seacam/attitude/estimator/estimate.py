@@ -399,7 +399,9 @@ class AttitudeEstimator(RefinementMixin):
         columns = np.asarray(getattr(skyline, "above_frame_columns", np.zeros(0)), dtype=np.float64)
         columns = np.round(columns[np.isfinite(columns)]).astype(int)
         above[columns[(columns >= 0) & (columns < width)]] = True
-        return {"skyline_share": float(np.isfinite(table.rows).mean()), "above": above}
+        return {"skyline_share": float(np.isfinite(table.rows).mean()), "above": above,
+                "sky_roughness_ratio": float(getattr(skyline, "sky_roughness_ratio", math.nan)),
+                "contrast_spread": float(getattr(skyline, "contrast_spread", math.nan))}
 
     def _quality(self, table, context, x, residual, n, observable, uniqueness) -> dict:
         """The verdict on a solution x (yaw, pitch, roll): see EstimateConfig."""
@@ -435,6 +437,14 @@ class AttitudeEstimator(RefinementMixin):
             doubtful.append(f"residual {residual:.2f} px > {doubt_px:.2f} px (the larger of "
                             f"{c.doubtful_residual_px:g} px and {c.doubtful_residual_ratio:g} x the expected "
                             f"{expected:.2f}; median {median:.2f} px)")
+        ratio, spread = context["sky_roughness_ratio"], context["contrast_spread"]
+        if ratio > c.max_sky_roughness_ratio:
+            rejected.append(f"the image is {ratio:.1f} x rougher above the skyline than below it "
+                            f"(> {c.max_sky_roughness_ratio:g}): no sky above it, the photo upside down?")
+        if residual > c.doubtful_residual_px and spread < c.min_contrast_spread:
+            doubtful.append(f"residual {residual:.2f} px on a skyline whose weakest tenth has "
+                            f"{spread:.2f} of the contrast of its strongest (< {c.min_contrast_spread:g}): "
+                            "haze, a far ridge faded and a nearer one followed?")
         if above_share > c.max_above_frame_share:
             rejected.append(f"{above_share:.0%} of the synthetic skyline is in the image where the terrain "
                             "is above the frame")

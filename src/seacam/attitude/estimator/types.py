@@ -63,7 +63,15 @@ class EstimateConfig:
     ``doubtful_points`` points were used, the detected skyline covers less than
     ``min_skyline_share`` of the width, yaw was kept with a uniqueness below
     ``doubtful_yaw_uniqueness``, or yaw is not unique on a skyline that is mostly land
-    (more than half of the points; on the open sea it cannot be).
+    (more than half of the points; on the open sea it cannot be). From the detected
+    skyline's sides (:class:`~seacam.attitude.skyline.types.DetectedSkyline`, measured by
+    the detector; a CSV skyline has neither): "rejected" when the image is rougher above
+    the skyline than below by more than ``max_sky_roughness_ratio`` (the sky side is not
+    sky: the photo is upside down, the estimate a fit of a mirrored skyline); "doubtful"
+    when the residual exceeds ``doubtful_residual_px`` on a skyline whose weakest tenth has
+    less than ``min_contrast_spread`` of the contrast of its strongest (haze: the far
+    ridges fade, the detector may have followed nearer ones, and the residual such a slip
+    leaves is no larger than what a coarse DSM allows).
     """
 
     global_step_deg: float = 1.0
@@ -94,6 +102,8 @@ class EstimateConfig:
     doubtful_yaw_uniqueness: float = 0.6
     max_above_frame_share: float = 0.1
     doubtful_points: int = 30
+    max_sky_roughness_ratio: float = 1.5
+    min_contrast_spread: float = 0.5
     min_skyline_share: float = 0.25
     detect_sigma_px: float = 0.5
     dsm_sigma_cells: float = 0.25
@@ -116,6 +126,8 @@ class EstimateConfig:
         in_range("doubtful_yaw_uniqueness", self.doubtful_yaw_uniqueness, 0.0, 1.0)
         in_range("max_above_frame_share", self.max_above_frame_share, 0.0, 1.0)
         in_range("min_skyline_share", self.min_skyline_share, 0.0, 1.0)
+        in_range("max_sky_roughness_ratio", self.max_sky_roughness_ratio, 0.0, 1e6)
+        in_range("min_contrast_spread", self.min_contrast_spread, 0.0, 1.0)
         in_range("detect_sigma_px", self.detect_sigma_px, 1e-3, 1e3)
         in_range("dsm_sigma_cells", self.dsm_sigma_cells, 0.0, 1e3)
         in_range("dsm_roughness_factor", self.dsm_roughness_factor, 0.0, 1e3)

@@ -14,7 +14,7 @@ import numpy as np
 from seacam.errors import BadInputError
 
 __all__ = ["to_grey", "band_grey", "grey_downscaled", "work_factor", "small_to_full",
-           "parabolic_peak", "refine_rows_full"]
+           "parabolic_peak", "refine_rows_full", "skyline_sides"]
 
 
 def _grey_float32(image: np.ndarray) -> np.ndarray:
@@ -185,3 +185,55 @@ def _half_level(profile: np.ndarray, peak_rows: np.ndarray, side: int) -> np.nda
 def band_grey(band: np.ndarray) -> np.ndarray:
     """A small (K, W[, C]) cut of an image as grey 0-1 float32 (K, W), unchecked."""
     return _grey_float32(band)
+
+
+SIDES_WIDTH_PX = 384   # the copy the sides of a skyline are described on
+SIDES_BAND_PX = (3, 25)  # rows of that copy above and below the line, nearest and farthest
+
+
+def skyline_sides(small: np.ndarray, factor: int, columns: np.ndarray, rows: np.ndarray) -> tuple[float, float]:
+    """What the two sides of a detected skyline say about it, for the estimator's verdict.
+
+    On a copy of the grey working image ``small`` (downscaled from full resolution by
+    ``factor``) brought to about :data:`SIDES_WIDTH_PX` wide, with the skyline's full-
+    resolution ``columns``, ``rows`` (M,):
+
+    - ``sky_roughness_ratio``: median |I - Gaussian(3 px)| in the rows 3-25 above the
+      line over that in the rows 3-25 below it. Sky is smooth and terrain or sea textured,
+      so it is well below 1 for a skyline with the sky above; above 1 the image is rougher
+      on the sky side: the photo is upside down (or no sky is there);
+    - ``contrast_spread``: the 10th percentile of the columns' contrast across the line
+      (|mean of 2-3 rows above - mean of 2-3 rows below|, 1 px blur) over its 90th: near 1
+      when the skyline is equally clear everywhere, low in haze, where the far ridges fade
+      into the sky (contrast falls as exp(-extinction x distance)) and a detector may
+      follow nearer ones.
+
+    Either is NaN where it cannot be measured (a band of fewer than 50 pixels, no contrast).
+    """
+    more = work_factor(small.shape[1], SIDES_WIDTH_PX)
+    copy = small if more == 1 else cv2.resize(
+        small[: (small.shape[0] // more) * more, : (small.shape[1] // more) * more],
+        (small.shape[1] // more, small.shape[0] // more), interpolation=cv2.INTER_AREA)
+    copy = np.ascontiguousarray(copy, dtype=np.float32)
+    scale = factor * more
+    at = np.arange(copy.shape[1])
+    line = (np.interp(small_to_full(at, scale), columns, rows) + 0.5) / scale - 0.5
+    rough = np.abs(copy - cv2.GaussianBlur(copy, (0, 0), 3.0))
+    r = np.arange(copy.shape[0])[:, None]
+    near, far = SIDES_BAND_PX
+    up = (r >= line - far) & (r <= line - near)
+    down = (r >= line + near) & (r <= line + far)
+    ratio = math.nan
+    if up.sum() >= 50 and down.sum() >= 50:
+        below = float(np.median(rough[down]))
+        ratio = float(np.median(rough[up])) / below if below > 0 else math.nan
+    blurred = cv2.GaussianBlur(copy, (0, 0), 1.0)
+
+    def band(offsets):
+        at_rows = np.clip(np.round(line[None, :] + np.asarray(offsets)[:, None]).astype(int), 0, copy.shape[0] - 1)
+        return blurred[at_rows, at[None, :]].mean(axis=0)
+
+    contrast = np.abs(band([-3, -2]) - band([2, 3]))
+    strongest = float(np.percentile(contrast, 90))
+    spread = float(np.percentile(contrast, 10)) / strongest if strongest > 0 else math.nan
+    return ratio, spread

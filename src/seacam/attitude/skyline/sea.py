@@ -43,6 +43,7 @@ from seacam.attitude.skyline.image import (
     grey_downscaled,
     parabolic_peak,
     refine_rows_full,
+    skyline_sides,
     small_to_full,
     work_factor,
 )
@@ -429,7 +430,9 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     inside = (fitted >= 0) & (fitted <= height - 1)
     if inside.sum() < 2:
         raise no_skyline(where)
-    return DetectedSkyline(columns[inside], fitted[inside], confidence[inside], "sea", quality)
+    sides = skyline_sides(small, factor, columns[inside], fitted[inside])
+    return DetectedSkyline(columns[inside], fitted[inside], confidence[inside], "sea", quality,
+                           sky_roughness_ratio=sides[0], contrast_spread=sides[1])
 
 
 def _inside_band(c: SeaCandidates, band, factor: int, small_width: int, width: int) -> np.ndarray:

@@ -8,7 +8,8 @@ import math
 import cv2
 import numpy as np
 
-from seacam.attitude.skyline.image import grey_downscaled, refine_rows_full, small_to_full, to_grey, work_factor
+from seacam.attitude.skyline.image import (grey_downscaled, refine_rows_full, skyline_sides, small_to_full, to_grey,
+                                          work_factor)
 from seacam.attitude.skyline.types import DetectedSkyline, SkylineDetectConfig, no_skyline
 from seacam.errors import BadInputError
 
@@ -153,8 +154,9 @@ def threshold_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDe
     else:
         keep_inside = np.ones(width, dtype=bool)
     keep = ~above_full & keep_inside
+    sides = skyline_sides(small, factor, columns[keep], rows[keep]) if keep.sum() >= 2 else (math.nan, math.nan)
     return DetectedSkyline(columns[keep], rows[keep], confidence[keep], "threshold",
-                           float(valid.sum() / max(in_frame, 1)), columns[above_full])
+                           float(valid.sum() / max(in_frame, 1)), columns[above_full], *sides)
 
 
 def _top_rows_full(image: np.ndarray, levels: tuple[float, float], depth: int,

@@ -38,6 +38,13 @@ class DetectedSkyline:
         Image columns where the terrain rises above the top edge (the top rows are already
         terrain): no skyline row there, but the inequality "the skyline is above row
         -0.5" (the top edge). These columns are not in ``columns``.
+    sky_roughness_ratio : float
+        The image's roughness just above the skyline over that just below it
+        (:func:`seacam.attitude.skyline.image.skyline_sides`): below 1 with the sky above,
+        above 1 upside down. NaN when not measured (a skyline read from a CSV).
+    contrast_spread : float
+        The weakest tenth of the columns' contrast across the skyline over the strongest
+        tenth's (low in haze). NaN when not measured.
     """
 
     columns: np.ndarray
@@ -46,6 +53,8 @@ class DetectedSkyline:
     method: str
     quality: float = 1.0
     above_frame_columns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sky_roughness_ratio: float = math.nan
+    contrast_spread: float = math.nan
 
     @property
     def above_frame_fraction(self) -> float:
