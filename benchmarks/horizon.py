@@ -7,7 +7,14 @@
    the mean over its columns of |detected - true row|; the figures are the mean of that and
    the fraction of images within 3 px. The sea ranker is learned from these images, so it
    is scored only on images it was not trained on: 5-fold cross-validation split by time
-   (contiguous blocks of the capture order, the ranker refitted per fold); ``--quick``: the stored ``even`` ranker on the 47 odd images.
+   (contiguous blocks of the capture order, the ranker refitted per fold); ``--quick``: the
+   stored ``even`` ranker on the 47 odd images. The default ``auto`` is scored the same way
+   beside them (it must do at least as well as the sea method: issue 9, item 3). Its
+   constants are not tuned on these images: the contrast spread a sea line needs to count
+   without the ranker's belief (0.3) sits above every line cut through a terrain skyline
+   in rendered mountain photos (<= 0.27), the step ratio (10) between the IR images' (<= 7.1)
+   and a sky gradient's over a rendered skyline (50), and the test of a rising thesis skyline takes
+   physical round figures (a quarter and half of the step, most of the columns).
 2. Speed and sub-pixel accuracy on a synthetic 4608 x 3464 photo (the table 3.1 sensor) of a
    known skyline (terrain under a sky gradient, noise 2 grey levels, blur 0.8 px), grey and
    BGR: the thesis method (the extraction the attitude estimator uses), the sea method and
@@ -112,7 +119,7 @@ def main(argv=None) -> dict:
     if args.quick:
         items = load_ir_horizons(IR_DATA)[1::2]
         ranker = load_rankers()["even"]
-        sea_err, base_err, sea_ms = [], [], []
+        sea_err, base_err, auto_err, auto_sea, sea_ms = [], [], [], [], []
         for item in items:
             start = time.perf_counter()
             s = sea_horizon(item.image, model=ranker)
@@ -120,13 +127,20 @@ def main(argv=None) -> dict:
             sea_err.append(skyline_error_px(s.columns, s.rows, item.truth_x, item.truth_y))
             b = threshold_skyline(item.image)
             base_err.append(skyline_error_px(b.columns, b.rows, item.truth_x, item.truth_y))
-        sea_err, base_err = np.asarray(sea_err), np.asarray(base_err)
+            a = detect_skyline(item.image, SkylineDetectConfig(method="auto"), model=ranker)
+            auto_err.append(skyline_error_px(a.columns, a.rows, item.truth_x, item.truth_y))
+            auto_sea.append(a.method == "sea")
+        sea_err, base_err, auto_err = np.asarray(sea_err), np.asarray(base_err), np.asarray(auto_err)
         ir = {"ir_horizon_mean_abs_err_px": round(float(sea_err.mean()), 3),
               "ir_horizon_median_abs_err_px": round(float(np.median(sea_err)), 3),
               "ir_horizon_within_3px_rate": round(float(np.mean(sea_err <= 3)), 4),
               "ir_horizon_baseline_mean_abs_err_px": round(float(base_err.mean()), 3),
               "ir_horizon_baseline_median_abs_err_px": round(float(np.median(base_err)), 3),
               "ir_horizon_baseline_within_3px_rate": round(float(np.mean(base_err <= 3)), 4),
+              "ir_horizon_auto_mean_abs_err_px": round(float(auto_err.mean()), 3),
+              "ir_horizon_auto_median_abs_err_px": round(float(np.median(auto_err)), 3),
+              "ir_horizon_auto_within_3px_rate": round(float(np.mean(auto_err <= 3)), 4),
+              "ir_horizon_auto_sea_fraction": round(float(np.mean(auto_sea)), 4),
               "ir_horizon_n_images": len(items), "ir_horizon_ms_per_image": round(float(np.mean(sea_ms)), 2)}
         scheme = "stored 'even' ranker on the 47 held-out odd images"
     else:

@@ -128,11 +128,40 @@ def test_roll_pitch_table_and_plot(images, tmp_path):
     assert picture is not None and picture.shape[:2] == (480, 640)
 
 
+@pytest.mark.parametrize("method", ["sea", "auto"])
+def test_attitude_limits_keep_the_horizon_off_a_cloud_edge(tmp_path, method):
+    """A straight bright cloud edge 60 px above the sea horizon (ir-640x480-7.5mm, 30 m up,
+    pitch -2, roll 2.5 deg) is the strongest line: without a prior the fit lands on it
+    (pitch off by ~8 deg); with --pitch-range-deg 3 --roll-range-deg 4 around level the
+    horizon is sought only where the dip and those attitudes put it."""
+    from test_horizon_prior import BAND_MAE_PX, _cloudy_sea
+
+    spec = load_camera("ir-640x480-7.5mm")
+    truth = Camera.from_pose(spec, 60.0, 0.0, 30.0, camera_attitude(0.0, -2.0, 2.5))
+    image, _ = _cloudy_sea(truth, 60.0, np.random.default_rng(11))
+    path = tmp_path / "cloudy.png"
+    cv2.imwrite(str(path), image)
+    pixel_deg = float(np.degrees(spec.intrinsics.pixel_angle_rad()))
+    common = ["attitude", "horizon", str(path), "--method", method, "--camera", "ir-640x480-7.5mm",
+              "--altitude-m", "30", "--lat-deg", "60", "--json"]
+    free = run(common + ["--out", str(tmp_path / "free.csv")])
+    assert free.exit_code == 0, free.output
+    assert abs(json.loads(free.stdout)["images"][0]["pitch_deg"] + 2.0) > 40 * pixel_deg  # on the cloud
+    bound = run(common + ["--out", str(tmp_path / "bound.csv"), "--pitch-range-deg", "3", "--roll-range-deg", "4"])
+    assert bound.exit_code == 0, bound.output
+    item = json.loads(bound.stdout)["images"][0]
+    assert item["method"] == "sea"
+    assert abs(item["pitch_deg"] + 2.0) < BAND_MAE_PX * pixel_deg
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--method", "magic"], "method"),
     (["--camera", "ir-640x480-7.5mm"], "--altitude-m: give it"),
     (["--camera", "ir-640x480-7.5mm", "--altitude-m", "-3"], "--altitude-m"),
     (["--threshold", "-1"], "threshold"),
+    (["--pitch-range-deg", "3"], "--pitch-range-deg: needs --camera"),
+    (["--camera", "ir-640x480-7.5mm", "--altitude-m", "30", "--roll-range-deg", "0"], "--roll-range-deg"),
+    (["--camera", "ir-640x480-7.5mm", "--altitude-m", "30", "--pitch-range-deg", "50"], "--pitch-range-deg"),
 ])
 def test_bad_options_exit_code_2(images, tmp_path, capsys, extra, message):
     code = main(["attitude", "horizon", str(images["sea"]), "--out", str(tmp_path / "h.csv"), *extra])

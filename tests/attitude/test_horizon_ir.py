@@ -19,7 +19,6 @@ from seacam.attitude.skyline.sea import N_FEATURES, sea_horizon
 HELD_OUT_WITHIN_3PX_FLOOR = 0.89   # measured 0.936 (44/47)
 HELD_OUT_MEAN_ERR_CEILING_PX = 2.0  # measured 1.33 px
 BASELINE_WITHIN_3PX_CEILING = 0.1   # the thesis method fails here (measured 0 of 47)
-AUTO_WITHIN_3PX_FLOOR = 0.88        # measured 0.894 (42/47; 41 before the "below the line" rule), the sea line chosen in 45
 
 
 @pytest.fixture(scope="module")
@@ -57,15 +56,21 @@ def test_thesis_method_fails_on_real_infrared_horizons(held_out):
     assert np.mean(np.asarray(errors) <= 3.0) <= BASELINE_WITHIN_3PX_CEILING
 
 
-def test_auto_mostly_chooses_the_sea_line_on_real_infrared_horizons(held_out):
+def test_auto_does_as_well_as_the_sea_method_on_real_infrared_horizons(held_out):
+    """The default method must not cost what the best single method gets right (issue 9,
+    item 3): 44 of 47 within 3 px both (auto had 43: on 2021-08-29-20-57-20 the thesis
+    skyline rose to the cloud tops over 66 % of the width, under which the sea line is the
+    same edge under the same sky as where the two agree)."""
     ranker = load_rankers()["even"]
-    errors, methods = [], []
+    auto, sea, methods = [], [], []
     for item in held_out:
         skyline = detect_skyline(item.image, model=ranker)
         methods.append(skyline.method)
-        errors.append(skyline_error_px(skyline.columns, skyline.rows, item.truth_x, item.truth_y))
-    assert np.mean(np.asarray(errors) <= 3.0) >= AUTO_WITHIN_3PX_FLOOR
-    assert methods.count("sea") >= 0.85 * len(methods)
+        auto.append(skyline_error_px(skyline.columns, skyline.rows, item.truth_x, item.truth_y))
+        line = sea_horizon(item.image, model=ranker)
+        sea.append(skyline_error_px(line.columns, line.rows, item.truth_x, item.truth_y))
+    assert np.sum(np.asarray(auto) <= 3.0) >= np.sum(np.asarray(sea) <= 3.0)
+    assert methods.count("sea") >= 0.95 * len(methods)
 
 
 def test_error_metric_interpolates_the_truth_polyline():

@@ -4,7 +4,7 @@ winning.
 
 Truth: a thermal-looking sea horizon drawn from the ir-640x480-7.5mm camera's projected
 horizon (30 m up, pitch -2, roll 2.5 deg) under a bright, straight cloud edge 60-120 px
-above it, the strongest straight edge in the image (the sea method alone takes it).
+above it, the strongest straight edge in the image.
 """
 
 from __future__ import annotations
@@ -38,19 +38,38 @@ def _cloudy_sea(camera, cloud_above_px, rng):
     return np.clip(image * 255, 0, 255).astype(np.uint8), horizon
 
 
-@pytest.mark.parametrize("cloud_above_px", [60.0, 120.0])
-def test_band_from_dip_and_attitude_limits_keeps_the_horizon(cloud_above_px, rng):
+def _error_px(skyline, horizon):
+    return float(np.abs(skyline.rows - horizon[skyline.columns.astype(int)]).mean())
+
+
+@pytest.mark.parametrize("seed, cloud_above_px", [(20261213, 60.0), (20261213, 120.0), (2, 60.0), (1, 120.0),
+                                                  (3, 120.0)])
+def test_a_cloud_edge_with_the_rougher_side_above_is_no_horizon(seed, cloud_above_px):
+    """Without a prior: the cloud's edge has the textured cloud above it and smooth sky
+    below, a sea horizon smooth sky above and rougher sea below; lines of the cloud's kind
+    go (every one of these was read on the cloud, 60-120 px off, before)."""
     spec = load_camera("ir-640x480-7.5mm")
     truth = Camera.from_pose(spec, 60.0, 5.0, 30.0, camera_attitude(0.0, -2.0, 2.5))
-    image, horizon = _cloudy_sea(truth, cloud_above_px, rng)
+    image, horizon = _cloudy_sea(truth, cloud_above_px, np.random.default_rng(seed))
+    assert _error_px(sea_horizon(image), horizon) < BAND_MAE_PX
+
+
+# seeds where the sea method alone ends on a wave line 150-180 px below the horizon (the
+# ranker, trained without such clouds, holds the strong edge above it against the horizon)
+@pytest.mark.parametrize("seed", [1, 3])
+def test_band_from_dip_and_attitude_limits_keeps_the_horizon(seed):
+    cloud_above_px = 60.0
+    spec = load_camera("ir-640x480-7.5mm")
+    truth = Camera.from_pose(spec, 60.0, 5.0, 30.0, camera_attitude(0.0, -2.0, 2.5))
+    image, horizon = _cloudy_sea(truth, cloud_above_px, np.random.default_rng(seed))
     alone = sea_horizon(image)
-    assert np.abs(alone.rows - horizon[alone.columns.astype(int)]).mean() > 50.0  # on the cloud
+    assert _error_px(alone, horizon) > 50.0
     # the gimbal says pitch -1.5, roll 2: within 3 deg of that
     nominal = truth.with_attitude(camera_attitude(0.0, -1.5, 2.0))
     band = horizon_band_rows(nominal, 3.0, 3.0)
     assert np.all((band[0] <= horizon) & (horizon <= band[1]))
     found = sea_horizon(image, band=band)
-    assert np.abs(found.rows - horizon[found.columns.astype(int)]).mean() < BAND_MAE_PX
+    assert _error_px(found, horizon) < BAND_MAE_PX
 
 
 def test_band_is_the_envelope_of_the_limits():

@@ -333,6 +333,7 @@ class _HorizonContext:
     config: Any
     size: tuple[int, int] | None
     plot: Path | None
+    limits_deg: tuple[float, float] | None = None  # (pitch, roll) ranges of the band prior
 
 
 def _horizon_item(context: _HorizonContext, payload, previous) -> ItemResult:
@@ -346,7 +347,12 @@ def _horizon_item(context: _HorizonContext, payload, previous) -> ItemResult:
         raise camera
     image = _sized(frame, context.size)
     start = time.perf_counter()
-    skyline = detect_skyline(image, context.config, where=key)
+    band = None
+    if context.limits_deg is not None:
+        from seacam.attitude.estimator.sea_horizon import horizon_band_rows
+
+        band = horizon_band_rows(camera, *context.limits_deg)
+    skyline = detect_skyline(image, context.config, where=key, band=band)
     seconds = time.perf_counter() - start
     info = {"file": key, "method": skyline.method, "quality": round(skyline.quality, 4),
             "n_columns": len(skyline), "seconds": round(seconds, 5)}
@@ -401,12 +407,20 @@ def _horizon_cameras(frames, spec, altitude_m, lat_deg, yaw_deg, refraction, pos
 def horizon_images(images: Sequence, out: Path, *, method: str = "auto", threshold: float | None = None,
                    spec=None, altitude_m: float | None = None, lat_deg: float = 60.0, yaw_deg: float = 0.0,
                    refraction: float = DEFAULT_REFRACTION, plot: Path | None = None, poses=None,
-                   time_offset_s: float = 0.0, options: BatchOptions = BatchOptions(label="horizon")) -> dict:
+                   time_offset_s: float = 0.0, pitch_range_deg: float | None = None,
+                   roll_range_deg: float | None = None,
+                   options: BatchOptions = BatchOptions(label="horizon")) -> dict:
     """The horizon of each frame, one row per column in ``out`` (``HORIZON_HEADER``); with a
     camera ``spec`` and ``altitude_m`` (or a PoseTable ``poses`` giving each frame's
     altitude and yaw, see :func:`frame_poses`) also each frame's roll and pitch from its
     (sea) horizon in :func:`attitude_path` (``ATTITUDE_HEADER``). Independent items,
     resumable; a frame the table has no pose for is reported and skipped.
+
+    ``pitch_range_deg`` / ``roll_range_deg`` (either or both; the other is then the sea
+    method's whole range): the camera's pitch and roll lie within that of the frame's
+    nominal attitude (level, or the pose's), so the sea horizon is sought only in the band
+    that those attitudes and the altitude's dip allow
+    (:func:`seacam.attitude.estimator.sea_horizon.horizon_band_rows`). Needs the camera.
 
     Returns ``out``, ``attitude_out`` (or None), ``images`` (one dict per frame of this
     batch that is done: file, method, quality, n_columns, seconds, and roll_deg, pitch_deg,
@@ -418,6 +432,17 @@ def horizon_images(images: Sequence, out: Path, *, method: str = "auto", thresho
     if not frames:
         raise BadInputError("IMAGES", "give at least one image")
     config = SkylineDetectConfig(method=method, threshold=threshold)
+    limits = None
+    if pitch_range_deg is not None or roll_range_deg is not None:
+        from seacam.validate import in_range
+
+        if spec is None:
+            raise BadInputError("--pitch-range-deg" if pitch_range_deg is not None else "--roll-range-deg",
+                                "needs --camera and the camera's height (--altitude-m, --position or --poses)")
+        whole = {"--pitch-range-deg": 45.0, "--roll-range-deg": config.max_roll_deg}
+        limits = tuple(whole[flag] if value is None else in_range(flag, value, 0.0, 45.0, open_low=True)
+                       for flag, value in (("--pitch-range-deg", pitch_range_deg),
+                                           ("--roll-range-deg", roll_range_deg)))
     cameras = _horizon_cameras(frames, spec, altitude_m, lat_deg, yaw_deg, refraction, poses, time_offset_s)
     out = Path(out)
     tables = [Table(out, HORIZON_HEADER)]
@@ -427,10 +452,11 @@ def horizon_images(images: Sequence, out: Path, *, method: str = "auto", thresho
     settings = {"--method": method, "--threshold": threshold,
                 **(_camera_settings(spec) if spec is not None else {"--camera": None}),
                 "--altitude-m": altitude_m, "--lat-deg": lat_deg, "--yaw-deg": yaw_deg,
-                "--refraction": refraction if spec is not None else None}
+                "--refraction": refraction if spec is not None else None,
+                "--pitch-range-deg": pitch_range_deg, "--roll-range-deg": roll_range_deg}
     if poses is not None:
         settings.update(_pose_settings(None, poses, time_offset_s))
-    context = _HorizonContext(config, size, None if plot is None else Path(plot))
+    context = _HorizonContext(config, size, None if plot is None else Path(plot), limits)
     items = [Item(frame_key(f), (frame_key(f), f, *cameras[i])) for i, f in enumerate(frames)]
     result = run_batch(items, _horizon_item, context, tables,
                        Manifest("seacam attitude horizon", settings, flags={**_SCENE_FLAGS, "pose_source": "--poses/--ulog", "pose_source_sha256": "--poses/--ulog"}),

@@ -34,10 +34,13 @@ from seacam.errors import BadInputError
 
 __all__ = ["detect_skyline"]
 
+RISE_WORK_ROWS = 6  # _horizon_seen_where_thesis_rises compares the rows 2-4 above the line
+AUTO_STRONGER = 10.0  # a thesis skyline this many times the sea line's step: the line is the sky's
+
 
 # ----------------------------------------------------------------------------- dispatch
 def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectConfig(),
-                   where: str | None = None, model=None) -> DetectedSkyline:
+                   where: str | None = None, model=None, band=None) -> DetectedSkyline:
     """The skyline (terrain) or sea horizon in an image, one sub-pixel row per column.
 
     ``method="auto"`` runs both detectors and picks by geometry: a skyline is the upper
@@ -74,6 +77,10 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     config : SkylineDetectConfig
     where : str, optional, the file name used in error messages
     model : HorizonRanker, optional, the sea ranker (default: the shipped one)
+    band : ((W,), (W,)) float arrays, optional
+        Where the sea horizon can lie in each column (from the altitude's dip and the
+        camera's attitude limits, :func:`seacam.attitude.estimator.sea_horizon.horizon_band_rows`):
+        the sea method looks for it only there (:func:`seacam.attitude.skyline.sea.sea_horizon`).
 
     Raises
     ------
@@ -83,9 +90,9 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     if config.method == "threshold":
         return threshold_skyline(image, config, where)
     if config.method == "sea":
-        return sea_horizon(image, config, where, model)
+        return sea_horizon(image, config, where, model, band)
     try:
-        sea = sea_horizon(image, config, where, model)
+        sea = sea_horizon(image, config, where, model, band)
     except BadInputError:
         sea = None
     try:
@@ -103,11 +110,28 @@ def detect_skyline(image: np.ndarray, config: SkylineDetectConfig = SkylineDetec
     sea_rows = np.interp(thesis.columns, sea.columns, sea.rows)
     below = np.mean(thesis.rows > sea_rows + AUTO_AGREE_PX)
     above = np.mean(thesis.rows < sea_rows - AUTO_AGREE_PX)
-    if (below >= AUTO_BELOW_SHARE and below > above and sea.quality >= config.auto_below_sea_probability
+    # a line the ranker believes, or an edge along its whole width not far weaker than the
+    # thesis skyline: a straight line cut through a terrain skyline has no edge where it
+    # runs in the sky or the terrain (contrast spread <= 0.27 on rendered mountain photos)
+    # and scores ~1e-4; one in a plain sky gradient above a skyline has a uniform but
+    # faint contrast (the terrain's step 50 x its own), a real horizon under the surf
+    # lines and cloud edges of the IR images 1-7 x
+    believed = sea.quality >= config.auto_below_sea_probability
+    if not believed and sea.contrast_spread >= config.auto_edge_spread:
+        every = thesis.columns
+        believed = _line_contrast(image, thesis, every) <= AUTO_STRONGER * _line_contrast(image, sea, every)
+    if (below >= AUTO_BELOW_SHARE and below > above and believed
             and _line_contrast(image, sea, thesis.columns[thesis.rows > sea_rows + AUTO_AGREE_PX])
             >= config.noise_floor):
         # a skyline never lies below the sea horizon, and the thesis method takes the first
         # strong step from the top: a line above it is a real, weaker edge, the horizon's
+        return sea
+    # rising well above the line: beyond the rows just above it that tell sky from terrain
+    rising = thesis.rows < sea_rows - (RISE_WORK_ROWS + 0.5) * work_factor(image.shape[1], 384)
+    if np.mean(rising) >= AUTO_BELOW_SHARE and believed and _horizon_seen_where_thesis_rises(
+            image, sea, thesis.columns[rising], thesis.columns[np.abs(thesis.rows - sea_rows) <= AUTO_AGREE_PX]):
+        # terrain above the sea line would hide it: where the thesis skyline rose (to a
+        # cloud edge) the line is still the same edge under the same sky
         return sea
     if sea.quality < config.auto_sea_probability:
         return thesis
@@ -153,8 +177,53 @@ def _sea_explains_thesis(image: np.ndarray, sea: DetectedSkyline, thesis: Detect
     return bool(water.sum() >= 50 or aloft.sum() >= 50)
 
 
+def _horizon_seen_where_thesis_rises(image: np.ndarray, sea: DetectedSkyline, rising: np.ndarray,
+                                     agreeing: np.ndarray) -> bool:
+    """Is the sea line the same edge under the same sky where the thesis skyline rose above
+    it (``rising`` columns, where it lies more than :data:`RISE_WORK_ROWS` rows of the
+    ~384 px copy above the line) as where the two agree (``agreeing``, full-resolution
+    columns)?
+
+    Terrain rising above the sea horizon hides it: in those columns the rows just above the
+    line are terrain and the line no edge, or another one (the terrain's own shore). A
+    cloud edge above the horizon leaves it in view. On a ~384 px copy blurred by 1 px,
+    with a = mean of the rows 2-4 above the line and b = of the rows 2-4 below, and A, B
+    their medians over the agreeing columns (the sky and sea there), a rising column sees
+    the horizon when |a - A| <= |B - A| / 4 (the same sky) and (b - a) has the sign of
+    B - A and at least half its size (the same step); it is seen when most (over half) of
+    the rising columns do: a low, distant coast sitting on the horizon hides it in some
+    (one real infrared image: 58 % seen, 80 % asked for missed it). Fewer than 10 agreeing working columns, or 5 % of the width: not seen
+    (nothing to compare with).
+    """
+    height, width = image.shape[:2]
+    factor = work_factor(width, 384)
+    small = cv2.GaussianBlur(grey_downscaled(image, factor, None), (0, 0), 1.0)
+
+    def sides(columns):
+        at = np.unique(np.clip(np.round((np.asarray(columns) + 0.5) / factor - 0.5).astype(int), 0,
+                               small.shape[1] - 1))
+        line = (np.interp(small_to_full(at, factor), sea.columns, sea.rows) + 0.5) / factor - 0.5
+
+        def band(offsets):
+            rows = np.clip(np.round(line[None, :] + np.asarray(offsets)[:, None]).astype(int), 0, small.shape[0] - 1)
+            return small[rows, at[None, :]].mean(axis=0)
+
+        return band([-4, -3, -2]), band([2, 3, 4])
+
+    sky_open, sea_open = sides(agreeing)
+    if sky_open.size < max(10, 0.05 * small.shape[1]) or len(rising) == 0:
+        return False
+    sky_level, step = float(np.median(sky_open)), float(np.median(sea_open)) - float(np.median(sky_open))
+    if step == 0.0:
+        return False
+    above, below = sides(rising)
+    same_sky = np.abs(above - sky_level) <= abs(step) / 4
+    same_step = (below - above) * np.sign(step) >= abs(step) / 2
+    return bool(np.mean(same_sky & same_step) > 0.5)
+
+
 def _line_contrast(image: np.ndarray, sea: DetectedSkyline, columns: np.ndarray) -> float:
-    """Median contrast across the sea line in ``columns`` (full-resolution), in noise
+    """Median contrast across the line ``sea`` (any skyline) in ``columns`` (full-resolution), in noise
     standard deviations: |mean of 2-3 rows above - mean of 2-3 rows below| on a ~384 px
     copy blurred by 1 px, against the robust std of the copy's steps across columns."""
     height, width = image.shape[:2]

@@ -399,7 +399,8 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
         c = sea_candidates(small, config.max_roll_deg)
     except BadInputError:
         raise no_skyline(where) from None
-    probability = ranker.probability(candidate_features(c))
+    features = candidate_features(c)
+    probability = ranker.probability(features)
     significant = c.significance >= config.sea_min_significance
     if not significant.any():
         raise no_skyline(where)
@@ -407,6 +408,12 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
         significant &= _inside_band(c, band, factor, small.shape[1], width)
         if not significant.any():
             raise no_skyline(where)
+    # the sky above a sea horizon is smoother than the sea below it; a cloud's edge has the
+    # (textured) cloud above and smooth sky below: such lines go while a line of the
+    # horizon's kind is left (feature 2: log roughness below over above)
+    smooth_above = features[:, 2] > 0.0
+    if (significant & smooth_above).any():
+        significant &= smooth_above
     best = int(np.argmax(np.where(significant, probability, -1.0)))
     quality = float(probability[best])
     slope, offset = float(c.slopes[best]), float(c.offsets[best])

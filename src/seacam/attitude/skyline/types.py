@@ -97,6 +97,11 @@ class SkylineDetectConfig:
         ... or this, where the thesis skyline lies below the sea line (see
         :func:`detect_skyline`): a straight line cut through a terrain skyline scores
         ~1e-4, real infrared horizons the ranker is unsure of 0.02-0.2.
+    auto_edge_spread : float
+        ... or a sea line whose contrast holds along its width (its weakest tenth of columns
+        at least this share of its strongest tenth's, ``DetectedSkyline.contrast_spread``):
+        a straight line cut through a terrain skyline runs in plain sky or terrain over part
+        of it (0-0.27 on rendered mountain photos), a sea horizon is an edge everywhere.
     noise_floor : float
         The automatic threshold is at least this many standard deviations of the steps that
         noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
@@ -119,6 +124,7 @@ class SkylineDetectConfig:
     max_roll_deg: float = 15.0
     auto_sea_probability: float = 0.2
     auto_below_sea_probability: float = 0.01
+    auto_edge_spread: float = 0.3
     noise_floor: float = 5.0
     sea_min_significance: float = 8.0
     above_frame_share: float = 0.5

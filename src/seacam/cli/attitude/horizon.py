@@ -50,6 +50,14 @@ def register(app: typer.Typer) -> None:
         yaw_deg: float = opt.number_option(0.0, "--yaw-deg", "Yaw held fixed, degrees (a sea horizon cannot give "
                                            "it; --poses give each frame's).", -360.0, 360.0),
         refraction: float = opt.refraction_option(),
+        pitch_range_deg: Optional[float] = opt.number_option(
+            None, "--pitch-range-deg", "The camera's pitch is within this of its nominal one (level, or each "
+            "frame's from --poses/--ulog), degrees: with --camera and its height, the sea horizon is sought only "
+            "where such a pitch and the altitude's dip put it (a cloud edge or surf line outside cannot win).",
+            0.0, 45.0, open_low=True),
+        roll_range_deg: Optional[float] = opt.number_option(
+            None, "--roll-range-deg", "The camera's roll is within this of its nominal one, degrees (as "
+            "--pitch-range-deg; either alone leaves the other free).", 0.0, 45.0, open_low=True),
         json_out: bool = opt.json_option(),
         force: bool = typer.Option(False, "--force", help="Start over instead of resuming an existing --out."),
         plot_dir: Optional[Path] = plot_dir_option("each frame with its horizon drawn"),
@@ -72,7 +80,9 @@ def register(app: typer.Typer) -> None:
         with interruption_reported():
             summary = horizon_images(frames, out, method=method, threshold=threshold, spec=spec,
                                      altitude_m=altitude_m, lat_deg=lat_deg, yaw_deg=yaw_deg, refraction=refraction,
-                                     plot=plot_dir, poses=poses, time_offset_s=offset, options=options)
+                                     plot=plot_dir, poses=poses, time_offset_s=offset,
+                                     pitch_range_deg=pitch_range_deg, roll_range_deg=roll_range_deg,
+                                     options=options)
         if json_out:
             typer.echo(dumps_json(summary))
         else:
