@@ -35,7 +35,7 @@ sequence again with the full-resolution DSM (what the half resolution costs) and
 half-resolution DSM the thesis's way (drawn bilinear, all points weighed alike), each change
 alone too. The
 rendered skylines (not the 16 MP
-images) are cached in a temporary folder keyed by every setting; without the cache
+images; with their sides, which the verdict reads) are cached in a temporary folder keyed by every setting; without the cache
 everything is regenerated.
 """
 
@@ -164,7 +164,8 @@ def _start_worker(dsm, spec, lat, lon) -> None:
 
 
 def _render_and_detect(job):
-    """One photo: render, detect; returns (index, columns, rows, confidence, render_s,
+    """One photo: render, detect; returns (index, columns, rows, confidence, sides (the
+    skyline's sky roughness ratio and contrast spread, for the verdict), render_s,
     extraction_s, error)."""
     i, matrix = job
     w = _WORKER
@@ -181,8 +182,9 @@ def _render_and_detect(job):
         found, error = None, str(failure)
     seconds = time.perf_counter() - start
     empty = np.zeros(0)
+    sides = np.array([found.sky_roughness_ratio, found.contrast_spread] if found else [np.nan, np.nan])
     return (i, found.columns if found else empty, found.rows if found else empty,
-            found.confidence if found else empty, render_s, seconds, error)
+            found.confidence if found else empty, sides, render_s, seconds, error)
 
 
 def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log, workers=1):
@@ -196,7 +198,9 @@ def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log, workers=
         if path is not None and path.exists():
             data = np.load(path)
             if data["columns"].size:
-                skylines[i] = DetectedSkyline(data["columns"], data["rows"], data["confidence"], "threshold")
+                skylines[i] = DetectedSkyline(data["columns"], data["rows"], data["confidence"], "threshold",
+                                              sky_roughness_ratio=float(data["sides"][0]),
+                                              contrast_spread=float(data["sides"][1]))
             else:
                 failures.append(i)
             extraction.append(float(data["extraction_s"]))
@@ -214,17 +218,18 @@ def skylines_of_sweep(indices, truths, dsm, spec, lat, lon, cache, log, workers=
         _start_worker(dsm, spec, lat, lon)
         results = map(_render_and_detect, todo)
     try:
-        for n, (i, columns, rows, confidence, render_s, seconds, error) in enumerate(results):
+        for n, (i, columns, rows, confidence, sides, render_s, seconds, error) in enumerate(results):
             rendering.append(render_s)
             extraction.append(seconds)
             if error is None:
-                skylines[i] = DetectedSkyline(columns, rows, confidence, "threshold")
+                skylines[i] = DetectedSkyline(columns, rows, confidence, "threshold",
+                                              sky_roughness_ratio=float(sides[0]), contrast_spread=float(sides[1]))
             else:
                 failures.append(i)
                 log(f"  image {i}: no skyline ({error})")
             if cache is not None:
                 np.savez(cache / f"image_{i:04d}.npz", columns=columns, rows=rows, confidence=confidence,
-                         extraction_s=seconds)
+                         sides=sides, extraction_s=seconds)
             if (n + 1) % 10 == 0:
                 log(f"  rendered {n + 1}/{len(todo)} ({np.mean(rendering):.1f} s per 16 MP photo and worker)")
     finally:
@@ -349,7 +354,7 @@ def main(argv=None) -> dict:
     # few photos of the sweep rendered afresh and detected
     timed = [int(i) for i in indices[:: max(1, len(indices) // 5)][:5]]
     _start_worker(dsm, spec, lat, lon)
-    extraction_now = [_render_and_detect((i, truths[i].as_matrix()))[5] for i in timed]
+    extraction_now = [_render_and_detect((i, truths[i].as_matrix()))[6] for i in timed]
     global_errors, global_ms = [], []
     for i in usable:
         try:
