@@ -43,6 +43,7 @@ from seacam.attitude.skyline.image import (
     grey_downscaled,
     parabolic_peak,
     refine_rows_full,
+    skyline_sides,
     small_to_full,
     work_factor,
 )
@@ -398,7 +399,8 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
         c = sea_candidates(small, config.max_roll_deg)
     except BadInputError:
         raise no_skyline(where) from None
-    probability = ranker.probability(candidate_features(c))
+    features = candidate_features(c)
+    probability = ranker.probability(features)
     significant = c.significance >= config.sea_min_significance
     if not significant.any():
         raise no_skyline(where)
@@ -406,6 +408,12 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
         significant &= _inside_band(c, band, factor, small.shape[1], width)
         if not significant.any():
             raise no_skyline(where)
+    # the sky above a sea horizon is smoother than the sea below it; a cloud's edge has the
+    # (textured) cloud above and smooth sky below: such lines go while a line of the
+    # horizon's kind is left (feature 2: log roughness below over above)
+    smooth_above = features[:, 2] > 0.0
+    if (significant & smooth_above).any():
+        significant &= smooth_above
     best = int(np.argmax(np.where(significant, probability, -1.0)))
     quality = float(probability[best])
     slope, offset = float(c.slopes[best]), float(c.offsets[best])
@@ -429,7 +437,9 @@ def sea_horizon(image: np.ndarray, config: SkylineDetectConfig = SkylineDetectCo
     inside = (fitted >= 0) & (fitted <= height - 1)
     if inside.sum() < 2:
         raise no_skyline(where)
-    return DetectedSkyline(columns[inside], fitted[inside], confidence[inside], "sea", quality)
+    sides = skyline_sides(small, factor, columns[inside], fitted[inside])
+    return DetectedSkyline(columns[inside], fitted[inside], confidence[inside], "sea", quality,
+                           sky_roughness_ratio=sides[0], contrast_spread=sides[1])
 
 
 def _inside_band(c: SeaCandidates, band, factor: int, small_width: int, width: int) -> np.ndarray:

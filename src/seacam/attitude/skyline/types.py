@@ -38,6 +38,13 @@ class DetectedSkyline:
         Image columns where the terrain rises above the top edge (the top rows are already
         terrain): no skyline row there, but the inequality "the skyline is above row
         -0.5" (the top edge). These columns are not in ``columns``.
+    sky_roughness_ratio : float
+        The image's roughness just above the skyline over that just below it
+        (:func:`seacam.attitude.skyline.image.skyline_sides`): below 1 with the sky above,
+        above 1 upside down. NaN when not measured (a skyline read from a CSV).
+    contrast_spread : float
+        The weakest tenth of the columns' contrast across the skyline over the strongest
+        tenth's (low in haze). NaN when not measured.
     """
 
     columns: np.ndarray
@@ -46,6 +53,8 @@ class DetectedSkyline:
     method: str
     quality: float = 1.0
     above_frame_columns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sky_roughness_ratio: float = math.nan
+    contrast_spread: float = math.nan
 
     @property
     def above_frame_fraction(self) -> float:
@@ -88,6 +97,11 @@ class SkylineDetectConfig:
         ... or this, where the thesis skyline lies below the sea line (see
         :func:`detect_skyline`): a straight line cut through a terrain skyline scores
         ~1e-4, real infrared horizons the ranker is unsure of 0.02-0.2.
+    auto_edge_spread : float
+        ... or a sea line whose contrast holds along its width (its weakest tenth of columns
+        at least this share of its strongest tenth's, ``DetectedSkyline.contrast_spread``):
+        a straight line cut through a terrain skyline runs in plain sky or terrain over part
+        of it (0-0.27 on rendered mountain photos), a sea horizon is an edge everywhere.
     noise_floor : float
         The automatic threshold is at least this many standard deviations of the steps that
         noise alone makes (estimated from neighbouring columns), so pure noise has no skyline.
@@ -110,6 +124,7 @@ class SkylineDetectConfig:
     max_roll_deg: float = 15.0
     auto_sea_probability: float = 0.2
     auto_below_sea_probability: float = 0.01
+    auto_edge_spread: float = 0.3
     noise_floor: float = 5.0
     sea_min_significance: float = 8.0
     above_frame_share: float = 0.5
