@@ -27,17 +27,19 @@ through the :func:`old_spellings` decorator of the command; one whose meaning di
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import inspect
 import math
 import typing
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Iterator, Optional
 
 import typer
 
 from seacam.errors import BadInputError
+from seacam.io.batch import BatchInterrupted, BatchOptions, check_batch_options
 from seacam.geometry import DEFAULT_REFRACTION
 from seacam.validate import in_range, interval_text
 
@@ -549,3 +551,39 @@ def _pose_source(read, flag: str, path: Path):
         if error.field == str(path):
             raise BadInputError(flag, error.problem, str(path)) from None
         raise
+
+
+MAX_WORKERS = 1024
+
+
+def workers_option(items: str = "frames"):
+    """``--workers N``: a local Dask cluster of N single-thread processes for a batch's items."""
+    return number_option(None, "--workers", f"Run the {items} on a local Dask cluster of this many single-thread "
+                         "worker processes (default: one after the other in this process); the rows are the same.",
+                         1, MAX_WORKERS)
+
+
+def scheduler_option(items: str = "frames"):
+    """``--scheduler ADDRESS`` of an existing Dask cluster."""
+    return typer.Option(None, "--scheduler", metavar="ADDRESS",
+                        help=f"Run the {items} on an existing Dask cluster at this address (tcp://host:8786); its "
+                             "workers must have seacam and see the input files.")
+
+
+def batch_options(workers: Optional[int], scheduler: Optional[str], force: bool, label: str,
+                  progress: bool = True) -> BatchOptions:
+    """The batch runner's options from ``--workers``, ``--scheduler``, ``--force``, checked."""
+    options = BatchOptions(workers=workers, scheduler=scheduler, force=force, progress=progress, label=label)
+    check_batch_options(options)
+    return options
+
+
+@contextlib.contextmanager
+def interruption_reported() -> Iterator[None]:
+    """Ctrl-C in a batch: one line saying how far it got (its tables and manifest are
+    kept), then exit code 130."""
+    try:
+        yield
+    except BatchInterrupted as stop:
+        typer.echo(f"seacam: {stop}", err=True)
+        raise typer.Exit(130) from None

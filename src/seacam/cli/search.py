@@ -17,9 +17,7 @@ from seacam.cli import options as opt
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 from seacam.io.atomic import check_writable_folder
-from seacam.io.batch import BatchOptions, check_batch_options
 from seacam.io.manifest import Manifest
-from seacam.cli.attitude.shared import interruption_reported
 from seacam.search.runs import mpc_runs, run_missions
 from seacam.search import scenario as setup
 from seacam.search.mission import MAX_MISSION_MIN
@@ -303,18 +301,6 @@ def _file_identity(path: Optional[Path], flag: str):
     except OSError as error:
         raise BadInputError(flag, f"cannot be read: {error.strerror or error}", str(path)) from None
     return {"name": Path(path).name, "sha256": digest}
-
-
-def _workers():
-    return opt.number_option(None, "--workers", "Fly the runs on a local Dask cluster of this many single-thread "
-                             "worker processes (default: one after the other in this process); the rows are the "
-                             "same.", 1, 1024)
-
-
-def _scheduler():
-    return typer.Option(None, "--scheduler", metavar="ADDRESS",
-                        help="Fly the runs on an existing Dask cluster at this address (tcp://host:8786); its "
-                             "workers must have seacam.")
 
 
 def _runs_table(out: Optional[Path], names: list[str], force: bool):
@@ -667,8 +653,8 @@ def simulate_cmd(
     separation_m: float = opt.number_option(100.0, "--separation-m", "Separation r_c between UAVs, m.",
                                             0.0, 10_000.0),
     delay_s: float = opt.number_option(0.4, "--delay-s", "Solve + message delay compensated, s.", 0.0, 0.99),
-    workers: Optional[int] = _workers(),
-    scheduler: Optional[str] = _scheduler(),
+    workers: Optional[int] = opt.workers_option("runs"),
+    scheduler: Optional[str] = opt.scheduler_option("runs"),
     force: bool = opt.force_option(),
     as_json: bool = opt.json_option(),
 ) -> None:
@@ -710,9 +696,8 @@ def simulate_cmd(
                 "--poc-map": _file_identity(poc_map, "--poc-map"), "--time-budget-ms": time_budget_ms,
                 "--separation-m": separation_m, "--delay-s": delay_s, "--datum": datum}
     in_process = workers is None and scheduler is None
-    options = BatchOptions(workers, scheduler, force, progress=not in_process, label="search runs")
-    check_batch_options(options)
-    with _runs_table(out, names, force) as (table, resuming), _Flags(), interruption_reported(), \
+    options = opt.batch_options(workers, scheduler, force, "search runs", progress=not in_process)
+    with _runs_table(out, names, force) as (table, resuming), _Flags(), opt.interruption_reported(), \
             (_progress() if in_process else contextlib.nullcontext()) as bar:
         task = None if bar is None else bar.add_task(f"{uavs} UAV(s), {runs} run(s)", total=1.0)
         progress = None if bar is None else (lambda run, d, t: bar.update(task, completed=(run.k + d / t) / runs))
@@ -823,8 +808,8 @@ def compare_cmd(
                                                               0.0, 100.0, open_low=True),
     out: Optional[Path] = opt.out_dir_option("Folder for compare.csv, pos.png, summary.json and runs.csv (the "
                                              "runs' journal: rerun the same command to resume)."),
-    workers: Optional[int] = _workers(),
-    scheduler: Optional[str] = _scheduler(),
+    workers: Optional[int] = opt.workers_option("runs"),
+    scheduler: Optional[str] = opt.scheduler_option("runs"),
     force: bool = opt.force_option(),
     as_json: bool = opt.json_option(),
 ) -> None:
@@ -847,13 +832,12 @@ def compare_cmd(
                                   flight.limits(), drift_ne=drift.drift_ne, target=drift.particles)
     settings = {**flight.settings(), "--seed": seed}
     in_process = workers is None and scheduler is None
-    options = BatchOptions(workers, scheduler, force, progress=not in_process, label="search runs")
-    check_batch_options(options)
+    options = opt.batch_options(workers, scheduler, force, "search runs", progress=not in_process)
     planned = mpc_runs(counts, runs, seed)
     base = dict(zip((r.name for r in planned), np.cumsum([0] + [r.uavs for r in planned])[:-1]))
     rows = {}
     with _runs_table(out, ["compare.csv", "pos.png", "summary.json"], force) as (runs_table, resuming), _Flags(), \
-            interruption_reported(), (_progress() if in_process else contextlib.nullcontext()) as bar:
+            opt.interruption_reported(), (_progress() if in_process else contextlib.nullcontext()) as bar:
         task = None if bar is None else bar.add_task("MPC missions", total=sum(counts) * runs)
         progress = None if bar is None else (lambda run, d, t: bar.update(task, completed=base[run.name]
                                                                               + run.uavs * d / t))

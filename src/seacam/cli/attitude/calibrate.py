@@ -13,7 +13,6 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import batch_options, interruption_reported, scheduler_option, workers_option
 from seacam.errors import BadInputError
 from seacam.io import atomic_write_text, check_writable, dumps_json
 
@@ -40,8 +39,8 @@ def register(app: typer.Typer) -> None:
                                    metavar="auto|threshold|sea"),
         json_out: bool = opt.json_option(),
         force: bool = typer.Option(False, "--force", help="Overwrite existing outputs (and detect every skyline again)."),
-        workers: Optional[int] = workers_option(),
-        scheduler: Optional[str] = scheduler_option(),
+        workers: Optional[int] = opt.workers_option(),
+        scheduler: Optional[str] = opt.scheduler_option(),
     ) -> None:
         """Fit fx, fy (and k1) and the mount rotation wRp (eq. 3.12) to a pan-tilt sweep (3.3.3)."""
         from seacam.attitude.runs import calibrate_images, read_sweep, skylines_path
@@ -49,14 +48,14 @@ def register(app: typer.Typer) -> None:
 
         opt.choice("--method", method, ("auto", "threshold", "sea"))
         where = opt.parse_position(position)
-        options = batch_options(workers, scheduler, force, "skylines")
+        options = opt.batch_options(workers, scheduler, force, "skylines")
         report_path = report or out.with_suffix(".json")
         check_writable(out, force)
         check_writable(report_path, force, "--report")
         angles = read_sweep(sweep)
         spec = opt.load_camera_option(camera)
         grid = read_dsm(dsm, surface=dsm_surface)
-        with interruption_reported():
+        with opt.interruption_reported():
             summary, toml = calibrate_images(images, grid, spec, where, angles, skylines_path(out), fit_k1=fit_k1,
                                              n_lines=n_lines, refraction=refraction, method=method, options=options)
         atomic_write_text(out, toml)

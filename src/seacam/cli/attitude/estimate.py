@@ -19,8 +19,7 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import (batch_options, check_outputs, interruption_reported, plot_dir_option, report_failed,
-                                        scheduler_option, workers_option)
+from seacam.cli.attitude.shared import check_outputs, plot_dir_option, report_failed
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 
@@ -60,8 +59,8 @@ def register(app: typer.Typer) -> None:
         json_out: bool = opt.json_option(),
         plot_dir: Optional[Path] = plot_dir_option("each frame with its detected and synthetic skylines"),
         force: bool = typer.Option(False, "--force", help="Start over instead of resuming an existing --out."),
-        workers: Optional[int] = workers_option(),
-        scheduler: Optional[str] = scheduler_option(),
+        workers: Optional[int] = opt.workers_option(),
+        scheduler: Optional[str] = opt.scheduler_option(),
     ) -> None:
         """Camera roll, pitch and yaw of each frame from its skyline and a DSM (thesis ch. 3)."""
         from seacam.attitude.estimator.types import EstimateConfig
@@ -72,7 +71,7 @@ def register(app: typer.Typer) -> None:
         position, poses, offset = opt.frame_poses(pose, "the attitude")
         if position is None and poses is None:
             raise BadInputError("--position", "give the camera's position (or --poses or --ulog)")
-        options = batch_options(workers, scheduler, force, "estimate")
+        options = opt.batch_options(workers, scheduler, force, "estimate")
         check_outputs(out, plot_dir)
         spec = opt.load_camera_option(camera)
         frames = as_frames(images)
@@ -81,7 +80,7 @@ def register(app: typer.Typer) -> None:
         config = EstimateConfig(max_residual_px=max_residual_px,
                                 doubtful_residual_px=min(EstimateConfig.doubtful_residual_px, max_residual_px),
                                 **weights)
-        with interruption_reported():
+        with opt.interruption_reported():
             summary = estimate_images(frames, grid, spec, position, out, poses=poses, time_offset_s=offset,
                                       init_roll_deg=init_roll_deg, init_pitch_deg=init_pitch_deg, yaw_deg=yaw_deg,
                                       skylines=skyline, n_lines=n_lines, refraction=refraction, plot=plot_dir,

@@ -18,8 +18,7 @@ from typing import List, Optional
 import typer
 
 from seacam.cli import options as opt
-from seacam.cli.attitude.shared import (batch_options, check_outputs, interruption_reported, plot_dir_option, report_failed,
-                                        scheduler_option, workers_option)
+from seacam.cli.attitude.shared import check_outputs, plot_dir_option, report_failed
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 
@@ -61,8 +60,8 @@ def register(app: typer.Typer) -> None:
         json_out: bool = opt.json_option(),
         force: bool = typer.Option(False, "--force", help="Start over instead of resuming an existing --out."),
         plot_dir: Optional[Path] = plot_dir_option("each frame with its horizon drawn"),
-        workers: Optional[int] = workers_option(),
-        scheduler: Optional[str] = scheduler_option(),
+        workers: Optional[int] = opt.workers_option(),
+        scheduler: Optional[str] = opt.scheduler_option(),
     ) -> None:
         """The skyline / sea horizon in each frame; roll and pitch with --camera and its height."""
         from seacam.attitude.runs import as_frames, horizon_images
@@ -73,11 +72,11 @@ def register(app: typer.Typer) -> None:
             if altitude_m is not None:
                 raise BadInputError("--altitude-m", "give it or --position, not both")
             lat_deg, _, altitude_m = position
-        options = batch_options(workers, scheduler, force, "horizon")
+        options = opt.batch_options(workers, scheduler, force, "horizon")
         check_outputs(out, plot_dir)
         spec = None if camera is None else opt.load_camera_option(camera)
         frames = as_frames(images)
-        with interruption_reported():
+        with opt.interruption_reported():
             summary = horizon_images(frames, out, method=method, threshold=threshold, spec=spec,
                                      altitude_m=altitude_m, lat_deg=lat_deg, yaw_deg=yaw_deg, refraction=refraction,
                                      plot=plot_dir, poses=poses, time_offset_s=offset,
