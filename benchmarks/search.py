@@ -8,7 +8,11 @@ mission time from the first reward. Runs 5 seeded missions per UAV count (2 with
 square is flown once (it is deterministic) by the same model at the single-UAV MPC's mean
 airspeed, with the issue's IAMSAR track spacing = sweep width W = 400 m; the square with
 the spacing the four-corner coverage rule actually sweeps (287 m, gap-free, the harder
-baseline) is reported as an extra.
+baseline) is reported as an extra. For 1, 2 and 3 UAVs every pattern (expanding square,
+parallel track; split over the N aircraft for N > 1) is flown with both spacings at the
+MPC's mean airspeed and at the top airspeed, and the best of them is the baseline the MPC
+of that count is compared with. A drifting target (a person in the water: leeway plus a
+0.5 m/s current to the east) is searched by one UAV (2 runs) and by the gap-free square.
 Everything runs on one core (numba threads 1, process pinned to one CPU).
 
 Usage: python benchmarks/search.py [--quick] [--figures DIR]
@@ -73,6 +77,46 @@ def _fixed_context_ms(grid, planner, repeats):
     return float(np.min(times)), float(np.median(times))
 
 
+def _best_baselines(scenario, gap_free, airspeed, airspeed_max):
+    """Per UAV count: (minutes to 50% POS of the best pattern, its name, every pattern's)."""
+    from seacam.search.experiment import run_pattern
+    from seacam.search.mission import time_to_pos_min
+
+    out = {}
+    for n in (1, 2, 3):
+        times = {}
+        for kind in ("expanding-square", "parallel"):
+            for spacing in (gap_free, 400.0):
+                for speed in (airspeed, airspeed_max):
+                    result = run_pattern(scenario, kind, speed, spacing_m=spacing, stop_at_pos=0.5, uavs=n)
+                    t50 = time_to_pos_min(result, 0.5)
+                    times[f"{kind} S={spacing:.0f} m {speed:.1f} m/s"] = t50 if math.isfinite(t50) else None
+        reached = {k: v for k, v in times.items() if v is not None}
+        name = min(reached, key=reached.get) if reached else None
+        out[n] = (reached.get(name, float("nan")), name, times)
+    return out
+
+
+def _drifting_target(grid, planner, runs):
+    """One UAV's MPC and the gap-free square searching for a drifting person in the water."""
+    from seacam.search.drift import drift_frame_wind, drift_velocity_ne
+    from seacam.search.experiment import Scenario, run_mpc, run_pattern
+    from seacam.search.mission import MissionConfig, effective_sweep_width_m, time_to_pos_min
+    from seacam.search.vehicle import Wind
+
+    wind = Wind(9.9, math.radians(45.0))
+    drift = drift_velocity_ne(wind, current_speed_mps=0.5, current_to_deg=90.0, target="piw")
+    case = Scenario(grid, planner, MissionConfig(minutes=40.0, wind=drift_frame_wind(wind, drift)),
+                    sweep_width_m=400.0, drift_ne=(float(drift[0]), float(drift[1])))
+    mpc = run_mpc(case, 1, runs, seed=1, stop_at_pos=0.5)
+    mpc_t50 = [time_to_pos_min(r, 0.5) for r in mpc]
+    airspeed = float(np.mean([r.mean_airspeed_mps for r in mpc]))
+    square = run_pattern(case, "expanding-square", airspeed,
+                         spacing_m=effective_sweep_width_m(planner.sensor_radius_m, grid.cell_m))
+    return {"drift_ne": drift, "mpc_mean": _mean(mpc_t50), "mpc_runs": [round(t, 3) for t in mpc_t50],
+            "square": time_to_pos_min(square, 0.5)}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="2 runs instead of 5")
@@ -111,8 +155,10 @@ def main(argv=None) -> int:
     square = run_pattern(scenario, "expanding-square", airspeed_1, spacing_m=gap_free)
     square_w = run_pattern(scenario, "expanding-square", airspeed_1, spacing_m=400.0)
     square_16 = run_pattern(scenario, "expanding-square", 16.0, spacing_m=gap_free)
+    best = _best_baselines(scenario, gap_free, airspeed_1, planner.limits.airspeed_max_mps)
     parallel = run_pattern(scenario, "parallel", airspeed_1, spacing_m=gap_free)
     sector = run_pattern(scenario, "sector", airspeed_1)
+    drift = _drifting_target(grid, planner, runs=min(runs, 2))
     solve_ms = np.concatenate([r.solve_ms for r in results[3]])
     pos20 = [pos_at_min(r, 20.0) for r in results[3]]
     per_run_3 = [a / b for a, b in zip(t50[1], t50[3])]
@@ -149,6 +195,14 @@ def main(argv=None) -> int:
         "mean_airspeed_1uav_mps": airspeed_1,
         "min_separation_flown_m": float(min(r.min_separation_m for n in (2, 3) for r in results[n])),
         "infeasible_plans": int(sum(r.infeasible_plans for rs in results.values() for r in rs)),
+        "best_baseline_minutes_to_50pct": {f"{n}uav": best[n][0] for n in (1, 2, 3)},
+        "best_baseline": {f"{n}uav": best[n][1] for n in (1, 2, 3)},
+        "baselines_minutes_to_50pct": {f"{n}uav": best[n][2] for n in (1, 2, 3)},
+        "mpc_at_most_best_baseline": {f"{n}uav": bool(mean_t50[n] <= best[n][0]) for n in (1, 2, 3)},
+        "drift_ne_mps": [round(float(v), 4) for v in drift["drift_ne"]],
+        "drift_minutes_to_50pct_1uav": drift["mpc_mean"],
+        "drift_minutes_to_50pct_1uav_runs": drift["mpc_runs"],
+        "drift_minutes_to_50pct_expanding_square_gapfree": drift["square"],
         "cpu": cpu,
         "wall_s": time.perf_counter() - started,
     }
@@ -186,6 +240,15 @@ def main(argv=None) -> int:
           f"{fmt(figures['minutes_to_50pct_sector'])} min")
     print(f"    (a track covers {gap_free:.0f} m of cells under the four-corner rule, so S = 400 m "
           f"leaves every other lane of cells uncovered: the gap-free square is the harder baseline)")
+    for n in (1, 2, 3):
+        print(f"  {n} UAV(s): MPC {fmt(figures[f'minutes_to_50pct_{n}uav'])} min to 50% POS, best baseline "
+              f"{fmt(figures['best_baseline_minutes_to_50pct'][f'{n}uav'])} min "
+              f"({figures['best_baseline'][f'{n}uav']})")
+    print(f"  drifting target (PIW leeway + 0.5 m/s current to 90 deg, drift "
+          f"{figures['drift_ne_mps'][0]:.3f} N {figures['drift_ne_mps'][1]:.3f} E m/s): MPC x1 "
+          f"{fmt(figures['drift_minutes_to_50pct_1uav'])} min to 50% POS (runs "
+          f"{figures['drift_minutes_to_50pct_1uav_runs']}), gap-free square "
+          f"{fmt(figures['drift_minutes_to_50pct_expanding_square_gapfree'])} min")
     print(f"  flown separation min {fmt(figures['min_separation_flown_m'], '.1f')} m (r_c 100 m), "
           f"infeasible plans {figures['infeasible_plans']}, wall {figures['wall_s']:.0f} s")
 

@@ -68,8 +68,9 @@ def test_pruned_terminal_equals_brute_force(mode, band):
     visited = rng.random(grid.shape) < 0.6
     for _ in range(30):
         state = np.array([*rng.uniform(-2600, 2600, 2), rng.uniform(-3, 3)])
-        weights = (CostWeights(terminal_mode=mode) if band is None else
-                   CostWeights(terminal_mode=mode, target_fraction=band))
+        # the thesis's terms only (the reward potential has its own test)
+        weights = (CostWeights(terminal_mode=mode, potential=0.0) if band is None else
+                   CostWeights(terminal_mode=mode, target_fraction=band, potential=0.0))
         context = _context(grid, visited, state, weights)
         controls = np.column_stack([rng.uniform(12, 22, 8), rng.uniform(-0.78, 0.78, 8)]).ravel()
         states = plan_states(state, controls, 1.0, 9.9, math.radians(45))

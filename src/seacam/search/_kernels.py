@@ -21,8 +21,8 @@ NONE_LEFT = 1e300  # finite sentinel: no unvisited cell found
 # indices into the float64 parameter vector passed to the kernels
 P_K, P_TS, P_WS, P_WTO, P_RE, P_RC, P_A, P_B, P_C, P_WF, P_PEN = range(11)
 P_N0, P_E0, P_CELL, P_X0N, P_X0E, P_X0C, P_UV1, P_UPHI1, P_M, P_N = range(11, 21)
-P_REACH, P_INV, P_TMODE, P_BAND = 21, 22, 23, 24
-N_PARAMS = 25
+P_REACH, P_INV, P_TMODE, P_BAND, P_POTW, P_POTL = 21, 22, 23, 24, 25, 26
+N_PARAMS = 27
 
 
 @njit(cache=True, fastmath=FAST)
@@ -45,8 +45,10 @@ def step_nb(north, east, course, u_v, u_phi, wind_speed, wind_to, ts):
 
 
 @njit(cache=True, fastmath=FAST)
-def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
-    """Reward of the cells newly covered at (north, east), marking them in ``stamp``."""
+def _cover_step(north, east, params, rewards, visited0, stamp, eval_id, log):
+    """Reward of the cells newly covered at (north, east), marking them in ``stamp`` and
+    appending their flat indices to ``log`` (``log[0]`` counts them; a log of size 1
+    records nothing, and one that is full stops recording)."""
     cell = params[P_CELL]
     r_e = params[P_RE]
     rows = int(params[P_M])
@@ -74,6 +76,9 @@ def _cover_step(north, east, params, rewards, visited0, stamp, eval_id):
             if far_n * far_n + far_e * far_e < r2:  # all four corners within R_e
                 stamp[idx] = eval_id
                 gained += rewards[idx]
+                if log[0] + 1 < log.shape[0]:
+                    log[0] += 1
+                    log[log[0]] = idx
     return gained
 
 
@@ -132,8 +137,36 @@ def _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_id
 
 
 @njit(cache=True, fastmath=FAST)
+def _potential_at(north, east, params, rewards, potential, log):
+    """The reward potential left at (north, east): ``potential`` (the y_0-unvisited
+    rewards smoothed by exp(-d^2 / 2L^2), at the cell centres) bilinearly interpolated
+    (held at the edge outside the grid), less the smoothed reward of the cells this
+    rollout collected (``log``), so a plan is not paid twice for what it collects."""
+    rows = int(params[P_M])
+    cols = int(params[P_N])
+    u = min(max((north - params[P_N0]) * params[P_INV] - 0.5, 0.0), rows - 1.0)
+    v = min(max((east - params[P_E0]) * params[P_INV] - 0.5, 0.0), cols - 1.0)
+    i = min(int(u), rows - 2) if rows > 1 else 0
+    j = min(int(v), cols - 2) if cols > 1 else 0
+    fu = u - i
+    fv = v - j
+    i1 = min(i + 1, rows - 1)
+    j1 = min(j + 1, cols - 1)
+    value = ((1.0 - fu) * ((1.0 - fv) * potential[i * cols + j] + fv * potential[i * cols + j1])
+             + fu * ((1.0 - fv) * potential[i1 * cols + j] + fv * potential[i1 * cols + j1]))
+    cell = params[P_CELL]
+    inv_2l2 = 0.5 / (params[P_POTL] * params[P_POTL])
+    for c in range(1, log[0] + 1):
+        idx = log[c]
+        dn = north - (params[P_N0] + (idx // cols + 0.5) * cell)
+        de = east - (params[P_E0] + (idx % cols + 0.5) * cell)
+        value -= rewards[idx] * math.exp(-(dn * dn + de * de) * inv_2l2)
+    return value
+
+
+@njit(cache=True, fastmath=FAST)
 def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
-                  cand_ne, cand_inv2, cand_lb2, cand_idx):
+                  cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
     """Cost of one control vector ``controls`` = (u_v0, u_phi0, u_v1, ...) (module doc)."""
     steps = int(params[P_K])
     ts = params[P_TS]
@@ -148,6 +181,7 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
     smooth = 0.0
     penalty = 0.0
     n_others = others.shape[0]
+    log[0] = 0
     for k in range(steps):
         u_v = controls[2 * k]
         u_phi = controls[2 * k + 1]
@@ -156,7 +190,7 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
         prev_phi = u_phi
         north, east, course, _ = step_nb(north, east, course, u_v, u_phi,
                                          params[P_WS], params[P_WTO], ts)
-        collected += _cover_step(north, east, params, rewards, visited0, stamp, eval_id)
+        collected += _cover_step(north, east, params, rewards, visited0, stamp, eval_id, log)
         summed += collected
         for j in range(n_others):
             dn = north - others[j, k, 0]
@@ -169,18 +203,21 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
                                         params[P_BAND])
     else:
         terminal = _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx)
+    if params[P_POTW] != 0.0:
+        terminal_potential = _potential_at(north, east, params, rewards, potential, log)
+        summed += params[P_POTW] * terminal_potential
     return (params[P_WF] * terminal - params[P_A] * summed + smooth
             + params[P_PEN] * penalty)
 
 
 @njit(cache=True)
 def _evaluate_many(positions, costs, params, rewards, visited0, stamp, counter, others,
-                   cand_ne, cand_inv2, cand_lb2, cand_idx):
+                   cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
     """Costs of every row of ``positions`` (P, 2K) into ``costs`` (P,)."""
     for p in range(positions.shape[0]):
         counter[0] += 1
         costs[p] = _rollout_cost(positions[p], params, rewards, visited0, stamp, counter[0],
-                                 others, cand_ne, cand_inv2, cand_lb2, cand_idx)
+                                 others, cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log)
 
 
 @njit(cache=True)
@@ -189,9 +226,10 @@ def covered_cells(points_ne, params, rewards, visited):
     ``points_ne`` (T, 2); return the reward newly collected after each point (T,)."""
     stamp = np.zeros(visited.size, dtype=np.int64)
     gained = np.zeros(points_ne.shape[0])
+    no_log = np.zeros(1, dtype=np.int64)
     for t in range(points_ne.shape[0]):
         gained[t] = _cover_step(points_ne[t, 0], points_ne[t, 1], params, rewards, visited,
-                                stamp, 1)
+                                stamp, 1, no_log)
     for idx in range(visited.size):
         if stamp[idx] == 1:
             visited[idx] = 1
@@ -234,17 +272,17 @@ def _init_swarm(x, v, lo, hi, rng_state):
 
 @njit(cache=True)
 def _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others,
-                    cand_ne, cand_inv2, cand_lb2, cand_idx):
+                    cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
     for p in range(x.shape[0]):
         counter[0] += 1
         costs[p] = _rollout_cost(x[p], params, rewards, visited0, stamp, counter[0], others,
-                                 cand_ne, cand_inv2, cand_lb2, cand_idx)
+                                 cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log)
 
 
 @njit(cache=True)
 def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state, costs,
              params, rewards, visited0, stamp, counter, others, cand_ne, cand_inv2, cand_lb2,
-             cand_idx):
+             cand_idx, potential, log):
     """Run ``n_iter`` PSO iterations in place; ``g_index[0]`` is the best particle."""
     w, c1, c2 = coeffs[0], coeffs[1], coeffs[2]
     n_part, dims = x.shape
@@ -266,7 +304,7 @@ def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state
                 x[p, d] = pos
                 v[p, d] = vel
         _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others, cand_ne,
-                        cand_inv2, cand_lb2, cand_idx)
+                        cand_inv2, cand_lb2, cand_idx, potential, log)
         for p in range(n_part):
             if costs[p] < best_cost[p]:
                 best_cost[p] = costs[p]

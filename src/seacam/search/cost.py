@@ -3,7 +3,7 @@
 For the control sequence ``U = (u_0 .. u_{K-1})`` of UAV i, rolled out from the predicted
 state ``x_0`` with the coordinated-turn model (A.4), the cost minimised is
 
-    cost(U) = w_F F(x_K) - a sum_{k=1..K} G_k
+    cost(U) = w_F F(x_K) - a sum_{k=1..K} G_k - a w_P Phi(x_K)
               + b sum_k (u_v,k - u_v,k-1)^2 + c sum_k (u_phi,k - u_phi,k-1)^2
               + P sum_{k=1..K} sum_{j != i} [d_ijk < r_c] (1 + (r_c - d_ijk) / r_c)
 
@@ -26,6 +26,16 @@ state ``x_0`` with the coordinated-turn model (A.4), the cost minimised is
   that jump outweighed the reward and the best plan orbited just outside coverage of a
   lone target cell); for A.18 it also excludes the cells covered along this rollout. Why the default departs
   from A.18 (measured): docs/search.md. ``w_F`` (default 1) is our addition.
+* ``Phi(x_K)`` (our addition, weight ``w_P`` = 3 in units of a) is the reward potential
+  left at the end of the plan: the rewards of the cells still unvisited after the
+  rollout, each weighted by exp(-d^2 / 2 L^2) of its distance d from x_K (L = 600 m). F
+  points the way to one cell; Phi values ending where much reward is left within a few
+  hundred metres, which the 20 s horizon cannot see, and so keeps the plan on the heavy
+  side of the map instead of wherever the wind makes coverage fast (one UAV drifted
+  downwind of the datum and left its upwind half for later). It is computed per solve
+  on the cell centres from y_0 (two matrix products, the Gaussian being separable),
+  interpolated bilinearly at x_K, less the smoothed rewards of the cells the rollout
+  itself collected. Measured: docs/search.md.
 * ``d_ijk`` is the distance at step k to the plan of UAV j (A.9), tested against the r_c
   the context is given (the mission adds a 20 m margin). The penalty ``P`` (1e15) exceeds
   any value the rest of the cost can take, so any plan that keeps r_c beats any that
@@ -47,7 +57,8 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.search._kernels import (N_PARAMS, P_A, P_B, P_C, P_CELL, P_E0, P_INV, P_K, P_M,
-                                    P_BAND, P_N, P_N0, P_PEN, P_RC, P_RE, P_REACH, P_TMODE, P_TS,
+                                    P_BAND, P_N, P_N0, P_PEN, P_POTL, P_POTW, P_RC, P_RE,
+                                    P_REACH, P_TMODE, P_TS,
                                     P_UPHI1, P_UV1, P_WF, P_WS, P_WTO, P_X0C, P_X0E, P_X0N,
                                     _evaluate_many, _plan_states, covered_cells)
 
@@ -61,7 +72,9 @@ TERMINAL_MODES = ("max-reward", "a18")
 @dataclass(frozen=True)
 class CostWeights:
     """Weights of the cost: a (reward), b (airspeed change), c (roll change), w_F
-    (terminal); thesis A.7.4 values a = 10000, b = c = 0."""
+    (terminal); thesis A.7.4 values a = 10000, b = c = 0. ``potential`` (w_P, in units
+    of a) and ``potential_length_m`` (L) weight the reward potential left at the end of
+    the plan (our addition, module docstring); w_P = 0 is the thesis's cost."""
 
     a: float = 10000.0
     b: float = 0.0
@@ -69,8 +82,14 @@ class CostWeights:
     terminal: float = 1.0
     terminal_mode: str = "max-reward"
     target_fraction: float = 0.5
+    potential: float = 3.0
+    potential_length_m: float = 600.0
 
     def __post_init__(self):
+        if not 0.0 <= self.potential < math.inf:
+            raise BadInputError("potential", f"must be >= 0 and finite, got {self.potential}")
+        if not 0.0 < self.potential_length_m < math.inf:
+            raise BadInputError("potential_length_m", f"must be > 0 and finite, got {self.potential_length_m}")
         if not 0.0 < self.target_fraction <= 1.0:
             raise BadInputError("target_fraction", f"must be in (0, 1], got {self.target_fraction}")
         if self.terminal_mode not in TERMINAL_MODES:
@@ -82,6 +101,18 @@ def cover_reach_cells(sensor_radius_m: float, cell_m: float) -> float:
     nearest corners are then r_e / 2 off across, so sqrt(R_e^2 - r_e^2/4) - r_e / 2."""
     half = 0.5 * cell_m
     return (math.sqrt(max(sensor_radius_m**2 - half**2, 0.0)) - half) / cell_m
+
+
+def reward_potential(grid, visited0, length_m):
+    """(M, N) reward potential at the cell centres: the rewards of the cells not in
+    ``visited0`` (flat or (M, N)) summed with the weight exp(-d^2 / 2 L^2) of their
+    distance d, L = ``length_m`` (a Gaussian is separable: two small matrix products)."""
+    rows, cols = grid.shape
+    left = grid.rewards * (1 - np.asarray(visited0, np.float64).reshape(rows, cols))
+    scale = grid.cell_m / float(length_m)
+    k_n = np.exp(-0.5 * (scale * np.subtract.outer(np.arange(rows), np.arange(rows))) ** 2)
+    k_e = np.exp(-0.5 * (scale * np.subtract.outer(np.arange(cols), np.arange(cols))) ** 2)
+    return np.ascontiguousarray(k_n @ left @ k_e.T)
 
 
 def max_reward_candidates(grid, visited0):
@@ -166,13 +197,19 @@ class CostContext:
         params[P_TMODE] = TERMINAL_MODES.index(weights.terminal_mode)
         # cells within this fraction of the highest unvisited reward are targets (1: A.2)
         params[P_BAND] = weights.target_fraction * (1.0 - 1e-9)
+        params[[P_POTW, P_POTL]] = [weights.potential, weights.potential_length_m]
+        self.potential = (reward_potential(grid, self.visited0, weights.potential_length_m).ravel()
+                          if weights.potential > 0 else np.zeros(rows * cols))
+        # the cells one rollout collects: at most the (2 reach + 1)^2 window per step
+        window = int(2 * math.floor(params[P_REACH]) + 1) ** 2
+        self.log = np.zeros(steps * window + 1, dtype=np.int64)
         self.params = params
         self.steps = steps
 
     @property
     def kernel_args(self) -> tuple:
         return (self.params, self.rewards, self.visited0, self.stamp, self.counter, self.others,
-                *self.candidates)
+                *self.candidates, self.potential, self.log)
 
     def evaluate(self, positions: np.ndarray) -> np.ndarray:
         """(P, 2K) control vectors -> (P,) costs."""

@@ -10,9 +10,9 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.search.area import SearchGrid
-from seacam.search.mission import (MissionConfig, MissionResult, PlannerConfig, fly_waypoints,
+from seacam.search.mission import (MissionConfig, MissionResult, PlannerConfig, fly_patterns,
                                    pos_at_min, simulate_mission, start_states, time_to_pos_min)
-from seacam.search.patterns import expanding_square, parallel_track, sector_search
+from seacam.search.patterns import expanding_square, parallel_track, sector_search, split_pattern
 
 __all__ = ["Scenario", "run_mpc", "run_pattern", "pattern_waypoints", "summarise"]
 
@@ -76,17 +76,24 @@ def pattern_waypoints(kind: str, grid: SearchGrid, spacing_m: float,
 
 
 def run_pattern(scenario: Scenario, kind: str, airspeed_mps: float, spacing_m: float | None = None,
-                stop_at_pos: float | None = None) -> MissionResult:
-    """Fly a baseline from the single-UAV start (to the datum first for the square and the
-    sector), with the same model, wind and coverage rule; deterministic. With a drifting
-    target the pattern drifts with the datum (IAMSAR: the datum is updated for drift)."""
-    start = start_states(1, scenario.grid)[0]
+                stop_at_pos: float | None = None, uavs: int = 1) -> MissionResult:
+    """Fly a baseline from the MPC's starts (to the datum first for the square and the
+    sector), with the same model, wind and coverage rule; deterministic. One UAV flies
+    :func:`pattern_waypoints`; ``uavs`` > 1 fly the pattern split over them
+    (:func:`seacam.search.patterns.split_pattern`, UAV k from the k-th start). With a
+    drifting target the pattern drifts with the datum (IAMSAR: the datum is updated for
+    drift)."""
+    starts = start_states(int(uavs), scenario.grid)
     spacing = scenario.sweep_width_m if spacing_m is None else spacing_m
-    waypoints = pattern_waypoints(kind, scenario.grid, spacing, start[:2])
-    return scenario.earth(fly_waypoints(scenario.grid, waypoints, airspeed_mps, scenario.mission.wind,
-                                        scenario.planner.limits, start, scenario.planner.sensor_radius_m,
-                                        scenario.mission.minutes, scenario.mission.sim_dt_s,
-                                        label=f"{kind} S={spacing:.0f} m", stop_at_pos=stop_at_pos))
+    if int(uavs) == 1:
+        routes = [pattern_waypoints(kind, scenario.grid, spacing, starts[0, :2])]
+    else:
+        routes = split_pattern(kind, int(uavs), spacing, max(scenario.grid.size_m))
+    label = f"{kind} S={spacing:.0f} m" + (f" x{int(uavs)}" if int(uavs) > 1 else "")
+    return scenario.earth(fly_patterns(scenario.grid, routes, airspeed_mps, scenario.mission.wind,
+                                       scenario.planner.limits, starts, scenario.planner.sensor_radius_m,
+                                       scenario.mission.minutes, scenario.mission.sim_dt_s,
+                                       label=label, stop_at_pos=stop_at_pos))
 
 
 def summarise(results: list[MissionResult], level: float = 0.5, minutes: float = 20.0) -> dict:

@@ -18,6 +18,7 @@ L1 waypoint-following law at a constant airspeed.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +32,8 @@ from seacam.search.cost import (CostContext, CostWeights, cover_reach_cells, cov
 from seacam.search.pso import PSOConfig, shift_warm_start, solve
 from seacam.search.vehicle import GRAVITY, VehicleLimits, Wind, step_nb
 
-__all__ = ["MAX_MISSION_MIN", "PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints",
+__all__ = ["MAX_MISSION_MIN", "PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints", "fly_patterns",
+           "WaypointFollower",
            "start_states", "time_to_pos_min", "pos_at_min", "effective_sweep_width_m"]
 
 #: The longest mission simulated, minutes (10 h: beyond any small UAV's endurance).
@@ -53,8 +55,13 @@ class PlannerConfig:
     weights: CostWeights = field(default_factory=CostWeights)
     pso: PSOConfig = field(default_factory=PSOConfig)
     limits: VehicleLimits = field(default_factory=VehicleLimits)
+    #: IAMSAR pattern (split over the UAVs, gap-free spacing) whose continuation is one
+    #: candidate plan of every solve; None: no pattern candidate
+    pattern_seed: str | None = "expanding-square"
 
     def __post_init__(self):
+        if self.pattern_seed not in (None, "expanding-square", "parallel"):
+            raise BadInputError("pattern_seed", f"must be None, 'expanding-square' or 'parallel', got {self.pattern_seed!r}")
         if int(self.steps) < 1:
             raise BadInputError("steps", f"must be >= 1, got {self.steps}")
         if not self.ts_s > 0:
@@ -103,7 +110,8 @@ class MissionResult:
     times_s : (T,) simulation time; pos : (T,) POS collected by then; t_first_s : time of
     the first reward (mission start); tracks : (I, T, 5) north_m, east_m, course_rad,
     airspeed_mps, roll_rad per UAV; plans : list of (t0_s, uav, (K+1, 2) planned ne);
-    visited : (M, N) bool; min_separation_m; solve_ms : (S,) wall time of each solve;
+    visited : (M, N) bool; min_separation_m; solve_ms : (S,) wall time of each UAV's
+    planning (y_0 of the others' plans, the cost context, the pattern candidate, PSO);
     infeasible_plans : count of solves whose best plan broke r_c.
     """
 
@@ -233,6 +241,7 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
     min_sep = _min_separation(states)
     t, cycle = 0.0, 0
     mission_s = config.minutes * 60.0
+    followers = _pattern_followers(grid, planner, wind, states)
     while True:
         # plan in turn, each from its state predicted delay_s ahead
         t0 = t + config.delay_s
@@ -242,6 +251,7 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                 sub = _advance(predicted, plans[i].control_at(a), b - a, dt, wind)
                 if sub:
                     predicted = np.array(sub[-1])
+            started = time.perf_counter()
             others = [plans[j] for j in range(n_uavs) if j != i]
             y0 = visited.copy()
             for p in others:
@@ -255,8 +265,12 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                                   planner.weights,
                                   planner.limits.airspeed_max_mps)
             warm = shift_warm_start(plans[i].controls, int(round((t0 - plans[i].t0) / ts)))
-            result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm)
-            solve_ms.append(result.elapsed_s * 1000.0)
+            seeds = None
+            if followers:
+                followers[i].roll(predicted)  # moves its leg index on past legs flown
+                seeds = followers[i].controls(predicted, planner.steps, ts)[None]
+            result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm, seeds=seeds)
+            solve_ms.append((time.perf_counter() - started) * 1000.0)
             infeasible += not result.feasible
             new_plan = _Plan(t0, result.controls, predicted, ts, wind)
             if cycle % max(config.record_plans_every, 1) == 0:
@@ -299,6 +313,19 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                          np.array(solve_ms), infeasible, label=f"MPC x{n_uavs}")
 
 
+def _pattern_followers(grid: SearchGrid, planner: PlannerConfig, wind: Wind, states) -> list:
+    """One :class:`WaypointFollower` per UAV along ``planner.pattern_seed`` split over the
+    UAVs with the gap-free spacing, at the highest airspeed (none without a pattern)."""
+    if planner.pattern_seed is None:
+        return []
+    from seacam.search.patterns import split_pattern
+
+    spacing = effective_sweep_width_m(planner.sensor_radius_m, grid.cell_m)
+    routes = split_pattern(planner.pattern_seed, len(states), spacing, max(grid.size_m))
+    return [WaypointFollower(w, s, planner.limits.airspeed_max_mps, wind, planner.limits.roll_max_rad)
+            for w, s in zip(routes, states)]
+
+
 class _PendingPlan:
     """The old plan until the new one's start time, then the new one."""
 
@@ -337,72 +364,131 @@ def _min_separation(states) -> float:
     return float(d[np.triu_indices(len(ne), 1)].min())
 
 
-def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: float, wind: Wind,
-                  limits: VehicleLimits, start: np.ndarray, sensor_radius_m: float,
-                  minutes: float, sim_dt_s: float = 0.1, lookahead_m: float = 150.0,
-                  max_approach_s: float = 900.0, label: str = "pattern",
-                  stop_at_pos: float | None = None) -> MissionResult:
-    """Fly waypoints with an L1 guidance law (a = 2 v_g^2 sin(eta) / L1, roll =
-    atan(a / g), limited) at constant airspeed, the same model and coverage as the MPC.
+class WaypointFollower:
+    """The L1 guidance law of :func:`fly_waypoints` with its leg index: lateral
+    acceleration a = 2 v_g^2 sin(eta) / L1 towards a point ``lookahead_m`` ahead on the
+    current leg, roll = atan(a / g) within the limit; a leg is done once passed or within
+    L1 / 4 of its end. Waypoints (W, 2) north_m, east_m; the first leg starts at
+    ``start_ne``."""
 
-    ``start`` (3,) north_m, east_m, course_rad; ``waypoints_ne`` (W, 2) metres from the
-    datum. After the last waypoint the UAV holds its course.
-    """
-    limits.check_wind(wind)
-    if not limits.airspeed_min_mps <= airspeed_mps <= limits.airspeed_max_mps:
-        raise BadInputError("airspeed_mps", f"must be within the limits, got {airspeed_mps:g}")
-    waypoints = np.asarray(waypoints_ne, float).reshape(-1, 2)
-    params = _grid_params(grid, sensor_radius_m)
-    visited = np.zeros(grid.rewards.size, dtype=np.uint8)
-    state = np.asarray(start, float).copy()
-    prev = state[:2].copy()
-    target = 0
-    roll_max = limits.roll_max_rad
-    wind_ne = wind.velocity_ne
-    times, pos, track = [0.0], [0.0], [(*state, airspeed_mps, 0.0)]
-    collected, t_first, t = 0.0, None, 0.0
-    points = []
-    while True:
-        roll = 0.0
-        if target < len(waypoints):
-            a, b = (prev if target == 0 else waypoints[target - 1]), waypoints[target]
+    def __init__(self, waypoints_ne, start_ne, airspeed_mps: float, wind: Wind,
+                 roll_max_rad: float, lookahead_m: float = 150.0):
+        self.waypoints = np.asarray(waypoints_ne, float).reshape(-1, 2)
+        self.start = np.asarray(start_ne, float)[:2].copy()
+        self.airspeed = float(airspeed_mps)
+        self.wind = wind
+        self.roll_max = float(roll_max_rad)
+        self.lookahead = float(lookahead_m)
+        self.target = 0
+
+    @property
+    def done(self) -> bool:
+        return self.target >= len(self.waypoints)
+
+    def roll(self, state) -> float:
+        """Roll (rad) commanded at ``state`` (north_m, east_m, course_rad), advancing the
+        leg index past legs already done; 0 (hold the course) after the last waypoint."""
+        waypoints, wind = self.waypoints, self.wind
+        while self.target < len(waypoints):
+            a = self.start if self.target == 0 else waypoints[self.target - 1]
+            b = waypoints[self.target]
             leg = b - a
             length = max(np.linalg.norm(leg), 1e-9)
             unit = leg / length
             along = float((state[:2] - a) @ unit)
-            if along >= length or np.linalg.norm(b - state[:2]) < 0.25 * lookahead_m:
-                target += 1
+            if along >= length or np.linalg.norm(b - state[:2]) < 0.25 * self.lookahead:
+                self.target += 1
                 continue
-            aim = a + unit * min(along + lookahead_m, length + lookahead_m)
-            psi = state[2] - math.asin(wind.speed_mps / airspeed_mps *
+            aim = a + unit * min(along + self.lookahead, length + self.lookahead)
+            psi = state[2] - math.asin(wind.speed_mps / self.airspeed *
                                        math.sin(wind.to_rad - state[2]))
-            velocity = airspeed_mps * np.array([math.cos(psi), math.sin(psi)]) + wind_ne
+            velocity = self.airspeed * np.array([math.cos(psi), math.sin(psi)]) + wind.velocity_ne
             to_aim = aim - state[:2]
             eta = math.atan2(velocity[0] * to_aim[1] - velocity[1] * to_aim[0], velocity @ to_aim)
             v_g2 = float(velocity @ velocity)
             accel = 2.0 * v_g2 * math.sin(eta) / max(np.linalg.norm(to_aim), 1.0)
-            roll = float(np.clip(math.atan(accel / GRAVITY), -roll_max, roll_max))
-        n, e, c, _ = step_nb(*state, airspeed_mps, roll, wind.speed_mps, wind.to_rad, sim_dt_s)
-        state[:] = (n, e, c)
+            return float(np.clip(math.atan(accel / GRAVITY), -self.roll_max, self.roll_max))
+        return 0.0
+
+    def controls(self, state, steps: int, ts: float) -> np.ndarray:
+        """(steps, 2) airspeed (m/s) and roll (rad) of following the pattern from
+        ``state`` for ``steps`` periods of ``ts`` s, the roll held over each period (a
+        plan the MPC can fly); the follower's own leg index is left unchanged."""
+        probe = WaypointFollower(self.waypoints, self.start, self.airspeed, self.wind,
+                                 self.roll_max, self.lookahead)
+        probe.target = self.target
+        n, e, c = (float(v) for v in state[:3])
+        out = np.empty((int(steps), 2))
+        for k in range(int(steps)):
+            roll = probe.roll(np.array([n, e, c]))
+            out[k] = (self.airspeed, roll)
+            n, e, c, _ = step_nb(n, e, c, self.airspeed, roll, self.wind.speed_mps,
+                                 self.wind.to_rad, ts)
+        return out
+
+
+def fly_patterns(grid: SearchGrid, waypoints_ne: list, airspeed_mps: float, wind: Wind,
+                 limits: VehicleLimits, starts: np.ndarray, sensor_radius_m: float,
+                 minutes: float, sim_dt_s: float = 0.1, lookahead_m: float = 150.0,
+                 max_approach_s: float = 900.0, label: str = "pattern",
+                 stop_at_pos: float | None = None) -> MissionResult:
+    """Fly one waypoint list per UAV (IAMSAR patterns split over N aircraft) with the
+    L1 law of :class:`WaypointFollower` at constant airspeed, the same model and coverage
+    as the MPC; a cell counts once, whoever covers it first. ``starts`` (I, 3) north_m,
+    east_m, course_rad; ``waypoints_ne`` I arrays (W_i, 2). After its last waypoint a UAV
+    holds its course. Mission time starts at the first reward of any UAV."""
+    limits.check_wind(wind)
+    if not limits.airspeed_min_mps <= airspeed_mps <= limits.airspeed_max_mps:
+        raise BadInputError("airspeed_mps", f"must be within the limits, got {airspeed_mps:g}")
+    states = np.asarray(starts, float).reshape(-1, 3).copy()
+    if len(waypoints_ne) != len(states):
+        raise BadInputError("start", f"needs one start per pattern ({len(waypoints_ne)}), got {len(states)}")
+    followers = [WaypointFollower(w, s, airspeed_mps, wind, limits.roll_max_rad, lookahead_m)
+                 for w, s in zip(waypoints_ne, states)]
+    params = _grid_params(grid, sensor_radius_m)
+    visited = np.zeros(grid.rewards.size, dtype=np.uint8)
+    times, pos = [0.0], [0.0]
+    tracks = [[(*s, airspeed_mps, 0.0) for s in states]]
+    collected, t_first, t = 0.0, None, 0.0
+    min_sep = _min_separation(states)
+    while True:
+        row = []
+        for i, follower in enumerate(followers):
+            roll = follower.roll(states[i])
+            n, e, c, _ = step_nb(*states[i], airspeed_mps, roll, wind.speed_mps, wind.to_rad, sim_dt_s)
+            states[i] = (n, e, c)
+            row.append((n, e, c, airspeed_mps, roll))
         t += sim_dt_s
-        gained = covered_cells(np.array([[n, e]]), params, grid.rewards.ravel(), visited)
-        collected += float(gained[0])
+        gained = covered_cells(np.ascontiguousarray(states[:, :2]), params, grid.rewards.ravel(), visited)
+        collected += float(gained.sum())
         if t_first is None and collected > 0:
             t_first = t
         times.append(t)
         pos.append(collected)
-        track.append((n, e, c, airspeed_mps, roll))
-        points.append((n, e))
+        tracks.append(row)
+        min_sep = min(min_sep, _min_separation(states))
         if t_first is None and t > max_approach_s:
             raise BadInputError("waypoints", f"no reward collected within {max_approach_s:g} s of launch: "
                                 "the vehicle limits do not bring the UAV to the area")
         if t_first is not None and (t - t_first >= minutes * 60.0 or
                                     (stop_at_pos is not None and collected >= stop_at_pos)):
             break
-    return MissionResult(np.array(times), np.array(pos), float(t_first), np.array(track)[None],
-                         [(0.0, 0, np.vstack([start[None, :2], waypoints]))],
-                         visited.reshape(grid.shape).astype(bool), math.inf, np.zeros(0),
+    plans = [(0.0, i, np.vstack([f.start[None], f.waypoints])) for i, f in enumerate(followers)]
+    return MissionResult(np.array(times), np.array(pos), float(t_first),
+                         np.array(tracks).transpose(1, 0, 2), plans,
+                         visited.reshape(grid.shape).astype(bool), float(min_sep), np.zeros(0),
                          0, label=label)
+
+
+def fly_waypoints(grid: SearchGrid, waypoints_ne: np.ndarray, airspeed_mps: float, wind: Wind,
+                  limits: VehicleLimits, start: np.ndarray, sensor_radius_m: float,
+                  minutes: float, sim_dt_s: float = 0.1, lookahead_m: float = 150.0,
+                  max_approach_s: float = 900.0, label: str = "pattern",
+                  stop_at_pos: float | None = None) -> MissionResult:
+    """One UAV flying ``waypoints_ne`` (W, 2) from ``start`` (3,): :func:`fly_patterns`."""
+    return fly_patterns(grid, [waypoints_ne], airspeed_mps, wind, limits,
+                        np.asarray(start, float).reshape(1, 3), sensor_radius_m, minutes,
+                        sim_dt_s, lookahead_m, max_approach_s, label, stop_at_pos)
 
 
 def time_to_pos_min(result: MissionResult, level: float) -> float:

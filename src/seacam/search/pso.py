@@ -77,7 +77,7 @@ def _fallbacks(lo, hi, steps):
 
 
 def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Generator,
-          warm_start: np.ndarray | None = None) -> PlanResult:
+          warm_start: np.ndarray | None = None, seeds: np.ndarray | None = None) -> PlanResult:
     """Minimise the cost of ``context`` over the control sequence.
 
     Parameters
@@ -87,6 +87,9 @@ def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Genera
     config : PSOConfig
     rng : numpy Generator (seeds the swarm's random stream)
     warm_start : (K, 2) optional, placed as particle 0 (clipped to the bounds)
+    seeds : (S, K, 2) optional candidate plans placed as particles 1..S (clipped), e.g.
+        the continuation of a search pattern: the swarm starts from them and keeps the
+        best, so the plan returned costs at most the cheapest of them
     """
     start = time.perf_counter()
     steps = context.steps
@@ -101,6 +104,10 @@ def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Genera
     if warm_start is not None:
         x[0] = np.clip(np.asarray(warm_start, float).ravel(), lo, hi)
         v[0] = 0.0
+    if seeds is not None:
+        seeds = np.asarray(seeds, float).reshape(-1, 2 * steps)[: n_part - 1]
+        x[1:1 + len(seeds)] = np.clip(seeds, lo, hi)
+        v[1:1 + len(seeds)] = 0.0
     costs = np.empty(n_part)
     ctx = context.kernel_args
     _evaluate_swarm(x, costs, *ctx)
