@@ -139,6 +139,9 @@ def main(argv=None) -> int:
     _fixed_context_ms(grid, planner, 2)  # compile
     fixed_min, fixed_median = _fixed_context_ms(grid, planner, 30)
 
+    t0 = time.perf_counter()
+    drift = _drifting_target(grid, planner, runs=min(runs, 2))
+    print(f"drifting target: {min(runs, 2)} runs in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     results = {}
     # one and two UAVs fly until 50% POS (up to 40 min, so a slow run is measured, not
     # dropped); three UAVs fly the 20 minutes of the thesis's POS figure
@@ -158,7 +161,6 @@ def main(argv=None) -> int:
     best = _best_baselines(scenario, gap_free, airspeed_1, planner.limits.airspeed_max_mps)
     parallel = run_pattern(scenario, "parallel", airspeed_1, spacing_m=gap_free)
     sector = run_pattern(scenario, "sector", airspeed_1)
-    drift = _drifting_target(grid, planner, runs=min(runs, 2))
     solve_ms = np.concatenate([r.solve_ms for r in results[3]])
     pos20 = [pos_at_min(r, 20.0) for r in results[3]]
     per_run_3 = [a / b for a, b in zip(t50[1], t50[3])]
