@@ -156,3 +156,69 @@ def test_a_lone_target_cell_is_covered_not_orbited():
     covered_cells(np.ascontiguousarray(states[1:, :2]), context.params, grid.rewards.ravel(), cells)
     assert cells.reshape(grid.shape)[hole]
     assert plan.cost < 0.0  # it collects the hole's reward and stays near it
+
+
+def test_reward_potential_is_the_separable_gaussian_sum():
+    """The per-solve potential at every cell centre equals the direct double sum
+    sum_c phi_c exp(-|r - r_c|^2 / 2 L^2) over the cells not in y_0."""
+    from seacam.search.cost import reward_potential
+
+    grid = poc_eq_a19((14, 11), 100.0)
+    visited = np.random.default_rng(3).random(grid.shape) < 0.4
+    got = reward_potential(grid, visited, 350.0)
+    centres = grid.cell_centres_ne().reshape(-1, 2)
+    left = (grid.rewards * ~visited).ravel()
+    d2 = ((centres[:, None, :] - centres[None, :, :]) ** 2).sum(-1)
+    expected = (np.exp(-d2 / (2 * 350.0**2)) @ left).reshape(grid.shape)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_reward_potential_term_counts_only_what_the_rollout_left():
+    """cost(w_P) - cost(0) = -a w_P Phi(x_K), Phi the direct sum over the cells still
+    unvisited after the rollout (y_0 and the rollout's own cells out), up to the
+    bilinear interpolation between cell centres (measured < 0.2% for L = 600 m on 100 m
+    cells; 0.5% allowed); the rollout's own cells are 3-7% of the sum."""
+    grid = poc_eq_a19()
+    rng = np.random.default_rng(12)
+    visited = rng.random(grid.shape) < 0.3
+    a, w_p, length = 1e4, 3.0, 600.0
+    for _ in range(10):
+        state = np.array([*rng.uniform(-1200, 1200, 2), rng.uniform(-3, 3)])
+        controls = np.column_stack([rng.uniform(12, 22, 8), rng.uniform(-0.78, 0.78, 8)]).ravel()
+        with_p = _context(grid, visited, state, CostWeights(potential=w_p, potential_length_m=length))
+        without = _context(grid, visited, state, CostWeights(potential=0.0))
+        got = -(with_p.evaluate(controls[None])[0] - without.evaluate(controls[None])[0]) / (a * w_p)
+        states = plan_states(state, controls, 1.0, 9.9, math.radians(45))
+        cells = visited.ravel().astype(np.uint8).copy()
+        covered_cells(np.ascontiguousarray(states[1:, :2]), with_p.params, grid.rewards.ravel(), cells)
+        centres = grid.cell_centres_ne().reshape(-1, 2)
+        weight = np.exp(-((centres - states[-1, :2]) ** 2).sum(-1) / (2 * length**2))
+        expected = (grid.rewards.ravel() * (cells == 0) * weight).sum()
+        own = (grid.rewards.ravel() * (cells != visited.ravel()) * weight).sum()
+        assert own > 0.02 * expected  # the rollout's own cells: 4 x the tolerance at least
+        assert got == pytest.approx(expected, rel=5e-3)
+
+
+def test_the_potential_pulls_the_plan_towards_a_heavy_unvisited_blob():
+    """All covered except a lone cell of the highest reward 1 km west (the target of F)
+    and a blob of 7 x 7 lighter cells (below half the highest, so no target of F) 1.3 km
+    east, both beyond the 20 s horizon. The thesis's cost (w_P = 0) heads west for the
+    lone cell; with the potential the plan heads for the blob, where more is left."""
+    from seacam.search.pso import PSOConfig, solve
+
+    rewards = np.full((40, 40), 0.1)
+    rewards[20, 10] = 10.0                      # centre (50, -950) m
+    rewards[17:24, 30:37] = 4.0                 # centre (50, 1350) m
+    grid = SearchGrid(rewards, 100.0, (-2000.0, -2000.0))
+    visited = np.ones(grid.shape, bool)
+    visited[20, 10] = False
+    visited[17:24, 30:37] = False
+    state = np.array([50.0, 200.0, 0.0])        # heading north, between them
+    bounds = ((12.0, 22.0), (-math.pi / 4, math.pi / 4))
+    east = {}
+    for w_p in (0.0, 3.0):
+        context = _context(grid, visited, state, CostWeights(potential=w_p), steps=20)
+        plan = solve(context, bounds, PSOConfig(particles=128, iterations=20), np.random.default_rng(2))
+        east[w_p] = plan_states(state, plan.controls, 1.0, 9.9, math.radians(45))[-1, 1]
+    assert east[0.0] < state[1] - 100.0
+    assert east[3.0] > state[1] + 100.0

@@ -100,3 +100,49 @@ def test_time_to_pos_and_the_summary_on_known_curves():
     assert summary["pos_at_2min"] == pytest.approx((180.0 + 240.0) / 2 / 600.0)
     # a run that never gets there makes the mean unknown, not the others' mean
     assert math.isnan(summarise([early, _ramp(60.0)], 1.01, 2.0)["minutes_to_101pct"])
+
+
+def test_the_pattern_candidate_lets_a_weak_swarm_fly_the_pattern():
+    """With two particles and no iteration (the warm start and one more), the MPC seeded
+    with the expanding square's continuation collects within 3% of the gap-free square
+    flown by the L1 law at the same airspeed (both 4 min, 24 x 24 cells); with a random
+    second particle instead it collects far less."""
+    from dataclasses import replace
+
+    grid = poc_eq_a19((24, 24), 100.0)
+    minutes = 4.0
+    scenario = Scenario(grid, PlannerConfig(), MissionConfig(n_uavs=1, minutes=minutes))
+    square = pos_at_min(run_pattern(scenario, "expanding-square", 22.0,
+                                    spacing_m=effective_sweep_width_m(200.0, 100.0)), minutes)
+    weak = PlannerConfig(pso=PSOConfig(particles=2, iterations=0))
+    pos = {}
+    for seed in ("expanding-square", None):
+        result = simulate_mission(grid, MissionConfig(n_uavs=1, minutes=minutes),
+                                  replace(weak, pattern_seed=seed), np.random.default_rng(0))
+        pos[seed] = pos_at_min(result, minutes)
+    assert pos["expanding-square"] >= 0.97 * square
+    assert pos[None] < 0.8 * square
+
+
+def test_patterns_split_over_aircraft_count_each_cell_once():
+    """Two UAVs flying the split rings: the cells visited are the union of the cells
+    covered along each UAV's track, and the POS is their reward, counted once."""
+    from seacam.search.cost import covered_cells
+    from seacam.search.mission import _grid_params, fly_patterns
+    from seacam.search.patterns import split_pattern
+    from seacam.search.vehicle import VehicleLimits, Wind
+
+    grid = poc_eq_a19((24, 24), 100.0)
+    routes = split_pattern("expanding-square", 2, 287.0, 2400.0)
+    both = fly_patterns(grid, routes, 20.0, Wind(9.9, math.radians(45.0)), VehicleLimits(),
+                        start_states(2, grid), 200.0, 60.0, stop_at_pos=0.6)
+    each = []
+    for i in range(2):
+        visited = np.zeros(grid.rewards.size, dtype=np.uint8)
+        covered_cells(np.ascontiguousarray(both.tracks[i, 1:, :2]), _grid_params(grid, 200.0),
+                      grid.rewards.ravel(), visited)
+        each.append(visited.reshape(grid.shape).astype(bool))
+    union = each[0] | each[1]
+    np.testing.assert_array_equal(both.visited, union)
+    assert both.pos[-1] == pytest.approx(grid.rewards[union].sum(), rel=1e-12)
+    assert both.pos[-1] >= 0.6 and np.any(each[0] & each[1])  # shared cells counted once

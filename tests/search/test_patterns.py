@@ -109,3 +109,23 @@ def test_parallel_sub_areas_tile_the_square_with_lanes_s_apart():
 def test_split_sectors_are_turned():
     one, two = split_pattern("sector", 2, 100.0, 2000.0)
     np.testing.assert_allclose(np.vstack([one, two[1:]]), sector_search(1000.0), atol=1e-9)
+
+
+def test_the_follower_plan_stays_on_the_leg_and_keeps_its_leg_index():
+    """A plan of 20 one-second steps from a point on a long northward leg, heading
+    along it, stays within 5 m of the leg line (the L1 law holds it there); asking for
+    the plan leaves the follower's leg index where it was."""
+    from seacam.search.mission import WaypointFollower
+    from seacam.search.vehicle import Wind, step_nb
+
+    wind = Wind(9.9, math.radians(45.0))
+    follower = WaypointFollower(np.array([[3000.0, 0.0], [3000.0, 3000.0]]), (0.0, 0.0), 22.0,
+                                wind, math.radians(45.0))
+    controls = follower.controls(np.array([100.0, 0.0, 0.0]), 20, 1.0)
+    assert follower.target == 0
+    n, e, c = 100.0, 0.0, 0.0
+    for u_v, u_phi in controls:
+        n, e, c, _ = step_nb(n, e, c, u_v, u_phi, wind.speed_mps, wind.to_rad, 1.0)
+        assert abs(e) < 5.0
+    assert n > 100.0 + 20 * 20.0  # it flew on along the leg at ~26 m/s over ground
+    assert np.all(controls[:, 0] == 22.0)

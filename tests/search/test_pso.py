@@ -98,3 +98,20 @@ def test_plans_never_break_the_separation():
         assert result.feasible, seed
         assert gaps.min() >= R_C, (seed, gaps.min())
     assert tested >= 25
+
+
+def test_a_seed_candidate_bounds_the_plan_and_a_swarm_without_it_does_worse():
+    """The pattern candidate (``seeds``): the plan returned costs at most the seed's cost;
+    a swarm of the same size and random stream without it misses so good a plan."""
+    grid = poc_eq_a19()
+    context = _context(grid, np.array([-300.0, 300.0, 2.3]), np.zeros((0, 10, 2)))
+    rng = np.random.default_rng(9)
+    pool = np.column_stack([rng.uniform(12, 22, (4000, 10)), rng.uniform(-0.78, 0.78, (4000, 10))])
+    pool = pool.reshape(4000, 2, 10).transpose(0, 2, 1).reshape(4000, 20)
+    best = pool[int(np.argmin(context.evaluate(pool)))]
+    seed_cost = context.evaluate(best[None])[0]
+    config = PSOConfig(particles=4, iterations=2)
+    seeded = solve(context, BOUNDS, config, np.random.default_rng(1), seeds=best.reshape(1, 10, 2))
+    plain = solve(context, BOUNDS, config, np.random.default_rng(1))
+    assert seeded.cost <= seed_cost
+    assert plain.cost > seed_cost
