@@ -6,13 +6,16 @@ message delay of A.5), and solves the MPC problem from there, knowing what every
 visited and the latest plans of the others (their planned cells are y_0 of A.17, their
 planned positions the separation constraint A.9). Planning in turn within a cycle means
 every pair of final plans has been checked against each other. The new plan takes over
-at ``t + delay_s``. The "truth" integrates the same coordinated-turn model (A.1-A.3) in
+at ``t + delay_s``. One particle of every solve is the continuation of an IAMSAR pattern
+(``PlannerConfig.pattern_seed``, default the expanding square split over the UAVs, with
+the gap-free spacing): what the L1 law would fly along it from the predicted state, so the
+plan chosen never costs more than flying the pattern from there. The "truth" integrates the same coordinated-turn model (A.1-A.3) in
 ``sim_dt_s`` sub-steps with the commanded controls held, and collects a cell's reward the
 first time any UAV covers it (POD = 1, so POS = sum of collected rewards). Mission time
 starts when the first reward is collected (A.8).
 
-Baselines (expanding square, sector, parallel track) are flown by the same model with an
-L1 waypoint-following law at a constant airspeed.
+Baselines (expanding square, sector, parallel track, one per UAV or split over them) are
+flown by the same model with an L1 waypoint-following law at a constant airspeed.
 """
 
 from __future__ import annotations

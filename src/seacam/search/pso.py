@@ -4,7 +4,9 @@ Standard global-best PSO over the 2K-vector (u_v0, u_phi0, ..., u_v,K-1, u_phi,K
 ``v <- w v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``, ``x <- clip(x + v)``, with the
 thesis's 384 particles, 35 iterations and c1 = c2 = 1; the inertia ``w`` (0.7) is not
 given in the thesis and is our choice. Particles start uniform within the bounds; one
-particle is the warm start (the previous plan shifted one step). The random numbers come
+particle is the warm start (the previous plan shifted one step), and candidate plans
+(``seeds``: the mission passes the continuation of an IAMSAR pattern) take the next ones,
+so the swarm returns nothing worse than the best of them. The random numbers come
 from an explicit xorshift64* stream seeded from the caller's ``rng``, so a seed fixes the
 plan. ``time_budget_s`` runs as many iterations as fit in the budget (A.7.5's proposal).
 """
