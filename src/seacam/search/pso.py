@@ -4,7 +4,9 @@ Standard global-best PSO over the 2K-vector (u_v0, u_phi0, ..., u_v,K-1, u_phi,K
 ``v <- w v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``, ``x <- clip(x + v)``, with the
 thesis's 384 particles, 35 iterations and c1 = c2 = 1; the inertia ``w`` (0.7) is not
 given in the thesis and is our choice. Particles start uniform within the bounds; one
-particle is the warm start (the previous plan shifted one step). The random numbers come
+particle is the warm start (the previous plan shifted one step), and candidate plans
+(``seeds``: the mission passes the continuation of an IAMSAR pattern) take the next ones,
+so the swarm returns nothing worse than the best of them. The random numbers come
 from an explicit xorshift64* stream seeded from the caller's ``rng``, so a seed fixes the
 plan. ``time_budget_s`` runs as many iterations as fit in the budget (A.7.5's proposal).
 """
@@ -77,7 +79,7 @@ def _fallbacks(lo, hi, steps):
 
 
 def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Generator,
-          warm_start: np.ndarray | None = None) -> PlanResult:
+          warm_start: np.ndarray | None = None, seeds: np.ndarray | None = None) -> PlanResult:
     """Minimise the cost of ``context`` over the control sequence.
 
     Parameters
@@ -87,6 +89,9 @@ def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Genera
     config : PSOConfig
     rng : numpy Generator (seeds the swarm's random stream)
     warm_start : (K, 2) optional, placed as particle 0 (clipped to the bounds)
+    seeds : (S, K, 2) optional candidate plans placed as particles 1..S (clipped), e.g.
+        the continuation of a search pattern: the swarm starts from them and keeps the
+        best, so the plan returned costs at most the cheapest of them
     """
     start = time.perf_counter()
     steps = context.steps
@@ -101,6 +106,10 @@ def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Genera
     if warm_start is not None:
         x[0] = np.clip(np.asarray(warm_start, float).ravel(), lo, hi)
         v[0] = 0.0
+    if seeds is not None:
+        seeds = np.asarray(seeds, float).reshape(-1, 2 * steps)[: n_part - 1]
+        x[1:1 + len(seeds)] = np.clip(seeds, lo, hi)
+        v[1:1 + len(seeds)] = 0.0
     costs = np.empty(n_part)
     ctx = context.kernel_args
     _evaluate_swarm(x, costs, *ctx)
