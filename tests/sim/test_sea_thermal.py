@@ -97,3 +97,22 @@ def test_a_far_pixel_still_sees_the_long_waves_it_resolves():
     noise = scene.netd_k * scene.counts_per_k
     assert np.std(np.diff(band, axis=1)) / math.sqrt(2.0) < 1.2 * noise  # across: smooth
     assert np.std(np.diff(band, axis=0)) / math.sqrt(2.0) > 2.0 * noise  # along: the long waves
+
+
+@pytest.mark.parametrize("name, index", [("thermal-flight", 21), ("shore-horizon", 0)])
+def test_a_frame_computes_only_the_footprint_levels_it_reads(name, index):
+    """The coarse tile's far footprint levels are computed only as far as the frame's
+    largest pixel footprint reads them: near nadir none of them, at the horizon all. The
+    frame is byte for byte the one rendered with every level at hand."""
+    scene = load_scene(name)
+    lean = SceneRenderer(scene)
+    frame = lean.render(index)
+    computed = len(lean.waves._levels[0])
+    full = SceneRenderer(scene)
+    full.waves.at(scene.frame_time_s(index))  # every level, cached for the frame's time
+    assert len(full.waves._levels[0]) == full.waves.level_counts[0]
+    if name == "thermal-flight":
+        assert computed == 1
+    else:
+        assert computed == lean.waves.level_counts[0]
+    assert np.array_equal(full.render(index).image, frame.image)

@@ -13,11 +13,39 @@ from numba import njit
 #: horizon in this column", and fast-math would drop the isnan test).
 SAFE_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
-__all__ = ["SAFE_FASTMATH", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
+__all__ = ["SAFE_FASTMATH", "coarse_levels_needed", "max_footprint_m", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
 
 
-def wave_tiles(waves, time_s: float):
-    """The wave field's tiles at a time as kernel inputs: (C, n, n, 2) float32 slopes
+def coarse_levels_needed(waves, max_footprint_m: float) -> int:
+    """How many footprint levels of the coarse tile (level 0 the tile itself) a frame's
+    kernel reads when no pixel's footprint exceeds ``max_footprint_m``: the level
+    :func:`wave_sample` reaches and the next one it blends in (the footprint taken 1 %
+    larger: a margin for rounding)."""
+    top = waves.level_counts[0] - 1
+    ratio = 1.01 * max_footprint_m / waves.cascades[0].cell_m
+    if not math.isfinite(ratio):
+        return top + 1
+    level = 0
+    while ratio > 2.0 and level < top:
+        ratio *= 0.5
+        level += 1
+    return min(level + (1 if ratio > 1.0 else 0), top) + 1
+
+
+def max_footprint_m(rays, altitude_m: float, max_distance_m: float, fpx: float) -> float:
+    """An upper bound of the kernels' pixel footprint ``t / (f sin e)`` over a frame from
+    its coarse ray grid (unit rays, (Hc, Wc, 3) NED): a pixel's ray is the normalised
+    bilinear blend of four grid rays, so its down component is at least their smallest
+    and the footprint, falling with it, at most theirs."""
+    dd = float(np.min(rays[..., 2]))
+    t = min(altitude_m / max(dd, 1e-5), max_distance_m)
+    return t / (fpx * max(dd, 1e-4))
+
+
+def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
+    """The wave field's tiles at a time as kernel inputs (the coarse tile's footprint
+    levels only as far as a pixel footprint of ``max_footprint`` metres reads them,
+    :func:`coarse_levels_needed`): (C, n, n, 2) float32 slopes
     (x, y on each tile's axes), (n, n, 3) float32 of the coarse tile (height and its long
     waves' slopes x, y), (L, n/2, n/2, 5) float32 the coarse tile's footprint levels 1..L
     (slopes x, y, height, long slopes x, y; level l fills the first n / 2^l cells a side,
@@ -26,7 +54,7 @@ def wave_tiles(waves, time_s: float):
     (C,) slope variances. The values of a cell lie side by side and the finer tiles carry
     only what the kernels read of them: a pixel's bilinear fetch reads four cells that
     stay in the cache."""
-    waves.at(time_s)
+    waves.at(time_s, coarse_levels_needed(waves, max_footprint))
     n = waves._tiles[0][0].shape[0]
     if n & (n - 1):
         raise ValueError(f"wave tiles must be a power of two a side, got {n}")
@@ -163,61 +191,58 @@ def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, ea
     shortest waves are then below the pixel, would alias, and belong to the unresolved
     slope statistics instead).
     """
-    height = 0.0
-    sn = 0.0
-    se = 0.0
-    resolved = 0.0
-    sn0 = 0.0
-    se0 = 0.0
     n = slopes.shape[1]
-    top = mip_variances.shape[0] - 1
-    for c in range(slopes.shape[0]):
+    # the coarse tile first, outside the loop over the finer ones: its branches stay out
+    # of their straight-line code
+    cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
+    ratio = footprint_m * inv_cell
+    x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
+    if ratio <= 1.0:  # the tile itself: near the camera, the common case
+        i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+        gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
+        gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
+        height = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
+        lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
+        ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
+        sn0, se0 = cs * lx - sn_ * ly, sn_ * lx + cs * ly
+        w, var = 1.0, variances[0]
+    else:
+        top = mip_variances.shape[0] - 1
+        level = 0
+        while ratio > 2.0 and level < top:
+            ratio *= 0.5
+            level += 1
+        w, f = 1.0, 0.0  # the tile's weight, the next level's share
+        if ratio > 1.0:
+            if level < top:
+                f = ratio - 1.0
+            else:
+                w = max(2.0 - ratio, 0.0)
+        gx, gy, h, lx, ly = _coarse_level(slopes, coarse, mips, level, x, y, inv_cell)
+        var = mip_variances[level]
+        if f > 0.0:
+            gx1, gy1, h1, lx1, ly1 = _coarse_level(slopes, coarse, mips, level + 1, x, y, inv_cell)
+            gx, gy, h = gx + f * (gx1 - gx), gy + f * (gy1 - gy), h + f * (h1 - h)
+            lx, ly = lx + f * (lx1 - lx), ly + f * (ly1 - ly)
+            var += f * (mip_variances[level + 1] - var)
+        height = w * h
+        sn0, se0 = w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly)
+    sn = w * (cs * gx - sn_ * gy)
+    se = w * (sn_ * gx + cs * gy)
+    resolved = w * var
+    for c in range(1, slopes.shape[0]):
         cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
-        ratio = footprint_m * inv_cell
-        x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
-        if c == 0 and ratio <= 1.0:  # the tile itself: near the camera, the common case
-            i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
-            gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
-            gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
-            height = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
-            lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
-            ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
-            sn0, se0 = cs * lx - sn_ * ly, sn_ * lx + cs * ly
-            w, var = 1.0, variances[0]
-        elif c == 0:
-            level = 0
-            while ratio > 2.0 and level < top:
-                ratio *= 0.5
-                level += 1
-            w, f = 1.0, 0.0  # the tile's weight, the next level's share
-            if ratio > 1.0:
-                if level < top:
-                    f = ratio - 1.0
-                else:
-                    w = max(2.0 - ratio, 0.0)
-            gx, gy, h, lx, ly = _coarse_level(slopes, coarse, mips, level, x, y, inv_cell)
-            var = mip_variances[level]
-            if f > 0.0:
-                gx1, gy1, h1, lx1, ly1 = _coarse_level(slopes, coarse, mips, level + 1, x, y, inv_cell)
-                gx, gy, h = gx + f * (gx1 - gx), gy + f * (gy1 - gy), h + f * (h1 - h)
-                lx, ly = lx + f * (lx1 - lx), ly + f * (ly1 - ly)
-                var += f * (mip_variances[level + 1] - var)
-            height = w * h
-            sn0, se0 = w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly)
-        else:
-            w = 2.0 - ratio
-            if w <= 0.0:
-                continue
-            if w > 1.0:
-                w = 1.0
-            i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
-            tile = slopes[c]
-            gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
-            gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
-            var = variances[c]
+        w = min(2.0 - footprint_m * inv_cell, 1.0)
+        if w <= 0.0:
+            continue
+        x, y = cs * north + sn_ * east, -sn_ * north + cs * east
+        i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+        tile = slopes[c]
+        gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
+        gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
         sn += w * (cs * gx - sn_ * gy)
         se += w * (sn_ * gx + cs * gy)
-        resolved += w * var
+        resolved += w * variances[c]
     return height, sn, se, resolved, sn0, se0
 
 

@@ -35,6 +35,7 @@ from seacam.sim.shading import (
     SAFE_FASTMATH,
     bilinear_wrap,
     fresnel_lut,
+    max_footprint_m,
     mirror,
     pixel_ray,
     sea_cover,
@@ -269,7 +270,9 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera, step=8)
-    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
+    max_distance = horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction)
+    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(
+        waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)))
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
@@ -286,8 +289,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     extinction = scene.sky.lwir_extinction_per_km / 1000.0
     _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
-           float(camera.position_ned[1]), geometry.altitude_m,
-           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, coarse,
+           float(camera.position_ned[1]), geometry.altitude_m, max_distance, float(k.fy), tiles, coarse,
            mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
            extinction)

@@ -187,12 +187,15 @@ class _Cascade:
         h0, h0_minus_conj, omega, ikn, ike, long_pass = self._half
         phase = np.exp(1j * omega * time_s)
         h = h0 * phase + h0_minus_conj * np.conj(phase)
-        layers = [h, ikn * h, ike * h]
+        # each layer computed in double and stored in single precision, written in place
+        spectra = np.empty((3 if long_pass is None else 5,) + h.shape, np.complex64)
+        spectra[0] = h
+        slope_x, slope_y = ikn * h, ike * h
+        spectra[1], spectra[2] = slope_x, slope_y
         if long_pass is not None:  # the long waves' slopes alone (see WaveField)
-            layers += [layers[1] * long_pass, layers[2] * long_pass]
-        spectra = np.stack(layers).astype(np.complex64)
+            spectra[3], spectra[4] = slope_x * long_pass, slope_y * long_pass
         out = []
-        k2 = (self.kn**2 + self.ke**2)[:, :half]
+        k2 = (self.kn**2 + self.ke**2)[:, :half] if count > 1 else None
         for level in range(count):
             m = self.n >> level
             if level == 0:
@@ -206,7 +209,7 @@ class _Cascade:
                     part[3:] = spectra[1:3, rows, :m // 2 + 1] * np.minimum(box, long_pass[rows, :m // 2 + 1])
             # numpy's inverse FFT divides by m^2; the sum of modes wants none
             fields = scipy.fft.irfft2(part, s=(m, m), axes=(1, 2), workers=1) * (m * m)
-            out.append(tuple(fields.astype(np.float32)))
+            out.append(tuple(fields.astype(np.float32, copy=False)))
         return out
 
 
@@ -253,10 +256,16 @@ class WaveField:
     def shortest_wavelength_m(self) -> float:
         return 2.0 * self.cascades[-1].cell_m
 
-    def at(self, time_s: float) -> "WaveField":
-        """Evaluate the tiles at ``time_s`` (cached for the same time)."""
-        if self.time_s != time_s:
-            self._levels = [c.levels(time_s, count) for c, count in zip(self.cascades, self.level_counts)]
+    def at(self, time_s: float, coarse_levels: int | None = None) -> "WaveField":
+        """Evaluate the tiles at ``time_s`` (cached for the same time), the coarse tile with
+        its first ``coarse_levels`` footprint levels (level 0 the tile itself; None: all
+        ``level_counts[0]``): a frame whose pixels all see the sea close by reads none of
+        the far levels, and their inverse FFTs are a third of a near-nadir frame's tiles."""
+        wanted = self.level_counts[0] if coarse_levels is None else min(max(int(coarse_levels), 1),
+                                                                           self.level_counts[0])
+        if self.time_s != time_s or len(self._levels[0]) < wanted:
+            counts = [wanted] + self.level_counts[1:]
+            self._levels = [c.levels(time_s, count) for c, count in zip(self.cascades, counts)]
             self._tiles = [levels[0] for levels in self._levels]
             self.time_s = time_s
         return self
