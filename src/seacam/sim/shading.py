@@ -13,7 +13,7 @@ from numba import njit
 #: horizon in this column", and fast-math would drop the isnan test).
 SAFE_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
-__all__ = ["SAFE_FASTMATH", "coarse_levels_needed", "max_footprint_m", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
+__all__ = ["SAFE_FASTMATH", "coarse_levels_needed", "max_footprint_m", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "wave_sample_row", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
 
 
 def coarse_levels_needed(waves, max_footprint_m: float) -> int:
@@ -179,21 +179,9 @@ def _coarse_level(slopes, coarse, mips, level, x, y, inv_cell):
 
 
 @njit(cache=True, inline="always")
-def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
-    """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
-    slope_n, slope_e of the long waves alone) at a point, seen by a pixel of this
-    footprint (tiles of :func:`wave_tiles`).
-
-    The coarse tile (the long waves) is read at the footprint level whose cells match the
-    footprint (2^l cells: the surface averaged over it), linearly between two levels, so
-    a far pixel still sees the long waves it resolves; past its last level it fades out.
-    A finer tile fades out as the footprint grows from one to two of its cells (its
-    shortest waves are then below the pixel, would alias, and belong to the unresolved
-    slope statistics instead).
-    """
+def _coarse_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
+    """:func:`wave_sample`'s terms of the coarse tile alone (at its footprint level)."""
     n = slopes.shape[1]
-    # the coarse tile first, outside the loop over the finer ones: its branches stay out
-    # of their straight-line code
     cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
     ratio = footprint_m * inv_cell
     x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
@@ -227,9 +215,25 @@ def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, ea
             var += f * (mip_variances[level + 1] - var)
         height = w * h
         sn0, se0 = w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly)
-    sn = w * (cs * gx - sn_ * gy)
-    se = w * (sn_ * gx + cs * gy)
-    resolved = w * var
+    return (height, w * (cs * gx - sn_ * gy), w * (sn_ * gx + cs * gy), w * var, sn0, se0)
+
+
+@njit(cache=True, inline="always")
+def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
+    """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
+    slope_n, slope_e of the long waves alone) at a point, seen by a pixel of this
+    footprint (tiles of :func:`wave_tiles`).
+
+    The coarse tile (the long waves) is read at the footprint level whose cells match the
+    footprint (2^l cells: the surface averaged over it), linearly between two levels, so
+    a far pixel still sees the long waves it resolves; past its last level it fades out.
+    A finer tile fades out as the footprint grows from one to two of its cells (its
+    shortest waves are then below the pixel, would alias, and belong to the unresolved
+    slope statistics instead).
+    """
+    n = slopes.shape[1]
+    height, sn, se, resolved, sn0, se0 = _coarse_sample(slopes, coarse, mips, mip_variances, cells, variances,
+                                                        north, east, footprint_m)
     for c in range(1, slopes.shape[0]):
         cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
         w = min(2.0 - footprint_m * inv_cell, 1.0)
@@ -244,6 +248,53 @@ def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, ea
         se += w * (sn_ * gx + cs * gy)
         resolved += w * variances[c]
     return height, sn, se, resolved, sn0, se0
+
+
+@njit(cache=True, inline="always")
+def wave_sample_row(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m,
+                    height, sn, se, resolved, sn0, se0):
+    """:func:`wave_sample` at the points of one image row ((W,) north, east and footprint,
+    metres), into the (W,) arrays height ... se0. Tile by tile over the row: the loops
+    over the pixels are straight-line code the compiler vectorises (the coarse tile's
+    near case for every pixel unless none is near, then the pixels whose footprint
+    exceeds its cell at their footprint level, then each finer tile), which a pixel at a time with its
+    branches is not."""
+    n = slopes.shape[1]
+    cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
+    var = variances[0]
+    far = 0
+    for u in range(north.shape[0]):
+        far += footprint_m[u] * inv_cell > 1.0
+    for u in range(north.shape[0] if far < north.shape[0] else 0):
+        x, y = cs * north[u] + sn_ * east[u], -sn_ * north[u] + cs * east[u]
+        i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+        gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
+        gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
+        height[u] = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
+        lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
+        ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
+        sn[u], se[u] = cs * gx - sn_ * gy, sn_ * gx + cs * gy
+        sn0[u], se0[u] = cs * lx - sn_ * ly, sn_ * lx + cs * ly
+        resolved[u] = var
+    if far:
+        for u in range(north.shape[0]):
+            if footprint_m[u] * inv_cell > 1.0:
+                height[u], sn[u], se[u], resolved[u], sn0[u], se0[u] = _coarse_sample(
+                    slopes, coarse, mips, mip_variances, cells, variances, north[u], east[u], footprint_m[u])
+    for c in range(1, slopes.shape[0]):
+        cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
+        var = variances[c]
+        tile = slopes[c]
+        for u in range(north.shape[0]):
+            # the weight as wave_sample's; a tile of weight 0 adds nothing
+            w = max(min(2.0 - footprint_m[u] * inv_cell, 1.0), 0.0)
+            x, y = cs * north[u] + sn_ * east[u], -sn_ * north[u] + cs * east[u]
+            i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
+            gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
+            gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
+            sn[u] += w * (cs * gx - sn_ * gy)
+            se[u] += w * (sn_ * gx + cs * gy)
+            resolved[u] += w * var
 
 
 def fresnel_water(cos_i, n_real, n_imag=0.0):

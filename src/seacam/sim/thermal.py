@@ -40,7 +40,7 @@ from seacam.sim.shading import (
     pixel_ray,
     sea_cover,
     sea_hit,
-    wave_sample,
+    wave_sample_row,
     wave_tiles,
 )
 from seacam.sim.visible import RenderedFrame
@@ -195,35 +195,49 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
     rough-surface look-up, so a far pixel covering many waves is as smooth as the sea's
     mean and its value does not jump where a wave tile fades out."""
     height, width = out.shape
+    # one row at a time: the rays and sea points, then the wave samples tile by tile
+    # (wave_sample_row, vectorised), then the radiance
+    dn, de, dd, dist, cover = np.empty(width), np.empty(width), np.empty(width), np.empty(width), np.empty(width)
+    north, east, footprint = np.empty(width), np.empty(width), np.empty(width)
+    h0, sn, se, resolved, sn0, se0 = (np.empty(width), np.empty(width), np.empty(width), np.empty(width),
+                                      np.empty(width), np.empty(width))
     for v in range(height):
+        sea_pixels = 0
         for u in range(width):
-            dn, de, dd = pixel_ray(rays, step, u, v)
-            cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
+            dn[u], de[u], dd[u] = pixel_ray(rays, step, u, v)
+            cover[u] = sea_cover(horizon_v, sky_up, all_sea, u, v)
+            t = sea_hit(dd[u], altitude, max_distance)
+            dist[u] = t
+            north[u], east[u] = cam_n + t * dn[u], cam_e + t * de[u]
+            # the footprint along the line of sight, t / (f sin e): the slopes along it are what
+            # tilt the view elevation (across it only to second order), and it averages them;
+            # a sky pixel's waves are not used: the cheapest footprint
+            footprint[u] = t / (fpx * max(dd[u], 1e-4)) if cover[u] > 0.0 else 0.0
+            sea_pixels += cover[u] > 0.0
+        if sea_pixels:
+            wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
+                            h0, sn, se, resolved, sn0, se0)
+        for u in range(width):
+            cover_u = cover[u]
             sky = 0.0
-            if cover < 1.0:
-                sky = _sky_radiance(dn, de, dd, cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
+            if cover_u < 1.0:
+                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
                                     cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
-            if cover <= 0.0:
+            if cover_u <= 0.0:
                 out[v, u] = sky
                 continue
-            t = sea_hit(dd, altitude, max_distance)
-            north, east = cam_n + t * dn, cam_e + t * de
-            # the footprint along the line of sight, t / (f sin e): the slopes along it are what
-            # tilt the view elevation (across it only to second order), and it averages them
-            footprint = t / (fpx * max(dd, 1e-4))
-            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
-            cos_i = mirror(dn, de, dd, sn, se)[0]
-            unresolved = max(slope_total - resolved, 0.0)
+            cos_i = mirror(dn[u], de[u], dd[u], sn[u], se[u])[0]
+            unresolved = max(slope_total - resolved[u], 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
             if cloud_threshold < 50.0:
                 # broken cloud in the mirror direction of the long waves replaces that much clear sky
-                _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
-                share = _cloud_cover(rn, re, rd, north, east, cloud_tile, cloud_cell, cloud_height,
+                _, rn, re, rd, _, _, _ = mirror(dn[u], de[u], dd[u], sn0[u], se0[u])
+                share = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell, cloud_height,
                                      cloud_threshold, cloud_fraction)
                 reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
-            transmission = math.exp(-extinction * t)
+            transmission = math.exp(-extinction * dist[u])
             sea = (emissivity * sea_l + reflected) * transmission + air_l * (1.0 - transmission)
-            out[v, u] = cover * sea + (1.0 - cover) * sky
+            out[v, u] = cover_u * sea + (1.0 - cover_u) * sky
 
 
 def fixed_pattern(width: int, height: int, seed: int) -> np.ndarray:
