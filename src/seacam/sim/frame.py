@@ -273,9 +273,10 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
 
 
 def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: int | None = None,
-                   index: int | None = None) -> np.ndarray | None:
+                   index: int | None = None, mid: Camera | None = None) -> np.ndarray | None:
     """Image displacement (K, 2) of the scene point at the image centre during the
-    exposure, relative to mid-exposure (from the camera poses at K instants)."""
+    exposure, relative to mid-exposure (from the camera poses at K instants; ``mid``: the
+    camera at ``time_s`` when the caller has it, not posed again)."""
     from seacam.sim.scene import Track
 
     if exposure_s <= 0 or not isinstance(scene.path, Track):
@@ -284,14 +285,15 @@ def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: i
         # a vibration needs its period resolved (8 samples a period); smooth motion 5 in all
         periods = max((v.frequency_hz * exposure_s for v in scene.path.vibration), default=0.0)
         samples = int(min(65, max(5, 8 * np.ceil(periods) + 1)))
-    mid = scene.camera_at(time_s)
+    if mid is None:
+        mid = scene.camera_at(time_s)
     k = mid.intrinsics
     centre = np.array([[k.cx, k.cy]])
     point = mid.back_project_sea(centre)[0]
     if not np.isfinite(point).all():  # looking at the sky: a far point along the ray
         point = mid.position_ned + 1e5 * mid.pixel_rays_ned(centre)[0]
     times = time_s + exposure_s * (np.linspace(0.0, 1.0, samples) - 0.5)
-    path = np.array([scene.camera_at(t).project_ned(point[None])[0] for t in times])
+    path = np.array([(mid if t == time_s else scene.camera_at(t)).project_ned(point[None])[0] for t in times])
     if not np.isfinite(path).all():
         return None
     return path - path[samples // 2] if samples % 2 else path - path.mean(axis=0)

@@ -217,15 +217,9 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
         if sea_pixels:
             wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
                             h0, sn, se, resolved, sn0, se0)
-        for u in range(width):
-            cover_u = cover[u]
-            sky = 0.0
-            if cover_u < 1.0:
-                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
-                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
-            if cover_u <= 0.0:
-                out[v, u] = sky
-                continue
+        # the sea's own radiance (emitted and reflected) at every pixel of the row, straight-line
+        # code (vectorised); a sky pixel's is not used
+        for u in range(width if sea_pixels else 0):
             cos_i = mirror(dn[u], de[u], dd[u], sn[u], se[u])[0]
             unresolved = max(slope_total - resolved[u], 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
@@ -235,8 +229,18 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
                 share = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell, cloud_height,
                                      cloud_threshold, cloud_fraction)
                 reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
+            h0[u] = emissivity * sea_l + reflected
+        for u in range(width):
+            cover_u = cover[u]
+            sky = 0.0
+            if cover_u < 1.0:
+                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
+                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
+            if cover_u <= 0.0:
+                out[v, u] = sky
+                continue
             transmission = math.exp(-extinction * dist[u])
-            sea = (emissivity * sea_l + reflected) * transmission + air_l * (1.0 - transmission)
+            sea = h0[u] * transmission + air_l * (1.0 - transmission)
             out[v, u] = cover_u * sea + (1.0 - cover_u) * sky
 
 
@@ -329,7 +333,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     full = 65535.0
     sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0, noise_draw="stream",
                      noise_std=min(model.netd_k * model.counts_per_k * 255.0 / full, 255.0))
-    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s, mid=camera) if motion else None
     raw = sensor.apply((counts / full).astype(np.float32), rng, motion_px=path)
     extra = {"offset_k": offset_k, "ffc_index": int(time_s // model.ffc_interval_s) if model.ffc_interval_s > 0 else 0,
              "sea_temperature_k": t_sea, "counts_per_k": model.counts_per_k, "offset_counts": model.offset_counts}
