@@ -344,3 +344,44 @@ def test_pixel_coverage_equals_shapely_intersection_areas():
         vv, uu = np.mgrid[r0:r0 + got.shape[0], c0:c0 + got.shape[1]].astype(float)
         boxes = shapely.box(uu - 0.5, vv - 0.5, uu + 0.5, vv + 0.5)
         np.testing.assert_allclose(got, shapely.area(shapely.intersection(boxes, polygon)), atol=1e-6)
+
+
+def test_wave_visibility_sampling_only_points_below_the_highest_crest_changes_nothing():
+    """The waves in front of an object are sampled only where its line of sight is lower
+    than the highest crest anywhere (WaveField.max_height_m): at a grazing angle, where
+    crests do hide it, the mask is the one from every point of the line, and the bound
+    lies above every sampled height."""
+    from seacam.sim.frame import object_views, wave_visibility
+    from seacam.sim.sensor import pixel_coverage
+
+    scene = quiet(parse_scene("""
+frames = 4
+[camera]
+name = "flir-tau2-19mm"
+render = "thermal"
+[path]
+altitude_m = 6.0
+camera_attitude_deg = [0.0, -2.0, 0.0]
+[sea]
+wind_speed_mps = 12.0
+[[objects]]
+class = "boat"
+north_m = 120.0
+east_m = 0.0
+"""))
+    waves = SceneRenderer(scene).waves
+    hidden_somewhere = False
+    for t in (0.0, 1.3, 2.6):
+        waves.at(t)
+        camera = scene.camera_at(t)
+        view = object_views(scene, camera, t, waves)[0]
+        r0, c0, cov = pixel_coverage(view.outline, camera.intrinsics.width, camera.intrinsics.height)
+        lean = wave_visibility(camera, waves, view, r0, c0, cov.shape)
+        bound = waves.max_height_m()
+        waves._max_height = (t, np.inf)  # every point a candidate: the brute force
+        full = wave_visibility(camera, waves, view, r0, c0, cov.shape)
+        np.testing.assert_array_equal(lean, full)
+        hidden_somewhere |= bool((full == 0).any())
+        north, east = np.random.default_rng(3).uniform(-500.0, 500.0, (2, 20000))
+        assert waves.sample(north, east)[0].max() <= bound
+    assert hidden_somewhere

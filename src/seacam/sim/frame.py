@@ -159,11 +159,14 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> 
     (ice and user polygons, large and rigid, stay at the mean level).
     """
     views = []
+    feet = np.array([obj.foot_ne(time_s) for obj in scene.objects], np.float64).reshape(-1, 2)
+    lifts = np.zeros(len(feet))
+    riding = np.array([obj.cls not in ("ice", "polygon") for obj in scene.objects], bool)
+    if waves is not None and riding.any():  # every object's wave height in one sampling
+        lifts[riding] = waves.sample(feet[riding, 0], feet[riding, 1], 0.0)[0]
     for index, obj in enumerate(scene.objects):
-        north, east = obj.foot_ne(time_s)
-        lift = 0.0
-        if waves is not None and obj.cls not in ("ice", "polygon"):
-            lift = float(waves.sample(np.array([north]), np.array([east]), 0.0)[0][0])
+        north, east = feet[index]
+        lift = float(lifts[index])
         foot = sea_point_ned(north, east, lift, scene.radius_m)
         parts = object_parts(obj, time_s)
         polygons, kept = [], []
@@ -223,13 +226,19 @@ def wave_visibility(camera: Camera, waves, view: ObjectView, row0: int, col0: in
     points = camera.position_ned[None, None, :] + t[None, :, None] * rays[:, None, :]
     mean_sea_down = foot[2] + view.lift_m  # the foot rides the wave, lift_m above the mean sea
     height_above_sea = mean_sea_down - points[..., 2]
-    footprint = to_object / camera.intrinsics.fy
-    eta = waves.sample(points[..., 0].ravel(), points[..., 1].ravel(), footprint)[0].reshape(points.shape[:2])
-    outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
-    outside = ~shapely.contains_xy(outline, points[..., 0], points[..., 1]) if outline is not None \
-        else np.ones(points.shape[:2], bool)
-    hidden = np.any(outside & (eta > height_above_sea), axis=1)
-    return (~hidden).reshape(shape).astype(np.float32)
+    # only a point of the line lower than the highest crest anywhere can be hidden: the
+    # waves are sampled there alone (looking down, the few points closest to the object)
+    candidate = height_above_sea < waves.max_height_m() + 1e-3
+    hidden = np.zeros(points.shape[:2], bool)
+    if candidate.any():
+        near = points[candidate]
+        footprint = to_object / camera.intrinsics.fy
+        eta = waves.sample(near[:, 0], near[:, 1], footprint)[0]
+        outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
+        outside = ~shapely.contains_xy(outline, near[:, 0], near[:, 1]) if outline is not None \
+            else np.ones(len(near), bool)
+        hidden[candidate] = outside & (eta > height_above_sea[candidate])
+    return (~hidden.any(axis=1)).reshape(shape).astype(np.float32)
 
 
 def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, height: int,

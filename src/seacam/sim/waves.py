@@ -270,6 +270,13 @@ class WaveField:
             self.time_s = time_s
         return self
 
+    def max_height_m(self) -> float:
+        """An upper bound of :meth:`sample`'s height anywhere at the evaluated time: the
+        sum of each tile's largest height (a tile's weight is at most 1)."""
+        if getattr(self, "_max_height", (None,))[0] != self.time_s:
+            self._max_height = (self.time_s, sum(float(np.abs(tiles[0]).max()) for tiles in self._tiles))
+        return self._max_height[1]
+
     def grid(self, cascade: int = 0) -> np.ndarray:
         """Heights of one tile on its own grid, (n, n) metres (for statistics)."""
         return self._tiles[cascade][0]
