@@ -254,11 +254,11 @@ def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, ea
 def wave_sample_row(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m,
                     height, sn, se, resolved, sn0, se0):
     """:func:`wave_sample` at the points of one image row ((W,) north, east and footprint,
-    metres), into the (W,) arrays height ... se0. Tile by tile over the row: the loops
-    over the pixels are straight-line code the compiler vectorises (the coarse tile's
-    near case for every pixel unless none is near, then the pixels whose footprint
-    exceeds its cell at their footprint level, then each finer tile), which a pixel at a time with its
-    branches is not."""
+    metres), into the (W,) arrays height ... se0. Tile by tile over the row: each loop
+    over the pixels is short straight-line code on one tile (the coarse tile's near case
+    for every pixel unless none is near, then the pixels whose footprint exceeds its cell
+    at their footprint level, then each finer tile), a third faster than a pixel at a
+    time through every tile and its branches (LLVM vectorises neither: the gathers)."""
     n = slopes.shape[1]
     cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
     var = variances[0]

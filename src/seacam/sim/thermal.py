@@ -196,7 +196,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
     mean and its value does not jump where a wave tile fades out."""
     height, width = out.shape
     # one row at a time: the rays and sea points, then the wave samples tile by tile
-    # (wave_sample_row, vectorised), then the radiance
+    # (wave_sample_row), then the radiance
     dn, de, dd, dist, cover = np.empty(width), np.empty(width), np.empty(width), np.empty(width), np.empty(width)
     north, east, footprint = np.empty(width), np.empty(width), np.empty(width)
     h0, sn, se, resolved, sn0, se0 = (np.empty(width), np.empty(width), np.empty(width), np.empty(width),
@@ -217,8 +217,8 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
         if sea_pixels:
             wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
                             h0, sn, se, resolved, sn0, se0)
-        # the sea's own radiance (emitted and reflected) at every pixel of the row, straight-line
-        # code (vectorised); a sky pixel's is not used
+        # the sea's own radiance (emitted and reflected) at every pixel of the row, without the
+        # sky's branches; a sky pixel's is not used
         for u in range(width if sea_pixels else 0):
             cos_i = mirror(dn[u], de[u], dd[u], sn[u], se[u])[0]
             unresolved = max(slope_total - resolved[u], 0.0)
