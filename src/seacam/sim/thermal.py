@@ -328,13 +328,21 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         pattern = fixed_pattern(k.width, k.height, scene.seed)
     dl_dt = float(np.interp(t_sea + 0.5, _LUT_T, _LUT_L) - np.interp(t_sea - 0.5, _LUT_T, _LUT_L))
     offset_k = model.offset_k(time_s, scene.seed)
-    counts = (model.offset_counts + model.counts_per_k * ((radiance - sea_l) / dl_dt + offset_k
-                                                          + model.fixed_pattern_k * pattern))
+    # counts, then their fraction of full scale, in place: offset + gain (kelvin from the sea's
+    # radiance + FFC offset + fixed pattern), the same single-precision steps as one expression
+    counts = radiance
+    counts -= sea_l
+    counts /= dl_dt
+    counts += offset_k
+    counts += model.fixed_pattern_k * pattern
+    counts *= model.counts_per_k
+    counts += model.offset_counts
     full = 65535.0
     sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0, noise_draw="stream",
                      noise_std=min(model.netd_k * model.counts_per_k * 255.0 / full, 255.0))
     path = motion_path_px(scene, time_s, scene.sensor.exposure_s, mid=camera) if motion else None
-    raw = sensor.apply((counts / full).astype(np.float32), rng, motion_px=path)
+    counts /= full
+    raw = sensor.apply(counts, rng, motion_px=path)
     extra = {"offset_k": offset_k, "ffc_index": int(time_s // model.ffc_interval_s) if model.ffc_interval_s > 0 else 0,
              "sea_temperature_k": t_sea, "counts_per_k": model.counts_per_k, "offset_counts": model.offset_counts}
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, extra)
