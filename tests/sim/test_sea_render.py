@@ -354,21 +354,9 @@ def test_wave_visibility_sampling_only_points_below_the_highest_crest_changes_no
     from seacam.sim.frame import object_views, wave_visibility
     from seacam.sim.sensor import pixel_coverage
 
-    scene = quiet(parse_scene("""
-frames = 4
-[camera]
-name = "flir-tau2-19mm"
-render = "thermal"
-[path]
-altitude_m = 6.0
-camera_attitude_deg = [0.0, -2.0, 0.0]
-[sea]
-wind_speed_mps = 12.0
-[[objects]]
-class = "boat"
-north_m = 120.0
-east_m = 0.0
-"""))
+    low = (THERMAL.replace("altitude_m = 240.0", "altitude_m = 6.0").replace("[0.0, -90.0, 0.0]", "[0.0, -2.0, 0.0]")
+           .replace("wind_speed_mps = 3.0", "wind_speed_mps = 12.0"))
+    scene = quiet(parse_scene(low + "[[objects]]\nclass = 'boat'\nnorth_m = 120.0\neast_m = 0.0\n"))
     waves = SceneRenderer(scene).waves
     hidden_somewhere = False
     for t in (0.0, 1.3, 2.6):
