@@ -159,11 +159,14 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> 
     (ice and user polygons, large and rigid, stay at the mean level).
     """
     views = []
+    feet = np.array([obj.foot_ne(time_s) for obj in scene.objects], np.float64).reshape(-1, 2)
+    lifts = np.zeros(len(feet))
+    riding = np.array([obj.cls not in ("ice", "polygon") for obj in scene.objects], bool)
+    if waves is not None and riding.any():  # every object's wave height in one sampling
+        lifts[riding] = waves.sample(feet[riding, 0], feet[riding, 1], 0.0)[0]
     for index, obj in enumerate(scene.objects):
-        north, east = obj.foot_ne(time_s)
-        lift = 0.0
-        if waves is not None and obj.cls not in ("ice", "polygon"):
-            lift = float(waves.sample(np.array([north]), np.array([east]), 0.0)[0][0])
+        north, east = feet[index]
+        lift = float(lifts[index])
         foot = sea_point_ned(north, east, lift, scene.radius_m)
         parts = object_parts(obj, time_s)
         polygons, kept = [], []
@@ -223,13 +226,19 @@ def wave_visibility(camera: Camera, waves, view: ObjectView, row0: int, col0: in
     points = camera.position_ned[None, None, :] + t[None, :, None] * rays[:, None, :]
     mean_sea_down = foot[2] + view.lift_m  # the foot rides the wave, lift_m above the mean sea
     height_above_sea = mean_sea_down - points[..., 2]
-    footprint = to_object / camera.intrinsics.fy
-    eta = waves.sample(points[..., 0].ravel(), points[..., 1].ravel(), footprint)[0].reshape(points.shape[:2])
-    outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
-    outside = ~shapely.contains_xy(outline, points[..., 0], points[..., 1]) if outline is not None \
-        else np.ones(points.shape[:2], bool)
-    hidden = np.any(outside & (eta > height_above_sea), axis=1)
-    return (~hidden).reshape(shape).astype(np.float32)
+    # only a point of the line lower than the highest crest anywhere can be hidden: the
+    # waves are sampled there alone (looking down, the few points closest to the object)
+    candidate = height_above_sea < waves.max_height_m() + 1e-3
+    hidden = np.zeros(points.shape[:2], bool)
+    if candidate.any():
+        near = points[candidate]
+        footprint = to_object / camera.intrinsics.fy
+        eta = waves.sample(near[:, 0], near[:, 1], footprint)[0]
+        outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
+        outside = ~shapely.contains_xy(outline, near[:, 0], near[:, 1]) if outline is not None \
+            else np.ones(len(near), bool)
+        hidden[candidate] = outside & (eta > height_above_sea[candidate])
+    return (~hidden.any(axis=1)).reshape(shape).astype(np.float32)
 
 
 def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, height: int,
@@ -273,9 +282,10 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
 
 
 def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: int | None = None,
-                   index: int | None = None) -> np.ndarray | None:
+                   index: int | None = None, mid: Camera | None = None) -> np.ndarray | None:
     """Image displacement (K, 2) of the scene point at the image centre during the
-    exposure, relative to mid-exposure (from the camera poses at K instants)."""
+    exposure, relative to mid-exposure (from the camera poses at K instants; ``mid``: the
+    camera at ``time_s`` when the caller has it, not posed again)."""
     from seacam.sim.scene import Track
 
     if exposure_s <= 0 or not isinstance(scene.path, Track):
@@ -284,14 +294,15 @@ def motion_path_px(scene: SeaScene, time_s: float, exposure_s: float, samples: i
         # a vibration needs its period resolved (8 samples a period); smooth motion 5 in all
         periods = max((v.frequency_hz * exposure_s for v in scene.path.vibration), default=0.0)
         samples = int(min(65, max(5, 8 * np.ceil(periods) + 1)))
-    mid = scene.camera_at(time_s)
+    if mid is None:
+        mid = scene.camera_at(time_s)
     k = mid.intrinsics
     centre = np.array([[k.cx, k.cy]])
     point = mid.back_project_sea(centre)[0]
     if not np.isfinite(point).all():  # looking at the sky: a far point along the ray
         point = mid.position_ned + 1e5 * mid.pixel_rays_ned(centre)[0]
     times = time_s + exposure_s * (np.linspace(0.0, 1.0, samples) - 0.5)
-    path = np.array([scene.camera_at(t).project_ned(point[None])[0] for t in times])
+    path = np.array([(mid if t == time_s else scene.camera_at(t)).project_ned(point[None])[0] for t in times])
     if not np.isfinite(path).all():
         return None
     return path - path[samples // 2] if samples % 2 else path - path.mean(axis=0)

@@ -36,11 +36,12 @@ from seacam.sim.shading import (
     SAFE_FASTMATH,
     bilinear_wrap,
     fresnel_lut,
+    max_footprint_m,
     mirror,
     pixel_ray,
     sea_cover,
     sea_hit,
-    wave_sample,
+    wave_sample_row,
     wave_tiles,
 )
 from seacam.sim.visible import RenderedFrame
@@ -195,35 +196,53 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
     rough-surface look-up, so a far pixel covering many waves is as smooth as the sea's
     mean and its value does not jump where a wave tile fades out."""
     height, width = out.shape
+    # one row at a time: the rays and sea points, then the wave samples tile by tile
+    # (wave_sample_row), then the radiance
+    dn, de, dd, dist, cover = np.empty(width), np.empty(width), np.empty(width), np.empty(width), np.empty(width)
+    north, east, footprint = np.empty(width), np.empty(width), np.empty(width)
+    h0, sn, se, resolved, sn0, se0 = (np.empty(width), np.empty(width), np.empty(width), np.empty(width),
+                                      np.empty(width), np.empty(width))
     for v in range(height):
+        sea_pixels = 0
         for u in range(width):
-            dn, de, dd = pixel_ray(rays, step, u, v)
-            cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
-            sky = 0.0
-            if cover < 1.0:
-                sky = _sky_radiance(dn, de, dd, cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
-                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
-            if cover <= 0.0:
-                out[v, u] = sky
-                continue
-            t = sea_hit(dd, altitude, max_distance)
-            north, east = cam_n + t * dn, cam_e + t * de
+            dn[u], de[u], dd[u] = pixel_ray(rays, step, u, v)
+            cover[u] = sea_cover(horizon_v, sky_up, all_sea, u, v)
+            t = sea_hit(dd[u], altitude, max_distance)
+            dist[u] = t
+            north[u], east[u] = cam_n + t * dn[u], cam_e + t * de[u]
             # the footprint along the line of sight, t / (f sin e): the slopes along it are what
-            # tilt the view elevation (across it only to second order), and it averages them
-            footprint = t / (fpx * max(dd, 1e-4))
-            h0, sn, se, resolved, sn0, se0 = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
-            cos_i = mirror(dn, de, dd, sn, se)[0]
-            unresolved = max(slope_total - resolved, 0.0)
+            # tilt the view elevation (across it only to second order), and it averages them;
+            # a sky pixel's waves are not used: the cheapest footprint
+            footprint[u] = t / (fpx * max(dd[u], 1e-4)) if cover[u] > 0.0 else 0.0
+            sea_pixels += cover[u] > 0.0
+        if sea_pixels:
+            wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
+                            h0, sn, se, resolved, sn0, se0)
+        # the sea's own radiance (emitted and reflected) at every pixel of the row, without the
+        # sky's branches; a sky pixel's is not used
+        for u in range(width if sea_pixels else 0):
+            cos_i = mirror(dn[u], de[u], dd[u], sn[u], se[u])[0]
+            unresolved = max(slope_total - resolved[u], 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
             if cloud_threshold < 50.0:
                 # broken cloud in the mirror direction of the long waves replaces that much clear sky
-                _, rn, re, rd, _, _, _ = mirror(dn, de, dd, sn0, se0)
-                share = _cloud_cover(rn, re, rd, north, east, cloud_tile, cloud_cell, cloud_height,
+                _, rn, re, rd, _, _, _ = mirror(dn[u], de[u], dd[u], sn0[u], se0[u])
+                share = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell, cloud_height,
                                      cloud_threshold, cloud_fraction)
                 reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
-            transmission = math.exp(-extinction * t)
-            sea = (emissivity * sea_l + reflected) * transmission + air_l * (1.0 - transmission)
-            out[v, u] = cover * sea + (1.0 - cover) * sky
+            h0[u] = emissivity * sea_l + reflected
+        for u in range(width):
+            cover_u = cover[u]
+            sky = 0.0
+            if cover_u < 1.0:
+                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
+                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
+            if cover_u <= 0.0:
+                out[v, u] = sky
+                continue
+            transmission = math.exp(-extinction * dist[u])
+            sea = h0[u] * transmission + air_l * (1.0 - transmission)
+            out[v, u] = cover_u * sea + (1.0 - cover_u) * sky
 
 
 def fixed_pattern(width: int, height: int, seed: int) -> np.ndarray:
@@ -270,7 +289,9 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera, step=8)
-    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
+    max_distance = horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction)
+    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(
+        waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)))
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
@@ -287,8 +308,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     extinction = scene.sky.lwir_extinction_per_km / 1000.0
     _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
-           float(camera.position_ned[1]), geometry.altitude_m,
-           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy), tiles, coarse,
+           float(camera.position_ned[1]), geometry.altitude_m, max_distance, float(k.fy), tiles, coarse,
            mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
            extinction)
@@ -310,13 +330,21 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         pattern = fixed_pattern(k.width, k.height, scene.seed)
     dl_dt = float(np.interp(t_sea + 0.5, _LUT_T, _LUT_L) - np.interp(t_sea - 0.5, _LUT_T, _LUT_L))
     offset_k = model.offset_k(time_s, scene.seed)
-    counts = (model.offset_counts + model.counts_per_k * ((radiance - sea_l) / dl_dt + offset_k
-                                                          + model.fixed_pattern_k * pattern))
+    # counts, then their fraction of full scale, in place: offset + gain (kelvin from the sea's
+    # radiance + FFC offset + fixed pattern), the same single-precision steps as one expression
+    counts = radiance
+    counts -= sea_l
+    counts /= dl_dt
+    counts += offset_k
+    counts += model.fixed_pattern_k * pattern
+    counts *= model.counts_per_k
+    counts += model.offset_counts
     full = 65535.0
     sensor = replace(scene.sensor, bit_depth=16, full_well_e=0.0, noise_draw="stream",
                      noise_std=min(model.netd_k * model.counts_per_k * 255.0 / full, 255.0))
-    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
-    raw = sensor.apply((counts / full).astype(np.float32), rng, motion_px=path)
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s, mid=camera) if motion else None
+    counts /= full
+    raw = sensor.apply(counts, rng, motion_px=path)
     extra = {"offset_k": offset_k, "ffc_index": int(time_s // model.ffc_interval_s) if model.ffc_interval_s > 0 else 0,
              "sea_temperature_k": t_sea, "counts_per_k": model.counts_per_k, "offset_counts": model.offset_counts}
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, extra)
