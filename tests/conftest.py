@@ -1,4 +1,5 @@
-"""Shared test fixtures: the real data (found through seacam.io.data.data_dir), seeded generators.
+"""Shared test fixtures: the real data (found through seacam.io.data.data_dir), seeded generators,
+closed-form ring DSMs.
 
 Without the real data the tests that need it skip, and the session ends with one line saying
 how many and how to get it; with ``SEACAM_REQUIRE_DATA=1`` (as ``.ci/run`` sets) they fail.
@@ -58,3 +59,34 @@ from hypothesis import settings  # noqa: E402
 # Seed every random thing: hypothesis draws the same examples on every run and machine.
 settings.register_profile("seacam", derandomize=True, deadline=None)
 settings.load_profile("seacam")
+
+
+@pytest.fixture(scope="session")
+def ring_dsm() -> Callable[..., object]:
+    """Builder of a closed-form terrain: ``ring_dsm(lat, lon, ridge_m, half_extent_m, cell_m,
+    floor_m)`` is a bilinear DSM (UTM 32N, cells of ``cell_m``, a node at the centre) whose
+    height at geodesic distance r and azimuth theta from (lat, lon) is ``ridge_m(r, theta)``
+    (metres, radians), heights below ``floor_m`` set to sea (0)."""
+    import affine
+    import pyproj
+
+    from seacam.terrain import Dsm
+
+    def build(lat: float, lon: float, ridge_m, half_extent_m: float, cell_m: float, floor_m: float):
+        crs = pyproj.CRS.from_epsg(25832)
+        to_grid = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+        to_geo = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+        x0, y0 = to_grid.transform(lon, lat)
+        half = int(half_extent_m / cell_m)
+        n = 2 * half + 1
+        # node (i, j) centre at (x0 + (j - half) cell, y0 - (i - half) cell): the centre on a node
+        transform = affine.Affine(cell_m, 0.0, x0 - (half + 0.5) * cell_m, 0.0, -cell_m, y0 + (half + 0.5) * cell_m)
+        jj, ii = np.meshgrid(np.arange(n), np.arange(n))
+        glon, glat = to_geo.transform((x0 + (jj - half) * cell_m).ravel(), (y0 - (ii - half) * cell_m).ravel())
+        azimuth_deg, _, distance_m = pyproj.Geod(ellps="WGS84").inv(np.full(glon.size, lon), np.full(glon.size, lat),
+                                                                    glon, glat)
+        heights = ridge_m(distance_m, np.radians(azimuth_deg)).reshape(n, n)
+        heights[heights < floor_m] = 0.0
+        return Dsm(heights.astype(np.float32), transform, crs, "closed-form ring", surface="bilinear")
+
+    return build

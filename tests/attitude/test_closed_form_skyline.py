@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 
-import affine
 import numpy as np
 import pyproj
 import pytest
@@ -30,7 +29,7 @@ from scipy.optimize import minimize_scalar
 from seacam.attitude.estimator.estimate import estimate_attitude
 from seacam.geometry import camera_attitude, load_camera
 from seacam.geometry.camera import Camera
-from seacam.terrain import Dsm, SkylineConfig, skyline_elements
+from seacam.terrain import SkylineConfig, skyline_elements
 
 LAT, LON, ALT, K = 63.45, 9.55, 100.0, 0.13
 D_M, WIDTH_M, CELL_M = 6000.0, 600.0, 10.0
@@ -72,23 +71,8 @@ def true_skyline_rad(theta, r_eff):
 
 
 @pytest.fixture(scope="module")
-def ring():
-    crs = pyproj.CRS.from_epsg(25832)
-    to_grid = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
-    to_geo = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
-    x0, y0 = to_grid.transform(LON, LAT)
-    half = int((D_M + 5 * WIDTH_M) / CELL_M)
-    n = 2 * half + 1
-    # node (i, j) centre at (x0 + (j - half) cell, y0 - (i - half) cell): the camera on a node
-    transform = affine.Affine(CELL_M, 0.0, x0 - (half + 0.5) * CELL_M, 0.0, -CELL_M, y0 + (half + 0.5) * CELL_M)
-    jj, ii = np.meshgrid(np.arange(n), np.arange(n))
-    x = x0 + (jj - half) * CELL_M
-    y = y0 - (ii - half) * CELL_M
-    lon, lat = to_geo.transform(x.ravel(), y.ravel())
-    azimuth_deg, _, distance_m = GEOD.inv(np.full(lon.size, LON), np.full(lon.size, LAT), lon, lat)
-    heights = ridge_m(distance_m, np.radians(azimuth_deg)).reshape(n, n)
-    heights[heights < 0.01] = 0.0
-    dsm = Dsm(heights.astype(np.float32), transform, crs, "closed-form ring", surface="bilinear")
+def ring(ring_dsm):
+    dsm = ring_dsm(LAT, LON, ridge_m, D_M + 5 * WIDTH_M, CELL_M, 0.01)
     elements = skyline_elements(dsm, LAT, LON, ALT, SkylineConfig(n_lines=720, refraction=K))
     return dsm, elements
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import affine
 import numpy as np
 import pyproj
 import pytest
@@ -31,7 +30,6 @@ from seacam.sim.frame import LABELS
 from seacam.sim.render import SceneRenderer
 from seacam.sim.scene import Terrain
 from seacam.sim.scene_file import check_sees_sea, parse_scene
-from seacam.terrain import Dsm
 
 LAT, LON, ALT, K = 63.45, 9.55, 100.0, 0.13
 D_M, WIDTH_M, CELL_M, FOOT_M = 2500.0, 250.0, 10.0, 0.01
@@ -89,20 +87,8 @@ def land_band_rad(theta, r_eff):
 
 
 @pytest.fixture(scope="module")
-def ring():
-    crs = pyproj.CRS.from_epsg(25832)
-    to_grid = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
-    to_geo = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
-    x0, y0 = to_grid.transform(LON, LAT)
-    half = int((D_M + 5 * WIDTH_M) / CELL_M)
-    n = 2 * half + 1
-    transform = affine.Affine(CELL_M, 0.0, x0 - (half + 0.5) * CELL_M, 0.0, -CELL_M, y0 + (half + 0.5) * CELL_M)
-    jj, ii = np.meshgrid(np.arange(n), np.arange(n))
-    lon, lat = to_geo.transform((x0 + (jj - half) * CELL_M).ravel(), (y0 - (ii - half) * CELL_M).ravel())
-    azimuth_deg, _, distance_m = GEOD.inv(np.full(lon.size, LON), np.full(lon.size, LAT), lon, lat)
-    heights = ridge_m(distance_m, np.radians(azimuth_deg)).reshape(n, n)
-    heights[heights < FOOT_M] = 0.0
-    return Dsm(heights.astype(np.float32), transform, crs, "closed-form ring", surface="bilinear")
+def ring(ring_dsm):
+    return ring_dsm(LAT, LON, ridge_m, D_M + 5 * WIDTH_M, CELL_M, FOOT_M)
 
 
 def with_ring(scene, dsm, temperature_c=20.0):
