@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pyproj
 import pytest
 from scipy.optimize import minimize_scalar
 
@@ -35,7 +34,6 @@ LAT, LON, ALT, K = 63.45, 9.55, 100.0, 0.13
 D_M, WIDTH_M, CELL_M = 6000.0, 600.0, 10.0
 ELEVATION_ATOL_RAD = 1e-5     # measured 5e-6; refraction alone moves these elements by k D / (2 R) = 6e-5
 ATTITUDE_ATOL_DEG = 0.001    # measured 0.0001 deg; 0.23 px of the 45 mm lens
-GEOD = pyproj.Geod(ellps="WGS84")
 
 
 def crest_m(theta):

@@ -18,7 +18,6 @@ import dataclasses
 import math
 
 import numpy as np
-import pyproj
 import pytest
 from scipy.optimize import minimize_scalar
 
@@ -33,7 +32,6 @@ from seacam.sim.scene_file import check_sees_sea, parse_scene
 
 LAT, LON, ALT, K = 63.45, 9.55, 100.0, 0.13
 D_M, WIDTH_M, CELL_M, FOOT_M = 2500.0, 250.0, 10.0, 0.01
-GEOD = pyproj.Geod(ellps="WGS84")
 
 SCENE = f"""
 name = "ring"
