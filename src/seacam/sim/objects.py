@@ -42,7 +42,10 @@ def _class_parts(obj: SceneObject, time_s: float) -> list[Part]:
     if obj.cls == "buoy":
         diameter = (size or (0.6,))[0]
         colour = obj.colour if isinstance(obj.colour, tuple) else COLOURS.get(obj.colour or "red")
-        return [Part("buoy", "sphere", np.zeros((1, 2)), diameter * 0.25, colour, 1.5, diameter / 2.0)]
+        # 1.5 K: a float in the shade or at night, barely above the sea (its 0.95 emissivity
+        # reflects more cold sky than water does); a sunlit one is warmer: the scene's delta_t_k
+        warm = obj.delta_t_k if obj.delta_t_k is not None else 1.5
+        return [Part("buoy", "sphere", np.zeros((1, 2)), diameter * 0.25, colour, warm, diameter / 2.0)]
     if obj.cls == "person":
         suit = COLOURS["orange"]
         pose = obj.pose(time_s)

@@ -1,5 +1,11 @@
 """Simulated thermal flights (``seacam sim render thermal-flight``) as inputs with known
-truth: the pose table of a rendered sequence and the true class of each detection."""
+truth: the pose table of a rendered sequence and the true class of each detection.
+
+The chapter-6 aircraft circles and has its objects in view on about a tenth of its
+frames; :func:`render_windows` renders only the passes over them (each frame renders to
+the same bytes alone or in a sequence, :mod:`seacam.sim.render`), each pass with a few
+lead-in frames for the background model, in the folder layout of ``seacam sim render``.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +14,59 @@ from pathlib import Path
 from seacam.io.poses import POSE_COLUMNS
 from seacam.sim import read_frame_truth
 
-__all__ = ["truth_pose_rows", "match_truth", "sim_frames", "labelled_objects", "POSE_COLUMNS"]
+__all__ = ["truth_pose_rows", "match_truth", "sim_frames", "labelled_objects", "POSE_COLUMNS", "view_windows",
+           "render_windows"]
+
+
+def view_windows(scene, frames: int, lead_frames: int = 10) -> list[tuple[int, int]]:
+    """The passes over the objects among frames 0..frames-1: (first, last) inclusive runs
+    of frames where some object lies wholly inside the image (from the geometry, nothing
+    rendered), each started ``lead_frames`` earlier."""
+    from seacam.sim.frame import object_views
+
+    width, height = scene.camera.intrinsics.width, scene.camera.intrinsics.height
+    inside = []
+    for index in range(frames):
+        time_s = scene.frame_time_s(index)
+        views = object_views(scene, scene.camera_at(time_s, index), time_s)
+        inside.append(any(v.outline is not None and v.outline.bounds[0] >= 0 and v.outline.bounds[1] >= 0
+                          and v.outline.bounds[2] < width and v.outline.bounds[3] < height for v in views))
+    windows, start = [], None
+    for index, flag in enumerate(inside + [False]):
+        if flag and start is None:
+            start = index
+        elif not flag and start is not None:
+            first = max(0, start - lead_frames, windows[-1][1] + 1 if windows else 0)
+            windows.append((first, index - 1))
+            start = None
+    return windows
+
+
+def render_windows(scene, seed: int, windows, out: Path) -> list[Path]:
+    """Render the frames of ``windows`` ((first, last) inclusive) of ``scene`` with
+    ``seed`` into ``out/pass_K/`` (image, label mask, truth JSON per frame, named as
+    ``seacam sim render`` names them); frames already there are kept. The pass folders."""
+    import cv2
+
+    from seacam.io import atomic_write_bytes, atomic_write_text, dumps_json
+    from seacam.sim.render import SceneRenderer
+    from seacam.sim.truth import frame_names, frame_truth
+
+    renderer, folders = None, []
+    for k, (first, last) in enumerate(windows):
+        folder = Path(out) / f"pass_{k:03d}"
+        for index in range(first, last + 1):
+            image_name, truth_name, labels_name = frame_names(index)
+            if (folder / truth_name).is_file():
+                continue
+            renderer = renderer or SceneRenderer(scene, seed)
+            frame = renderer.render(index)
+            atomic_write_bytes(folder / image_name, cv2.imencode(".png", frame.image)[1].tobytes())
+            atomic_write_bytes(folder / labels_name, cv2.imencode(".png", frame.labels)[1].tobytes())
+            atomic_write_text(folder / truth_name, dumps_json(frame_truth(scene, index, frame, image_name,
+                                                                          labels_name), indent=1))
+        folders.append(folder)
+    return folders
 
 
 def sim_frames(folder: Path) -> list:
@@ -21,8 +79,10 @@ def sim_frames(folder: Path) -> list:
 def labelled_objects(frames, poses, spec, normalisation, config, min_visible: float = 0.99) -> dict:
     """Run the detector through rendered ``frames`` in order and label each detection with
     its true class. Returns ``rows`` (dataset label rows), ``chips8``, ``chips16``,
-    ``found`` and ``total`` per class (truth objects at least ``min_visible`` in view,
-    found when a detection lies on them) and ``false`` (detections on no object)."""
+    ``found`` and ``total`` per class (truth objects wholly inside the image and at least
+    ``min_visible`` unhidden, found when a detection lies on them; the truth's
+    visible fraction is of the part inside the image, so an object cut by the edge has
+    1.0) and ``false`` (detections on no object)."""
     from seacam.geometry.poses import camera_from_pose
     from seacam.thermal.detect import Detector
     from seacam.thermal.frames import load_thermal
@@ -39,7 +99,10 @@ def labelled_objects(frames, poses, spec, normalisation, config, min_visible: fl
         objects, _, _ = frame_objects(detector, load_thermal(frame), normalisation, camera, config.chips)
         matches = match_truth(truth.objects, [o["blob"].centre_px for o in objects])
         for k, o in enumerate(truth.objects):
-            if o["visible_fraction"] >= min_visible:
+            u0, v0, u1, v1 = o["box_px"]
+            inside = u0 >= -0.5 and v0 >= -0.5 and u1 <= camera.intrinsics.width - 0.5 \
+                and v1 <= camera.intrinsics.height - 0.5
+            if inside and o["visible_fraction"] >= min_visible:
                 total[o.cls] = total.get(o.cls, 0) + 1
                 found[o.cls] = found.get(o.cls, 0) + int(k in matches)
         for i, (item, k) in enumerate(zip(objects, matches)):
