@@ -49,3 +49,14 @@ def test_normalisation_is_dataset_wide_and_streaming(make_sequence):
     assert norm.low == min(f.min() for f in frames) and norm.high == max(f.max() for f in frames)
     eight = to_8bit(frames[0], norm)
     assert eight.dtype == np.uint8 and eight.min() >= 0
+
+
+def test_a_pallet_is_found_on_the_restart_frame_itself():
+    # 50 grey levels over a sea of 3 levels' noise: a settled model's threshold is 2.5 x 15
+    # levels, a fresh Gaussian's twice that; the restart must not search with the latter
+    rng = np.random.default_rng(4)
+    frame = np.clip(rng.normal(100.0, 3.0, (256, 320)), 0, 255)
+    frame[120:126, 150:154] += 50.0
+    blobs, restarted = Detector().detect(frame.round().astype(np.uint8))
+    assert restarted
+    assert found(blobs, (150, 120, 154, 126)) and len(blobs) == 1

@@ -37,8 +37,6 @@ class DetectorConfig:
     ``noise_sigma`` initial standard deviation of a new Gaussian (MOG), levels;
     ``var_threshold`` (MOG2, squared Mahalanobis distance); ``min_area_px`` smallest blob
     kept; ``max_area_px`` largest; ``close_px`` closing kernel side (0: none);
-    ``merge_px``: foreground pieces at most this many pixels apart are one object (a
-    boat's warm engine and cabin and its cooler hull; 0: touching pieces only);
     ``jump_levels`` median change between frames taken as an FFC jump;
     ``max_foreground_fraction``: a frame more foreground than this restarts the model;
     ``init_median_px``: the median filter that wipes objects from a restart frame;
@@ -59,7 +57,6 @@ class DetectorConfig:
     min_area_px: int = 3
     max_area_px: int = 20_000
     close_px: int = 3
-    merge_px: int = 0
     jump_levels: float = 3.0
     max_foreground_fraction: float = 0.1
     init_median_px: int = 31
@@ -167,24 +164,19 @@ class Detector:
         mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
         if c.close_px > 1:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
-        grouped = mask if c.merge_px < 1 else cv2.dilate(mask, np.ones((c.merge_px + 1, c.merge_px + 1), np.uint8))
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(grouped, connectivity=8)
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
         blobs = []
         for i in range(1, count):
-            u0, v0, w, h, _ = (int(x) for x in stats[i])
-            window = ((labels[v0:v0 + h, u0:u0 + w] == i) & (mask[v0:v0 + h, u0:u0 + w] > 0)).astype(np.uint8)
-            rows, cols = np.nonzero(window)
-            if not c.min_area_px <= len(rows) <= c.max_area_px:
+            u0, v0, w, h, area = (int(x) for x in stats[i])
+            if not c.min_area_px <= area <= c.max_area_px:
                 continue
-            if c.merge_px >= 1:  # the box of the object's own pixels, not of the grown group
-                u0, v0, w, h = u0 + int(cols.min()), v0 + int(rows.min()), int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
-                window = window[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
-                rows, cols = np.nonzero(window)
+            window = (labels[v0:v0 + h, u0:u0 + w] == i).astype(np.uint8)
             if contrast[v0:v0 + h, u0:u0 + w][window > 0].max() < c.contrast_sigmas * noise:
                 continue
+            rows, cols = np.nonzero(window)
             pixels = np.column_stack([cols + u0, rows + v0]).astype(float)
             contours, _ = cv2.findContours(window, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-            boundary = np.concatenate([x.reshape(-1, 2) for x in contours]) + (u0, v0)
-            blobs.append(Blob((u0, v0, u0 + w, v0 + h), (float(cols.mean() + u0), float(rows.mean() + v0)),
+            boundary = max(contours, key=len).reshape(-1, 2) + (u0, v0)
+            blobs.append(Blob((u0, v0, u0 + w, v0 + h), (float(centroids[i][0]), float(centroids[i][1])),
                               pixels, boundary.astype(float)))
         return blobs

@@ -82,7 +82,8 @@ def labelled_objects(frames, poses, spec, normalisation, config, min_visible: fl
     ``found`` and ``total`` per class (truth objects wholly inside the image and at least
     ``min_visible`` unhidden, found when a detection lies on them; the truth's
     visible fraction is of the part inside the image, so an object cut by the edge has
-    1.0) and ``false`` (detections on no object)."""
+    1.0) and ``false`` (detections on no object). One row per object and frame: of
+    several blobs on one object, the largest."""
     from seacam.geometry.poses import camera_from_pose
     from seacam.thermal.detect import Detector
     from seacam.thermal.frames import load_thermal
@@ -105,9 +106,15 @@ def labelled_objects(frames, poses, spec, normalisation, config, min_visible: fl
             if inside and o["visible_fraction"] >= min_visible:
                 total[o.cls] = total.get(o.cls, 0) + 1
                 found[o.cls] = found.get(o.cls, 0) + int(k in matches)
+        largest = {}  # a boat's hot engine and cabin may be two blobs: its chip is the larger
+        for i, k in enumerate(matches):
+            if k is not None and (k not in largest or objects[i]["blob"].area_px > objects[largest[k]]["blob"].area_px):
+                largest[k] = i
         for i, (item, k) in enumerate(zip(objects, matches)):
             if k is None:
                 false += 1
+                continue
+            if largest[k] != i:
                 continue
             g = item["geometry"]
             rows.append({"chip": f"{Path(frame.name).stem}_{i}", "label": truth.objects[k].cls,
