@@ -8,10 +8,11 @@ a gradient-boosting baseline on hand-made chip features, same folds, same run.
     python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR]
 
 ``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
-variants 1), at most 30 epochs with patience 8 instead of 500 and 50. ``--sim`` reuses
-rendered sequences (``seacam sim render thermal-flight --out DIR --frames 2000 --seed S``);
-otherwise ``--seeds`` (four: the scene holds 2,000 frames a seed and about 0.28
-labelled objects a frame) are rendered into ``--work``.
+variants 1), at most 30 epochs with patience 8 instead of 500 and 50. The flight is
+rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the objects
+(about a tenth of the frames, ``seacam.thermal.simdata.render_windows``), into ``--work``
+(kept: a second run renders nothing); ``--sim`` takes rendered sequences instead
+(``seacam sim render thermal-flight --out DIR --seed S``, or a folder of pass_* folders).
 
 Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
 accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
@@ -26,7 +27,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import subprocess  # noqa: E402
+import shutil  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from dataclasses import replace  # noqa: E402
@@ -44,7 +45,8 @@ from seacam.thermal.detect import Detector  # noqa: E402
 from seacam.thermal.frames import load_thermal, normalisation_of  # noqa: E402
 from seacam.thermal.importer import hituav_pose_rows, import_coco  # noqa: E402
 from seacam.thermal.pipeline import PipelineConfig, frame_objects, track  # noqa: E402
-from seacam.thermal.simdata import labelled_objects, sim_frames, truth_pose_rows  # noqa: E402
+from seacam.sim.scene_file import load_scene  # noqa: E402
+from seacam.thermal.simdata import labelled_objects, render_windows, sim_frames, truth_pose_rows, view_windows  # noqa: E402
 
 cv2.setNumThreads(1)
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,47 +62,45 @@ def table_of(rows) -> PoseTable:
     return PoseTable(tuple(Pose(r[0], r[1], r[2], r[3], r[4], (r[5], r[6], r[7])) for r in rows))
 
 
-def sim_dataset(folders, work: Path, config: PipelineConfig, spec) -> dict:
-    """Detect through each rendered sequence against its truth; the labelled detections
-    become one dataset folder (cached in ``work``)."""
-    folder = work / "sim-dataset"
-    stats_path = work / "sim-detection.json"
-    if (folder / "dataset.json").is_file() and stats_path.is_file():
-        return json.loads(stats_path.read_text())
+def sim_dataset(flights, work: Path, config: PipelineConfig, spec) -> dict:
+    """Detect through each flight's passes (a new background model each) against the
+    truth, one 16 -> 8 bit mapping per flight; the labelled detections become one dataset
+    folder (cached in ``work``)."""
+    folder = work / "sim-dataset"  # rebuilt each run: it follows the detector
+    shutil.rmtree(folder, ignore_errors=True)
     rows, chips8, chips16 = [], [], []
     found, total, false, frames_n, seconds = {}, {}, 0, 0, 0.0
-    for k, sequence in enumerate(folders):
-        frames = [f for f in sim_frames(Path(sequence)) if f.path.with_suffix(".json").is_file()]
-        poses = table_of(truth_pose_rows(frames))
-        norm = normalisation_of(load_thermal(f) for f in frames)
-        start = time.perf_counter()
-        result = labelled_objects(frames, poses, spec, norm, config)
-        seconds += time.perf_counter() - start
-        frames_n += len(frames)
-        for r in result["rows"]:
-            r["chip"] = f"s{k}_{r['chip']}"
-            r["frame"] = f"s{k}/{r['frame']}"
-        rows += result["rows"]
-        chips8 += result["chips8"]
-        chips16 += result["chips16"]
-        for c, n in result["total"].items():
-            total[c] = total.get(c, 0) + n
-            found[c] = found.get(c, 0) + result["found"].get(c, 0)
-        false += result["false"]
-        log(f"{sequence}: {len(frames)} frames, {len(result['rows'])} labelled objects, found {result['found']} "
-            f"of {result['total']}, {result['false']} detections on no object")
+    for k, passes in enumerate(flights):
+        sequences = [[f for f in sim_frames(Path(p)) if f.path.with_suffix(".json").is_file()] for p in passes]
+        norm = normalisation_of(load_thermal(f) for frames in sequences for f in frames)
+        for frames in sequences:
+            poses = table_of(truth_pose_rows(frames))
+            start = time.perf_counter()
+            result = labelled_objects(frames, poses, spec, norm, config)
+            seconds += time.perf_counter() - start
+            frames_n += len(frames)
+            for r in result["rows"]:
+                r["chip"] = f"s{k}_{r['chip']}"
+                r["frame"] = f"s{k}/{r['frame']}"
+            rows += result["rows"]
+            chips8 += result["chips8"]
+            chips16 += result["chips16"]
+            for c, n in result["total"].items():
+                total[c] = total.get(c, 0) + n
+                found[c] = found.get(c, 0) + result["found"].get(c, 0)
+            false += result["false"]
+        log(f"flight {k}: {sum(map(len, sequences))} frames in {len(sequences)} passes, {len(rows)} labelled objects "
+            f"so far, found {found} of {total}, {false} detections on no object")
     write_dataset(folder, rows, chips8, chips16, chip_meta(config.chips, [c for c in SIM_CLASSES
                                                                           if any(r["label"] == c for r in rows)],
                                                            "seacam sim thermal-flight"))
     stats = {"found": found, "total": total, "false": false, "frames": frames_n, "detect_seconds": seconds}
-    stats_path.write_text(json.dumps(stats))
     return stats
 
 
 def hituav_dataset(work: Path) -> Path:
-    folder = work / "hituav-dataset"
-    if (folder / "dataset.json").is_file():
-        return folder
+    folder = work / "hituav-dataset"  # rebuilt each run: it follows the importer
+    shutil.rmtree(folder, ignore_errors=True)
     from seacam.io.poses import POSE_COLUMNS
     from seacam.io.tables import csv_text
 
@@ -152,9 +152,9 @@ def baseline_cv(data, folds: int, seed: int) -> float:
     return float(np.mean(accuracy))
 
 
-def pipeline_fps(folder: Path, model, config: PipelineConfig, spec, n: int) -> float:
+def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> float:
     """Frames per second of detection + chips + classification + tracking, frames in memory."""
-    frames = [f for f in sim_frames(folder) if f.path.with_suffix(".json").is_file()][:n]
+    frames = [f for folder in folders for f in sim_frames(Path(folder)) if f.path.with_suffix(".json").is_file()][:n]
     poses = table_of(truth_pose_rows(frames))
     images = [load_thermal(f) for f in frames]
     cameras = [camera_from_pose(spec, poses.for_frame(f.name)) for f in frames]
@@ -180,9 +180,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="2 repetitions, short training")
     parser.add_argument("--sim", nargs="*", help="rendered thermal-flight sequences to reuse")
     parser.add_argument("--work", default="/tmp/seacam-thermal-bench", help="cache folder")
-    # the scene holds 2000 frames a seed and about 0.28 labelled objects a frame (the
-    # aircraft circles; the objects are in view a part of each lap): 4 seeds for >= 2000
-    parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7, 8, 9], help="seeds to render")
+    # the aircraft circles (a lap ~785 frames) and has the objects in view ~70 frames of
+    # each, ~4 of them: 2 flights of 4000 frames give ~2,600 labelled objects
+    parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7], help="seeds to render")
+    parser.add_argument("--frames", type=int, default=4000, help="frames of each flight")
     args = parser.parse_args()
     import torch
 
@@ -191,17 +192,20 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     spec = load_camera("flir-tau2-19mm")
     config = PipelineConfig()
-    sims = args.sim
-    if not sims:
-        sims = []
+    if args.sim:
+        flights = [sorted(Path(s).glob("pass_*")) or [Path(s)] for s in args.sim]
+    else:
+        scene = load_scene("thermal-flight")
+        flights = []
         for seed in args.seeds:
-            out = work / f"sim-{seed}"
-            subprocess.run([sys.executable, "-m", "seacam", "sim", "render", "thermal-flight", "--out", str(out),
-                            "--frames", "2000", "--seed", str(seed)], check=True)
-            sims.append(str(out))
+            start = time.perf_counter()
+            windows = view_windows(scene, args.frames)
+            flights.append(render_windows(scene, seed, windows, work / f"flight-{seed}-{args.frames}"))
+            log(f"seed {seed}: {sum(b - a + 1 for a, b in windows)} of {args.frames} frames in {len(windows)} passes "
+                f"({time.perf_counter() - start:.0f} s)")
     runs, folds = (2, 5) if args.quick else (10, 5)
     settings = TrainSettings(max_epochs=30, patience=8) if args.quick else TrainSettings()
-    stats = sim_dataset(sims, work, config, spec)
+    stats = sim_dataset(flights, work, config, spec)
     data = read_dataset(work / "sim-dataset")
     counts = {c: int(np.sum(data.labels == i)) for i, c in enumerate(data.classes)}
     log(f"sim dataset: {len(data)} labelled objects {counts}")
@@ -218,7 +222,7 @@ def main() -> None:
     no_area = cv("no area, 8 bit", data.chips8, replace(settings, use_area=False), 1 if args.quick else runs)
     bits16 = cv("area, 16 bit", data.chips16, replace(settings, bits=16), 1 if args.quick else runs)
     model = train(data.chips8, data.areas_m2, data.labels, data.classes, settings)
-    fps = pipeline_fps(Path(sims[0]), model, config, spec, 200 if args.quick else 1000)
+    fps = pipeline_fps(flights[0], model, config, spec, 200 if args.quick else 1000)
     log(f"pipeline: {fps:.1f} frames/s (one core)")
 
     hituav = read_dataset(hituav_dataset(work))

@@ -6,6 +6,8 @@ a video, each with a name, a time where the input has one, and a loader.
   leading zeros). Other files in it are ignored.
 - A video (OpenCV ``VideoCapture``) is its frames, named ``<video>#<index>`` (index from
   0), timed by the container (``CAP_PROP_POS_MSEC``) or, where it gives none, index / fps.
+- ``NAME.raw`` is raw frames described by ``NAME.json`` (:mod:`seacam.io.raw`), named
+  ``NAME.raw#<index>`` like a video's.
 - An image is checked before it is decoded: a header claiming more than
   :data:`MAX_PIXELS` pixels is refused; a JPEG or PNG whose end marker is missing
   (a truncated file, which decoders quietly fill with grey) is refused at load.
@@ -136,6 +138,10 @@ def collect_frames(inputs, max_frames: int = 1_000_000, field: str = "INPUTS") -
         for member in members:
             if member.suffix.lower() in VIDEO_SUFFIXES:
                 frames += _video_frames(member, max_frames - len(frames))
+            elif member.suffix.lower() == ".raw":  # raw frames with a NAME.json header (seacam.io.raw)
+                from seacam.io.raw import raw_frames
+
+                frames += raw_frames(member, max_frames - len(frames))
             else:
                 check_image_file(member)
                 frames.append(Frame(member.name, None, member, partial(_load_image, member)))

@@ -36,7 +36,12 @@ class TrainSettings:
     """``use_area`` the observed area as an input; ``bits`` 8 or 16; ``dropout`` (0.2 or
     0.5 in the thesis); ``val_split`` 0.18; ``patience`` epochs without a better
     validation loss; ``max_epochs``; ``batch_size``; ``learning_rate`` (Adam);
-    ``augment`` flips and quarter turns; ``seed``."""
+    ``augment`` flips and quarter turns; ``jitter``: also a small random scale (0.9-1.1),
+    shift (1 px), contrast (0.8-1.25x) and observed area (10 %), the errors of another
+    camera, altitude and day; ``chip_scale``: "dataset" divides every chip by the training
+    set's spread, "chip" each by its own peak contrast (the shape counts, not how warm the
+    object was: absolute temperature is a simulator's constant per class, not a real
+    object's); ``balance`` weighs the loss by inverse class frequency; ``seed``."""
 
     use_area: bool = True
     bits: int = 8
@@ -47,6 +52,9 @@ class TrainSettings:
     batch_size: int = 64
     learning_rate: float = 1e-3
     augment: bool = True
+    jitter: bool = False
+    chip_scale: str = "dataset"
+    balance: bool = False
     seed: int = 0
 
     def __post_init__(self):
@@ -56,6 +64,8 @@ class TrainSettings:
             raise BadInputError("--dropout", f"must be in [0, 1), got {self.dropout}")
         if not 0.0 < self.val_split < 0.5:
             raise BadInputError("--val-split", f"must be in (0, 0.5), got {self.val_split}")
+        if self.chip_scale not in ("dataset", "chip"):
+            raise BadInputError("--chip-scale", f"must be 'dataset' or 'chip', got {self.chip_scale!r}")
         if self.patience < 1 or self.max_epochs < 1:
             raise BadInputError("--patience", "patience and max epochs must be >= 1")
 
@@ -121,7 +131,12 @@ class Classifier:
         chips = np.asarray(chips, np.float32)
         if chips.ndim != 3 or chips.shape[1:] != (self.input_px, self.input_px):
             raise BadInputError("chips", f"must be (N, {self.input_px}, {self.input_px}), got {chips.shape}")
-        centred = (chips - np.median(chips.reshape(len(chips), -1), axis=1)[:, None, None]) / self.scale
+        centred = chips - np.median(chips.reshape(len(chips), -1), axis=1)[:, None, None]
+        if self.settings.chip_scale == "chip":
+            peak = np.abs(centred).reshape(len(chips), -1).max(axis=1)
+            centred = centred / np.maximum(peak, self.scale * 1e-3)[:, None, None]
+        else:
+            centred = centred / self.scale
         area = (np.log(np.maximum(np.asarray(areas_m2, float), 1e-4)) - self.area_mean) / self.area_std
         return centred[:, None].astype(np.float32), area[:, None].astype(np.float32)
 
@@ -160,12 +175,26 @@ def _split(labels: np.ndarray, fraction: float, rng) -> tuple[np.ndarray, np.nda
     return np.array(sorted(train)), np.array(sorted(val))
 
 
-def _augment(x, rng):
+def _augment(x, rng, jitter: bool = False):
+    """A batch (N, 1, S, S) turned by a random quarter turn and flip; with ``jitter`` each
+    chip also scaled (0.9-1.1), shifted (up to 1 px) and its contrast scaled (0.8-1.25)."""
+    import cv2
+
     k = int(rng.integers(4))
     x = np.rot90(x, k, axes=(2, 3))
     if rng.integers(2):
         x = x[:, :, :, ::-1]
-    return np.ascontiguousarray(x)
+    x = np.ascontiguousarray(x)
+    if jitter:
+        side = x.shape[-1]
+        for i in range(len(x)):
+            scale = rng.uniform(0.9, 1.1)
+            shift = rng.uniform(-1.0, 1.0, 2)
+            m = np.array([[scale, 0.0, (1 - scale) * (side - 1) / 2 + shift[0]],
+                          [0.0, scale, (1 - scale) * (side - 1) / 2 + shift[1]]])
+            x[i, 0] = cv2.warpAffine(x[i, 0], m, (side, side), flags=cv2.INTER_LINEAR,
+                                     borderMode=cv2.BORDER_REPLICATE) * math.exp(rng.uniform(-0.22, 0.22))
+    return x
 
 
 def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: list[str],
@@ -194,6 +223,11 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
         net = model.net
         optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
         loss_of = nn.CrossEntropyLoss()
+        train_loss = loss_of
+        if settings.balance:
+            counts = np.bincount(labels[train_i], minlength=len(classes)).astype(np.float32)
+            weights = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / len(classes), 0.0)
+            train_loss = nn.CrossEntropyLoss(weight=torch.from_numpy(weights.astype(np.float32)))
         xv, av = torch.from_numpy(x[val_i]), torch.from_numpy(a[val_i])
         best, best_state, best_epoch, epoch = math.inf, None, 0, 0
         for epoch in range(settings.max_epochs):
@@ -201,9 +235,12 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
             order = rng.permutation(train_i)
             for start in range(0, len(order), settings.batch_size):
                 batch = order[start:start + settings.batch_size]
-                xb = _augment(x[batch], rng) if settings.augment else x[batch]
+                xb = _augment(x[batch], rng, settings.jitter) if settings.augment else x[batch]
+                ab = a[batch]
+                if settings.jitter:  # 10 % on the observed area
+                    ab = ab + (rng.normal(0.0, 0.1, ab.shape) / model.area_std).astype(np.float32)
                 optimiser.zero_grad()
-                loss = loss_of(net(torch.from_numpy(xb), torch.from_numpy(a[batch])), y[batch])
+                loss = train_loss(net(torch.from_numpy(xb), torch.from_numpy(ab)), y[batch])
                 loss.backward()
                 optimiser.step()
             net.eval()
@@ -216,7 +253,9 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
                 break
         net.load_state_dict(best_state)
         model.temperature = _fit_temperature(model.logits(raw[val_i], np.asarray(areas_m2)[val_i]), labels[val_i])
+        val_p = model.probabilities(raw[val_i], np.asarray(areas_m2)[val_i])
         model.summary = {"epochs": epoch + 1, "best_epoch": best_epoch + 1, "val_loss": best,
+                         "val_accuracy": float(np.mean(val_p.argmax(axis=1) == labels[val_i])),
                          "train_count": int(len(train_i)), "val_count": int(len(val_i))}
     return model
 
@@ -279,12 +318,13 @@ def cross_validate(chips, areas_m2, labels, classes, groups, settings: TrainSett
                    folds: int = 5, runs: int = 10, progress=None) -> dict:
     """k-fold cross-validation repeated ``runs`` times (6.3.3, 6.4): each run its own fold
     split and seeds. Returns the accuracies per run (mean over folds), their mean and
-    standard deviation, the summed confusion matrix, per-class recall and the ECE of the
+    standard deviation, the models' mean accuracy on their own validation splits (to
+    choose settings by, never the test folds), the summed confusion matrix, per-class recall and the ECE of the
     calibrated test probabilities."""
     labels = np.asarray(labels, int)
     n = len(classes)
     confusion = np.zeros((n, n), int)
-    run_accuracy, probabilities, truths = [], [], []
+    run_accuracy, probabilities, truths, val_accuracy = [], [], [], []
     for run in range(runs):
         fold_accuracy = []
         for k, test in enumerate(fold_indices(groups, folds, settings.seed + 1000 * run)):
@@ -294,6 +334,7 @@ def cross_validate(chips, areas_m2, labels, classes, groups, settings: TrainSett
             result = evaluate(model, chips[test], areas_m2[test], labels[test])
             confusion += np.array(result["confusion"])
             fold_accuracy.append(result["accuracy"])
+            val_accuracy.append(model.summary["val_accuracy"])
             probabilities.append(model.probabilities(chips[test], areas_m2[test]))
             truths.append(labels[test])
             if progress is not None:
@@ -302,6 +343,7 @@ def cross_validate(chips, areas_m2, labels, classes, groups, settings: TrainSett
     recall = {c: (float(confusion[i, i] / confusion[i].sum()) if confusion[i].sum() else None)
               for i, c in enumerate(classes)}
     return {"folds": folds, "runs": runs, "accuracy_runs": run_accuracy,
+            "val_accuracy_mean": float(np.mean(val_accuracy)),
             "accuracy_mean": float(np.mean(run_accuracy)), "accuracy_std": float(np.std(run_accuracy)),
             "confusion": confusion.tolist(), "classes": list(classes), "recall": recall,
             "ece": expected_calibration_error(np.concatenate(probabilities), np.concatenate(truths)),
