@@ -81,10 +81,15 @@ def cut_chip(image: np.ndarray, centre_px, side_px: int, input_px: int) -> np.nd
     """The ``side_px`` window centred on ``centre_px`` (u, v), edges replicated where it
     leaves the frame, resampled to (input_px, input_px) in the image's own dtype."""
     u, v = int(round(centre_px[0])), int(round(centre_px[1]))
-    half = side_px // 2
-    pad = side_px + 1
-    padded = cv2.copyMakeBorder(image, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
-    window = padded[v - half + pad: v - half + pad + side_px, u - half + pad: u - half + pad + side_px]
+    height, width = image.shape[:2]
+    u0, v0 = u - side_px // 2, v - side_px // 2
+    # the window's rows and columns, clamped into the frame: the edges replicated
+    rows = np.clip(np.arange(v0, v0 + side_px), 0, height - 1)
+    cols = np.clip(np.arange(u0, u0 + side_px), 0, width - 1)
+    if rows[0] == v0 and rows[-1] == v0 + side_px - 1 and cols[0] == u0 and cols[-1] == u0 + side_px - 1:
+        window = image[v0:v0 + side_px, u0:u0 + side_px]
+    else:
+        window = image[np.ix_(rows, cols)]
     interpolation = cv2.INTER_AREA if side_px >= input_px else cv2.INTER_LINEAR
     return cv2.resize(window, (input_px, input_px), interpolation=interpolation)
 
