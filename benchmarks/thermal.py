@@ -152,17 +152,38 @@ def baseline_cv(data, folds: int, seed: int) -> float:
     return float(np.mean(accuracy))
 
 
-def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> float:
-    """Frames per second of detection + chips + classification + tracking, frames in memory."""
+def contrast_cv(data, folds: int, seed: int) -> dict:
+    """Gradient boosting on two numbers a chip, its peak contrast over its median and its
+    log area, 8 bit against 16 bit, the CNN's first folds: how much of the class the
+    brightness alone gives away in each bit depth (the simulator gives each class one
+    temperature; the 8-bit mapping saturates the hot ones)."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    result = {}
+    for bits in (8, 16):
+        c = data.chips(bits).astype(np.float32).reshape(len(data), -1)
+        x = np.column_stack([c.max(axis=1) - np.median(c, axis=1), np.log(data.areas_m2)])
+        accuracy = []
+        for test in fold_indices(data.groups, folds, seed):
+            train_i = np.setdiff1d(np.arange(len(data)), test)
+            model = HistGradientBoostingClassifier(random_state=seed).fit(x[train_i], data.labels[train_i])
+            accuracy.append(float(np.mean(model.predict(x[test]) == data.labels[test])))
+        result[bits] = float(np.mean(accuracy))
+    return result
+
+
+def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
+    """Frames per second of pose -> camera, detection, chips, classification and tracking,
+    frames in memory: (wall clock, CPU time of this process)."""
     frames = [f for folder in folders for f in sim_frames(Path(folder)) if f.path.with_suffix(".json").is_file()][:n]
     poses = table_of(truth_pose_rows(frames))
     images = [load_thermal(f) for f in frames]
-    cameras = [camera_from_pose(spec, poses.for_frame(f.name)) for f in frames]
     norm = normalisation_of(iter(images))
     detector = Detector(config.detector)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     records = []
-    for f, image, camera in zip(frames, images, cameras):
+    for f, image in zip(frames, images):
+        camera = camera_from_pose(spec, poses.for_frame(f.name))
         objects, _, _ = frame_objects(detector, image, norm, camera, config.chips)
         if objects:
             p = model.probabilities(np.stack([o["chip8"] for o in objects]),
@@ -172,7 +193,7 @@ def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> float:
                                 "lat_deg": o["geometry"].lat_deg, "lon_deg": o["geometry"].lon_deg,
                                 **{f"p_{c}": float(x) for c, x in zip(model.classes, q)}})
     track(records, model.classes, config)
-    return len(frames) / (time.perf_counter() - start)
+    return len(frames) / (time.perf_counter() - start), len(frames) / (time.process_time() - cpu)
 
 
 def main() -> None:
@@ -185,6 +206,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7], help="seeds to render")
     parser.add_argument("--frames", type=int, default=4000, help="frames of each flight")
     args = parser.parse_args()
+    began = time.perf_counter()
     import torch
 
     torch.set_num_threads(1)
@@ -204,7 +226,11 @@ def main() -> None:
             log(f"seed {seed}: {sum(b - a + 1 for a, b in windows)} of {args.frames} frames in {len(windows)} passes "
                 f"({time.perf_counter() - start:.0f} s)")
     runs, folds = (2, 5) if args.quick else (10, 5)
-    settings = TrainSettings(max_epochs=30, patience=8) if args.quick else TrainSettings()
+    # per-chip contrast and jitter: the shape and size of an object, not how warm the
+    # simulator made its class, nor one camera's grey scale (HIT-UAV is 8-bit AGC video)
+    settings = TrainSettings(chip_scale="chip", jitter=True)
+    if args.quick:
+        settings = replace(settings, max_epochs=30, patience=8)
     stats = sim_dataset(flights, work, config, spec)
     data = read_dataset(work / "sim-dataset")
     counts = {c: int(np.sum(data.labels == i)) for i, c in enumerate(data.classes)}
@@ -222,8 +248,10 @@ def main() -> None:
     no_area = cv("no area, 8 bit", data.chips8, replace(settings, use_area=False), 1 if args.quick else runs)
     bits16 = cv("area, 16 bit", data.chips16, replace(settings, bits=16), 1 if args.quick else runs)
     model = train(data.chips8, data.areas_m2, data.labels, data.classes, settings)
-    fps = pipeline_fps(flights[0], model, config, spec, 200 if args.quick else 1000)
-    log(f"pipeline: {fps:.1f} frames/s (one core)")
+    fps, cpu_fps = pipeline_fps(flights[0], model, config, spec, 200 if args.quick else 1000)
+    log(f"pipeline: {fps:.1f} frames/s wall clock, {cpu_fps:.1f} frames/s of CPU time (one core, shared machine)")
+    brightness = contrast_cv(data, folds, settings.seed)
+    log(f"peak contrast + area alone (gradient boosting): 8 bit {brightness[8]:.4f}, 16 bit {brightness[16]:.4f}")
 
     hituav = read_dataset(hituav_dataset(work))
     log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}")
@@ -244,10 +272,13 @@ def main() -> None:
         "accuracy_no_area": no_area["accuracy_mean"], "accuracy_16bit": bits16["accuracy_mean"],
         "human_recall": main_cv["recall"][person], "detection_recall": found_all,
         "detection_recall_per_class": recall, "false_detections_per_frame": stats["false"] / stats["frames"],
-        "labelled_objects": len(data), "pipeline_fps": fps, "hituav_cv_accuracy": h_cv["accuracy_mean"],
+        "labelled_objects": len(data), "pipeline_fps": fps, "pipeline_cpu_fps": cpu_fps,
+        "contrast_area_accuracy_8bit": brightness[8], "contrast_area_accuracy_16bit": brightness[16], "hituav_cv_accuracy": h_cv["accuracy_mean"],
         "hituav_baseline_accuracy": baseline, "ece": main_cv["ece"], "hituav_ece": h_cv["ece"],
         "confusion": main_cv["confusion"], "classes": data.classes, "runs": runs, "folds": folds,
         "quick": args.quick, "max_epochs": settings.max_epochs, "patience": settings.patience,
+        "chip_scale": settings.chip_scale, "jitter": settings.jitter, "hituav_val_accuracy": h_cv["val_accuracy_mean"],
+        "sim_val_accuracy": main_cv["val_accuracy_mean"], "seconds": time.perf_counter() - began,
     }))
 
 

@@ -76,6 +76,12 @@ class DetectorConfig:
             raise BadInputError("background_px", "must be >= 8")
 
 
+def _median_u8(values: np.ndarray) -> float:
+    """The (lower) median of 8-bit values from their histogram: a tenth of np.median's time."""
+    cumulative = np.cumsum(np.bincount(values.ravel(), minlength=256))
+    return float(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
+
+
 @dataclass(frozen=True)
 class Blob:
     """One foreground object: ``box_px`` (u0, v0, u1, v1), u1/v1 exclusive; ``centre_px``
@@ -139,7 +145,7 @@ class Detector:
         (the first frame, an FFC jump, or a frame-wide change)."""
         if image.dtype != np.uint8 or image.ndim != 2:
             raise BadInputError("FRAMES", "the detector takes 8-bit grey frames")
-        median = float(np.median(image[::4, ::4]))
+        median = _median_u8(image[::4, ::4])
         restarted = False
         if self._model is None or abs(median - self._median) > self.config.jump_levels:
             restarted = True
@@ -156,15 +162,21 @@ class Detector:
 
     def _blobs(self, mask: np.ndarray, flat: np.ndarray) -> list[Blob]:
         c = self.config
-        sample = flat[::2, ::2].astype(np.float32)
-        noise = max(1.0, 1.4826 * float(np.median(np.abs(sample - np.median(sample)))))
-        contrast = flat.astype(np.float32) - 128.0
-        if c.polarity == "both":
-            contrast = np.abs(contrast)
+        sample = flat[::2, ::2]
+        centre = _median_u8(sample)
+        noise = max(1.0, 1.4826 * _median_u8(cv2.absdiff(sample, np.full_like(sample, centre))))
         mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
         if c.close_px > 1:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
-        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # the components of the foreground's bounding box only (a few objects in a frame)
+        cu, cv, cw, ch = cv2.boundingRect(mask)
+        if cw == 0:
+            return []
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask[cv:cv + ch, cu:cu + cw],
+                                                                           connectivity=8)
+        contrast = flat[cv:cv + ch, cu:cu + cw].astype(np.float32) - 128.0
+        if c.polarity == "both":
+            contrast = np.abs(contrast)
         blobs = []
         for i in range(1, count):
             u0, v0, w, h, area = (int(x) for x in stats[i])
@@ -176,7 +188,8 @@ class Detector:
             rows, cols = np.nonzero(window)
             pixels = np.column_stack([cols + u0, rows + v0]).astype(float)
             contours, _ = cv2.findContours(window, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-            boundary = max(contours, key=len).reshape(-1, 2) + (u0, v0)
-            blobs.append(Blob((u0, v0, u0 + w, v0 + h), (float(centroids[i][0]), float(centroids[i][1])),
-                              pixels, boundary.astype(float)))
+            boundary = max(contours, key=len).reshape(-1, 2) + (u0 + cu, v0 + cv)
+            blobs.append(Blob((u0 + cu, v0 + cv, u0 + cu + w, v0 + cv + h),
+                              (float(centroids[i][0]) + cu, float(centroids[i][1]) + cv),
+                              pixels + (cu, cv), boundary.astype(float)))
         return blobs
