@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import math
 import warnings
 from dataclasses import asdict, dataclass, replace
@@ -41,7 +42,7 @@ class TrainSettings:
     camera, altitude and day; ``chip_scale``: "dataset" divides every chip by the training
     set's spread, "chip" each by its own peak contrast (the shape counts, not how warm the
     object was: absolute temperature is a simulator's constant per class, not a real
-    object's); ``balance`` weighs the loss by inverse class frequency; ``seed``."""
+    object's); ``seed``."""
 
     use_area: bool = True
     bits: int = 8
@@ -54,7 +55,6 @@ class TrainSettings:
     augment: bool = True
     jitter: bool = False
     chip_scale: str = "dataset"
-    balance: bool = False
     seed: int = 0
 
     def __post_init__(self):
@@ -223,11 +223,7 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
         net = model.net
         optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
         loss_of = nn.CrossEntropyLoss()
-        train_loss = loss_of
-        if settings.balance:
-            counts = np.bincount(labels[train_i], minlength=len(classes)).astype(np.float32)
-            weights = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / len(classes), 0.0)
-            train_loss = nn.CrossEntropyLoss(weight=torch.from_numpy(weights.astype(np.float32)))
+
         xv, av = torch.from_numpy(x[val_i]), torch.from_numpy(a[val_i])
         best, best_state, best_epoch, epoch = math.inf, None, 0, 0
         for epoch in range(settings.max_epochs):
@@ -240,7 +236,7 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
                 if settings.jitter:  # 10 % on the observed area
                     ab = ab + (rng.normal(0.0, 0.1, ab.shape) / model.area_std).astype(np.float32)
                 optimiser.zero_grad()
-                loss = train_loss(net(torch.from_numpy(xb), torch.from_numpy(ab)), y[batch])
+                loss = loss_of(net(torch.from_numpy(xb), torch.from_numpy(ab)), y[batch])
                 loss.backward()
                 optimiser.step()
             net.eval()
@@ -402,11 +398,23 @@ def export_onnx(model: Classifier, path: Path) -> None:
     s = model.input_px
     buffer = io.BytesIO()
     model.net.eval()
-    with warnings.catch_warnings():  # the TorchScript exporter warns it is deprecated; dynamo needs onnxscript
-        warnings.simplefilter("ignore")
-        torch.onnx.export(Calibrated().eval(), (torch.zeros(2, 1, s, s), torch.zeros(2, 1)), buffer,
-                          input_names=["chips", "area"], output_names=["probabilities"], dynamo=False,
-                          dynamic_axes={"chips": {0: "n"}, "area": {0: "n"}, "probabilities": {0: "n"}})
+    # torch.export's exporter (onnxscript), the supported one: the TorchScript exporter is
+    # deprecated since torch 2.9 and "will be removed"; its notes on operators this network
+    # does not use (torchvision's) are kept off the user's terminal
+    quiet = logging.getLogger("torch.onnx")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            n = torch.export.Dim("n", min=1)
+            program = torch.onnx.export(Calibrated().eval(), (torch.zeros(2, 1, s, s), torch.zeros(2, 1)),
+                                        input_names=["chips", "area"], output_names=["probabilities"],
+                                        dynamo=True, dynamic_shapes={"chips": {0: n}, "area": {0: n}},
+                                        verbose=False)
+            program.save(buffer)
+    finally:
+        quiet.setLevel(level)
     atomic_write_bytes(path, buffer.getvalue())
 
 
