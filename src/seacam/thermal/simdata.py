@@ -22,13 +22,25 @@ def view_windows(scene, frames: int, lead_frames: int = 10) -> list[tuple[int, i
     """The passes over the objects among frames 0..frames-1: (first, last) inclusive runs
     of frames where some object lies wholly inside the image (from the geometry, nothing
     rendered), each started ``lead_frames`` earlier."""
+    import numpy as np
+
     from seacam.sim.frame import object_views
+    from seacam.sim.scene import sea_point_ned
 
     width, height = scene.camera.intrinsics.width, scene.camera.intrinsics.height
     inside = []
     for index in range(frames):
         time_s = scene.frame_time_s(index)
-        views = object_views(scene, scene.camera_at(time_s, index), time_s)
+        camera = scene.camera_at(time_s, index)
+        # the silhouettes only where some object's foot is near the image (a boat's length)
+        feet = np.array([sea_point_ned(*o.foot_ne(time_s), 0.0, scene.radius_m) for o in scene.objects])
+        uv = camera.project_ned(feet) if len(feet) else np.empty((0, 2))
+        near = np.isfinite(uv).all(axis=1) & (uv[:, 0] > -100) & (uv[:, 0] < width + 100) & (uv[:, 1] > -100) \
+            & (uv[:, 1] < height + 100)
+        if not near.any():
+            inside.append(False)
+            continue
+        views = object_views(scene, camera, time_s)
         inside.append(any(v.outline is not None and v.outline.bounds[0] >= 0 and v.outline.bounds[1] >= 0
                           and v.outline.bounds[2] < width and v.outline.bounds[3] < height for v in views))
     windows, start = [], None
