@@ -228,7 +228,7 @@ def main() -> None:
     runs, folds = (2, 5) if args.quick else (10, 5)
     # per-chip contrast and jitter: the shape and size of an object, not how warm the
     # simulator made its class, nor one camera's grey scale (HIT-UAV is 8-bit AGC video)
-    settings = TrainSettings(chip_scale="chip", jitter=True)
+    settings = TrainSettings()  # chip_scale="chip", jitter=True
     if args.quick:
         settings = replace(settings, max_epochs=30, patience=8)
     stats = sim_dataset(flights, work, config, spec)

@@ -197,6 +197,11 @@ def train_command(
     patience: int = number_option(50, "--patience", "Epochs without a better validation loss before "
                                   "stopping.", 1, 10_000),
     max_epochs: int = number_option(500, "--max-epochs", "Most epochs.", 1, 100_000),
+    chip_scale: str = typer.Option("chip", "--chip-scale", help="Each chip divided by its own peak contrast "
+                                   "(chip: the shape counts, not how warm the object was) or by the training "
+                                   "set's spread (dataset)."),
+    jitter: bool = typer.Option(True, "--jitter/--no-jitter", help="Augment with a small random scale, shift, "
+                                "contrast and observed area besides the flips and quarter turns."),
     seed: int = seed_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
@@ -213,7 +218,7 @@ def train_command(
     data = read_dataset(dataset)
     chips = data.chips(bits)
     settings = TrainSettings(use_area=not no_area, bits=bits, dropout=dropout, patience=patience,
-                             max_epochs=max_epochs, seed=seed)
+                             max_epochs=max_epochs, chip_scale=chip_scale, jitter=jitter, seed=seed)
     report = {}
     if folds:
         def progress(run, fold, accuracy):
