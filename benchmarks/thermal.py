@@ -226,9 +226,9 @@ def main() -> None:
             log(f"seed {seed}: {sum(b - a + 1 for a, b in windows)} of {args.frames} frames in {len(windows)} passes "
                 f"({time.perf_counter() - start:.0f} s)")
     runs, folds = (2, 5) if args.quick else (10, 5)
-    # per-chip contrast and jitter: the shape and size of an object, not how warm the
-    # simulator made its class, nor one camera's grey scale (HIT-UAV is 8-bit AGC video)
-    settings = TrainSettings()  # chip_scale="chip", jitter=True
+    # chip_scale "dataset", no jitter: chosen on the validation splits over per-chip
+    # scaling with jitter (sim 0.995 against 0.843, HIT-UAV 0.918 against 0.911; docs)
+    settings = TrainSettings()
     if args.quick:
         settings = replace(settings, max_epochs=30, patience=8)
     stats = sim_dataset(flights, work, config, spec)

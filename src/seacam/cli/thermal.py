@@ -197,10 +197,10 @@ def train_command(
     patience: int = number_option(50, "--patience", "Epochs without a better validation loss before "
                                   "stopping.", 1, 10_000),
     max_epochs: int = number_option(500, "--max-epochs", "Most epochs.", 1, 100_000),
-    chip_scale: str = typer.Option("chip", "--chip-scale", help="Each chip divided by its own peak contrast "
-                                   "(chip: the shape counts, not how warm the object was) or by the training "
-                                   "set's spread (dataset)."),
-    jitter: bool = typer.Option(True, "--jitter/--no-jitter", help="Augment with a small random scale, shift, "
+    chip_scale: str = typer.Option("dataset", "--chip-scale", help="Each chip divided by the training set's "
+                                   "spread (dataset) or by its own peak contrast (chip: the shape counts, not "
+                                   "how warm the object was)."),
+    jitter: bool = typer.Option(False, "--jitter/--no-jitter", help="Augment with a small random scale, shift, "
                                 "contrast and observed area besides the flips and quarter turns."),
     seed: int = seed_option(),
     force: bool = force_option(),

@@ -53,8 +53,8 @@ class TrainSettings:
     batch_size: int = 64
     learning_rate: float = 1e-3
     augment: bool = True
-    jitter: bool = True
-    chip_scale: str = "chip"
+    jitter: bool = False
+    chip_scale: str = "dataset"
     seed: int = 0
 
     def __post_init__(self):
@@ -369,8 +369,7 @@ def load_model(folder: Path) -> Classifier:
     folder = Path(folder)
     try:
         record = json.loads((folder / "model.json").read_text())
-        # a model saved before chip_scale existed was scaled by its training set's spread
-        settings = TrainSettings(**{"chip_scale": "dataset", "jitter": False, **record["settings"]})
+        settings = TrainSettings(**record["settings"])
         net = _net(len(record["classes"]), record["input_px"], settings.use_area, settings.dropout)
         net.load_state_dict(torch.load(folder / "model.pt", weights_only=True))
     except (OSError, ValueError, KeyError, TypeError, RuntimeError) as error:
