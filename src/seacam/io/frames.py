@@ -26,6 +26,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.io.images import read_image
+from seacam.io.raw import RAW_SUFFIX, raw_header, read_raw_frame
 
 __all__ = ["Frame", "collect_frames", "check_image_file", "IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "MAX_PIXELS"]
 
@@ -116,6 +117,16 @@ def _video_frames(path: Path, max_frames: int) -> list[Frame]:
     return [Frame(f"{path.name}#{i}", float(t), path, partial(_load_video_frame, path, i)) for i, t in enumerate(times)]
 
 
+def _raw_frames(path: Path, max_frames: int) -> list[Frame]:
+    """The frames of ``NAME.raw`` with its ``NAME.json`` header (:mod:`seacam.io.raw`)."""
+    header = raw_header(path)
+    if header["frames"] > max_frames:
+        raise BadInputError("raw", f"has more than {max_frames} frames", str(path))
+    rate = header["frame_rate_hz"]
+    return [Frame(f"{path.name}#{i}", None if rate is None else i / rate, path,
+                  partial(read_raw_frame, path, i, header)) for i in range(header["frames"])]
+
+
 def collect_frames(inputs, max_frames: int = 1_000_000, field: str = "INPUTS") -> list[Frame]:
     """The frames of the command line's positional inputs, in the order given: an image
     file, a folder (its images in plain name order), or a video (its frames in order).
@@ -138,10 +149,8 @@ def collect_frames(inputs, max_frames: int = 1_000_000, field: str = "INPUTS") -
         for member in members:
             if member.suffix.lower() in VIDEO_SUFFIXES:
                 frames += _video_frames(member, max_frames - len(frames))
-            elif member.suffix.lower() == ".raw":  # raw frames with a NAME.json header (seacam.io.raw)
-                from seacam.io.raw import raw_frames
-
-                frames += raw_frames(member, max_frames - len(frames))
+            elif member.suffix.lower() == RAW_SUFFIX:
+                frames += _raw_frames(member, max_frames - len(frames))
             else:
                 check_image_file(member)
                 frames.append(Frame(member.name, None, member, partial(_load_image, member)))

@@ -8,20 +8,20 @@ them (a FLIR Tau2 streams 14/16-bit counts)::
 ``dtype`` uint8 or uint16; ``byte_order`` "little" or "big"; ``frames`` may be left out
 (then the file's size gives it); ``header_bytes`` skipped at the start (default 0);
 ``frame_rate_hz`` optional (frame times index / rate; without it the frames have no
-time). Frame ``i`` is named ``NAME.raw#i`` (as a video's frames are) and read alone.
+time). :func:`seacam.io.frames.collect_frames` names frame ``i`` ``NAME.raw#i`` (as a
+video's frames are); each is read alone (:func:`read_raw_frame`).
 """
 
 from __future__ import annotations
 
 import json
-from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from seacam.errors import BadInputError
 
-__all__ = ["RAW_SUFFIX", "RAW_FORMAT", "raw_header", "raw_frames", "read_raw_frame", "write_raw"]
+__all__ = ["RAW_SUFFIX", "RAW_FORMAT", "raw_header", "read_raw_frame", "write_raw"]
 
 RAW_SUFFIX = ".raw"
 RAW_FORMAT = "seacam-raw/1"
@@ -92,19 +92,6 @@ def read_raw_frame(path: Path, index: int, header: dict | None = None) -> np.nda
     if data.size != count:
         raise BadInputError("raw", f"frame {index} is cut short", str(path))
     return data.reshape(header["height"], header["width"]).astype(header["dtype"].newbyteorder("="))
-
-
-def raw_frames(path: Path, max_frames: int = 1_000_000) -> list:
-    """The frames of ``NAME.raw`` as :class:`seacam.io.frames.Frame` (``NAME.raw#i``)."""
-    from seacam.io.frames import Frame
-
-    path = Path(path)
-    header = raw_header(path)
-    if header["frames"] > max_frames:
-        raise BadInputError("raw", f"has more than {max_frames} frames", str(path))
-    rate = header["frame_rate_hz"]
-    return [Frame(f"{path.name}#{i}", None if rate is None else i / rate, path,
-                  partial(read_raw_frame, path, i, header)) for i in range(header["frames"])]
 
 
 def write_raw(path: Path, frames, frame_rate_hz: float | None = None, byte_order: str = "little") -> None:
