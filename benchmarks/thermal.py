@@ -16,8 +16,9 @@ rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the
 
 Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
 accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
-detection + classification + tracking, one core), hituav_cv_accuracy,
-hituav_baseline_accuracy, ece. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
+detection + classification + tracking, one core; pipeline_cpu_fps by CPU time),
+contrast_area_accuracy_8bit/16bit (gradient boosting on peak contrast and area alone),
+hituav_cv_accuracy, hituav_baseline_accuracy, ece, the validation accuracies. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
 """
 
 import os
@@ -227,7 +228,7 @@ def main() -> None:
                 f"({time.perf_counter() - start:.0f} s)")
     runs, folds = (2, 5) if args.quick else (10, 5)
     # chip_scale "dataset", no jitter: chosen on the validation splits over per-chip
-    # scaling with jitter (sim 0.995 against 0.843, HIT-UAV 0.918 against 0.911; docs)
+    # scaling with jitter (sim 0.992 against 0.843, HIT-UAV 0.918 against 0.911; docs)
     settings = TrainSettings()
     if args.quick:
         settings = replace(settings, max_epochs=30, patience=8)
