@@ -6,6 +6,8 @@ a video, each with a name, a time where the input has one, and a loader.
   leading zeros). Other files in it are ignored.
 - A video (OpenCV ``VideoCapture``) is its frames, named ``<video>#<index>`` (index from
   0), timed by the container (``CAP_PROP_POS_MSEC``) or, where it gives none, index / fps.
+- ``NAME.raw`` is raw frames described by ``NAME.json`` (:mod:`seacam.io.raw`), named
+  ``NAME.raw#<index>`` like a video's.
 - An image is checked before it is decoded: a header claiming more than
   :data:`MAX_PIXELS` pixels is refused; a JPEG or PNG whose end marker is missing
   (a truncated file, which decoders quietly fill with grey) is refused at load.
@@ -24,6 +26,7 @@ import numpy as np
 
 from seacam.errors import BadInputError
 from seacam.io.images import read_image
+from seacam.io.raw import RAW_SUFFIX, raw_header, read_raw_frame
 
 __all__ = ["Frame", "collect_frames", "check_image_file", "IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "MAX_PIXELS"]
 
@@ -114,6 +117,16 @@ def _video_frames(path: Path, max_frames: int) -> list[Frame]:
     return [Frame(f"{path.name}#{i}", float(t), path, partial(_load_video_frame, path, i)) for i, t in enumerate(times)]
 
 
+def _raw_frames(path: Path, max_frames: int) -> list[Frame]:
+    """The frames of ``NAME.raw`` with its ``NAME.json`` header (:mod:`seacam.io.raw`)."""
+    header = raw_header(path)
+    if header["frames"] > max_frames:
+        raise BadInputError("raw", f"has more than {max_frames} frames", str(path))
+    rate = header["frame_rate_hz"]
+    return [Frame(f"{path.name}#{i}", None if rate is None else i / rate, path,
+                  partial(read_raw_frame, path, i, header)) for i in range(header["frames"])]
+
+
 def collect_frames(inputs, max_frames: int = 1_000_000, field: str = "INPUTS") -> list[Frame]:
     """The frames of the command line's positional inputs, in the order given: an image
     file, a folder (its images in plain name order), or a video (its frames in order).
@@ -136,6 +149,8 @@ def collect_frames(inputs, max_frames: int = 1_000_000, field: str = "INPUTS") -
         for member in members:
             if member.suffix.lower() in VIDEO_SUFFIXES:
                 frames += _video_frames(member, max_frames - len(frames))
+            elif member.suffix.lower() == RAW_SUFFIX:
+                frames += _raw_frames(member, max_frames - len(frames))
             else:
                 check_image_file(member)
                 frames.append(Frame(member.name, None, member, partial(_load_image, member)))
