@@ -65,11 +65,11 @@ class LandView:
 def terrain_shading(dsm: Dsm, sun_elevation_deg: float, sun_azimuth_deg: float, seed: int) -> np.ndarray:
     """Per-cell brightness (rows, cols) float32 of land under the sun: the skyline
     renderer's Lambert shading and texture, scaled to a flat cell's 1."""
-    from seacam.sim.skyline import SkylineScene, _radiance_grid
+    from seacam.sim.skyline import SkylineScene, terrain_radiance_grid
 
     scene = SkylineScene(terrain_brightness=0.5, sea_brightness=0.5, shading=0.6, texture=0.12, texture_seed=seed,
                          sun_azimuth_deg=sun_azimuth_deg % 360.0, sun_elevation_deg=max(sun_elevation_deg, 1.0))
-    return np.nan_to_num(_radiance_grid(dsm, scene) / np.float32(0.5)).astype(np.float32)
+    return np.nan_to_num(terrain_radiance_grid(dsm, scene) / np.float32(0.5)).astype(np.float32)
 
 
 @njit(cache=True)

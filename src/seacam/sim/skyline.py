@@ -39,7 +39,7 @@ from seacam.terrain.ray_march import EXACT, HIDDEN_BEYOND, march_profile, new_ri
 from seacam.terrain.skyline_elements import SkylineConfig, SkylineElements, elements_of_maxima, profile_nodes
 from seacam.validate import in_range
 
-__all__ = ["SkylineScene", "RenderedPhoto", "SkylineRenderer", "render_skyline_photo"]
+__all__ = ["SkylineScene", "RenderedPhoto", "SkylineRenderer", "render_skyline_photo", "terrain_radiance_grid"]
 
 
 @dataclass(frozen=True)
@@ -230,7 +230,7 @@ def _resample(pano, coarse_az, coarse_el, block, out):
 
 
 # ---------------------------------------------------------------------- renderer
-def _radiance_grid(dsm: Dsm, scene: SkylineScene) -> np.ndarray:
+def terrain_radiance_grid(dsm: Dsm, scene: SkylineScene) -> np.ndarray:
     """Per-cell terrain radiance before haze: shading x texture; the sea where h == 0."""
     h = dsm.heights_m
     cw, ch = dsm.cell_size_xy_m
@@ -276,7 +276,7 @@ class SkylineRenderer:
         dsm = dsm.drawn()  # the terrain the DSM stands for (its spline surface unless bilinear)
         self.dsm = dsm
         self.scene = scene
-        self.radiance = _radiance_grid(dsm, scene)
+        self.radiance = terrain_radiance_grid(dsm, scene)
         self.h_max = dsm.max_height_m()
         self._buffers: dict[str, np.ndarray] = {}
 
