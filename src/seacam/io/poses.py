@@ -96,6 +96,7 @@ class PoseTable:
     source: str = "poses"
     _time_s: np.ndarray = field(init=False, repr=False, compare=False)
     _time_problem: tuple[str, str] | None = field(init=False, repr=False, compare=False)
+    _by_name: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not self.poses:
@@ -107,6 +108,14 @@ class PoseTable:
         if len(set(names)) != len(names):
             twice = next(n for n in names if names.count(n) > 1)
             raise BadInputError("file", f"{twice!r} appears more than once", self.source)
+        # row index by name and by file name, the first row winning (a per-frame lookup in a
+        # long table must not scan it: the thermal pipeline asks once a frame and object)
+        by_name: dict[str, int] = {}
+        for index, pose in enumerate(self.poses):
+            if pose.name:
+                by_name.setdefault(pose.name, index)
+                by_name.setdefault(Path(pose.name).name, index)
+        object.__setattr__(self, "_by_name", by_name)
 
     def __len__(self) -> int:
         return len(self.poses)
@@ -118,11 +127,10 @@ class PoseTable:
         return float(times[0]), float(times[-1])
 
     def for_name(self, name: str) -> Pose:
-        """The pose of the frame called ``name`` (a file name, its path or its stem)."""
-        wanted = {str(name), Path(str(name)).name}
-        for pose in self.poses:
-            if pose.name in wanted or Path(pose.name).name in wanted:
-                return pose
+        """The pose of the frame called ``name`` (a file name or its path)."""
+        hits = [self._by_name[key] for key in (str(name), Path(str(name)).name) if key in self._by_name]
+        if hits:
+            return self.poses[min(hits)]
         raise BadInputError("file", f"frame {name!r} is not in the pose table", self.source)
 
     def at_time(self, time_s: float, name: str = "") -> Pose:
@@ -154,7 +162,7 @@ class PoseTable:
         """The pose of a frame (``seacam.io.frames.Frame``'s name and time): the row of its
         name where the table has one, else the pose at ``time_s + time_offset_s`` (the
         offset takes a video's clock, which starts at 0, to the table's)."""
-        if any(p.name for p in self.poses):
+        if self._by_name:
             try:
                 return self.for_name(name)
             except BadInputError:
