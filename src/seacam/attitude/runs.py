@@ -12,7 +12,6 @@ independent items (``horizon_images``, the skyline detection of ``calibrate_imag
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -27,7 +26,7 @@ from seacam.errors import BadInputError, SeacamError
 from seacam.geometry import DEFAULT_REFRACTION, Camera, camera_attitude
 from seacam.io.batch import BatchOptions, Item, ItemResult, Table, run_batch
 from seacam.io.images import read_image
-from seacam.io.manifest import Manifest
+from seacam.io.manifest import Manifest, file_sha256
 from seacam.io.tables import csv_text, read_csv_rows
 
 __all__ = ["setup_scene", "load_image", "detect", "estimate_images", "horizon_images", "calibrate_images", "read_sweep",
@@ -167,7 +166,7 @@ def _pose_settings(position, poses, time_offset_s: float) -> dict[str, Any]:
     if poses is None:
         return {"--position": list(position)}
     source = Path(poses.source)
-    content = hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else None
+    content = file_sha256(source, "--poses/--ulog") if source.is_file() else None
     return {"pose_source": poses.source, "pose_source_sha256": content, "--time-s": time_offset_s}
 
 

@@ -17,7 +17,7 @@ from seacam.cli import options as opt
 from seacam.errors import BadInputError
 from seacam.io import dumps_json
 from seacam.io.atomic import check_writable_folder
-from seacam.io.manifest import Manifest
+from seacam.io.manifest import Manifest, file_sha256
 from seacam.search.runs import mpc_runs, run_missions
 from seacam.search import scenario as setup
 from seacam.search.mission import MAX_MISSION_MIN
@@ -250,7 +250,7 @@ class Flight:
         return values
 
 
-flight_options = opt.option_group("flight", Flight, {
+_FLIGHT_OPTIONS = {
     "duration_min": _duration(), "wind_speed_mps": _wind_speed(), "wind_from_deg": _wind_from(),
     "wind": _legacy_wind(), "speed_mps": _speed(), "endurance_min": _endurance(),
     "search_endurance_min": _search_endurance(), "sweep_width_m": _sweep_width(), "cell_m": _cell(),
@@ -276,31 +276,19 @@ flight_options = opt.option_group("flight", Flight, {
     "drift_offset_min": opt.number_option(0.0, "--drift-offset-min",
                                           "Launch this many minutes after the start of the --drift-netcdf run.",
                                           0.0, 1_000_000.0),
-})
+}
+flight_options = opt.option_group("flight", Flight, _FLIGHT_OPTIONS)
 
-#: The Flight fields a run's results depend on, and their flags (the run manifest's keys).
-_FLIGHT_FLAGS = {"duration_min": "--duration-min", "wind_speed_mps": "--wind-speed-mps",
-                 "wind_from_deg": "--wind-from-deg", "wind": "--wind", "speed_mps": "--speed-mps",
-                 "endurance_min": "--endurance-min", "search_endurance_min": "--search-endurance-min",
-                 "sweep_width_m": "--sweep-width-m", "cell_m": "--cell-m", "particles": "--particles",
-                 "iterations": "--iterations", "airspeed_min_mps": "--airspeed-min-mps",
-                 "airspeed_max_mps": "--airspeed-max-mps", "roll_max_deg": "--roll-max-deg", "target": "--target",
-                 "current_speed_mps": "--current-speed-mps", "current_to_deg": "--current-to-deg",
-                 "diffusivity_m2ps": "--diffusivity-m2ps", "drift_particles": "--drift-particles",
-                 "drift_offset_min": "--drift-offset-min"}
+#: The Flight fields a run's results depend on, and their flags (the run manifest's keys);
+#: the --drift-netcdf file goes in by its content (Flight.settings)
+_FLIGHT_FLAGS = {name: info.param_decls[0] for name, info in _FLIGHT_OPTIONS.items() if name != "drift_netcdf"}
 
 
 def _file_identity(path: Optional[Path], flag: str):
     """A file the results depend on, as the manifest keeps it: its name and SHA-256."""
-    import hashlib
-
     if path is None:
         return None
-    try:
-        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError as error:
-        raise BadInputError(flag, f"cannot be read: {error.strerror or error}", str(path)) from None
-    return {"name": Path(path).name, "sha256": digest}
+    return {"name": Path(path).name, "sha256": file_sha256(path, flag)}
 
 
 def _runs_table(out: Optional[Path], names: list[str], force: bool):

@@ -23,7 +23,7 @@ from seacam.io.atomic import atomic_write_text
 from seacam.io.jsonfile import dumps_json, to_jsonable
 
 __all__ = ["Manifest", "manifest_path", "read_manifest", "settings_fingerprint", "check_same_settings",
-           "versions"]
+           "versions", "file_sha256"]
 
 _PACKAGES = ("numpy", "scipy", "opencv-contrib-python-headless", "numba", "dask", "distributed")
 
@@ -50,6 +50,15 @@ def settings_fingerprint(settings: dict[str, Any]) -> str:
     equal fingerprint."""
     text = json.dumps(to_jsonable(settings), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def file_sha256(path: Path, flag: str) -> str:
+    """SHA-256 of a file the results depend on (a resume under another file is refused);
+    an unreadable file is a BadInputError naming ``flag``."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as error:
+        raise BadInputError(flag, f"cannot be read: {error.strerror or error}", str(path)) from None
 
 
 def _now() -> str:
