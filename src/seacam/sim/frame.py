@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import shapely
+from numba import njit
 
 from seacam.geometry import Camera
 from seacam.sim.objects import object_parts
@@ -98,14 +100,68 @@ class ObjectView:
     outline: object  # shapely geometry, pixels
     world_outline_ne: np.ndarray
     lift_m: float = 0.0  # the wave height the object rides on
+    # the raster, from object_views: (row0, col0, coverage) of the union and of each part
+    # (sensor.pixel_coverage), and the union window's wave visibility (None: no waves)
+    coverage: tuple | None = None
+    part_coverage: list | None = None
+    visible: np.ndarray | None = None
+
+
+@njit(cache=True)
+def _hull_indices(points):
+    """Andrew's monotone chain: indices of the convex hull's vertices of (N, 2) points,
+    clockwise in (x, y) as shapely's hulls (collinear and repeated points dropped)."""
+    n = points.shape[0]
+    order = np.argsort(points[:, 1], kind="mergesort")
+    order = order[np.argsort(points[order, 0], kind="mergesort")]  # by x, ties by y
+    hull = np.empty(2 * n + 1, np.int64)
+    size = 0
+    for sweep in range(2):  # the lower chain left to right, then the upper right to left
+        start = size
+        for j in range(n):
+            i = order[j] if sweep == 0 else order[n - 1 - j]
+            while size >= start + 2:
+                a, b = hull[size - 2], hull[size - 1]
+                cross = ((points[b, 0] - points[a, 0]) * (points[i, 1] - points[a, 1])
+                         - (points[b, 1] - points[a, 1]) * (points[i, 0] - points[a, 0]))
+                if cross > 0.0:
+                    break
+                size -= 1
+            hull[size] = i
+            size += 1
+        size -= 1  # each chain's last point starts the other
+    return hull[:size][::-1].copy()  # counter-clockwise -> clockwise
+
+
+def convex_hull_px(points: np.ndarray) -> np.ndarray:
+    """The convex hull (M, 2) of points (N, 2), clockwise from its lowest vertex (lowest y,
+    then x), the ring GEOS gives; fewer than 3 vertices when the points have no area."""
+    points = np.ascontiguousarray(points, np.float64)
+    if len(points) < 3:
+        return points[:0]
+    hull = points[_hull_indices(points)]
+    return np.roll(hull, -int(np.lexsort((hull[:, 0], hull[:, 1]))[0]), axis=0)
+
+
+def _hull_polygon(points: np.ndarray):
+    """The convex hull of points as a shapely polygon (empty when it has no area)."""
+    hull = convex_hull_px(points)
+    return shapely.Polygon(hull) if len(hull) >= 3 else shapely.Polygon()
 
 
 def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, densify=6, convex=False):
     """The exact silhouette of a vertical prism: union of its bottom, its top and its sides
     (for a convex footprint and no lens distortion: the hull of the corners' images)."""
-    closed = np.vstack([outline_ne, outline_ne[:1]])
-    s = np.linspace(0.0, 1.0, densify, endpoint=False)
-    dense = np.vstack([a + s[:, None] * (b - a) for a, b in zip(closed[:-1], closed[1:])])
+    d = camera.distortion
+    pinhole = d.k1 == 0 and d.k2 == 0 and d.k3 == 0 and d.p1 == 0 and d.p2 == 0
+    if convex and pinhole:
+        # a pinhole maps the edges to straight lines: the hull of the corners' images is the
+        # hull of the whole prism's (no points along the edges needed)
+        dense = np.asarray(outline_ne, np.float64)
+    else:  # a lens bends the edges' images: points along them
+        s = np.linspace(0.0, 1.0, densify, endpoint=False)
+        closed = np.vstack([outline_ne, outline_ne[:1]])
+        dense = (closed[:-1, None, :] + s[None, :, None] * (closed[1:] - closed[:-1])[:, None, :]).reshape(-1, 2)
     bottom = np.column_stack([foot_ned[0] + dense[:, 0], foot_ned[1] + dense[:, 1],
                               np.full(len(dense), foot_ned[2])])
     top = bottom - [0.0, 0.0, height_m]
@@ -113,9 +169,8 @@ def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, 
     pb, pt = both[:len(bottom)], both[len(bottom):]
     if not np.isfinite(both).all():
         return None
-    if convex and camera.distortion.k1 == 0 and camera.distortion.k2 == 0 and camera.distortion.k3 == 0:
-        # a convex prism seen by a pinhole: its silhouette is the hull of its corners' images
-        return shapely.convex_hull(shapely.multipoints(both))
+    if convex and pinhole:
+        return _hull_polygon(both)
     pieces = [shapely.Polygon(pb).buffer(0)]
     if height_m > 0:
         pieces.append(shapely.Polygon(pt).buffer(0))
@@ -125,31 +180,47 @@ def _prism_silhouette(camera: Camera, foot_ned, outline_ne, height_m, radius_m, 
     return shapely.union_all(pieces)
 
 
-def _sphere_silhouette(camera: Camera, centre_ned, radius_m, sea_down_m, n=48):
-    """Silhouette of the part of a sphere above the sea (sea level at ``sea_down_m``)."""
+@lru_cache(maxsize=4)
+def _unit_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the unit sphere on n // 2 + 1 latitudes by n longitudes (N, 3), and the
+    unit circle at 4 n angles (4 n, 2) for a waterline (read-only: shared by every call)."""
     lat, lon = np.meshgrid(np.linspace(-math.pi / 2, math.pi / 2, n // 2 + 1),
                            np.linspace(0, 2 * math.pi, n, endpoint=False))
-    local = radius_m * np.column_stack([(np.cos(lat) * np.cos(lon)).ravel(), (np.cos(lat) * np.sin(lon)).ravel(),
-                                        np.sin(lat).ravel()])
-    points = centre_ned + local
+    sphere = np.column_stack([(np.cos(lat) * np.cos(lon)).ravel(), (np.cos(lat) * np.sin(lon)).ravel(),
+                              np.sin(lat).ravel()])
+    a = np.linspace(0, 2 * math.pi, 4 * n, endpoint=False)
+    circle = np.column_stack([np.cos(a), np.sin(a)])
+    sphere.flags.writeable = circle.flags.writeable = False
+    return sphere, circle
+
+
+def _sphere_silhouette(camera: Camera, centre_ned, radius_m, sea_down_m, n=48):
+    """Silhouette of the part of a sphere above the sea (sea level at ``sea_down_m``)."""
+    sphere, circle = _unit_sphere(n)
+    points = centre_ned + radius_m * sphere
     depth = sea_down_m - centre_ned[2]  # centre's height above the sea
     if depth < radius_m:  # the waterline circle, and nothing below it
-        a = np.linspace(0, 2 * math.pi, 4 * n, endpoint=False)
         r = math.sqrt(radius_m**2 - depth**2) if depth > -radius_m else 0.0
-        ring = np.column_stack([centre_ned[0] + r * np.cos(a), centre_ned[1] + r * np.sin(a),
-                                np.full(len(a), sea_down_m)])
+        ring = np.column_stack([centre_ned[0] + r * circle[:, 0], centre_ned[1] + r * circle[:, 1],
+                                np.full(len(circle), sea_down_m)])
         points = np.vstack([points[points[:, 2] <= sea_down_m], ring])
     pixels = camera.project_ned(points)
     if not np.isfinite(pixels).all():
         return None
-    return shapely.convex_hull(shapely.multipoints(pixels))
+    return _hull_polygon(pixels)
 
 
+@njit(cache=True)
 def _is_convex(outline: np.ndarray) -> bool:
     """Whether a polygon (M, 2) turns the same way at every vertex."""
-    edges = np.roll(outline, -1, axis=0) - outline
-    cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
-    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
+    m = outline.shape[0]
+    left = right = True
+    for i in range(m):
+        a, b, c = outline[i], outline[(i + 1) % m], outline[(i + 2) % m]
+        cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+        left &= cross >= -1e-12
+        right &= cross <= 1e-12
+    return left or right
 
 
 def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> list[ObjectView]:
@@ -197,48 +268,86 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> 
             kept.append(part)
         if not polygons:
             continue
-        outline = shapely.union_all(polygons)
+        outline = polygons[0] if len(polygons) == 1 else shapely.union_all(polygons)
         k = camera.intrinsics
         if not outline.intersects(shapely.box(-0.5, -0.5, k.width - 0.5, k.height - 0.5)):
             continue
-        world_union = shapely.union_all([shapely.Polygon(w).buffer(0) for w in world])
-        world_outline = np.asarray(shapely.convex_hull(world_union).exterior.coords)[:-1] if obj.cls not in (
-            "ice", "polygon") else np.asarray(world[0])
+        # a floating object's outline on the sea: the hull of its parts' (that of their union)
+        world_outline = convex_hull_px(np.vstack(world)) if obj.cls not in ("ice", "polygon") \
+            else np.asarray(world[0])
         views.append(ObjectView(index, obj, foot, kept, polygons, outline, world_outline, lift))
+    _rasterise(views, camera.intrinsics.width, camera.intrinsics.height, camera, waves)
     return views
 
 
+def _rasterise(views: list[ObjectView], width: int, height: int, camera: Camera | None = None, waves=None) -> None:
+    """Each view's exact coverage windows (its union's and its parts') and, with waves,
+    the union window's wave visibility: every object's lines of sight in one sampling."""
+    for view in views:
+        view.coverage = pixel_coverage(view.outline, width, height)
+        view.part_coverage = [view.coverage if len(view.part_polygons) == 1 else pixel_coverage(poly, width, height)
+                              for poly in view.part_polygons]
+    if waves is None:
+        return
+    hiding = [view for view in views if view.obj.cls not in ("ice", "polygon") and view.coverage[2].size]
+    windows = [(view.coverage[0], view.coverage[1], view.coverage[2].shape) for view in hiding]
+    for view, visible in zip(hiding, waves_visibility(camera, waves, hiding, windows)):
+        view.visible = visible
+
+
 def wave_visibility(camera: Camera, waves, view: ObjectView, row0: int, col0: int, shape) -> np.ndarray:
-    """Which pixels of an object's window the waves in front leave visible (H, W) 0/1.
+    """Which pixels of an object's window (``shape`` at row0, col0) the waves in front
+    leave visible (H, W) 0/1: :func:`waves_visibility` of one object."""
+    return waves_visibility(camera, waves, [view], [(row0, col0, shape)])[0]
+
+
+_LOOK_BACK_M = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
+
+
+def waves_visibility(camera: Camera, waves, views: list[ObjectView], windows: list) -> list[np.ndarray]:
+    """Which pixels of each object's window (row0, col0, shape) the waves in front leave
+    visible, (H, W) float32 0/1 each.
 
     Along each pixel's line of sight, at 0.25-32 m before the object, a crest higher than
     the line hides it; only points outside the object's own outline count, so a camera
     looking down sees over the waves and one at a grazing angle loses low objects behind
-    them.
+    them. All objects' rays come from one ``pixel_rays_ned`` and their waves from one
+    sampling (a sampling's cost is mostly per call, not per point).
     """
-    rows, cols = np.mgrid[row0:row0 + shape[0], col0:col0 + shape[1]]
-    pixels = np.column_stack([cols.ravel(), rows.ravel()]).astype(np.float64)
-    rays = camera.pixel_rays_ned(pixels)
-    foot = view.foot_ned
-    to_object = float(np.linalg.norm(foot - camera.position_ned))
-    back = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
-    t = np.clip(to_object - back, 0.0, None)
-    points = camera.position_ned[None, None, :] + t[None, :, None] * rays[:, None, :]
-    mean_sea_down = foot[2] + view.lift_m  # the foot rides the wave, lift_m above the mean sea
-    height_above_sea = mean_sea_down - points[..., 2]
-    # only a point of the line lower than the highest crest anywhere can be hidden: the
-    # waves are sampled there alone (looking down, the few points closest to the object)
-    candidate = height_above_sea < waves.max_height_m() + 1e-3
-    hidden = np.zeros(points.shape[:2], bool)
-    if candidate.any():
-        near = points[candidate]
-        footprint = to_object / camera.intrinsics.fy
-        eta = waves.sample(near[:, 0], near[:, 1], footprint)[0]
-        outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
-        outside = ~shapely.contains_xy(outline, near[:, 0], near[:, 1]) if outline is not None \
-            else np.ones(len(near), bool)
-        hidden[candidate] = outside & (eta > height_above_sea[candidate])
-    return (~hidden.any(axis=1)).reshape(shape).astype(np.float32)
+    if not views:
+        return []
+    pixels = [np.column_stack([g[1].ravel(), g[0].ravel()]).astype(np.float64)
+              for g in (np.mgrid[r0:r0 + shape[0], c0:c0 + shape[1]] for r0, c0, shape in windows)]
+    rays = np.split(camera.pixel_rays_ned(np.vstack(pixels)), np.cumsum([len(p) for p in pixels])[:-1])
+    crest = waves.max_height_m() + 1e-3
+    lines, near, footprints = [], [], []
+    for view, ray in zip(views, rays):
+        foot = view.foot_ned
+        to_object = float(np.linalg.norm(foot - camera.position_ned))
+        t = np.clip(to_object - _LOOK_BACK_M, 0.0, None)
+        points = camera.position_ned[None, None, :] + t[None, :, None] * ray[:, None, :]
+        mean_sea_down = foot[2] + view.lift_m  # the foot rides the wave, lift_m above the mean sea
+        height_above_sea = mean_sea_down - points[..., 2]
+        # only a point of the line lower than the highest crest anywhere can be hidden: the
+        # waves are sampled there alone (looking down, the few points closest to the object)
+        candidate = height_above_sea < crest
+        lines.append((candidate, height_above_sea[candidate], points.shape[:2]))
+        near.append(points[candidate])
+        footprints.append(np.full(int(candidate.sum()), to_object / camera.intrinsics.fy))
+    near_all = np.vstack(near)
+    eta_all = waves.sample(near_all[:, 0], near_all[:, 1], np.concatenate(footprints))[0] if len(near_all) \
+        else np.zeros(0, np.float32)
+    out = []
+    for view, (r0, c0, shape), (candidate, height, line_shape), points, eta in zip(
+            views, windows, lines, near, np.split(eta_all, np.cumsum([len(p) for p in near])[:-1])):
+        hidden = np.zeros(line_shape, bool)
+        if len(points):
+            outline = shapely.Polygon(view.world_outline_ne) if len(view.world_outline_ne) >= 3 else None
+            outside = ~shapely.contains_xy(outline, points[:, 0], points[:, 1]) if outline is not None \
+                else np.ones(len(points), bool)
+            hidden[candidate] = outside & (eta > height)
+        out.append((~hidden.any(axis=1)).reshape(shape).astype(np.float32))
+    return out
 
 
 def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, height: int,
@@ -249,19 +358,20 @@ def composite(image: np.ndarray, view: ObjectView, colours: list, width: int, he
     painter-wise in the order given (lower first). ``colours`` one value (C,) or scalar
     per part. Returns the union's (row0, col0, coverage) window.
     """
-    r0, c0, union = pixel_coverage(view.outline, width, height)
+    hides = waves is not None and view.obj.cls not in ("ice", "polygon")
+    if view.coverage is None or (hides and view.visible is None):  # not rasterised with these waves yet
+        _rasterise([view], width, height, camera, waves if hides else None)
+    r0, c0, union = view.coverage
     if union.size == 0:
         return r0, c0, union
     rows, cols = slice(r0, r0 + union.shape[0]), slice(c0, c0 + union.shape[1])
-    visible = None
-    if waves is not None and view.obj.cls not in ("ice", "polygon"):
-        visible = wave_visibility(camera, waves, view, r0, c0, union.shape)
+    visible = view.visible if hides else None
+    if visible is not None:
         union = union * visible
     channels = image.shape[2:] if image.ndim == 3 else ()
     layer = np.zeros(union.shape + channels, np.float32)
     acc = np.zeros(union.shape, np.float32)
-    for poly, colour in zip(view.part_polygons, colours):
-        pr, pc, cov = pixel_coverage(poly, width, height)
+    for (pr, pc, cov), colour in zip(view.part_coverage, colours):
         if cov.size == 0:
             continue
         sub = (slice(pr - r0, pr - r0 + cov.shape[0]), slice(pc - c0, pc - c0 + cov.shape[1]))

@@ -91,6 +91,14 @@ def _outline_px(geometry) -> np.ndarray:
     return np.asarray(hull.exterior.coords)[:-1]
 
 
+def _area_in_image(outline, width: int, height: int) -> float:
+    """Area (px^2) of an outline inside the image (its pixels' squares, -0.5 ... W - 0.5)."""
+    umin, vmin, umax, vmax = outline.bounds
+    if umin >= -0.5 and vmin >= -0.5 and umax <= width - 0.5 and vmax <= height - 0.5:
+        return outline.area  # all inside: no clipping to compute
+    return outline.intersection(shapely.box(-0.5, -0.5, width - 0.5, height - 0.5)).area
+
+
 def frame_truth(scene, index: int, frame, image_name: str, labels_name: str) -> dict:
     """The truth of one rendered frame as a JSON-ready dict."""
     camera = frame.camera
@@ -115,8 +123,7 @@ def frame_truth(scene, index: int, frame, image_name: str, labels_name: str) -> 
             "outline_px": outline,
             "box_px": [umin, vmin, umax, vmax],
             "area_px": float(cov.sum()),
-            "visible_fraction": float(cov.sum() / max(view.outline.intersection(
-                shapely.box(-0.5, -0.5, k.width - 0.5, k.height - 0.5)).area, 1e-12)),
+            "visible_fraction": float(cov.sum() / max(_area_in_image(view.outline, k.width, k.height), 1e-12)),
             "mask_rle": rle_encode_window(cov >= 0.5, r0, c0, k.height, k.width),
             "distance_m": float(np.linalg.norm(foot - camera.position_ned)),
             "camera_to_object_angle_deg": float(np.degrees(camera.camera_to_object_angle_rad(foot[None])[0])),
