@@ -29,6 +29,7 @@ import numpy as np  # noqa: E402
 from seacam.sim import thermal, visible  # noqa: E402
 from seacam.sim.render import SceneRenderer  # noqa: E402
 from seacam.sim.scene_file import load_scene  # noqa: E402
+from seacam.sim.sensor import SensorModel  # noqa: E402
 from seacam.sim.truth import frame_truth  # noqa: E402
 
 cv2.setNumThreads(1)
@@ -48,8 +49,11 @@ def frames_with_objects(scene, renderer, wanted, start, stop, step):
 
 def time_render(renderer, module, indices, scene):
     """Mean seconds per frame (wall and this process's CPU: on a shared machine the CPU
-    time is the steadier figure), and per stage (kernel, the rest of the frame, truth)."""
+    time is the steadier figure), and per stage: the kernel (wall), the rest of the frame,
+    truth; and the CPU seconds of the objects (silhouettes, coverage, wave visibility,
+    compositing), the motion path and the sensor model inside the render (``stages``)."""
     kernel = {"s": 0.0}
+    stages = {"objects": 0.0, "motion": 0.0, "sensor": 0.0}
     original = module._shade
 
     def timed(*args):
@@ -57,7 +61,22 @@ def time_render(renderer, module, indices, scene):
         original(*args)
         kernel["s"] += time.perf_counter() - start
 
+    def cpu_timed(owner, name, stage):
+        function = getattr(owner, name)
+
+        def wrapper(*args, **kwargs):
+            start = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                stages[stage] += time.process_time() - start
+
+        setattr(owner, name, wrapper)
+        return owner, name, function
+
     module._shade = timed
+    restore = [cpu_timed(module, "object_views", "objects"), cpu_timed(module, "composite", "objects"),
+               cpu_timed(module, "motion_path_px", "motion"), cpu_timed(SensorModel, "apply", "sensor")]
     try:
         truth_s, objects = 0.0, []
         start, cpu = time.perf_counter(), time.process_time()
@@ -70,8 +89,11 @@ def time_render(renderer, module, indices, scene):
         total, cpu = time.perf_counter() - start, time.process_time() - cpu
     finally:
         module._shade = original
+        for owner, name, function in restore:
+            setattr(owner, name, function)
     n = len(indices)
-    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects)), cpu / n
+    return total / n, kernel["s"] / n, truth_s / n, float(np.mean(objects)), cpu / n, {k: v / n for k, v in
+                                                                                     stages.items()}
 
 
 def sensor_alone(scene, shape, repeats):
@@ -302,21 +324,25 @@ def main():
     pass_t = frames_with_objects(scene_t, renderer_t, 4, 0, 120, 1)
     indices_t = [pass_t[i % len(pass_t)] for i in range(n_thermal)]
     renderer_t.render(indices_t[0])  # compile / warm up
-    t_frame, t_kernel, t_truth, t_objects, t_cpu = time_render(renderer_t, thermal, indices_t, scene_t)
+    t_frame, t_kernel, t_truth, t_objects, t_cpu, t_stages = time_render(renderer_t, thermal, indices_t, scene_t)
 
     scene_v = load_scene("visible-flight")
     renderer_v = SceneRenderer(scene_v)
     pass_v = frames_with_objects(scene_v, renderer_v, 4, 1500, 2000, 50)
     indices_v = [pass_v[i % len(pass_v)] for i in range(n_visible)]
     renderer_v.render(indices_v[0])
-    v_frame, v_kernel, v_truth, v_objects, v_cpu = time_render(renderer_v, visible, indices_v, scene_v)
+    v_frame, v_kernel, v_truth, v_objects, v_cpu, v_stages = time_render(renderer_v, visible, indices_v, scene_v)
 
     sensor_t = sensor_alone(scene_t, (512, 640), 10)
     sensor_v = sensor_alone(scene_v, (2160, 3840, 3), 2)
     print(f"thermal 640 x 512: {1 / t_frame:6.1f} fps ({t_frame * 1e3:.1f} ms: kernel {t_kernel * 1e3:.1f}, "
-          f"truth {t_truth * 1e3:.1f}; sensor alone {sensor_t * 1e3:.1f} ms), {t_objects:.1f} objects")
+          f"truth {t_truth * 1e3:.1f}; sensor alone {sensor_t * 1e3:.1f} ms), {t_objects:.1f} objects; "
+          f"{1 / t_cpu:.1f} CPU fps, CPU ms: objects {t_stages['objects'] * 1e3:.1f}, motion "
+          f"{t_stages['motion'] * 1e3:.1f}, sensor {t_stages['sensor'] * 1e3:.1f}")
     print(f"visible 3840 x 2160: {1 / v_frame:6.2f} fps ({v_frame * 1e3:.0f} ms: kernel {v_kernel * 1e3:.0f}, "
-          f"truth {v_truth * 1e3:.0f}; sensor alone {sensor_v * 1e3:.0f} ms), {v_objects:.1f} objects")
+          f"truth {v_truth * 1e3:.0f}; sensor alone {sensor_v * 1e3:.0f} ms), {v_objects:.1f} objects; "
+          f"{1 / v_cpu:.2f} CPU fps, CPU ms: objects {v_stages['objects'] * 1e3:.0f}, motion "
+          f"{v_stages['motion'] * 1e3:.0f}, sensor {v_stages['sensor'] * 1e3:.0f}")
     print(json.dumps({
         "thermal_fps": round(1 / t_frame, 2), "visible_fps": round(1 / v_frame, 3),
         "thermal_ms": round(t_frame * 1e3, 2), "thermal_kernel_ms": round(t_kernel * 1e3, 2),
@@ -324,7 +350,9 @@ def main():
         "thermal_objects": t_objects, "thermal_cpu_fps": round(1 / t_cpu, 2), "visible_cpu_fps": round(1 / v_cpu, 3),
         "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
         "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
-        "visible_objects": v_objects, "frames": [n_thermal, n_visible], **extra,
+        "visible_objects": v_objects, "frames": [n_thermal, n_visible],
+        **{f"thermal_{k}_cpu_ms": round(v * 1e3, 2) for k, v in t_stages.items()},
+        **{f"visible_{k}_cpu_ms": round(v * 1e3, 1) for k, v in v_stages.items()}, **extra,
     }))
 
 
