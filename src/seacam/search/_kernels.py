@@ -237,6 +237,53 @@ def covered_cells(points_ne, params, rewards, visited):
 
 
 @njit(cache=True)
+def _l1_roll(waypoints, start_ne, target, north, east, course, airspeed, wind_speed, wind_to,
+             roll_max, lookahead):
+    """The L1 law of seacam.search.mission.WaypointFollower at one state: returns (roll
+    rad, leg index after skipping the legs done); roll 0 after the last waypoint."""
+    n_way = waypoints.shape[0]
+    while target < n_way:
+        if target == 0:
+            a_n, a_e = start_ne[0], start_ne[1]
+        else:
+            a_n, a_e = waypoints[target - 1, 0], waypoints[target - 1, 1]
+        b_n, b_e = waypoints[target, 0], waypoints[target, 1]
+        length = max(math.hypot(b_n - a_n, b_e - a_e), 1e-9)
+        u_n = (b_n - a_n) / length
+        u_e = (b_e - a_e) / length
+        along = (north - a_n) * u_n + (east - a_e) * u_e
+        if along >= length or math.hypot(b_n - north, b_e - east) < 0.25 * lookahead:
+            target += 1
+            continue
+        reach = min(along + lookahead, length + lookahead)
+        to_n = a_n + u_n * reach - north
+        to_e = a_e + u_e * reach - east
+        psi = course - math.asin(wind_speed / airspeed * math.sin(wind_to - course))
+        v_n = airspeed * math.cos(psi) + wind_speed * math.cos(wind_to)
+        v_e = airspeed * math.sin(psi) + wind_speed * math.sin(wind_to)
+        eta = math.atan2(v_n * to_e - v_e * to_n, v_n * to_n + v_e * to_e)
+        accel = 2.0 * (v_n * v_n + v_e * v_e) * math.sin(eta) / max(math.hypot(to_n, to_e), 1.0)
+        return min(max(math.atan(accel / GRAVITY), -roll_max), roll_max), target
+    return 0.0, target
+
+
+@njit(cache=True)
+def _l1_controls(waypoints, start_ne, target, state, airspeed, wind_speed, wind_to, roll_max,
+                 lookahead, steps, ts):
+    """(steps, 2) airspeed and roll of following the L1 law from ``state`` for ``steps``
+    periods of ``ts`` s, the roll held over each period."""
+    out = np.empty((steps, 2))
+    n, e, c = state[0], state[1], state[2]
+    for k in range(steps):
+        roll, target = _l1_roll(waypoints, start_ne, target, n, e, c, airspeed, wind_speed,
+                                wind_to, roll_max, lookahead)
+        out[k, 0] = airspeed
+        out[k, 1] = roll
+        n, e, c, _ = step_nb(n, e, c, airspeed, roll, wind_speed, wind_to, ts)
+    return out
+
+
+@njit(cache=True)
 def _plan_states(state0, controls, ts, wind_speed, wind_to):
     steps = controls.shape[0] // 2
     out = np.empty((steps + 1, 3))

@@ -29,11 +29,11 @@ import numpy as np
 from seacam.errors import BadInputError
 from seacam.search.area import SearchGrid
 from seacam.search._kernels import (N_PARAMS, P_CELL, P_E0, P_INV, P_M, P_N, P_N0, P_RE,
-                                    P_REACH)
-from seacam.search.cost import (CostContext, CostWeights, cover_reach_cells, covered_cells,
-                                plan_states)
+                                    P_REACH, _l1_controls, _l1_roll)
+from seacam.search.cost import (SEPARATION_PENALTY, CostContext, CostWeights, cover_reach_cells,
+                                covered_cells, evaluate_plans, plan_states)
 from seacam.search.pso import PSOConfig, shift_warm_start, solve
-from seacam.search.vehicle import GRAVITY, VehicleLimits, Wind, step_nb
+from seacam.search.vehicle import VehicleLimits, Wind, step_nb
 
 __all__ = ["MAX_MISSION_MIN", "PlannerConfig", "MissionConfig", "MissionResult", "simulate_mission", "fly_waypoints", "fly_patterns",
            "WaypointFollower",
@@ -61,8 +61,15 @@ class PlannerConfig:
     #: IAMSAR pattern (split over the UAVs, gap-free spacing) whose continuation is one
     #: candidate plan of every solve; None: no pattern candidate
     pattern_seed: str | None = "expanding-square"
+    #: Longer lookahead (s) over which the swarm's best plan is judged against the
+    #: pattern's continuation, each plan followed by the pattern's L1 law to the end of it,
+    #: with the same cost (a rollout: the plan flown is never worse than the pattern over
+    #: this lookahead); 0, or no pattern: the swarm's best is flown
+    lookahead_s: float = 120.0
 
     def __post_init__(self):
+        if not 0 <= self.lookahead_s < math.inf:
+            raise BadInputError("lookahead_s", f"must be >= 0 and finite, got {self.lookahead_s}")
         if self.pattern_seed not in (None, "expanding-square", "parallel"):
             raise BadInputError("pattern_seed", f"must be None, 'expanding-square' or 'parallel', got {self.pattern_seed!r}")
         if int(self.steps) < 1:
@@ -274,14 +281,22 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
                                   planner.weights,
                                   planner.limits.airspeed_max_mps)
             warm = shift_warm_start(plans[i].controls, int(round((t0 - plans[i].t0) / ts)))
-            seeds = None
+            seeds, pattern = None, None
+            long_steps = int(round(planner.lookahead_s / ts))
             if followers:
                 followers[i].roll(predicted)  # moves its leg index on past legs flown
-                seeds = followers[i].controls(predicted, planner.steps, ts)[None]
+                pattern = followers[i].controls(predicted, max(long_steps, planner.steps), ts)
+                seeds = pattern[None, :planner.steps]
             result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm, seeds=seeds)
+            controls, feasible = result.controls, result.feasible
+            if pattern is not None and long_steps > planner.steps:
+                controls = _longer_lookahead(context, result, pattern, followers[i], here, y0,
+                                             predicted, plans[i].control_at(t0), long_steps,
+                                             planner, wind)
+                feasible = feasible or controls is not result.controls  # the pattern's keeps r_c
             solve_ms.append((time.perf_counter() - started) * 1000.0)
-            infeasible += not result.feasible
-            new_plan = _Plan(t0, result.controls, predicted, ts, wind)
+            infeasible += not feasible
+            new_plan = _Plan(t0, controls, predicted, ts, wind)
             if cycle % max(config.record_plans_every, 1) == 0:
                 recorded.append((t0, i, new_plan.states[:, :2].copy()))
             plans[i] = _PendingPlan(plans[i], new_plan)
@@ -334,6 +349,36 @@ def _pattern_followers(grid: SearchGrid, planner: PlannerConfig, wind: Wind, sta
     routes = split_pattern(planner.pattern_seed, len(states), spacing, max(grid.size_m))
     return [WaypointFollower(w, s, planner.limits.airspeed_max_mps, wind, planner.limits.roll_max_rad)
             for w, s in zip(routes, states)]
+
+
+def _longer_lookahead(context, result, pattern, follower, grid, y0, state0, prev_controls,
+                      long_steps, planner, wind):
+    """The plan to fly, (K, 2): the swarm's best or the pattern's continuation, whichever
+    costs less over ``long_steps`` steps when each is followed, after its K steps, by the
+    pattern's L1 law (``follower``, its leg index as now) to the end of the lookahead.
+
+    This is a rollout with the pattern as base policy: the pattern's own continuation is
+    one of the two, so the plan chosen never costs more than flying on along the pattern
+    over the lookahead, and the swarm's plan wins only where what it gains in its 20 s is
+    not lost later (cells it leaves behind that the pattern will not come back to, the
+    detour back to the pattern). The cost is the same as the solve's (CostWeights) over
+    the longer horizon, with y_0 as in the solve and no separation term: the pattern's
+    continuation is taken only if it keeps r_c over the K steps the others have planned.
+    """
+    steps = planner.steps
+    if np.array_equal(result.controls, pattern[:steps]):
+        return result.controls
+    if not np.isfinite(result.cost) or context.evaluate(pattern[None, :steps].reshape(1, -1))[0] >= SEPARATION_PENALTY:
+        return result.controls  # the pattern breaks r_c (or the swarm found nothing)
+    end = plan_states(state0, result.controls, planner.ts_s, wind.speed_mps, wind.to_rad)[-1]
+    tail = follower.controls(end, long_steps - steps, planner.ts_s)
+    swarm = np.concatenate([result.controls, tail])
+    long_context = CostContext(grid, y0, state0, prev_controls, np.zeros((0, long_steps, 2)),
+                               long_steps, planner.ts_s, wind, planner.sensor_radius_m,
+                               planner.separation_m + planner.separation_margin_m,
+                               planner.weights, planner.limits.airspeed_max_mps)
+    costs = evaluate_plans(long_context, np.stack([swarm, pattern[:long_steps]]))
+    return result.controls if costs[0] <= costs[1] else pattern[:steps].copy()
 
 
 class _PendingPlan:
@@ -398,43 +443,19 @@ class WaypointFollower:
     def roll(self, state) -> float:
         """Roll (rad) commanded at ``state`` (north_m, east_m, course_rad), advancing the
         leg index past legs already done; 0 (hold the course) after the last waypoint."""
-        waypoints, wind = self.waypoints, self.wind
-        while self.target < len(waypoints):
-            a = self.start if self.target == 0 else waypoints[self.target - 1]
-            b = waypoints[self.target]
-            leg = b - a
-            length = max(np.linalg.norm(leg), 1e-9)
-            unit = leg / length
-            along = float((state[:2] - a) @ unit)
-            if along >= length or np.linalg.norm(b - state[:2]) < 0.25 * self.lookahead:
-                self.target += 1
-                continue
-            aim = a + unit * min(along + self.lookahead, length + self.lookahead)
-            psi = state[2] - math.asin(wind.speed_mps / self.airspeed *
-                                       math.sin(wind.to_rad - state[2]))
-            velocity = self.airspeed * np.array([math.cos(psi), math.sin(psi)]) + wind.velocity_ne
-            to_aim = aim - state[:2]
-            eta = math.atan2(velocity[0] * to_aim[1] - velocity[1] * to_aim[0], velocity @ to_aim)
-            v_g2 = float(velocity @ velocity)
-            accel = 2.0 * v_g2 * math.sin(eta) / max(np.linalg.norm(to_aim), 1.0)
-            return float(np.clip(math.atan(accel / GRAVITY), -self.roll_max, self.roll_max))
-        return 0.0
+        roll, self.target = _l1_roll(self.waypoints, self.start, self.target, float(state[0]),
+                                     float(state[1]), float(state[2]), self.airspeed,
+                                     self.wind.speed_mps, self.wind.to_rad, self.roll_max,
+                                     self.lookahead)
+        return roll
 
     def controls(self, state, steps: int, ts: float) -> np.ndarray:
         """(steps, 2) airspeed (m/s) and roll (rad) of following the pattern from
         ``state`` for ``steps`` periods of ``ts`` s, the roll held over each period (a
         plan the MPC can fly); the follower's own leg index is left unchanged."""
-        probe = WaypointFollower(self.waypoints, self.start, self.airspeed, self.wind,
-                                 self.roll_max, self.lookahead)
-        probe.target = self.target
-        n, e, c = (float(v) for v in state[:3])
-        out = np.empty((int(steps), 2))
-        for k in range(int(steps)):
-            roll = probe.roll(np.array([n, e, c]))
-            out[k] = (self.airspeed, roll)
-            n, e, c, _ = step_nb(n, e, c, self.airspeed, roll, self.wind.speed_mps,
-                                 self.wind.to_rad, ts)
-        return out
+        return _l1_controls(self.waypoints, self.start, self.target,
+                            np.asarray(state[:3], np.float64), self.airspeed, self.wind.speed_mps,
+                            self.wind.to_rad, self.roll_max, self.lookahead, int(steps), float(ts))
 
 
 def fly_patterns(grid: SearchGrid, waypoints_ne: list, airspeed_mps: float, wind: Wind,
