@@ -15,7 +15,11 @@ of that count is compared with. A drifting target (a person in the water: leeway
 0.5 m/s current to the east) is searched by one UAV (2 runs) and by the gap-free square.
 Everything runs on one core (numba threads 1, process pinned to one CPU).
 
-Usage: python benchmarks/search.py [--quick] [--figures DIR]
+``--uavs N`` runs only the N-UAV MPC against its baselines (and, for N = 1, the gap-free
+square at the MPC's mean airspeed), to iterate quickly; ``--seed`` changes the runs'
+seed (the benchmark's is 0: tune on others).
+
+Usage: python benchmarks/search.py [--quick] [--uavs N] [--seed S] [--figures DIR]
 Last stdout line: one JSON object of named figures.
 """
 
@@ -77,13 +81,13 @@ def _fixed_context_ms(grid, planner, repeats):
     return float(np.min(times)), float(np.median(times))
 
 
-def _best_baselines(scenario, gap_free, airspeed, airspeed_max):
+def _best_baselines(scenario, gap_free, airspeed, airspeed_max, counts=(1, 2, 3)):
     """Per UAV count: (minutes to 50% POS of the best pattern, its name, every pattern's)."""
     from seacam.search.experiment import run_pattern
     from seacam.search.mission import time_to_pos_min
 
     out = {}
-    for n in (1, 2, 3):
+    for n in counts:
         times = {}
         for kind in ("expanding-square", "parallel"):
             for spacing in (gap_free, 400.0):
@@ -117,10 +121,57 @@ def _drifting_target(grid, planner, runs):
             "square": time_to_pos_min(square, 0.5)}
 
 
+def _one_count(n, runs, seed, grid, planner, cpu, started, fixed_min, fixed_median) -> int:
+    """``--uavs N``: the N-UAV MPC (flying to 50% POS, at most 40 min) against the best
+    pattern for N, and for one UAV the gap-free square at the MPC's mean airspeed."""
+    from seacam.search.experiment import Scenario, run_mpc, run_pattern, summarise
+    from seacam.search.mission import MissionConfig, effective_sweep_width_m, time_to_pos_min
+
+    case = Scenario(grid, planner, MissionConfig(minutes=40.0), sweep_width_m=400.0)
+    results = run_mpc(case, n, runs, seed=seed, stop_at_pos=0.5)
+    t50 = [time_to_pos_min(r, 0.5) for r in results]
+    airspeed = summarise(results)["mean_airspeed_mps"]
+    gap_free = effective_sweep_width_m(planner.sensor_radius_m, grid.cell_m)
+    best = _best_baselines(case, gap_free, airspeed, planner.limits.airspeed_max_mps, (n,))[n]
+    solve_ms = np.concatenate([r.solve_ms for r in results])
+    figures = {
+        f"minutes_to_50pct_{n}uav": _mean(t50),
+        "minutes_to_50pct_runs": [round(t, 3) for t in t50],
+        "worst_run_minutes_to_50pct": float(max(t50)),
+        "best_baseline_minutes_to_50pct": best[0], "best_baseline": best[1],
+        "mpc_at_most_best_baseline": bool(_mean(t50) <= best[0]),
+        "runs_at_most_best_baseline": int(sum(t <= best[0] for t in t50)),
+        "ms_per_solve": float(np.median(solve_ms)),
+        "ms_per_solve_p95": float(np.percentile(solve_ms, 95)),
+        "ms_per_solve_fixed_context_min": fixed_min,
+        "ms_per_solve_fixed_context_median": fixed_median,
+        "mean_airspeed_mps": airspeed, "runs": runs, "seed": seed, "cpu": cpu,
+    }
+    if n == 1:
+        square = run_pattern(case, "expanding-square", airspeed, spacing_m=gap_free, stop_at_pos=0.5)
+        figures["minutes_to_50pct_expanding_square_gapfree"] = time_to_pos_min(square, 0.5)
+    figures["wall_s"] = time.perf_counter() - started
+    print(f"seacam.search benchmark, {n} UAV(s) only ({runs} runs, seed {seed}, one core, cpu {cpu})")
+    print(f"  MPC x{n}: minutes to 50% POS {figures[f'minutes_to_50pct_{n}uav']:.2f}  runs "
+          f"{figures['minutes_to_50pct_runs']}; best baseline {best[0]:.3f} ({best[1]}); "
+          f"{figures['runs_at_most_best_baseline']} of {runs} runs at most it")
+    if n == 1:
+        print(f"  gap-free square at the MPC's {airspeed:.2f} m/s: "
+              f"{figures['minutes_to_50pct_expanding_square_gapfree']:.3f} min")
+    print(f"  solve median {figures['ms_per_solve']:.1f} ms (p95 {figures['ms_per_solve_p95']:.1f}), "
+          f"fixed context min {fixed_min:.1f} ms; wall {figures['wall_s']:.0f} s")
+    print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                      for k, v in figures.items()}, allow_nan=False))
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="2 runs instead of 5")
     parser.add_argument("--figures", type=Path, default=None, help="write search_*.png here")
+    parser.add_argument("--uavs", type=int, choices=(1, 2, 3), default=None,
+                        help="only this UAV count's MPC runs and baselines")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the MPC runs (benchmark: 0)")
     args = parser.parse_args(argv)
     cpu = _pin_one_core()
     import numba
@@ -138,6 +189,9 @@ def main(argv=None) -> int:
     started = time.perf_counter()
     _fixed_context_ms(grid, planner, 2)  # compile
     fixed_min, fixed_median = _fixed_context_ms(grid, planner, 30)
+    if args.uavs is not None:
+        return _one_count(args.uavs, runs, args.seed, grid, planner, cpu, started,
+                          fixed_min, fixed_median)
 
     t0 = time.perf_counter()
     drift = _drifting_target(grid, planner, runs=min(runs, 2))
@@ -148,7 +202,7 @@ def main(argv=None) -> int:
     long = Scenario(grid, planner, MissionConfig(minutes=40.0), sweep_width_m=400.0)
     for n, stop, case in ((1, 0.5, long), (2, 0.5, long), (3, None, scenario)):
         t0 = time.perf_counter()
-        results[n] = run_mpc(case, n, runs, seed=0, stop_at_pos=stop)
+        results[n] = run_mpc(case, n, runs, seed=args.seed, stop_at_pos=stop)
         print(f"MPC x{n}: {runs} runs in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
 
     t50 = {n: [time_to_pos_min(r, 0.5) for r in rs] for n, rs in results.items()}
