@@ -121,6 +121,17 @@ def _drifting_target(grid, planner, runs):
             "square": time_to_pos_min(square, 0.5)}
 
 
+def _clean(v):
+    """``v`` with every non-finite float (a run that never got there) as None, for JSON."""
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_clean(x) for x in v]
+    return v
+
+
 def _one_count(n, runs, seed, grid, planner, cpu, started, fixed_min, fixed_median) -> int:
     """``--uavs N``: the N-UAV MPC (flying to 50% POS, at most 40 min) against the best
     pattern for N, and for one UAV the gap-free square at the MPC's mean airspeed."""
@@ -137,7 +148,7 @@ def _one_count(n, runs, seed, grid, planner, cpu, started, fixed_min, fixed_medi
     figures = {
         f"minutes_to_50pct_{n}uav": _mean(t50),
         "minutes_to_50pct_runs": [round(t, 3) for t in t50],
-        "worst_run_minutes_to_50pct": float(max(t50)),
+        "worst_run_minutes_to_50pct": float(np.max(t50)),  # NaN if a run never got there
         "best_baseline_minutes_to_50pct": best[0], "best_baseline": best[1],
         "mpc_at_most_best_baseline": bool(_mean(t50) <= best[0]),
         "runs_at_most_best_baseline": int(sum(t <= best[0] for t in t50)),
@@ -151,17 +162,17 @@ def _one_count(n, runs, seed, grid, planner, cpu, started, fixed_min, fixed_medi
         square = run_pattern(case, "expanding-square", airspeed, spacing_m=gap_free, stop_at_pos=0.5)
         figures["minutes_to_50pct_expanding_square_gapfree"] = time_to_pos_min(square, 0.5)
     figures["wall_s"] = time.perf_counter() - started
+    figures = _clean(figures)
     print(f"seacam.search benchmark, {n} UAV(s) only ({runs} runs, seed {seed}, one core, cpu {cpu})")
-    print(f"  MPC x{n}: minutes to 50% POS {figures[f'minutes_to_50pct_{n}uav']:.2f}  runs "
+    print(f"  MPC x{n}: minutes to 50% POS {figures[f'minutes_to_50pct_{n}uav']}  runs "
           f"{figures['minutes_to_50pct_runs']}; best baseline {best[0]:.3f} ({best[1]}); "
           f"{figures['runs_at_most_best_baseline']} of {runs} runs at most it")
     if n == 1:
         print(f"  gap-free square at the MPC's {airspeed:.2f} m/s: "
-              f"{figures['minutes_to_50pct_expanding_square_gapfree']:.3f} min")
+              f"{figures['minutes_to_50pct_expanding_square_gapfree']} min")
     print(f"  solve median {figures['ms_per_solve']:.1f} ms (p95 {figures['ms_per_solve_p95']:.1f}), "
           f"fixed context min {fixed_min:.1f} ms; wall {figures['wall_s']:.0f} s")
-    print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                      for k, v in figures.items()}, allow_nan=False))
+    print(json.dumps(figures, allow_nan=False))
     return 0
 
 
@@ -262,16 +273,7 @@ def main(argv=None) -> int:
         "cpu": cpu,
         "wall_s": time.perf_counter() - started,
     }
-    def clean(v):
-        if isinstance(v, float):
-            return v if math.isfinite(v) else None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [clean(x) for x in v]
-        return v
-
-    figures = clean(figures)
+    figures = _clean(figures)
 
     def fmt(v, spec=".2f"):
         return "n/a" if v is None else format(v, spec)
