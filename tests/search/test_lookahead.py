@@ -72,3 +72,11 @@ def test_a_leg_that_ends_soon_gives_way_to_the_blob():
     grid, context, follower, pattern, result = _case(*SHORT_LEG)
     chosen = _choose(grid, context, follower, pattern, result)
     np.testing.assert_array_equal(chosen, result.controls)
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.inf, math.nan])
+def test_a_lookahead_that_is_not_a_duration_is_refused(bad):
+    from seacam.errors import BadInputError
+
+    with pytest.raises(BadInputError, match="lookahead_s"):
+        PlannerConfig(lookahead_s=bad)
