@@ -29,6 +29,7 @@ from seacam.geometry import (
     sphere_point_ned,
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
+from seacam.sim.atmosphere import lwir_extinction_per_m
 from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
 from seacam.terrain.dsm import Dsm
@@ -71,16 +72,19 @@ class Sky:
     clear_sky_temperature_c: float = -35.0
     cloud_temperature_c: float = 2.0
     cloud_height_m: float = 1500.0
-    air_temperature_c: float | None = None  # LWIR sky at the horizon; None: the sea's - 3 K
-    lwir_extinction_per_km: float = 0.05  # 8-14 um: ~0.6 transmission over 10 km of sea air
+    air_temperature_c: float | None = None  # LWIR sky at the horizon and the air path; None: the sea's - 3 K
+    lwir_extinction_per_km: float | None = None  # 8-14 um; None: from the haze's humidity and visibility
 
 
 @dataclass(frozen=True)
 class Haze:
-    """Meteorological visibility (Koschmieder: extinction 3.912 / V) and the haze colour."""
+    """Meteorological visibility (Koschmieder: extinction 3.912 / V), the haze colour, and
+    the air's relative humidity (0..1; with the air temperature, the water vapour that
+    dims the LWIR path: :mod:`seacam.sim.atmosphere`). 0.8: a coastal Norwegian summer."""
 
     visibility_km: float = 30.0
     rgb: tuple = (0.7, 0.75, 0.8)
+    relative_humidity: float = 0.8
 
 
 TERRAIN_COLOURS = {  # linear reflectance in R, G, B
@@ -232,6 +236,22 @@ class SeaScene:
     @property
     def radius_m(self) -> float:
         return local_radius_m(self.lat_deg)
+
+    @property
+    def air_temperature_c(self) -> float:
+        """The air at the sea (the LWIR sky at the horizon, the path's emission): the
+        sky's, else the sea's - 3 K."""
+        given = self.sky.air_temperature_c
+        return given if given is not None else self.sea.temperature_c - 3.0
+
+    @property
+    def lwir_extinction_per_m(self) -> float:
+        """The 8-14 um air path's extinction, m^-1: ``[sky] lwir_extinction_per_km`` if
+        given, else from the humidity, air temperature and visibility
+        (:func:`seacam.sim.atmosphere.lwir_extinction_per_m`)."""
+        if self.sky.lwir_extinction_per_km is not None:
+            return self.sky.lwir_extinction_per_km / 1000.0
+        return lwir_extinction_per_m(self.air_temperature_c, self.haze.relative_humidity, self.haze.visibility_km)
 
     def frame_time_s(self, index: int) -> float:
         if isinstance(self.path, PoseTable):

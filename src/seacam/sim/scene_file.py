@@ -434,11 +434,12 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
               cloud_temperature_c=sky_f.number("cloud_temperature_c", Sky.cloud_temperature_c, -100, 40),
               cloud_height_m=sky_f.number("cloud_height_m", Sky.cloud_height_m, 0, 20000, positive=True),
               air_temperature_c=sky_f.number("air_temperature_c", None, -60, 50),
-              lwir_extinction_per_km=sky_f.number("lwir_extinction_per_km", Sky.lwir_extinction_per_km, 0.0, 10.0))
+              lwir_extinction_per_km=sky_f.number("lwir_extinction_per_km", None, 0.0, 10.0))
     sky_f.done()
     haze_f = f.table_of("haze")
     haze = Haze(visibility_km=haze_f.number("visibility_km", 30.0, 0.05, 1000.0, positive=True),
-                rgb=_colour(haze_f, "rgb", Haze.rgb))
+                rgb=_colour(haze_f, "rgb", Haze.rgb),
+                relative_humidity=haze_f.number("relative_humidity", Haze.relative_humidity, 0.0, 1.0))
     haze_f.done()
     seed = f.integer("seed", 0, 0, 2**63)
     terrain = None

@@ -6,7 +6,10 @@ so the emissivity falls off towards grazing views). The reflected sky is either 
 (cold, its emissivity growing towards the horizon) or broken cloud (warm), seen through
 the wave slopes: the two modes of thesis chapter 6 ("the radiance reflected from the
 sky, and the heat emitted from the sea"). Objects are warmer than the sea per class and
-part (a person's head ~15 K, a boat's engine ~25 K). The camera adds a fixed
+part (a person's head ~15 K, a boat's engine ~25 K). Sea, objects and land are seen
+through the air (:mod:`seacam.sim.atmosphere`: tau L + (1 - tau) L_air over each one's
+range, the sea's along the curved earth), so the far sea blends into the air's radiance,
+which is also the clear sky's at the horizon. The camera adds a fixed
 low-frequency pattern across the frame (thesis figure 6.3), an offset that drifts and
 jumps back at each flat-field correction (FFC), and temporal noise (NETD).
 """
@@ -20,7 +23,8 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from seacam.geometry.earth import horizon_distance_m
+from seacam.geometry.earth import effective_radius_m, horizon_distance_m
+from seacam.sim.atmosphere import sea_range_m, through_air
 from seacam.sim.coast import draw_land
 from seacam.sim.frame import (
     LABELS,
@@ -47,7 +51,8 @@ from seacam.sim.shading import (
 from seacam.sim.visible import RenderedFrame
 from seacam.sim.waves import unresolved_slope_variance
 
-__all__ = ["band_radiance", "render_thermal", "ThermalCamera", "fixed_pattern"]
+__all__ = ["band_radiance", "render_thermal", "thermal_radiance", "ThermalRadiance", "ThermalCamera",
+           "fixed_pattern", "CLOUD_STEP_PX"]
 
 _C1, _C2 = 1.191042972e-16, 1.438776877e-2  # 2 h c^2 (W m^2 / sr), h c / k (m K)
 _LUT_T = np.linspace(180.0, 420.0, 2401)
@@ -65,6 +70,10 @@ _LUT_L = band_radiance(_LUT_T)
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
 ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
 ROUGH_MAX_VARIANCE, ROUGH_VARIANCES = 0.12, 25  # unresolved mean-square slope 0 ... 0.12
+# the broken cloud reflected by the sea is computed every CLOUD_STEP_PX-th pixel of a row and
+# linear between: it follows the long waves' slopes, smooth over many pixels (error: docs/sim.md)
+CLOUD_STEP_PX = 4
+CLOUD_REFINE = 0.02  # ... unless the cover changes by more between two nodes (a cloud's edge): then every pixel
 
 
 def clear_sky_radiance(up, air_l: float, log_clear: float):
@@ -188,9 +197,11 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
            tiles, coarse, mips, mip_variances, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
-           cloud_height, cloud_threshold, cloud_fraction, extinction):
-    """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction t),
-    the air's own radiance filling the rest). The sea's radiance is the average over the
+           cloud_height, cloud_threshold, cloud_fraction, extinction, earth_radius, cloud_step):
+    """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction r)
+    over the ray's range r to the curved sea of ``earth_radius``, the air's own radiance
+    filling the rest). The broken cloud in the long waves' mirror direction is computed
+    every ``cloud_step``-th pixel of a row (and the row's last) and linear between. The sea's radiance is the average over the
     pixel's footprint: the waves the footprint resolves tilt the local mean surface, the
     slopes it does not resolve (Cox-Munk total less the resolved) enter through the
     rough-surface look-up, so a far pixel covering many waves is as smooth as the sea's
@@ -202,6 +213,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
     north, east, footprint = np.empty(width), np.empty(width), np.empty(width)
     h0, sn, se, resolved, sn0, se0 = (np.empty(width), np.empty(width), np.empty(width), np.empty(width),
                                       np.empty(width), np.empty(width))
+    cloud = np.zeros(width)
     for v in range(height):
         sea_pixels = 0
         for u in range(width):
@@ -218,18 +230,34 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
         if sea_pixels:
             wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
                             h0, sn, se, resolved, sn0, se0)
+        if sea_pixels and cloud_threshold < 50.0:
+            # broken cloud in the mirror direction of the long waves, at the coarse nodes of the row
+            u = 0
+            while True:
+                _, rn, re, rd, _, _, _ = mirror(dn[u], de[u], dd[u], sn0[u], se0[u])
+                cloud[u] = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell, cloud_height,
+                                        cloud_threshold, cloud_fraction)
+                if u == width - 1:
+                    break
+                u = min(u + cloud_step, width - 1)
+            for u0 in range(0, width - 1, cloud_step):
+                u1 = min(u0 + cloud_step, width - 1)
+                exact = abs(cloud[u1] - cloud[u0]) > CLOUD_REFINE  # a cloud's edge between: every pixel
+                for u in range(u0 + 1, u1):
+                    if exact:
+                        _, rn, re, rd, _, _, _ = mirror(dn[u], de[u], dd[u], sn0[u], se0[u])
+                        cloud[u] = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell,
+                                                cloud_height, cloud_threshold, cloud_fraction)
+                    else:
+                        cloud[u] = cloud[u0] + (u - u0) / (u1 - u0) * (cloud[u1] - cloud[u0])
         # the sea's own radiance (emitted and reflected) at every pixel of the row, without the
         # sky's branches; a sky pixel's is not used
         for u in range(width if sea_pixels else 0):
             cos_i = mirror(dn[u], de[u], dd[u], sn[u], se[u])[0]
             unresolved = max(slope_total - resolved[u], 0.0)
             emissivity, reflected = _rough(rough, unresolved, cos_i)
-            if cloud_threshold < 50.0:
-                # broken cloud in the mirror direction of the long waves replaces that much clear sky
-                _, rn, re, rd, _, _, _ = mirror(dn[u], de[u], dd[u], sn0[u], se0[u])
-                share = _cloud_cover(rn, re, rd, north[u], east[u], cloud_tile, cloud_cell, cloud_height,
-                                     cloud_threshold, cloud_fraction)
-                reflected += share * ((1.0 - emissivity) * cloud_l - reflected)
+            # broken cloud replaces that much of the clear sky (cloud is all zero without clouds)
+            reflected += cloud[u] * ((1.0 - emissivity) * cloud_l - reflected)
             h0[u] = emissivity * sea_l + reflected
         for u in range(width):
             cover_u = cover[u]
@@ -240,7 +268,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             if cover_u <= 0.0:
                 out[v, u] = sky
                 continue
-            transmission = math.exp(-extinction * dist[u])
+            transmission = math.exp(-extinction * sea_range_m(dd[u], altitude, earth_radius))
             sea = h0[u] * transmission + air_l * (1.0 - transmission)
             out[v, u] = cover_u * sea + (1.0 - cover_u) * sky
 
@@ -282,9 +310,29 @@ class ThermalCamera:
         return float(residual + self.drift_k_per_ffc * since / self.ffc_interval_s)
 
 
-def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
-                   pattern: np.ndarray | None = None, clouds: np.ndarray | None = None) -> RenderedFrame:
-    """Frame ``index`` of a thermal scene: uint16 raw counts and its truth."""
+@dataclass
+class ThermalRadiance:
+    """A thermal frame before the camera: band radiance (H, W) float32, W m^-2 sr^-1, the
+    labels, the posed camera, the objects' views and coverage, the horizon rows, the sea's
+    temperature (K) and radiance, the air's radiance and the path's extinction (m^-1)."""
+
+    radiance: np.ndarray
+    labels: np.ndarray
+    camera: object
+    time_s: float
+    views: list
+    coverage: list
+    horizon_v: np.ndarray
+    sea_temperature_k: float
+    sea_radiance: float
+    air_radiance: float
+    extinction_per_m: float
+
+
+def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | None = None,
+                     cloud_step_px: int = CLOUD_STEP_PX) -> ThermalRadiance:
+    """Frame ``index``'s scene radiance: sea, sky, objects and land, each seen through the
+    air; ``cloud_step_px`` 1 computes the reflected broken cloud at every pixel."""
     time_s = scene.frame_time_s(index)
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
@@ -294,9 +342,8 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)))
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
-    t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
-             else scene.sea.temperature_c - 3.0) + 273.15
-    air_l = float(np.interp(t_air, _LUT_T, _LUT_L))  # the sky's radiance at the horizon
+    t_air = scene.air_temperature_c + 273.15
+    air_l = float(np.interp(t_air, _LUT_T, _LUT_L))  # the sky's radiance at the horizon, the path's
     clear_l = float(np.interp(scene.sky.clear_sky_temperature_c + 273.15, _LUT_T, _LUT_L))
     log_clear = math.log(1.0 - min(clear_l / air_l, 0.999))  # the kernels take log(1 - eps)
     cloud_l = float(np.interp(scene.sky.cloud_temperature_c + 273.15, _LUT_T, _LUT_L))
@@ -305,25 +352,37 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     fraction = scene.sky.cloud_fraction
     threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
     radiance = np.empty((k.height, k.width), np.float32)
-    extinction = scene.sky.lwir_extinction_per_km / 1000.0
+    extinction = scene.lwir_extinction_per_m
     _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
            float(camera.position_ned[1]), geometry.altitude_m, max_distance, float(k.fy), tiles, coarse,
            mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
-           extinction)
+           extinction, effective_radius_m(camera.radius_m, camera.refraction), int(cloud_step_px))
     labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
     coverage = []
     for view in views:
         # emissivity 0.95; the rest reflects a sky of the clear zenith's radiance
-        through = math.exp(-extinction * float(np.linalg.norm(view.foot_ned - camera.position_ned)))
-        colours = [(0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l) * through
-                   + air_l * (1.0 - through) for p in view.parts]
+        distance = float(np.linalg.norm(view.foot_ned - camera.position_ned))
+        colours = [float(through_air(0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l,
+                                     distance, extinction, air_l)) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
-    draw_land(scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
+    # the coast reads the path's extinction from [sky]; given it resolved (from the humidity)
+    land_scene = replace(scene, sky=replace(scene.sky, lwir_extinction_per_km=extinction * 1000.0))
+    draw_land(land_scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
+    return ThermalRadiance(radiance, labels, camera, time_s, views, coverage, geometry.horizon_v, t_sea, sea_l, air_l,
+                           extinction)
+
+
+def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
+                   pattern: np.ndarray | None = None, clouds: np.ndarray | None = None) -> RenderedFrame:
+    """Frame ``index`` of a thermal scene: uint16 raw counts and its truth."""
+    seen = thermal_radiance(scene, index, waves, clouds)
+    time_s, camera, t_sea, sea_l = seen.time_s, seen.camera, seen.sea_temperature_k, seen.sea_radiance
+    k = camera.intrinsics
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,
                           ffc_interval_s=scene.ffc_interval_s, netd_k=scene.netd_k)
     if pattern is None:
@@ -332,7 +391,7 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     offset_k = model.offset_k(time_s, scene.seed)
     # counts, then their fraction of full scale, in place: offset + gain (kelvin from the sea's
     # radiance + FFC offset + fixed pattern), the same single-precision steps as one expression
-    counts = radiance
+    counts = seen.radiance
     counts -= sea_l
     counts /= dl_dt
     counts += offset_k
@@ -347,4 +406,4 @@ def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     raw = sensor.apply(counts, rng, motion_px=path)
     extra = {"offset_k": offset_k, "ffc_index": int(time_s // model.ffc_interval_s) if model.ffc_interval_s > 0 else 0,
              "sea_temperature_k": t_sea, "counts_per_k": model.counts_per_k, "offset_counts": model.offset_counts}
-    return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, extra)
+    return RenderedFrame(raw, seen.labels, camera, time_s, seen.views, seen.coverage, seen.horizon_v, path, extra)
