@@ -168,7 +168,37 @@ def _radial_slope(patch):
     return _radial_spectrum(patch)[1]
 
 
-def plot_realism(patches, path):
+HORIZON_OFFSETS = np.arange(-12.0, 12.01, 0.25)  # rows about the true horizon for its profile
+
+
+def _horizon_profile(image, horizon_rows):
+    """The grey level across the horizon (len(HORIZON_OFFSETS),): at each offset from the
+    true horizon row, the median over the columns (linear between rows)."""
+    rows = np.arange(image.shape[0], dtype=np.float64)
+    columns = [np.interp(horizon_rows[c] + HORIZON_OFFSETS, rows, image[:, c].astype(np.float64))
+               for c in range(image.shape[1]) if np.isfinite(horizon_rows[c])]
+    return np.median(np.array(columns), axis=0)
+
+
+def _sky_to_sea(profile):
+    """A horizon profile as the share of the way from the sky (offsets -12 ... -6) to the
+    sea (+6 ... +12); None where the two differ by less than a grey level."""
+    sky = profile[HORIZON_OFFSETS <= -6.0].mean()
+    sea = profile[HORIZON_OFFSETS >= 6.0].mean()
+    return None if abs(sea - sky) < 1.0 else (profile - sky) / (sea - sky)
+
+
+def _edge_width_px(profile):
+    """Rows over which a horizon profile goes from 10 % to 90 % of the way from the sky
+    to the sea (:func:`_sky_to_sea`); NaN where the two do not differ."""
+    share = _sky_to_sea(profile)
+    if share is None:
+        return float("nan")
+    step = HORIZON_OFFSETS[1] - HORIZON_OFFSETS[0]
+    return float(np.sum((share > 0.1) & (share < 0.9)) * step)
+
+
+def plot_realism(patches, path, profiles=None):
     """The sea patches' radial power spectra (median over images, each normalised to its
     total power) and grey-level histograms (each patch about its own mean), real
     against simulated."""
@@ -177,8 +207,9 @@ def plot_realism(patches, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplot_mosaic([["real", "sim"], ["spectrum", "histogram"]], figsize=(10, 5.6),
-                                   height_ratios=[1, 2.2])
+    layout = [["real", "sim"], ["spectrum", "histogram"]] + ([["horizon", "horizon"]] if profiles else [])
+    fig, axes = plt.subplot_mosaic(layout, figsize=(10, 8.4 if profiles else 5.6),
+                                   height_ratios=[1, 2.2] + ([2.0] if profiles else []))
     left, right = axes["spectrum"], axes["histogram"]
     for (name, found), key in zip(patches.items(), ("real", "sim")):
         axes[key].imshow(found[len(found) // 2], cmap="gray", vmin=0, vmax=255, interpolation="nearest")
@@ -201,6 +232,18 @@ def plot_realism(patches, path):
               title="grey-level histogram")
     left.legend(fontsize=8)
     right.legend(fontsize=8)
+    for (name, found), colour in zip((profiles or {}).items(), ("tab:blue", "tab:orange")):
+        # each profile from its sky (0) to its sea (1), so that real and simulated steps compare
+        shares = [share for share in map(_sky_to_sea, found) if share is not None]
+        widths = [_edge_width_px(p) for p in found]
+        axes["horizon"].plot(HORIZON_OFFSETS, np.median(shares, axis=0), color=colour,
+                             label=f"{name} (10-90 % width {np.nanmedian(widths):.2f} px)")
+        axes["horizon"].fill_between(HORIZON_OFFSETS, *np.percentile(shares, [25, 75], axis=0), color=colour,
+                                     alpha=0.2)
+    if profiles:
+        axes["horizon"].set(xlabel="rows from the true horizon (384 px wide frames; + is down)",
+                            ylabel="sky 0 ... sea 1", title="across the horizon: median over columns")
+        axes["horizon"].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -215,6 +258,7 @@ def realism(plot=None):
 
     folder = data_dir() / "ir-horizon"
     real_errors, real_slopes, real_spread, real_patches, sim_patches = [], [], [], [], []
+    real_profiles, sim_profiles = [], []
     for line in (folder / "horizon_truth.jsonl").read_text().splitlines():
         record = json.loads(line)
         image = cv2.imread(str(folder / record["image"]), cv2.IMREAD_GRAYSCALE)
@@ -225,6 +269,7 @@ def realism(plot=None):
                                                                   found.rows) - truth))))
         except SeacamError:
             real_errors.append(float("inf"))
+        real_profiles.append(_horizon_profile(image, truth))
         below = int(truth.max()) + 8
         patch = image[below:below + 64, :256] if image.shape[0] - below >= 64 else None
         if patch is not None:
@@ -252,6 +297,7 @@ def realism(plot=None):
             sim_errors.append(float(np.median(np.abs(rows - horizon[truth_columns]))))
         except SeacamError:
             sim_errors.append(float("inf"))
+        sim_profiles.append(_horizon_profile(image, horizon))
         below = int(np.nanmax(horizon)) + 8
         if image.shape[0] - below >= 64:
             patch = image[below:below + 64, :256]
@@ -264,8 +310,9 @@ def realism(plot=None):
     nadir_slope = _radial_slope(sea[128:384, 192:448])
 
     if plot:
-        plot_realism({"real (InfML-HDD, from the shore)": real_patches, f"simulated ({REALISM_SCENE})": sim_patches},
-                     plot)
+        names = ("real (InfML-HDD, from the shore)", f"simulated ({REALISM_SCENE})")
+        plot_realism(dict(zip(names, (real_patches, sim_patches))), plot,
+                     dict(zip(names, (real_profiles, sim_profiles))))
 
     def within(errors, px):
         return float(np.mean(np.asarray(errors) <= px)) if errors else None
@@ -277,6 +324,8 @@ def realism(plot=None):
         "real_sea_spectrum_slope": float(np.median(real_slopes)), "sim_sea_spectrum_slope": float(np.median(sim_slopes)),
         "sim_nadir_sea_spectrum_slope": nadir_slope,
         "real_sea_relative_std": float(np.median(real_spread)), "sim_sea_relative_std": float(np.median(sim_spread)),
+        "real_horizon_edge_px": float(np.nanmedian([_edge_width_px(p) for p in real_profiles])),
+        "sim_horizon_edge_px": float(np.nanmedian([_edge_width_px(p) for p in sim_profiles])) if sim_profiles else None,
     }
 
 

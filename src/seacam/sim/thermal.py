@@ -200,12 +200,14 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
            cloud_height, cloud_threshold, cloud_fraction, extinction, earth_radius, cloud_step):
     """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction r)
     over the ray's range r to the curved sea of ``earth_radius``, the air's own radiance
-    filling the rest). The broken cloud in the long waves' mirror direction is computed
-    every ``cloud_step``-th pixel of a row (and the row's last) and linear between. The sea's radiance is the average over the
-    pixel's footprint: the waves the footprint resolves tilt the local mean surface, the
-    slopes it does not resolve (Cox-Munk total less the resolved) enter through the
-    rough-surface look-up, so a far pixel covering many waves is as smooth as the sea's
-    mean and its value does not jump where a wave tile fades out."""
+    filling the rest). The sea's radiance is the average over the pixel's footprint: the
+    waves the footprint resolves tilt the local mean surface, the slopes it does not
+    resolve (Cox-Munk total less the resolved) enter through the rough-surface look-up, so
+    a far pixel covering many waves is as smooth as the sea's mean and its value does not
+    jump where a wave tile fades out. The broken cloud in the long waves' mirror direction
+    is computed every ``cloud_step``-th pixel of a row (and the row's last) and linear
+    between, except across a cloud's edge (the cover changing by more than CLOUD_REFINE
+    between two of those pixels): there at every pixel."""
     height, width = out.shape
     # one row at a time: the rays and sea points, then the wave samples tile by tile
     # (wave_sample_row), then the radiance
@@ -373,8 +375,8 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     # the coast reads the path's extinction from [sky]; given it resolved (from the humidity)
     land_scene = replace(scene, sky=replace(scene.sky, lwir_extinction_per_km=extinction * 1000.0))
     draw_land(land_scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
-    return ThermalRadiance(radiance, labels, camera, time_s, views, coverage, geometry.horizon_v, t_sea, sea_l, air_l,
-                           extinction)
+    return ThermalRadiance(radiance, labels, camera, time_s, views, coverage, geometry.horizon_v, t_sea, sea_l,
+                           air_l, extinction)
 
 
 def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
