@@ -8,7 +8,8 @@ computers (run with onnxruntime).
 Inputs: each chip minus its own median (the sea's level drifts between frames and
 flights, thesis 6.2: the same object took 97 to 110 in one sequence), divided by the
 training set's spread; the area as log(m^2), standardised. Training augments with the
-eight flips and quarter turns (a near-nadir view has no up). Everything seeded, one
+eight flips and quarter turns (a near-nadir view has no up) and may average the logits
+over the same eight views at test time. Everything seeded, one
 thread, deterministic algorithms: the same seed gives the same model on any CPU run.
 """
 
@@ -42,7 +43,12 @@ class TrainSettings:
     camera, altitude and day; ``chip_scale``: "dataset" divides every chip by the training
     set's spread, "chip" each by its own peak contrast (the shape counts, not how warm the
     object was: absolute temperature is a simulator's constant per class, not a real
-    object's); ``seed``."""
+    object's); ``average_views``: the logits of each chip averaged over its eight flips and
+    quarter turns at test time (the views training was augmented with; one orientation's
+    accident no longer decides; eight network passes a chip, so off by default for the live
+    pipeline); ``class_weight``: "none", or "balanced" to weight each
+    class's loss by the inverse of its share of the training split (a rare class is not
+    traded away for the common ones); ``seed``."""
 
     use_area: bool = True
     bits: int = 8
@@ -55,6 +61,8 @@ class TrainSettings:
     augment: bool = True
     jitter: bool = False
     chip_scale: str = "dataset"
+    average_views: bool = False
+    class_weight: str = "none"
     seed: int = 0
 
     def __post_init__(self):
@@ -66,6 +74,8 @@ class TrainSettings:
             raise BadInputError("--val-split", f"must be in (0, 0.5), got {self.val_split}")
         if self.chip_scale not in ("dataset", "chip"):
             raise BadInputError("--chip-scale", f"must be 'dataset' or 'chip', got {self.chip_scale!r}")
+        if self.class_weight not in ("none", "balanced"):
+            raise BadInputError("--class-weight", f"must be 'none' or 'balanced', got {self.class_weight!r}")
         if self.patience < 1 or self.max_epochs < 1:
             raise BadInputError("--patience", "patience and max epochs must be >= 1")
 
@@ -92,6 +102,23 @@ def _net(classes: int, input_px: int, use_area: bool, dropout: float):
             return self.head(flat)
 
     return ThermalNet()
+
+
+def _views(x):
+    """The eight flips and quarter turns of a batch (N, 1, S, S), stacked: (8 N, 1, S, S)."""
+    import torch
+
+    turns = [torch.rot90(x, k, (2, 3)) for k in range(4)]
+    return torch.cat(turns + [torch.flip(t, (3,)) for t in turns])
+
+
+def _forward(net, chips, area, average_views: bool):
+    """The network's logits, with ``average_views`` the mean over the eight views."""
+    if not average_views:
+        return net(chips, area)
+    n = chips.shape[0]
+    logits = net(_views(chips), area.repeat(8, 1))
+    return logits.reshape(8, n, -1).mean(dim=0)
 
 
 @contextlib.contextmanager
@@ -146,7 +173,7 @@ class Classifier:
         x, a = self.inputs(chips, areas_m2)
         self.net.eval()
         with torch.no_grad():
-            return self.net(torch.from_numpy(x), torch.from_numpy(a)).numpy()
+            return _forward(self.net, torch.from_numpy(x), torch.from_numpy(a), self.settings.average_views).numpy()
 
     def probabilities(self, chips: np.ndarray, areas_m2: np.ndarray) -> np.ndarray:
         """Calibrated class probabilities (N, classes)."""
@@ -222,7 +249,13 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
         y = torch.from_numpy(labels)
         net = model.net
         optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
-        loss_of = nn.CrossEntropyLoss()
+        weight = None
+        if settings.class_weight == "balanced":  # n / (k n_c) over the classes the training split has
+            counts = np.bincount(labels[train_i], minlength=len(classes)).astype(float)
+            present = counts > 0
+            weight = np.where(present, counts.sum() / (present.sum() * np.maximum(counts, 1.0)), 0.0)
+            weight = torch.tensor(weight, dtype=torch.float32)
+        loss_of = nn.CrossEntropyLoss(weight=weight)
 
         xv, av = torch.from_numpy(x[val_i]), torch.from_numpy(a[val_i])
         best, best_state, best_epoch, epoch = math.inf, None, 0, 0
@@ -369,7 +402,8 @@ def load_model(folder: Path) -> Classifier:
     folder = Path(folder)
     try:
         record = json.loads((folder / "model.json").read_text())
-        settings = TrainSettings(**record["settings"])
+        # a model saved before the view averaging existed was calibrated without it
+        settings = TrainSettings(**{"average_views": False, **record["settings"]})
         net = _net(len(record["classes"]), record["input_px"], settings.use_area, settings.dropout)
         net.load_state_dict(torch.load(folder / "model.pt", weights_only=True))
     except (OSError, ValueError, KeyError, TypeError, RuntimeError) as error:
@@ -393,7 +427,8 @@ def export_onnx(model: Classifier, path: Path) -> None:
             self.net = model.net
 
         def forward(self, chips, area):
-            return torch.softmax(self.net(chips, area) / model.temperature, dim=1)
+            return torch.softmax(_forward(self.net, chips, area, model.settings.average_views) / model.temperature,
+                                 dim=1)
 
     s = model.input_px
     buffer = io.BytesIO()
