@@ -5,7 +5,7 @@ motion blur on) through the GMM detector against ground truth, the CNN of figure
 the real HIT-UAV thermal images (shared/data/hit-uav) in 5-fold cross-validation beside
 a gradient-boosting baseline on hand-made chip features, same folds, same run.
 
-    python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR]
+    python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR] [--hituav-only]
 
 ``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
 variants 1), at most 30 epochs with patience 8 instead of 500 and 50. The flight is
@@ -13,12 +13,14 @@ rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the
 (about a tenth of the frames, ``seacam.thermal.simdata.render_windows``), into ``--work``
 (kept: a second run renders nothing); ``--sim`` takes rendered sequences instead
 (``seacam sim render thermal-flight --out DIR --seed S``, or a folder of pass_* folders).
+``--hituav-only``: the HIT-UAV part alone (no flight; its JSON has the hituav_ fields).
 
 Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
 accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
 detection + classification + tracking, one core; pipeline_cpu_fps by CPU time),
 contrast_area_accuracy_8bit/16bit (gradient boosting on peak contrast and area alone),
-hituav_cv_accuracy, hituav_baseline_accuracy, ece, the validation accuracies. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
+hituav_cv_accuracy, hituav_baseline_accuracy (and hituav_recall, hituav_confusion, hituav_ece,
+hituav_cpu_s), ece, the validation accuracies. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
 """
 
 import os
@@ -99,6 +101,16 @@ def sim_dataset(flights, work: Path, config: PipelineConfig, spec) -> dict:
     return stats
 
 
+# HIT-UAV's chips: an 8 m window (cars, not buses, are the largest objects: 6 m with 1 m
+# each side) at 32 px, 0.25 m a pixel: a person is ~2 px across, where the camera's own
+# ground pixel is 0.08-0.17 m (nadir, 60-130 m, 13 mm lens). 48 px (0.17 m) is the next
+# thing to measure (docs/thermal.md); it was not finished in the time this round had
+HITUAV_CHIPS = dict(largest_object_m=6.0, margin_m=1.0, input_px=32)
+# the view average: chosen on the validation splits (docs/thermal.md); off for the live
+# pipeline's simulator model, where it would cost eight network passes a chip
+HITUAV_TRAIN = dict(average_views=True)
+
+
 def hituav_dataset(work: Path) -> Path:
     folder = work / "hituav-dataset"  # rebuilt each run: it follows the importer
     shutil.rmtree(folder, ignore_errors=True)
@@ -111,7 +123,7 @@ def hituav_dataset(work: Path) -> Path:
     from seacam.io.poses import read_pose_table
     from seacam.thermal.chips import ChipConfig
 
-    config = ChipConfig(largest_object_m=6.0, margin_m=1.0, input_px=32)  # cars, not buses, are the largest
+    config = ChipConfig(**HITUAV_CHIPS)
     rows, chips, classes = import_coco(HITUAV / "val.json", HITUAV / "images", read_pose_table(poses),
                                        load_camera(ROOT / "benchmarks" / "cameras" / "dji-zenmuse-xt2-13mm.toml"),
                                        config)
@@ -173,6 +185,32 @@ def contrast_cv(data, folds: int, seed: int) -> dict:
     return result
 
 
+def hituav_part(work: Path, settings: TrainSettings, folds: int) -> dict:
+    """The real HIT-UAV chips: the CNN in ``folds``-fold cross-validation (one run, folds by
+    image) and the gradient-boosting baseline on the same folds; the JSON's hituav_ fields."""
+    hituav = read_dataset(hituav_dataset(work))
+    log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}, "
+        f"chips {HITUAV_CHIPS}, training {HITUAV_TRAIN}")
+    start = time.process_time()
+    h_cv = cross_validate(hituav.chips8, hituav.areas_m2, hituav.labels, hituav.classes, hituav.groups,
+                          replace(settings, **HITUAV_TRAIN), folds, 1,
+                          lambda r, k, a: log(f"  HIT-UAV fold {k + 1}: {a:.3f}"))
+    cpu = time.process_time() - start
+    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f} (validation {h_cv['val_accuracy_mean']:.4f}, {cpu:.0f} s CPU), "
+        f"recall {h_cv['recall']}, confusion {h_cv['confusion']}")
+    try:
+        baseline = baseline_cv(hituav, folds, settings.seed)
+        log(f"HIT-UAV gradient boosting on chip features: {baseline:.4f}")
+    except ImportError:
+        baseline = None
+        log("scikit-learn is not installed: no gradient-boosting baseline")
+    return {"hituav_cv_accuracy": h_cv["accuracy_mean"], "hituav_baseline_accuracy": baseline,
+            "hituav_ece": h_cv["ece"], "hituav_val_accuracy": h_cv["val_accuracy_mean"],
+            "hituav_recall": h_cv["recall"], "hituav_confusion": h_cv["confusion"], "hituav_classes": h_cv["classes"],
+            "hituav_cpu_s": cpu, "hituav_input_px": HITUAV_CHIPS["input_px"], **{f"hituav_{k}": v
+                                                                                 for k, v in HITUAV_TRAIN.items()}}
+
+
 def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
     """Frames per second of pose -> camera, detection, chips, classification and tracking,
     frames in memory: (wall clock, CPU time of this process)."""
@@ -206,6 +244,7 @@ def main() -> None:
     # each, ~4 of them: 2 flights of 4000 frames give ~2,600 labelled objects
     parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7], help="seeds to render")
     parser.add_argument("--frames", type=int, default=4000, help="frames of each flight")
+    parser.add_argument("--hituav-only", action="store_true", help="the HIT-UAV part alone")
     args = parser.parse_args()
     began = time.perf_counter()
     import torch
@@ -215,6 +254,17 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     spec = load_camera("flir-tau2-19mm")
     config = PipelineConfig()
+    runs, folds = (2, 5) if args.quick else (10, 5)
+    # chip_scale "dataset", no jitter: chosen on the validation splits over per-chip
+    # scaling with jitter (sim 0.992 against 0.843, HIT-UAV 0.918 against 0.911; docs)
+    settings = TrainSettings()
+    if args.quick:
+        settings = replace(settings, max_epochs=30, patience=8)
+    if args.hituav_only:
+        figures = hituav_part(work, settings, folds)
+        print(json.dumps({**figures, "quick": args.quick, "max_epochs": settings.max_epochs,
+                          "patience": settings.patience, "seconds": time.perf_counter() - began}))
+        return
     if args.sim:
         flights = [sorted(Path(s).glob("pass_*")) or [Path(s)] for s in args.sim]
     else:
@@ -226,12 +276,6 @@ def main() -> None:
             flights.append(render_windows(scene, seed, windows, work / f"flight-{seed}-{args.frames}"))
             log(f"seed {seed}: {sum(b - a + 1 for a, b in windows)} of {args.frames} frames in {len(windows)} passes "
                 f"({time.perf_counter() - start:.0f} s)")
-    runs, folds = (2, 5) if args.quick else (10, 5)
-    # chip_scale "dataset", no jitter: chosen on the validation splits over per-chip
-    # scaling with jitter (sim 0.992 against 0.843, HIT-UAV 0.918 against 0.911; docs)
-    settings = TrainSettings()
-    if args.quick:
-        settings = replace(settings, max_epochs=30, patience=8)
     stats = sim_dataset(flights, work, config, spec)
     data = read_dataset(work / "sim-dataset")
     counts = {c: int(np.sum(data.labels == i)) for i, c in enumerate(data.classes)}
@@ -254,17 +298,7 @@ def main() -> None:
     brightness = contrast_cv(data, folds, settings.seed)
     log(f"peak contrast + area alone (gradient boosting): 8 bit {brightness[8]:.4f}, 16 bit {brightness[16]:.4f}")
 
-    hituav = read_dataset(hituav_dataset(work))
-    log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}")
-    h_cv = cross_validate(hituav.chips8, hituav.areas_m2, hituav.labels, hituav.classes, hituav.groups,
-                          settings, folds, 1, lambda r, k, a: log(f"  HIT-UAV fold {k + 1}: {a:.3f}"))
-    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f}, recall {h_cv['recall']}, confusion {h_cv['confusion']}")
-    try:
-        baseline = baseline_cv(hituav, folds, settings.seed)
-        log(f"HIT-UAV gradient boosting on chip features: {baseline:.4f}")
-    except ImportError:
-        baseline = None
-        log("scikit-learn is not installed: no gradient-boosting baseline")
+    hituav = hituav_part(work, settings, folds)
     recall = {c: stats["found"].get(c, 0) / n for c, n in stats["total"].items() if n}
     found_all = sum(stats["found"].values()) / max(1, sum(stats["total"].values()))
     person = "person" if "person" in data.classes else data.classes[0]
@@ -274,11 +308,10 @@ def main() -> None:
         "human_recall": main_cv["recall"][person], "detection_recall": found_all,
         "detection_recall_per_class": recall, "false_detections_per_frame": stats["false"] / stats["frames"],
         "labelled_objects": len(data), "pipeline_fps": fps, "pipeline_cpu_fps": cpu_fps,
-        "contrast_area_accuracy_8bit": brightness[8], "contrast_area_accuracy_16bit": brightness[16], "hituav_cv_accuracy": h_cv["accuracy_mean"],
-        "hituav_baseline_accuracy": baseline, "ece": main_cv["ece"], "hituav_ece": h_cv["ece"],
+        "contrast_area_accuracy_8bit": brightness[8], "contrast_area_accuracy_16bit": brightness[16], **hituav, "ece": main_cv["ece"],
         "confusion": main_cv["confusion"], "classes": data.classes, "runs": runs, "folds": folds,
         "quick": args.quick, "max_epochs": settings.max_epochs, "patience": settings.patience,
-        "chip_scale": settings.chip_scale, "jitter": settings.jitter, "hituav_val_accuracy": h_cv["val_accuracy_mean"],
+        "chip_scale": settings.chip_scale, "jitter": settings.jitter,
         "sim_val_accuracy": main_cv["val_accuracy_mean"], "seconds": time.perf_counter() - began,
     }))
 

@@ -202,6 +202,10 @@ def train_command(
                                    "how warm the object was)."),
     jitter: bool = typer.Option(False, "--jitter/--no-jitter", help="Augment with a small random scale, shift, "
                                 "contrast and observed area besides the flips and quarter turns."),
+    average_views: bool = typer.Option(False, "--average-views/--one-view", help="Average each chip's logits "
+                                       "over its eight flips and quarter turns (eight network passes a chip)."),
+    class_weight: str = typer.Option("none", "--class-weight", help="none, or balanced: each class's loss "
+                                     "weighted by the inverse of its share."),
     seed: int = seed_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
@@ -218,7 +222,8 @@ def train_command(
     data = read_dataset(dataset)
     chips = data.chips(bits)
     settings = TrainSettings(use_area=not no_area, bits=bits, dropout=dropout, patience=patience,
-                             max_epochs=max_epochs, chip_scale=chip_scale, jitter=jitter, seed=seed)
+                             max_epochs=max_epochs, chip_scale=chip_scale, jitter=jitter, average_views=average_views,
+                             class_weight=class_weight, seed=seed)
     report = {}
     if folds:
         def progress(run, fold, accuracy):
