@@ -76,10 +76,29 @@ class DetectorConfig:
             raise BadInputError("background_px", "must be >= 8")
 
 
+def _histogram_median(histogram: np.ndarray) -> int:
+    """The (lower) median of the values counted in ``histogram`` (bin i: value i)."""
+    cumulative = np.cumsum(histogram)
+    return int(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
+
+
 def _median_u8(values: np.ndarray) -> float:
     """The (lower) median of 8-bit values from their histogram: a tenth of np.median's time."""
-    cumulative = np.cumsum(np.bincount(values.ravel(), minlength=256))
-    return float(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
+    return float(_histogram_median(np.bincount(values.ravel(), minlength=256)))
+
+
+def _centre_and_mad_u8(values: np.ndarray) -> tuple[int, int]:
+    """The (lower) median of 8-bit values and the (lower) median of their absolute
+    deviations from it, both from one histogram: |value - centre| = d counts the bins
+    centre + d and centre - d, so no second pass over the pixels is needed."""
+    histogram = np.bincount(values.ravel(), minlength=256)
+    centre = _histogram_median(histogram)
+    deviations = np.zeros(256, np.int64)
+    above = histogram[centre:]
+    below = histogram[centre::-1]
+    deviations[:len(above)] += above
+    deviations[1:len(below)] += below[1:]
+    return centre, _histogram_median(deviations)
 
 
 @dataclass(frozen=True)
@@ -136,7 +155,8 @@ class Detector:
         small = cv2.resize(image, (max(1, width // step), max(1, height // step)), interpolation=cv2.INTER_AREA)
         size = 2 * (self.config.background_px // (2 * step)) + 1
         background = cv2.resize(cv2.medianBlur(small, min(size, 255)), (width, height), interpolation=cv2.INTER_LINEAR)
-        flat = np.clip(image.astype(np.int16) - background + 128, 0, 255).astype(np.uint8)
+        # image - background + 128, saturated to 0..255 (integers: exact), in one pass
+        flat = cv2.addWeighted(image, 1.0, background, -1.0, 128.0)
         # a 3 x 3 smoothing halves the pixel noise; a 3-pixel person keeps its contrast
         return cv2.GaussianBlur(flat, (3, 3), 0.8) if self.config.smooth else flat
 
@@ -162,10 +182,9 @@ class Detector:
 
     def _blobs(self, mask: np.ndarray, flat: np.ndarray) -> list[Blob]:
         c = self.config
-        sample = flat[::2, ::2]
-        centre = _median_u8(sample)
-        noise = max(1.0, 1.4826 * _median_u8(cv2.absdiff(sample, np.full_like(sample, centre))))
-        mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
+        _, mad = _centre_and_mad_u8(flat[::2, ::2])
+        noise = max(1.0, 1.4826 * mad)
+        mask = cv2.threshold(mask, 127, 1, cv2.THRESH_BINARY)[1]  # MOG2 may mark shadows (127); none here
         if c.close_px > 1:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
         # the components of the foreground's bounding box only (a few objects in a frame)
