@@ -10,7 +10,7 @@ import numpy as np
 
 from seacam.geometry import Camera
 
-__all__ = ["ObjectGeometry", "object_geometry"]
+__all__ = ["ObjectGeometry", "object_geometry", "objects_geometry"]
 
 
 @dataclass(frozen=True)
@@ -29,21 +29,36 @@ class ObjectGeometry:
     pixel_m: float
 
 
+def objects_geometry(camera: Camera, pixel_sets: list[np.ndarray]) -> list[ObjectGeometry | None]:
+    """The geometry of each object of a frame, ``pixel_sets`` a list of (N_i, 2) (u, v)
+    pixel arrays; None for one whose centre's ray misses the sea (above the horizon).
+    All objects' rays go through the camera in one call (a frame has a few objects: the
+    per-call cost, not the arithmetic, is what counts)."""
+    if not pixel_sets:
+        return []
+    sets = [np.asarray(p, float) for p in pixel_sets]
+    means = np.array([p.mean(axis=0) for p in sets])
+    footprints = camera.pixel_footprint_m2(np.round(means))
+    location = camera.locate(means)
+    result = []
+    for i, pixels in enumerate(sets):
+        footprint = float(footprints[i])
+        if not (np.isfinite(footprint) and np.isfinite(location.lat_deg[i])):
+            result.append(None)
+            continue
+        result.append(ObjectGeometry(
+            area_m2=footprint * len(pixels),  # = camera.observed_area_m2(pixels, "center")
+            lat_deg=float(location.lat_deg[i]),
+            lon_deg=float(location.lon_deg[i]),
+            distance_m=float(location.slant_distance_m[i]),
+            ground_distance_m=float(location.ground_distance_m[i]),
+            angle_deg=float(location.camera_to_object_angle_deg[i]),
+            pixel_m=float(np.sqrt(footprint)),
+        ))
+    return result
+
+
 def object_geometry(camera: Camera, pixels_px: np.ndarray) -> ObjectGeometry | None:
     """The geometry of the object made of ``pixels_px`` (N, 2) (u, v); None where its
     centre's ray misses the sea (above the horizon)."""
-    pixels_px = np.asarray(pixels_px, float)
-    centre = np.round(pixels_px.mean(axis=0))[None, :]
-    footprint = float(camera.pixel_footprint_m2(centre)[0])
-    location = camera.locate(pixels_px.mean(axis=0)[None, :])
-    if not (np.isfinite(footprint) and np.isfinite(location.lat_deg[0])):
-        return None
-    return ObjectGeometry(
-        area_m2=footprint * len(pixels_px),  # = camera.observed_area_m2(pixels, "center")
-        lat_deg=float(location.lat_deg[0]),
-        lon_deg=float(location.lon_deg[0]),
-        distance_m=float(location.slant_distance_m[0]),
-        ground_distance_m=float(location.ground_distance_m[0]),
-        angle_deg=float(location.camera_to_object_angle_deg[0]),
-        pixel_m=float(np.sqrt(footprint)),
-    )
+    return objects_geometry(camera, [pixels_px])[0]

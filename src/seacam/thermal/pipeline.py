@@ -28,9 +28,9 @@ from seacam.io.poses import PoseTable
 from seacam.thermal.chips import ChipConfig, auto_label, chip_side_px, cut_chip
 from seacam.thermal.detect import Detector, DetectorConfig
 from seacam.thermal.frames import Normalisation, load_thermal, to_8bit
-from seacam.thermal.objects import object_geometry
+from seacam.thermal.objects import objects_geometry
 
-__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "process_chunk", "track",
+__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "live_classifier", "process_chunk", "track",
            "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
 
 PERSON_NAMES = ("person", "human")
@@ -93,8 +93,7 @@ def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normali
     image8 = to_8bit(counts, normalisation)
     blobs, restarted = detector.detect(image8)
     objects = []
-    for blob in blobs:
-        geometry = object_geometry(camera, blob.pixels_px)
+    for blob, geometry in zip(blobs, objects_geometry(camera, [b.pixels_px for b in blobs])):
         if geometry is None:
             continue
         side = chip_side_px(geometry.pixel_m, config)
@@ -103,6 +102,30 @@ def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normali
                         "chip16": cut_chip(counts, blob.centre_px, side, config.input_px)
                         if counts.dtype == np.uint16 else None})
     return objects, restarted, image8
+
+
+def live_classifier(folder: Path):
+    """The classifier the live pipeline runs from a model folder: its ``model.onnx``
+    through onnxruntime (one thread; within 1e-4 of PyTorch and a third of its time for
+    the 1-8 chips of a frame) where the folder has one, else the PyTorch network. Either
+    has ``classes``, ``settings`` and ``probabilities(chips, areas_m2)``."""
+    from seacam.thermal.classifier import OnnxClassifier, load_model
+
+    folder = Path(folder)
+    if not (folder / "model.onnx").is_file():
+        return load_model(folder)
+    try:
+        import onnxruntime  # noqa: F401
+    except ImportError:  # the thermal extra without onnxruntime: PyTorch does the same
+        return load_model(folder)
+    try:
+        classifier = OnnxClassifier(folder)
+    except SeacamError:
+        raise
+    except Exception as error:  # onnxruntime's own errors: a file it cannot run
+        raise BadInputError("--model", f"model.onnx cannot be run ({error})", str(folder)) from None
+    classifier.settings = classifier.model.settings
+    return classifier
 
 
 def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, config: PipelineConfig) -> bytes:
@@ -127,11 +150,7 @@ def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, c
 def process_chunk(context: Context, indices, previous=None) -> ItemResult:
     """The batch runner's work: detect (and classify) the frames ``indices`` in order.
     A frame that cannot be read or posed is reported on stderr and skipped."""
-    model = None
-    if context.model is not None:
-        from seacam.thermal.classifier import load_model
-
-        model = load_model(Path(context.model))
+    model = None if context.model is None else live_classifier(Path(context.model))
     detector = Detector(context.config.detector)
     rows, skipped = [], []
     for index in indices:
