@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable
 
+import cv2
 import numpy as np
 
 from seacam.errors import BadInputError
@@ -72,6 +73,10 @@ def normalisation_of(images: Iterable[np.ndarray], clip_fraction: float = 1e-4) 
 
 
 def to_8bit(image: np.ndarray, norm: Normalisation) -> np.ndarray:
-    """Counts -> 8 bit by the dataset-wide mapping, clipped (a later frame may exceed it)."""
-    scaled = (image.astype(np.float32) - norm.low) * (255.0 / (norm.high - norm.low))
-    return np.clip(np.rint(scaled), 0, 255).astype(np.uint8)
+    """Counts -> 8 bit by the dataset-wide mapping, rounded and clipped (a later frame may
+    exceed it): (H, W) uint8 or uint16 -> (H, W) uint8."""
+    scale = 255.0 / (norm.high - norm.low)
+    # OpenCV's saturating convert: round(scale * count - scale * low) clipped to 0..255 in
+    # one pass, a third of numpy's float, round, clip and cast (a count exactly half way
+    # between two levels may round the other way)
+    return cv2.addWeighted(image, scale, image, 0.0, -norm.low * scale, dtype=cv2.CV_8U)
