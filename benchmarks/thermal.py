@@ -175,25 +175,34 @@ def contrast_cv(data, folds: int, seed: int) -> dict:
 
 def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
     """Frames per second of pose -> camera, detection, chips, classification and tracking,
-    frames in memory: (wall clock, CPU time of this process)."""
+    frames in memory: (wall clock, CPU time of this process). The model runs as the live
+    pipeline runs it: saved, and its ONNX export loaded by ``live_classifier``."""
+    import tempfile
+
+    from seacam.thermal.classifier import save_model
+    from seacam.thermal.pipeline import live_classifier
+
     frames = [f for folder in folders for f in sim_frames(Path(folder)) if f.path.with_suffix(".json").is_file()][:n]
     poses = table_of(truth_pose_rows(frames))
     images = [load_thermal(f) for f in frames]
     norm = normalisation_of(iter(images))
+    with tempfile.TemporaryDirectory() as folder:
+        save_model(model, Path(folder))
+        classifier = live_classifier(Path(folder))
     detector = Detector(config.detector)
     start, cpu = time.perf_counter(), time.process_time()
     records = []
     for f, image in zip(frames, images):
-        camera = camera_from_pose(spec, poses.for_frame(f.name))
-        objects, _, _ = frame_objects(detector, image, norm, camera, config.chips)
+        pose = poses.for_frame(f.name)
+        objects, _, _ = frame_objects(detector, image, norm, camera_from_pose(spec, pose), config.chips, (8,))
         if objects:
-            p = model.probabilities(np.stack([o["chip8"] for o in objects]),
-                                    np.array([o["geometry"].area_m2 for o in objects]))
+            p = classifier.probabilities(np.stack([o["chip8"] for o in objects]),
+                                         np.array([o["geometry"].area_m2 for o in objects]))
             for o, q in zip(objects, p):
-                records.append({"frame": f.name, "time_s": poses.for_frame(f.name).time_s,
+                records.append({"frame": f.name, "time_s": pose.time_s,
                                 "lat_deg": o["geometry"].lat_deg, "lon_deg": o["geometry"].lon_deg,
-                                **{f"p_{c}": float(x) for c, x in zip(model.classes, q)}})
-    track(records, model.classes, config)
+                                **{f"p_{c}": float(x) for c, x in zip(classifier.classes, q)}})
+    track(records, classifier.classes, config)
     return len(frames) / (time.perf_counter() - start), len(frames) / (time.process_time() - cpu)
 
 

@@ -87,9 +87,10 @@ def check_poses(frames: list[Frame], poses: PoseTable) -> None:
 
 
 def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normalisation, camera,
-                  config: ChipConfig) -> tuple[list[dict], bool, np.ndarray]:
-    """One frame's objects: geometry and chips (8 and, from 16-bit counts, 16 bit).
-    Returns (objects, whether the model restarted, the 8-bit frame)."""
+                  config: ChipConfig, chip_bits=(8, 16)) -> tuple[list[dict], bool, np.ndarray]:
+    """One frame's objects: geometry and the chips of ``chip_bits`` (8: from the 8-bit
+    frame, 16: from 16-bit counts; None where not cut, the live pipeline cuts only its
+    model's). Returns (objects, whether the model restarted, the 8-bit frame)."""
     image8 = to_8bit(counts, normalisation)
     blobs, restarted = detector.detect(image8)
     objects = []
@@ -97,10 +98,10 @@ def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normali
         if geometry is None:
             continue
         side = chip_side_px(geometry.pixel_m, config)
-        objects.append({"blob": blob, "geometry": geometry, "chip8": cut_chip(image8, blob.centre_px, side,
-                                                                                config.input_px),
+        objects.append({"blob": blob, "geometry": geometry,
+                        "chip8": cut_chip(image8, blob.centre_px, side, config.input_px) if 8 in chip_bits else None,
                         "chip16": cut_chip(counts, blob.centre_px, side, config.input_px)
-                        if counts.dtype == np.uint16 else None})
+                        if 16 in chip_bits and counts.dtype == np.uint16 else None})
     return objects, restarted, image8
 
 
@@ -151,6 +152,7 @@ def process_chunk(context: Context, indices, previous=None) -> ItemResult:
     """The batch runner's work: detect (and classify) the frames ``indices`` in order.
     A frame that cannot be read or posed is reported on stderr and skipped."""
     model = None if context.model is None else live_classifier(Path(context.model))
+    chip_bits = () if model is None else (model.settings.bits,)  # detection alone needs no chips
     detector = Detector(context.config.detector)
     rows, skipped = [], []
     for index in indices:
@@ -167,11 +169,10 @@ def process_chunk(context: Context, indices, previous=None) -> ItemResult:
             print(f"seacam: skipped frame {frame.name}: {error}", file=sys.stderr)
             continue
         objects, restarted, image8 = frame_objects(detector, counts, context.normalisation, camera,
-                                                   context.config.chips)
+                                                   context.config.chips, chip_bits)
         probabilities = None
         if model is not None and objects:
-            probabilities = model.probabilities(np.stack([o["chip8" if model.settings.bits == 8 else "chip16"]
-                                                          for o in objects]),
+            probabilities = model.probabilities(np.stack([o[f"chip{model.settings.bits}"] for o in objects]),
                                                 np.array([o["geometry"].area_m2 for o in objects]))
         for i, item in enumerate(objects):
             blob, g = item["blob"], item["geometry"]
