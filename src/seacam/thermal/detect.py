@@ -45,7 +45,10 @@ class DetectorConfig:
     strongest pixel stands that many noise deviations (the frame's robust spread) off the
     sea: the mixture's test is per pixel, this one is per object (waves mirroring the
     cold sky make 6-sigma pixels by the thousand); ``polarity``: "warm" keeps objects
-    warmer than the sea (people, boats, pallets in the sun), "both" colder ones too.
+    warmer than the sea (people, boats, pallets in the sun), "both" colder ones too;
+    ``learn_every``: the model learns from every ``learn_every``-th frame at that many
+    times the rate (the same memory, ``history`` frames) and searches the frames between
+    as it stands (a search-only pass costs a third of a learning one; 1: every frame).
     """
 
     method: str = "mog"
@@ -64,6 +67,7 @@ class DetectorConfig:
     smooth: bool = True
     contrast_sigmas: float = 11.0
     polarity: str = "warm"
+    learn_every: int = 2
 
     def __post_init__(self):
         if self.method not in ("mog", "mog2"):
@@ -74,6 +78,8 @@ class DetectorConfig:
             raise BadInputError("init_median_px", "must be odd and >= 3")
         if self.background_px < 8:
             raise BadInputError("background_px", "must be >= 8")
+        if self.learn_every < 1:
+            raise BadInputError("learn_every", f"must be >= 1, got {self.learn_every}")
 
 
 def _histogram_median(histogram: np.ndarray) -> int:
@@ -124,6 +130,7 @@ class Detector:
         self.config = config
         self._model = None
         self._median: float | None = None
+        self._since_restart = 0
         self.resets = 0
 
     def _new_model(self):
@@ -146,7 +153,25 @@ class Detector:
         self._model.apply(sea, learningRate=1.0)
         for _ in range(3):
             self._model.apply(sea, learningRate=0.5)
+        self._since_restart = 0
         self.resets += 1
+
+    def _apply(self, flat: np.ndarray) -> np.ndarray:
+        """The model's foreground mask of ``flat``. Learning frames take ``learn_every``
+        times the rate the model itself would take, 1 / min(n, history) (MOG2: 1 / min(2 n,
+        history)), n its frame count (four from the restart): the running mean of the
+        frames it learns from until ``history`` of them, then the same exponential memory
+        in time as learning from every frame."""
+        c = self.config
+        self._since_restart += 1
+        if c.learn_every == 1:
+            return self._model.apply(flat)
+        if (self._since_restart - 1) % c.learn_every:
+            return self._model.apply(flat, learningRate=0.0)  # search only
+        frames = 4 + self._since_restart
+        if c.method == "mog2":
+            frames *= 2
+        return self._model.apply(flat, learningRate=min(1.0, c.learn_every / min(frames, c.history)))
 
     def flatten(self, image: np.ndarray) -> np.ndarray:
         """The frame minus its large-scale median, around grey level 128 (H, W) uint8."""
@@ -173,11 +198,11 @@ class Detector:
         flat = self.flatten(image)
         if restarted:
             self._restart(flat)
-        mask = self._model.apply(flat)
+        mask = self._apply(flat)
         if np.count_nonzero(mask) > self.config.max_foreground_fraction * mask.size:
             self._restart(flat)
             restarted = True
-            mask = self._model.apply(flat)
+            mask = self._apply(flat)
         return self._blobs(mask, flat), restarted
 
     def _blobs(self, mask: np.ndarray, flat: np.ndarray) -> list[Blob]:
