@@ -30,8 +30,8 @@ from seacam.thermal.detect import Detector, DetectorConfig
 from seacam.thermal.frames import Normalisation, load_thermal, to_8bit
 from seacam.thermal.objects import objects_geometry
 
-__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "live_classifier", "process_chunk", "track",
-           "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
+__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "live_classifier", "process_chunk",
+           "track", "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
 
 PERSON_NAMES = ("person", "human")
 DETECTION_COLUMNS = ["frame", "time_s", "object", "u_px", "v_px", "box_u0", "box_v0", "box_u1", "box_v1",
