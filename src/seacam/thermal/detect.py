@@ -45,7 +45,10 @@ class DetectorConfig:
     strongest pixel stands that many noise deviations (the frame's robust spread) off the
     sea: the mixture's test is per pixel, this one is per object (waves mirroring the
     cold sky make 6-sigma pixels by the thousand); ``polarity``: "warm" keeps objects
-    warmer than the sea (people, boats, pallets in the sun), "both" colder ones too.
+    warmer than the sea (people, boats, pallets in the sun), "both" colder ones too;
+    ``learn_every``: the model learns from every ``learn_every``-th frame at that many
+    times the rate (the same memory, ``history`` frames) and searches the frames between
+    as it stands (a search-only pass costs a third of a learning one; 1: every frame).
     """
 
     method: str = "mog"
@@ -64,6 +67,7 @@ class DetectorConfig:
     smooth: bool = True
     contrast_sigmas: float = 11.0
     polarity: str = "warm"
+    learn_every: int = 2
 
     def __post_init__(self):
         if self.method not in ("mog", "mog2"):
@@ -74,12 +78,33 @@ class DetectorConfig:
             raise BadInputError("init_median_px", "must be odd and >= 3")
         if self.background_px < 8:
             raise BadInputError("background_px", "must be >= 8")
+        if self.learn_every < 1:
+            raise BadInputError("learn_every", f"must be >= 1, got {self.learn_every}")
+
+
+def _histogram_median(histogram: np.ndarray) -> int:
+    """The (lower) median of the values counted in ``histogram`` (bin i: value i)."""
+    cumulative = np.cumsum(histogram)
+    return int(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
 
 
 def _median_u8(values: np.ndarray) -> float:
     """The (lower) median of 8-bit values from their histogram: a tenth of np.median's time."""
-    cumulative = np.cumsum(np.bincount(values.ravel(), minlength=256))
-    return float(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
+    return float(_histogram_median(np.bincount(values.ravel(), minlength=256)))
+
+
+def _centre_and_mad_u8(values: np.ndarray) -> tuple[int, int]:
+    """The (lower) median of 8-bit values and the (lower) median of their absolute
+    deviations from it, both from one histogram: |value - centre| = d counts the bins
+    centre + d and centre - d, so no second pass over the pixels is needed."""
+    histogram = np.bincount(values.ravel(), minlength=256)
+    centre = _histogram_median(histogram)
+    deviations = np.zeros(256, np.int64)
+    above = histogram[centre:]
+    below = histogram[centre::-1]
+    deviations[:len(above)] += above
+    deviations[1:len(below)] += below[1:]
+    return centre, _histogram_median(deviations)
 
 
 @dataclass(frozen=True)
@@ -105,6 +130,7 @@ class Detector:
         self.config = config
         self._model = None
         self._median: float | None = None
+        self._since_restart = 0
         self.resets = 0
 
     def _new_model(self):
@@ -127,7 +153,25 @@ class Detector:
         self._model.apply(sea, learningRate=1.0)
         for _ in range(3):
             self._model.apply(sea, learningRate=0.5)
+        self._since_restart = 0
         self.resets += 1
+
+    def _apply(self, flat: np.ndarray) -> np.ndarray:
+        """The model's foreground mask of ``flat``. Learning frames take ``learn_every``
+        times the rate the model itself would take, 1 / min(n, history) (MOG2: 1 / min(2 n,
+        history)), n its frame count (four from the restart): the running mean of the
+        frames it learns from until ``history`` of them, then the same exponential memory
+        in time as learning from every frame."""
+        c = self.config
+        self._since_restart += 1
+        if c.learn_every == 1:
+            return self._model.apply(flat)
+        if (self._since_restart - 1) % c.learn_every:
+            return self._model.apply(flat, learningRate=0.0)  # search only
+        frames = 4 + self._since_restart
+        if c.method == "mog2":
+            frames *= 2
+        return self._model.apply(flat, learningRate=min(1.0, c.learn_every / min(frames, c.history)))
 
     def flatten(self, image: np.ndarray) -> np.ndarray:
         """The frame minus its large-scale median, around grey level 128 (H, W) uint8."""
@@ -136,7 +180,8 @@ class Detector:
         small = cv2.resize(image, (max(1, width // step), max(1, height // step)), interpolation=cv2.INTER_AREA)
         size = 2 * (self.config.background_px // (2 * step)) + 1
         background = cv2.resize(cv2.medianBlur(small, min(size, 255)), (width, height), interpolation=cv2.INTER_LINEAR)
-        flat = np.clip(image.astype(np.int16) - background + 128, 0, 255).astype(np.uint8)
+        # image - background + 128, saturated to 0..255 (integers: exact), in one pass
+        flat = cv2.addWeighted(image, 1.0, background, -1.0, 128.0)
         # a 3 x 3 smoothing halves the pixel noise; a 3-pixel person keeps its contrast
         return cv2.GaussianBlur(flat, (3, 3), 0.8) if self.config.smooth else flat
 
@@ -153,19 +198,18 @@ class Detector:
         flat = self.flatten(image)
         if restarted:
             self._restart(flat)
-        mask = self._model.apply(flat)
+        mask = self._apply(flat)
         if np.count_nonzero(mask) > self.config.max_foreground_fraction * mask.size:
             self._restart(flat)
             restarted = True
-            mask = self._model.apply(flat)
+            mask = self._apply(flat)
         return self._blobs(mask, flat), restarted
 
     def _blobs(self, mask: np.ndarray, flat: np.ndarray) -> list[Blob]:
         c = self.config
-        sample = flat[::2, ::2]
-        centre = _median_u8(sample)
-        noise = max(1.0, 1.4826 * _median_u8(cv2.absdiff(sample, np.full_like(sample, centre))))
-        mask = (mask > 127).astype(np.uint8)  # MOG2 may mark shadows (127); none here
+        _, mad = _centre_and_mad_u8(flat[::2, ::2])
+        noise = max(1.0, 1.4826 * mad)
+        mask = cv2.threshold(mask, 127, 1, cv2.THRESH_BINARY)[1]  # MOG2 may mark shadows (127); none here
         if c.close_px > 1:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
         # the components of the foreground's bounding box only (a few objects in a frame)

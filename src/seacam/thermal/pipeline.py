@@ -28,10 +28,10 @@ from seacam.io.poses import PoseTable
 from seacam.thermal.chips import ChipConfig, auto_label, chip_side_px, cut_chip
 from seacam.thermal.detect import Detector, DetectorConfig
 from seacam.thermal.frames import Normalisation, load_thermal, to_8bit
-from seacam.thermal.objects import object_geometry
+from seacam.thermal.objects import objects_geometry
 
-__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "process_chunk", "track",
-           "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
+__all__ = ["PipelineConfig", "Context", "DETECTION_COLUMNS", "frame_objects", "live_classifier", "process_chunk",
+           "track", "tracks_geojson", "check_poses", "run_stream", "dataset_from_frames", "PERSON_NAMES"]
 
 PERSON_NAMES = ("person", "human")
 DETECTION_COLUMNS = ["frame", "time_s", "object", "u_px", "v_px", "box_u0", "box_v0", "box_u1", "box_v1",
@@ -87,22 +87,46 @@ def check_poses(frames: list[Frame], poses: PoseTable) -> None:
 
 
 def frame_objects(detector: Detector, counts: np.ndarray, normalisation: Normalisation, camera,
-                  config: ChipConfig) -> tuple[list[dict], bool, np.ndarray]:
-    """One frame's objects: geometry and chips (8 and, from 16-bit counts, 16 bit).
-    Returns (objects, whether the model restarted, the 8-bit frame)."""
+                  config: ChipConfig, chip_bits=(8, 16)) -> tuple[list[dict], bool, np.ndarray]:
+    """One frame's objects: geometry and the chips of ``chip_bits`` (8: from the 8-bit
+    frame, 16: from 16-bit counts; None where not cut, the live pipeline cuts only its
+    model's). Returns (objects, whether the model restarted, the 8-bit frame)."""
     image8 = to_8bit(counts, normalisation)
     blobs, restarted = detector.detect(image8)
     objects = []
-    for blob in blobs:
-        geometry = object_geometry(camera, blob.pixels_px)
+    for blob, geometry in zip(blobs, objects_geometry(camera, [b.pixels_px for b in blobs])):
         if geometry is None:
             continue
         side = chip_side_px(geometry.pixel_m, config)
-        objects.append({"blob": blob, "geometry": geometry, "chip8": cut_chip(image8, blob.centre_px, side,
-                                                                                config.input_px),
+        objects.append({"blob": blob, "geometry": geometry,
+                        "chip8": cut_chip(image8, blob.centre_px, side, config.input_px) if 8 in chip_bits else None,
                         "chip16": cut_chip(counts, blob.centre_px, side, config.input_px)
-                        if counts.dtype == np.uint16 else None})
+                        if 16 in chip_bits and counts.dtype == np.uint16 else None})
     return objects, restarted, image8
+
+
+def live_classifier(folder: Path):
+    """The classifier the live pipeline runs from a model folder: its ``model.onnx``
+    through onnxruntime (one thread; within 1e-4 of PyTorch and a third of its time for
+    the 1-8 chips of a frame) where the folder has one, else the PyTorch network. Either
+    has ``classes``, ``settings`` and ``probabilities(chips, areas_m2)``."""
+    from seacam.thermal.classifier import OnnxClassifier, load_model
+
+    folder = Path(folder)
+    if not (folder / "model.onnx").is_file():
+        return load_model(folder)
+    try:
+        import onnxruntime  # noqa: F401
+    except ImportError:  # the thermal extra without onnxruntime: PyTorch does the same
+        return load_model(folder)
+    try:
+        classifier = OnnxClassifier(folder)
+    except SeacamError:
+        raise
+    except Exception as error:  # onnxruntime's own errors: a file it cannot run
+        raise BadInputError("--model", f"model.onnx cannot be run ({error})", str(folder)) from None
+    classifier.settings = classifier.model.settings
+    return classifier
 
 
 def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, config: PipelineConfig) -> bytes:
@@ -127,11 +151,8 @@ def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, c
 def process_chunk(context: Context, indices, previous=None) -> ItemResult:
     """The batch runner's work: detect (and classify) the frames ``indices`` in order.
     A frame that cannot be read or posed is reported on stderr and skipped."""
-    model = None
-    if context.model is not None:
-        from seacam.thermal.classifier import load_model
-
-        model = load_model(Path(context.model))
+    model = None if context.model is None else live_classifier(Path(context.model))
+    chip_bits = () if model is None else (model.settings.bits,)  # detection alone needs no chips
     detector = Detector(context.config.detector)
     rows, skipped = [], []
     for index in indices:
@@ -148,11 +169,10 @@ def process_chunk(context: Context, indices, previous=None) -> ItemResult:
             print(f"seacam: skipped frame {frame.name}: {error}", file=sys.stderr)
             continue
         objects, restarted, image8 = frame_objects(detector, counts, context.normalisation, camera,
-                                                   context.config.chips)
+                                                   context.config.chips, chip_bits)
         probabilities = None
         if model is not None and objects:
-            probabilities = model.probabilities(np.stack([o["chip8" if model.settings.bits == 8 else "chip16"]
-                                                          for o in objects]),
+            probabilities = model.probabilities(np.stack([o[f"chip{model.settings.bits}"] for o in objects]),
                                                 np.array([o["geometry"].area_m2 for o in objects]))
         for i, item in enumerate(objects):
             blob, g = item["blob"], item["geometry"]
