@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.fft
+from numba import njit
 
 from seacam.validate import in_range, positive
 
@@ -182,18 +183,13 @@ class _Cascade:
         half = self.n // 2 + 1  # the fields are real: the half spectrum holds them (irfft2)
         if not hasattr(self, "_half"):
             cut = (slice(None), slice(0, half))
-            self._half = (self.h0[cut], self.h0_minus_conj[cut], self.omega[cut], 1j * self.kn[cut],
-                          1j * self.ke[cut], None if self.long_pass is None else self.long_pass[cut])
-        h0, h0_minus_conj, omega, ikn, ike, long_pass = self._half
-        phase = np.exp(1j * omega * time_s)
-        h = h0 * phase + h0_minus_conj * np.conj(phase)
-        # each layer computed in double and stored in single precision, written in place
-        spectra = np.empty((3 if long_pass is None else 5,) + h.shape, np.complex64)
-        spectra[0] = h
-        slope_x, slope_y = ikn * h, ike * h
-        spectra[1], spectra[2] = slope_x, slope_y
-        if long_pass is not None:  # the long waves' slopes alone (see WaveField)
-            spectra[3], spectra[4] = slope_x * long_pass, slope_y * long_pass
+            long_pass = np.zeros((0, 0)) if self.long_pass is None else np.ascontiguousarray(self.long_pass[cut])
+            self._half = tuple(np.ascontiguousarray(a) for a in (self.h0[cut], self.h0_minus_conj[cut],
+                                                                  self.omega[cut], self.kn[cut], self.ke[cut]))
+            self._half += (long_pass,)
+        h0, h0_minus_conj, omega, kn, ke, long_pass = self._half
+        spectra = np.empty((3 if long_pass.size == 0 else 5,) + h0.shape, np.complex64)
+        _evolve(h0, h0_minus_conj, omega, kn, ke, long_pass, float(time_s), spectra)
         out = []
         k2 = (self.kn**2 + self.ke**2)[:, :half] if count > 1 else None
         for level in range(count):
@@ -205,12 +201,38 @@ class _Cascade:
                 sigma2 = (2.0**level * self.cell_m) ** 2 / 12.0
                 box = np.exp(-0.5 * sigma2 * k2[rows, :m // 2 + 1]).astype(np.float32)
                 part = spectra[:, rows, :m // 2 + 1] * box
-                if long_pass is not None:  # the long waves' slopes: the wider filter of the two
+                if long_pass.size:  # the long waves' slopes: the wider filter of the two
                     part[3:] = spectra[1:3, rows, :m // 2 + 1] * np.minimum(box, long_pass[rows, :m // 2 + 1])
-            # numpy's inverse FFT divides by m^2; the sum of modes wants none
-            fields = scipy.fft.irfft2(part, s=(m, m), axes=(1, 2), workers=1) * (m * m)
+            # the sum of the modes: no 1 / m^2 on the inverse ("forward" puts it on the forward
+            # transform; m^2 is a power of two, so this is the backward transform times m^2 exactly)
+            fields = scipy.fft.irfft2(part, s=(m, m), axes=(1, 2), workers=1, norm="forward")
             out.append(tuple(fields.astype(np.float32, copy=False)))
         return out
+
+
+@njit(cache=True)
+def _evolve(h0, h0_minus_conj, omega, kn, ke, long_pass, time_s, spectra):
+    """Tessendorf's half spectrum at ``time_s`` into ``spectra`` (3 or 5, n, n/2 + 1)
+    complex64, in one pass in double precision: the heights h = h0 e^{i w t} +
+    conj(h0(-k)) e^{-i w t}, the slopes i k_x h, i k_y h and, where ``long_pass`` is not
+    empty, the long waves' slopes (those times ``long_pass``)."""
+    with_long = long_pass.size > 0
+    for i in range(h0.shape[0]):
+        for j in range(h0.shape[1]):
+            wt = omega[i, j] * time_s
+            c, s = math.cos(wt), math.sin(wt)
+            a, b = h0[i, j].real, h0[i, j].imag
+            p, q = h0_minus_conj[i, j].real, h0_minus_conj[i, j].imag
+            hr = (a * c - b * s) + (p * c + q * s)  # h0 (c + i s) + conj-term (c - i s)
+            hi = (a * s + b * c) + (q * c - p * s)
+            spectra[0, i, j] = complex(hr, hi)
+            x, y = kn[i, j], ke[i, j]
+            spectra[1, i, j] = complex(-x * hi, x * hr)  # i k_x h
+            spectra[2, i, j] = complex(-y * hi, y * hr)
+            if with_long:
+                f = long_pass[i, j]
+                spectra[3, i, j] = complex(-x * hi * f, x * hr * f)
+                spectra[4, i, j] = complex(-y * hi * f, y * hr * f)
 
 
 class WaveField:
