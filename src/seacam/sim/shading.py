@@ -13,13 +13,13 @@ from numba import njit
 #: horizon in this column", and fast-math would drop the isnan test).
 SAFE_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
-__all__ = ["SAFE_FASTMATH", "coarse_levels_needed", "max_footprint_m", "pixel_ray", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample", "wave_sample_row", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
+__all__ = ["SAFE_FASTMATH", "coarse_levels_needed", "max_footprint_m", "pixel_ray", "row_rays", "sea_cover", "mirror", "bilinear_wrap", "sea_hit", "wave_sample_row", "level_offset", "fresnel_water", "fresnel_lut", "lut_reflectance", "wave_tiles"]
 
 
 def coarse_levels_needed(waves, max_footprint_m: float) -> int:
     """How many footprint levels of the coarse tile (level 0 the tile itself) a frame's
     kernel reads when no pixel's footprint exceeds ``max_footprint_m``: the level
-    :func:`wave_sample` reaches and the next one it blends in (the footprint taken 1 %
+    :func:`wave_sample_row` reaches and the next one it blends in (the footprint taken 1 %
     larger: a margin for rounding)."""
     top = waves.level_counts[0] - 1
     ratio = 1.01 * max_footprint_m / waves.cascades[0].cell_m
@@ -42,18 +42,26 @@ def max_footprint_m(rays, altitude_m: float, max_distance_m: float, fpx: float) 
     return t / (fpx * max(dd, 1e-4))
 
 
+def level_offset(n: int, level: int) -> int:
+    """First cell of footprint level ``level`` in :func:`wave_tiles`' flat pyramid of an
+    (n, n) tile: the levels before it hold (n / 2^l)^2 cells each, 4 (n^2 - m^2) / 3 in
+    all (m = n / 2^level)."""
+    m = n >> level
+    return 4 * (n * n - m * m) // 3
+
+
 def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
     """The wave field's tiles at a time as kernel inputs (the coarse tile's footprint
     levels only as far as a pixel footprint of ``max_footprint`` metres reads them,
-    :func:`coarse_levels_needed`): (C, n, n, 2) float32 slopes
-    (x, y on each tile's axes), (n, n, 3) float32 of the coarse tile (height and its long
-    waves' slopes x, y), (L, n/2, n/2, 5) float32 the coarse tile's footprint levels 1..L
-    (slopes x, y, height, long slopes x, y; level l fills the first n / 2^l cells a side,
-    see :meth:`WaveField.at`), (L + 1,) the coarse tile's slope variance at each level,
-    (C, 4) cell sizes, the cosine and sine of each tile's turn and the cells per metre,
-    (C,) slope variances. The values of a cell lie side by side and the finer tiles carry
-    only what the kernels read of them: a pixel's bilinear fetch reads four cells that
-    stay in the cache."""
+    :func:`coarse_levels_needed`): (C, n, n, 2) float32 slopes of every tile (x, y on
+    each tile's axes; the finer tiles are read from here), the coarse tile's footprint
+    levels 0..L-1 as a flat float32 pyramid of 3 values a cell (slope x, slope y,
+    height; level l is (n / 2^l)^2 cells from :func:`level_offset`, level 0 the tile
+    itself) and one of 2 (its long waves' slopes x, y), (L,) the coarse tile's slope
+    variance at each level, (C, 4) cell sizes, the cosine and sine of each tile's turn
+    and the cells per metre, (C,) slope variances. The values of a cell lie side by side
+    and a level's cells are contiguous: a pixel's bilinear fetch at any level reads four
+    cells of one array, which stay in the cache from pixel to pixel along a row."""
     waves.at(time_s, coarse_levels_needed(waves, max_footprint))
     n = waves._tiles[0][0].shape[0]
     if n & (n - 1):
@@ -61,21 +69,46 @@ def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
     slopes = np.empty((len(waves._tiles), n, n, 2), np.float32)
     for c, layers in enumerate(waves._tiles):
         slopes[c, :, :, 0], slopes[c, :, :, 1] = layers[1], layers[2]
-    coarse = np.empty((n, n, 3), np.float32)
-    first = waves._tiles[0]
-    coarse[:, :, 0] = first[0]
-    coarse[:, :, 1], coarse[:, :, 2] = (first[3], first[4]) if len(first) > 3 else (0.0, 0.0)
     levels = waves._levels[0]
-    mips = np.zeros((max(len(levels) - 1, 1), n // 2, n // 2, 5), np.float32)
-    for level, layers in enumerate(levels[1:]):
-        m = layers[0].shape[0]
-        for k, channel in enumerate((1, 2, 0, 3, 4)):
-            mips[level, :m, :m, k] = layers[channel]
+    cells_total = level_offset(n, len(levels))
+    pyramid = np.empty(3 * cells_total, np.float32)
+    long_slopes = np.zeros(2 * cells_total, np.float32)
+    for level, layers in enumerate(levels):
+        m, first = n >> level, level_offset(n, level)
+        cell = pyramid[3 * first:3 * (first + m * m)].reshape(m, m, 3)
+        cell[:, :, 0], cell[:, :, 1], cell[:, :, 2] = layers[1], layers[2], layers[0]
+        if len(layers) > 3:
+            pair = long_slopes[2 * first:2 * (first + m * m)].reshape(m, m, 2)
+            pair[:, :, 0], pair[:, :, 1] = layers[3], layers[4]
     mip_variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in levels])
     cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad), 1.0 / c.cell_m]
                       for c in waves.cascades])
     variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in waves._tiles], np.float64)
-    return slopes, coarse, mips, mip_variances, cells, variances
+    return slopes, pyramid, long_slopes, mip_variances, cells, variances
+
+
+@njit(cache=True)
+def row_rays(rays, step, v, dn, de, dd):
+    """The unit rays (into the (W,) arrays dn, de, dd) of the pixels of row ``v``: the two
+    coarse-grid rows about it blended once for the row, then each pixel between two of
+    those rays (the bilinear blend of :func:`pixel_ray`, in another order), normalised."""
+    gy = v / step
+    i = min(int(gy), rays.shape[0] - 2)
+    fy = gy - i
+    columns = rays.shape[1]
+    blend = np.empty((columns, 3))
+    for j in range(columns):
+        for c in range(3):
+            blend[j, c] = (1 - fy) * rays[i, j, c] + fy * rays[i + 1, j, c]
+    for u in range(dn.shape[0]):
+        gx = u / step
+        j = min(int(gx), columns - 2)
+        fx = gx - j
+        x = (1 - fx) * blend[j, 0] + fx * blend[j + 1, 0]
+        y = (1 - fx) * blend[j, 1] + fx * blend[j + 1, 1]
+        z = (1 - fx) * blend[j, 2] + fx * blend[j + 1, 2]
+        inv = 1.0 / math.sqrt(x * x + y * y + z * z)
+        dn[u], de[u], dd[u] = x * inv, y * inv, z * inv
 
 
 @njit(cache=True, inline="always")
@@ -156,73 +189,80 @@ def _lerp(tile, k, i0, i1, j0, j1, fx, fy):
 
 
 @njit(cache=True, inline="always")
-def _mip(mips, level, k, i0, i1, j0, j1, fx, fy):
-    """Channel k of footprint level ``level`` (1, 2, ...) of the coarse tile, bilinear."""
-    return ((1 - fy) * ((1 - fx) * mips[level - 1, i0, j0, k] + fx * mips[level - 1, i0, j1, k])
-            + fy * ((1 - fx) * mips[level - 1, i1, j0, k] + fx * mips[level - 1, i1, j1, k]))
+def _fetch(flat, k, a00, a01, a10, a11, fx, fy):
+    """Value k of a flat pyramid at four cells' first values, bilinear (as :func:`_lerp`)."""
+    return ((1 - fy) * ((1 - fx) * flat[a00 + k] + fx * flat[a01 + k])
+            + fy * ((1 - fx) * flat[a10 + k] + fx * flat[a11 + k]))
 
 
 @njit(cache=True, inline="always")
-def _coarse_level(slopes, coarse, mips, level, x, y, inv_cell):
-    """(slope x, slope y, height, long slope x, long slope y) of the coarse tile at
-    (x, y) on its axes, metres, at footprint level ``level`` (0: the tile itself)."""
-    if level == 0:
-        i0, i1, j0, j1, fx, fy = _corners(slopes.shape[1], y * inv_cell, x * inv_cell)
-        return (_lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy), _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy),
-                _lerp(coarse, 0, i0, i1, j0, j1, fx, fy), _lerp(coarse, 1, i0, i1, j0, j1, fx, fy),
-                _lerp(coarse, 2, i0, i1, j0, j1, fx, fy))
+def _level_cells(n, level, x, y, inv_cell):
+    """The four cells (flat indices of the pyramid's cells) and weights of footprint level
+    ``level`` of an (n, n) coarse tile at (x, y) on its axes, metres."""
+    m = n >> level
+    first = 4 * (n * n - m * m) // 3
     scale = inv_cell / (1 << level)
-    i0, i1, j0, j1, fx, fy = _corners(slopes.shape[1] >> level, y * scale, x * scale)
-    return (_mip(mips, level, 0, i0, i1, j0, j1, fx, fy), _mip(mips, level, 1, i0, i1, j0, j1, fx, fy),
-            _mip(mips, level, 2, i0, i1, j0, j1, fx, fy), _mip(mips, level, 3, i0, i1, j0, j1, fx, fy),
-            _mip(mips, level, 4, i0, i1, j0, j1, fx, fy))
+    i0, i1, j0, j1, fx, fy = _corners(m, y * scale, x * scale)
+    r0, r1 = first + i0 * m, first + i1 * m
+    return r0 + j0, r0 + j1, r1 + j0, r1 + j1, fx, fy
 
 
 @njit(cache=True, inline="always")
-def _coarse_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
-    """:func:`wave_sample`'s terms of the coarse tile alone (at its footprint level)."""
-    n = slopes.shape[1]
-    cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
+def _coarse_level(pyramid, long_slopes, n, level, x, y, inv_cell, with_long):
+    """(slope x, slope y, height, long slope x, long slope y) of the coarse tile at
+    (x, y) on its axes, metres, at footprint level ``level`` (0: the tile itself); the
+    long slopes only ``with_long`` (else 0)."""
+    c00, c01, c10, c11, fx, fy = _level_cells(n, level, x, y, inv_cell)
+    a00, a01, a10, a11 = 3 * c00, 3 * c01, 3 * c10, 3 * c11
+    gx = _fetch(pyramid, 0, a00, a01, a10, a11, fx, fy)
+    gy = _fetch(pyramid, 1, a00, a01, a10, a11, fx, fy)
+    h = _fetch(pyramid, 2, a00, a01, a10, a11, fx, fy)
+    lx = ly = 0.0
+    if with_long:
+        b00, b01, b10, b11 = 2 * c00, 2 * c01, 2 * c10, 2 * c11
+        lx = _fetch(long_slopes, 0, b00, b01, b10, b11, fx, fy)
+        ly = _fetch(long_slopes, 1, b00, b01, b10, b11, fx, fy)
+    return gx, gy, h, lx, ly
+
+
+@njit(cache=True)
+def _coarse_sample(pyramid, long_slopes, mip_variances, n, cs, sn_, inv_cell, north, east, footprint_m,
+                   with_long):
+    """The coarse tile's terms of :func:`wave_sample_row` at one point whose footprint
+    exceeds a cell: (height, slope_n, slope_e, resolved variance, long slope_n, slope_e)."""
     ratio = footprint_m * inv_cell
     x, y = cs * north + sn_ * east, -sn_ * north + cs * east  # the tile's axes
-    if ratio <= 1.0:  # the tile itself: near the camera, the common case
-        i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
-        gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
-        gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
-        height = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
-        lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
-        ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
-        sn0, se0 = cs * lx - sn_ * ly, sn_ * lx + cs * ly
-        w, var = 1.0, variances[0]
-    else:
-        top = mip_variances.shape[0] - 1
-        level = 0
-        while ratio > 2.0 and level < top:
-            ratio *= 0.5
-            level += 1
-        w, f = 1.0, 0.0  # the tile's weight, the next level's share
-        if ratio > 1.0:
-            if level < top:
-                f = ratio - 1.0
-            else:
-                w = max(2.0 - ratio, 0.0)
-        gx, gy, h, lx, ly = _coarse_level(slopes, coarse, mips, level, x, y, inv_cell)
-        var = mip_variances[level]
-        if f > 0.0:
-            gx1, gy1, h1, lx1, ly1 = _coarse_level(slopes, coarse, mips, level + 1, x, y, inv_cell)
-            gx, gy, h = gx + f * (gx1 - gx), gy + f * (gy1 - gy), h + f * (h1 - h)
-            lx, ly = lx + f * (lx1 - lx), ly + f * (ly1 - ly)
-            var += f * (mip_variances[level + 1] - var)
-        height = w * h
-        sn0, se0 = w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly)
-    return (height, w * (cs * gx - sn_ * gy), w * (sn_ * gx + cs * gy), w * var, sn0, se0)
+    top = mip_variances.shape[0] - 1
+    level = 0
+    while ratio > 2.0 and level < top:
+        ratio *= 0.5
+        level += 1
+    w, f = 1.0, 0.0  # the tile's weight, the next level's share
+    if ratio > 1.0:
+        if level < top:
+            f = ratio - 1.0
+        else:
+            w = max(2.0 - ratio, 0.0)
+    gx, gy, h, lx, ly = _coarse_level(pyramid, long_slopes, n, level, x, y, inv_cell, with_long)
+    var = mip_variances[level]
+    if f > 0.0:
+        gx1, gy1, h1, lx1, ly1 = _coarse_level(pyramid, long_slopes, n, level + 1, x, y, inv_cell, with_long)
+        gx, gy, h = gx + f * (gx1 - gx), gy + f * (gy1 - gy), h + f * (h1 - h)
+        lx, ly = lx + f * (lx1 - lx), ly + f * (ly1 - ly)
+        var += f * (mip_variances[level + 1] - var)
+    return (w * h, w * (cs * gx - sn_ * gy), w * (sn_ * gx + cs * gy), w * var,
+            w * (cs * lx - sn_ * ly), w * (sn_ * lx + cs * ly))
 
 
-@njit(cache=True, inline="always")
-def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m):
-    """(height of the coarse tile, slope_n, slope_e, resolved slope variance, and the
-    slope_n, slope_e of the long waves alone) at a point, seen by a pixel of this
-    footprint (tiles of :func:`wave_tiles`).
+@njit(cache=True)
+def wave_sample_row(slopes, pyramid, long_slopes, mip_variances, cells, variances, north, east, footprint_m,
+                    height, sn, se, resolved, sn0, se0):
+    """The waves a pixel of footprint ``footprint_m`` sees at each point of one image row
+    ((W,) north, east, footprint, metres; tiles of :func:`wave_tiles`), into the (W,)
+    arrays: the coarse tile's height, slope_n, slope_e, the resolved slope variance, and
+    the slope_n, slope_e of the long waves alone (sn0, se0 of length 0: not wanted, not
+    computed). A pixel of negative footprint is skipped (its outputs are left as they
+    are).
 
     The coarse tile (the long waves) is read at the footprint level whose cells match the
     footprint (2^l cells: the surface averaged over it), linearly between two levels, so
@@ -230,64 +270,60 @@ def wave_sample(slopes, coarse, mips, mip_variances, cells, variances, north, ea
     A finer tile fades out as the footprint grows from one to two of its cells (its
     shortest waves are then below the pixel, would alias, and belong to the unresolved
     slope statistics instead).
-    """
-    n = slopes.shape[1]
-    height, sn, se, resolved, sn0, se0 = _coarse_sample(slopes, coarse, mips, mip_variances, cells, variances,
-                                                        north, east, footprint_m)
-    for c in range(1, slopes.shape[0]):
-        cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
-        w = min(2.0 - footprint_m * inv_cell, 1.0)
-        if w <= 0.0:
-            continue
-        x, y = cs * north + sn_ * east, -sn_ * north + cs * east
-        i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
-        tile = slopes[c]
-        gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)
-        gy = _lerp(tile, 1, i0, i1, j0, j1, fx, fy)
-        sn += w * (cs * gx - sn_ * gy)
-        se += w * (sn_ * gx + cs * gy)
-        resolved += w * variances[c]
-    return height, sn, se, resolved, sn0, se0
 
-
-@njit(cache=True, inline="always")
-def wave_sample_row(slopes, coarse, mips, mip_variances, cells, variances, north, east, footprint_m,
-                    height, sn, se, resolved, sn0, se0):
-    """:func:`wave_sample` at the points of one image row ((W,) north, east and footprint,
-    metres), into the (W,) arrays height ... se0. Tile by tile over the row: each loop
-    over the pixels is short straight-line code on one tile (the coarse tile's near case
-    for every pixel unless none is near, then the pixels whose footprint exceeds its cell
-    at their footprint level, then each finer tile), a third faster than a pixel at a
-    time through every tile and its branches (LLVM vectorises neither: the gathers)."""
+    Tile by tile over the row, each loop short straight-line code: the coarse tile's near
+    pixels (footprint within a cell: the tile itself), then its far ones (their levels),
+    then each finer tile over the pixels it reaches; a finer tile no pixel of the row
+    resolves is not read (LLVM vectorises none of them: the fetches are gathers)."""
     n = slopes.shape[1]
+    width = north.shape[0]
+    with_long = sn0.shape[0] > 0
     cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
     var = variances[0]
-    far = 0
-    for u in range(north.shape[0]):
-        far += footprint_m[u] * inv_cell > 1.0
-    for u in range(north.shape[0] if far < north.shape[0] else 0):
+    far, smallest = 0, math.inf
+    for u in range(width):
+        fp = footprint_m[u]
+        if fp >= 0.0:
+            far += fp * inv_cell > 1.0
+            smallest = min(smallest, fp)
+    for u in range(width):
+        fp = footprint_m[u]
+        if fp < 0.0 or fp * inv_cell > 1.0:
+            continue
         x, y = cs * north[u] + sn_ * east[u], -sn_ * north[u] + cs * east[u]
         i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
-        gx = _lerp(slopes[0], 0, i0, i1, j0, j1, fx, fy)
-        gy = _lerp(slopes[0], 1, i0, i1, j0, j1, fx, fy)
-        height[u] = _lerp(coarse, 0, i0, i1, j0, j1, fx, fy)
-        lx = _lerp(coarse, 1, i0, i1, j0, j1, fx, fy)
-        ly = _lerp(coarse, 2, i0, i1, j0, j1, fx, fy)
+        r0, r1 = i0 * n, i1 * n
+        c00, c01, c10, c11 = r0 + j0, r0 + j1, r1 + j0, r1 + j1
+        a00, a01, a10, a11 = 3 * c00, 3 * c01, 3 * c10, 3 * c11
+        gx = _fetch(pyramid, 0, a00, a01, a10, a11, fx, fy)
+        gy = _fetch(pyramid, 1, a00, a01, a10, a11, fx, fy)
+        height[u] = _fetch(pyramid, 2, a00, a01, a10, a11, fx, fy)
         sn[u], se[u] = cs * gx - sn_ * gy, sn_ * gx + cs * gy
-        sn0[u], se0[u] = cs * lx - sn_ * ly, sn_ * lx + cs * ly
         resolved[u] = var
-    if far:
-        for u in range(north.shape[0]):
-            if footprint_m[u] * inv_cell > 1.0:
-                height[u], sn[u], se[u], resolved[u], sn0[u], se0[u] = _coarse_sample(
-                    slopes, coarse, mips, mip_variances, cells, variances, north[u], east[u], footprint_m[u])
+        if with_long:
+            b00, b01, b10, b11 = 2 * c00, 2 * c01, 2 * c10, 2 * c11
+            lx = _fetch(long_slopes, 0, b00, b01, b10, b11, fx, fy)
+            ly = _fetch(long_slopes, 1, b00, b01, b10, b11, fx, fy)
+            sn0[u], se0[u] = cs * lx - sn_ * ly, sn_ * lx + cs * ly
+    for u in range(width if far else 0):
+        fp = footprint_m[u]
+        if fp * inv_cell > 1.0:
+            h, a, b, r, a0, b0 = _coarse_sample(pyramid, long_slopes, mip_variances, n, cs, sn_, inv_cell,
+                                                north[u], east[u], fp, with_long)
+            height[u], sn[u], se[u], resolved[u] = h, a, b, r
+            if with_long:
+                sn0[u], se0[u] = a0, b0
     for c in range(1, slopes.shape[0]):
         cs, sn_, inv_cell = cells[c, 1], cells[c, 2], cells[c, 3]
+        if 2.0 - smallest * inv_cell <= 0.0:
+            continue  # every pixel's footprint exceeds two of its cells: weight 0
         var = variances[c]
         tile = slopes[c]
-        for u in range(north.shape[0]):
-            # the weight as wave_sample's; a tile of weight 0 adds nothing
-            w = max(min(2.0 - footprint_m[u] * inv_cell, 1.0), 0.0)
+        for u in range(width):
+            fp = footprint_m[u]
+            w = min(2.0 - fp * inv_cell, 1.0)
+            if fp < 0.0 or w <= 0.0:
+                continue
             x, y = cs * north[u] + sn_ * east[u], -sn_ * north[u] + cs * east[u]
             i0, i1, j0, j1, fx, fy = _corners(n, y * inv_cell, x * inv_cell)
             gx = _lerp(tile, 0, i0, i1, j0, j1, fx, fy)

@@ -34,11 +34,12 @@ from seacam.sim.shading import (
     SAFE_FASTMATH,
     fresnel_lut,
     lut_reflectance,
+    max_footprint_m,
     mirror,
-    pixel_ray,
+    row_rays,
     sea_cover,
     sea_hit,
-    wave_sample,
+    wave_sample_row,
     wave_tiles,
 )
 from seacam.sim.sun import sun_direction_ned
@@ -48,12 +49,15 @@ __all__ = ["render_visible", "WATER_RGB"]
 
 WATER_RGB = np.array([0.012, 0.045, 0.06])  # upwelling body colour under full sun, linear
 _WATER_LUT = fresnel_lut(1.34)
+CHUNK = 256  # pixels of a row shaded together (see _shade)
 FOAM_RGB = np.array([0.75, 0.78, 0.8])
 SUN_RGB = np.array([1.0, 0.95, 0.85])
 
 
 @njit(cache=True, inline="always")
 def _sky(dn, de, dd, zenith, horizon, sun, out):
+    """Linear RGB of the sky along a unit ray: the horizon's colour blending into the
+    zenith's over the first ~7 deg up, and the sun's halo."""
     up = -dd
     w = 1.0 - math.exp(-max(up, 0.0) / 0.12)
     cs = dn * sun[0] + de * sun[1] + dd * sun[2]
@@ -67,50 +71,74 @@ def _sky(dn, de, dd, zenith, horizon, sun, out):
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, lut, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, coarse, mips, mip_variances, cells, variances, slope_total, zenith, horizon, sun, sun_irr, water, foam_rgb, foam_threshold,
-           foam_soft, extinction, haze):
+           tiles, pyramid, long_slopes, mip_variances, cells, variances, slope_total, zenith, horizon, sun, sun_irr,
+           water, foam_rgb, foam_threshold, foam_soft, extinction, haze):
+    """Linear RGB of every pixel into ``out`` (H, W, 3): the sky along its ray, the sea
+    where the pixel is below the horizon (a pixel across it: both by its cover). A row at
+    a time: the rays, sky and sea points, then the waves its pixels see
+    (:func:`~seacam.sim.shading.wave_sample_row`), then the sea's shading."""
     height, width = out.shape[0], out.shape[1]
-    sky = np.empty(3)
+    # a row in pieces of CHUNK pixels: the pieces' arrays stay in the L1 cache between
+    # the passes (a whole 4K row's would not, and would push the wave tiles out of L2)
+    ray_n, ray_e, ray_d = np.empty(width), np.empty(width), np.empty(width)
+    sky = np.empty((CHUNK, 3))
     refl = np.empty(3)
+    cover, dist = np.empty(CHUNK), np.empty(CHUNK)
+    north, east, footprint = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
+    h0, sn, se, resolved = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
+    no_long = np.empty(0)
     for v in range(height):
-        for u in range(width):
-            dn, de, dd = pixel_ray(rays, step, u, v)
-            cover = sea_cover(horizon_v, sky_up, all_sea, u, v)
-            if cover < 1.0:  # a pixel all sea shows none of the sky along its own ray
-                _sky(dn, de, dd, zenith, horizon, sun, sky)
-            if cover <= 0.0:
+        row_rays(rays, step, v, ray_n, ray_e, ray_d)
+        for start in range(0, width, CHUNK):
+            m = min(CHUNK, width - start)
+            dn, de, dd = ray_n[start:start + m], ray_e[start:start + m], ray_d[start:start + m]
+            sea_pixels = 0
+            for k in range(m):
+                cover[k] = sea_cover(horizon_v, sky_up, all_sea, start + k, v)
+                if cover[k] < 1.0:  # a pixel all sea shows none of the sky along its own ray
+                    _sky(dn[k], de[k], dd[k], zenith, horizon, sun, sky[k])
+                t = sea_hit(dd[k], altitude, max_distance)
+                dist[k] = t
+                north[k], east[k] = cam_n + t * dn[k], cam_e + t * de[k]
+                # the footprint (geometric mean of along and across the line of sight); a sky
+                # pixel's waves are not wanted (negative: skipped)
+                footprint[k] = t / (fpx * math.sqrt(max(dd[k], 1e-4))) if cover[k] > 0.0 else -1.0
+                sea_pixels += cover[k] > 0.0
+            if sea_pixels:
+                wave_sample_row(tiles, pyramid, long_slopes, mip_variances, cells, variances, north[:m], east[:m],
+                                footprint[:m], h0, sn, se, resolved, no_long, no_long)
+            for k in range(m):
+                u = start + k
+                cover_u = cover[k]
+                if cover_u <= 0.0:
+                    for c in range(3):
+                        out[v, u, c] = sky[k, c]
+                    continue
+                sigma2 = max(slope_total - resolved[k], 0.002)
+                cos_i, rn, re, rd, nn, ne, nd = mirror(dn[k], de[k], dd[k], sn[k], se[k])
+                reflectance = lut_reflectance(lut, cos_i)
+                _sky(rn, re, rd, zenith, horizon, sun, refl)
+                # glint: the unresolved facets that mirror the sun into the camera (Cox & Munk)
+                hn, he, hd = sun[0] - dn[k], sun[1] - de[k], sun[2] - dd[k]
+                hnorm = math.sqrt(hn * hn + he * he + hd * hd)
+                hn, he, hd = hn / hnorm, he / hnorm, hd / hnorm
+                ch = hn * nn + he * ne + hd * nd
+                glint = 0.0
+                tan2 = (1.0 - ch * ch) / (ch * ch) if ch > 0.05 else 1e9
+                if sun_irr > 0.0 and tan2 < 40.0 * sigma2:  # beyond, the facets' density is below exp(-40)
+                    p = math.exp(-tan2 / sigma2) / (math.pi * sigma2)
+                    cos_sun = hn * sun[0] + he * sun[1] + hd * sun[2]
+                    glint = min(sun_irr * lut_reflectance(lut, cos_sun) * p / (4.0 * cos_i * ch ** 4)
+                                * 0.05, 4.0)
+                foam = 0.0
+                if foam_soft > 0.0:
+                    foam = min(max((h0[k] - foam_threshold) / foam_soft, 0.0), 1.0)
+                transmission = math.exp(-extinction * dist[k])
                 for c in range(3):
-                    out[v, u, c] = sky[c]
-                continue
-            t = sea_hit(dd, altitude, max_distance)
-            north, east = cam_n + t * dn, cam_e + t * de
-            footprint = t / (fpx * math.sqrt(max(dd, 1e-4)))
-            h0, sn, se, resolved, _, _ = wave_sample(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint)
-            sigma2 = max(slope_total - resolved, 0.002)
-            cos_i, rn, re, rd, nn, ne, nd = mirror(dn, de, dd, sn, se)
-            reflectance = lut_reflectance(lut, cos_i)
-            _sky(rn, re, rd, zenith, horizon, sun, refl)
-            # glint: the unresolved facets that mirror the sun into the camera (Cox & Munk)
-            hn, he, hd = sun[0] - dn, sun[1] - de, sun[2] - dd
-            hnorm = math.sqrt(hn * hn + he * he + hd * hd)
-            hn, he, hd = hn / hnorm, he / hnorm, hd / hnorm
-            ch = hn * nn + he * ne + hd * nd
-            glint = 0.0
-            tan2 = (1.0 - ch * ch) / (ch * ch) if ch > 0.05 else 1e9
-            if sun_irr > 0.0 and tan2 < 40.0 * sigma2:  # beyond, the facets' density is below exp(-40)
-                p = math.exp(-tan2 / sigma2) / (math.pi * sigma2)
-                cos_sun = hn * sun[0] + he * sun[1] + hd * sun[2]
-                glint = min(sun_irr * lut_reflectance(lut, cos_sun) * p / (4.0 * cos_i * ch ** 4)
-                            * 0.05, 4.0)
-            foam = 0.0
-            if foam_soft > 0.0:
-                foam = min(max((h0 - foam_threshold) / foam_soft, 0.0), 1.0)
-            transmission = math.exp(-extinction * t)
-            for c in range(3):
-                sea = reflectance * refl[c] + (1.0 - reflectance) * water[c] + glint
-                sea = sea * (1.0 - foam) + foam * foam_rgb[c]
-                sea = sea * transmission + haze[c] * (1.0 - transmission)
-                out[v, u, c] = sea if cover >= 1.0 else cover * sea + (1.0 - cover) * sky[c]
+                    sea = reflectance * refl[c] + (1.0 - reflectance) * water[c] + glint
+                    sea = sea * (1.0 - foam) + foam * foam_rgb[c]
+                    sea = sea * transmission + haze[c] * (1.0 - transmission)
+                    out[v, u, c] = sea if cover_u >= 1.0 else cover_u * sea + (1.0 - cover_u) * sky[k, c]
 
 
 @dataclass
@@ -141,21 +169,26 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
     geometry = frame_geometry(camera)
-    tiles, coarse, mips, mip_variances, cells, variances = wave_tiles(waves, time_s)
+    max_distance = horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction)
+    # the levels as far as the footprint along the line of sight reads them: it bounds this
+    # kernel's footprint (the geometric mean of along and across it) from above
+    tiles, pyramid, long_slopes, mip_variances, cells, variances = wave_tiles(
+        waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)))
     sun = sun_direction_ned(scene.sun_elevation_deg, scene.sun_azimuth_deg)
     sun_up = max(math.sin(math.radians(scene.sun_elevation_deg)), 0.0)
     light = 0.3 + 0.9 * sun_up
     sea = scene.sea
     wc = whitecap_fraction(sea.wind_speed_mps) if sea.whitecaps else 0.0
-    sigma_h = float(np.std(coarse[:, :, 0]))
+    n = tiles.shape[1]
+    sigma_h = float(np.std(pyramid[:3 * n * n].reshape(n, n, 3)[:, :, 2]))  # the coarse tile's heights
     threshold = sigma_h * float(ndtri(1.0 - wc)) if wc > 0 else 0.0
     image = np.empty((k.height, k.width, 3), np.float32)
     from seacam.sim.frame import _sky_is_up
 
     _shade(image, _WATER_LUT, geometry.rays_coarse, float(geometry.step), geometry.horizon_v, _sky_is_up(geometry),
            geometry.all_sea, float(camera.position_ned[0]), float(camera.position_ned[1]), geometry.altitude_m,
-           horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction), float(k.fy),
-           tiles, coarse, mips, mip_variances, cells, variances, unresolved_slope_variance(sea.wind_speed_mps),
+           max_distance, float(k.fy), tiles, pyramid, long_slopes, mip_variances, cells, variances,
+           unresolved_slope_variance(sea.wind_speed_mps),
            np.asarray(scene.sky.zenith_rgb, float), np.asarray(scene.sky.horizon_rgb, float), sun, sun_up,
            WATER_RGB * light, FOAM_RGB * light, threshold, 0.15 * sigma_h if wc > 0 else 0.0,
            3.912 / (scene.haze.visibility_km * 1000.0), np.asarray(_rgb(scene.haze.rgb), float))
