@@ -15,8 +15,10 @@ import pytest
 from seacam.errors import BadInputError
 from seacam.geometry.earth import effective_radius_m
 from seacam.sim.atmosphere import (
+    LwirPath,
     absolute_humidity_g_m3,
     lwir_extinction_per_m,
+    path_transmittance,
     sea_range_m,
     through_air,
     transmittance,
@@ -60,11 +62,32 @@ def test_transmittance_composes_over_a_path_cut_in_two():
     """Beer-Lambert: the radiance after 3 km then 5 km of air is the one after 8 km."""
     k = lwir_extinction_per_m(13.0, 0.8, 30.0)
     sea, air = float(band_radiance(288.15)), float(band_radiance(286.15))
-    halfway = through_air(sea, 3000.0, k, air)
-    assert float(through_air(halfway, 5000.0, k, air)) == pytest.approx(float(through_air(sea, 8000.0, k, air)),
-                                                                         rel=1e-12)
+    grey = LwirPath.grey(k)
+    halfway = through_air(sea, 3000.0, grey, air)
+    assert float(through_air(halfway, 5000.0, grey, air)) == pytest.approx(float(through_air(sea, 8000.0, grey, air)),
+                                                                            rel=1e-6)  # the table: ~3e-7
     assert float(transmittance(3000.0, k) * transmittance(5000.0, k)) == pytest.approx(
         float(transmittance(8000.0, k)), rel=1e-12)
+
+
+def test_band_transmittance_falls_slower_than_its_mean_extinction():
+    """The band's tau(r), a mean of exp(-k(lambda) r) over wavelengths whose k differs
+    (4x over 8-14 um), is no Beer-Lambert: its slope at r = 0 is the mean extinction,
+    it lies above exp(-k_mean r) (Jensen), and paths do not compose (tau(8 km) >
+    tau(3 km) tau(5 km): the wavelengths that survive the first part are the clear ones);
+    a grey path is exp(-k r) and the kernels' look-up is the table's."""
+    k = lwir_extinction_per_m(13.0, 0.8, 30.0)
+    band = LwirPath.of_air(13.0, 0.8, 30.0)
+    assert (1.0 - float(band.transmittance(50.0))) / 50.0 == pytest.approx(k, rel=2e-2)  # the first node is ~98 m out
+    for r in (5e3, 12e3, 20e3, 40e3):
+        assert float(band.transmittance(r)) > 1.05 * math.exp(-k * r)
+    assert float(band.transmittance(20e3)) > 2.0 * math.exp(-k * 20e3)  # 0.093 against 0.041
+    assert float(band.transmittance(8e3)) > 1.01 * float(band.transmittance(3e3) * band.transmittance(5e3))
+    grey = LwirPath.grey(k)
+    r = np.linspace(0.0, 60e3, 997)
+    np.testing.assert_allclose(grey.transmittance(r), np.exp(-k * r), atol=4e-5)  # (k step)^2 / 8 = 3e-5
+    np.testing.assert_allclose(np.array([path_transmittance(band.tau, band.step_m, x) for x in r]),
+                               band.transmittance(r), rtol=1e-12)
 
 
 def test_transmittance_goes_to_one_without_vapour_haze_or_range():
@@ -123,7 +146,7 @@ def test_rendered_sea_is_tau_sea_plus_one_minus_tau_air_at_each_pixels_range():
     points = camera.back_project_sea(np.column_stack([uu.ravel(), vv.ravel()]).astype(float))
     keep = np.isfinite(points[:, 0])
     ranges = np.linalg.norm(points[keep] - camera.position_ned, axis=1)
-    tau = np.exp(-humid.lwir_extinction_per_m * ranges)
+    tau = humid.lwir_path.transmittance(ranges)
     l_dry = clear.radiance[vv.ravel()[keep], uu.ravel()[keep]].astype(float)
     l_wet = wet.radiance[vv.ravel()[keep], uu.ravel()[keep]].astype(float)
     expected = tau * l_dry + (1.0 - tau) * wet.air_radiance
@@ -180,7 +203,7 @@ delta_t_k = 20.0
     view = wet.views[0]
     distance = float(np.linalg.norm(view.foot_ned - wet.camera.position_ned))
     ratio = (wet.radiance[peak] - wet.air_radiance) / (clear.radiance[peak] - wet.air_radiance)
-    assert ratio == pytest.approx(math.exp(-humid.lwir_extinction_per_m * distance), abs=0.03)
+    assert ratio == pytest.approx(float(humid.lwir_path.transmittance(distance)), abs=0.03)
     assert ratio < 0.9
 
 

@@ -1,9 +1,12 @@
 """The air between a thermal camera and the sea (LWIR, 8-14 um): how much of a radiance
 survives a path, and what the air adds.
 
-Observed radiance over a path of range r: tau L + (1 - tau) L_air, tau = exp(-k r)
-(Beer-Lambert with a band-averaged extinction k; the air at temperature T_air emits what
-it absorbs). k is the sum of
+Observed radiance over a path of range r: tau L + (1 - tau) L_air (the air at
+temperature T_air emits what it absorbs), with the band's transmittance
+tau(r) = int B(lambda, T_air) exp(-k(lambda) r) / int B(lambda, T_air) over 8-14 um
+(Beer-Lambert at each wavelength, then the band's mean: far paths keep the window's
+clearest wavelengths, so tau falls slower than exp(-k_mean r) there; at 20 km in 13 C,
+80 % air 0.093 against 0.041). The spectral extinction k(lambda) is the sum of
 
 - the water-vapour continuum, which dominates the 8-12 um window at sea level (Roberts,
   Selby & Biberman 1976, Appl. Opt. 15, 2085: k(nu) = [4.18 + 5578 exp(-7.87e-3 nu)]
@@ -14,8 +17,8 @@ it absorbs). k is the sum of
   scaled to the wavelength as (lambda / 0.55)^-q with Kim, McArthur & Korevaar's (2001,
   Proc. SPIE 4214) q by visibility (q 0 in fog: droplets are grey);
 
-both averaged over the band weighted by the Planck radiance at the air's temperature
-(the weak-absorption limit of the band's transmittance). Lines (the band edges'
+``lwir_extinction_per_m`` is their Planck-weighted band mean (the slope of tau at r = 0,
+the weak-absorption limit); :class:`LwirPath` is the band's tau(r) tabulated. Lines (the band edges'
 water-vapour lines, CO2 beyond 13 um) and the vapour's fall with height are not in.
 
 The range to the sea along a ray follows the curved earth (an effective radius for
@@ -26,12 +29,14 @@ sea's h / sin(depression).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 __all__ = ["saturation_vapour_pressure_hpa", "absolute_humidity_g_m3", "continuum_absorption_per_m",
-           "aerosol_extinction_per_m", "lwir_extinction_per_m", "transmittance", "through_air", "sea_range_m"]
+           "aerosol_extinction_per_m", "lwir_extinction_per_m", "LwirPath", "transmittance", "through_air",
+           "path_transmittance", "sea_range_m"]
 
 _C1, _C2 = 1.191042972e-16, 1.438776877e-2  # 2 h c^2 (W m^2 / sr), h c / k (m K)
 _STANDARD_PRESSURE_HPA = 1013.25
@@ -84,26 +89,76 @@ def aerosol_extinction_per_m(wavelength_um, visibility_km: float):
     return 3.912 / (visibility_km * 1000.0) * ratio ** -_kim_exponent(visibility_km)
 
 
-def lwir_extinction_per_m(air_temperature_c: float, relative_humidity: float, visibility_km: float,
-                          band_um=(8.0, 14.0)) -> float:
-    """Band-averaged extinction, m^-1: continuum plus aerosol, weighted over the band by
-    the Planck radiance at the air's temperature."""
+def _spectral_extinction(air_temperature_c: float, relative_humidity: float, visibility_km: float, band_um):
+    """(wavelengths um, k(lambda) m^-1, Planck weights at the air's temperature) over the band."""
     wavelength = np.linspace(band_um[0], band_um[1], 601)
     planck = 1.0 / (wavelength**5 * np.expm1(_C2 / (wavelength * 1e-6 * (air_temperature_c + 273.15))))
     spectral = (continuum_absorption_per_m(wavelength, air_temperature_c, relative_humidity)
                 + aerosol_extinction_per_m(wavelength, visibility_km))
+    return wavelength, spectral, planck
+
+
+def lwir_extinction_per_m(air_temperature_c: float, relative_humidity: float, visibility_km: float,
+                          band_um=(8.0, 14.0)) -> float:
+    """Band-averaged extinction, m^-1: continuum plus aerosol, weighted over the band by
+    the Planck radiance at the air's temperature (tau's slope at zero range)."""
+    wavelength, spectral, planck = _spectral_extinction(air_temperature_c, relative_humidity, visibility_km, band_um)
     return float(np.trapezoid(spectral * planck, wavelength) / np.trapezoid(planck, wavelength))
 
 
+_PATH_NODES = 4097  # tau every ~98 m to 400 km: linear between is within (k step)^2 / 8 ~ 3e-5 (0.0002 K)
+
+
+@dataclass(frozen=True)
+class LwirPath:
+    """The 8-14 um band's transmittance tau(r), tabulated every ``step_m`` from r = 0
+    (``tau`` (N,) float64; beyond the table the last value)."""
+
+    step_m: float
+    tau: np.ndarray
+
+    @classmethod
+    def grey(cls, extinction_per_m: float, max_range_m: float = 400e3) -> "LwirPath":
+        """One extinction at every wavelength (an explicit ``lwir_extinction_per_km``): exp(-k r)."""
+        ranges = np.linspace(0.0, max_range_m, _PATH_NODES)
+        return cls(float(ranges[1]), np.exp(-float(extinction_per_m) * ranges))
+
+    @classmethod
+    def of_air(cls, air_temperature_c: float, relative_humidity: float, visibility_km: float,
+               band_um=(8.0, 14.0), max_range_m: float = 400e3) -> "LwirPath":
+        """The band's mean of exp(-k(lambda) r), Planck-weighted at the air's temperature."""
+        wavelength, spectral, planck = _spectral_extinction(air_temperature_c, relative_humidity, visibility_km,
+                                                            band_um)
+        ranges = np.linspace(0.0, max_range_m, _PATH_NODES)
+        weights = planck / np.trapezoid(planck, wavelength)
+        tau = np.trapezoid(weights[None, :] * np.exp(-ranges[:, None] * spectral[None, :]), wavelength, axis=1)
+        return cls(float(ranges[1]), np.minimum(tau, 1.0))
+
+    def transmittance(self, range_m):
+        """tau at ``range_m`` (m), linear between the table's nodes."""
+        return np.interp(np.asarray(range_m, np.float64) / self.step_m, np.arange(self.tau.size), self.tau)
+
+
+@njit(cache=True, inline="always")
+def path_transmittance(tau, step_m, range_m):
+    """:meth:`LwirPath.transmittance` for one range, for the kernels."""
+    x = range_m / step_m
+    i = int(x)
+    if i >= tau.size - 1:
+        return tau[tau.size - 1]
+    f = x - i
+    return tau[i] * (1.0 - f) + tau[i + 1] * f
+
+
 def transmittance(range_m, extinction_per_m: float):
-    """Beer-Lambert: the share of a radiance that survives ``range_m`` of air."""
+    """Beer-Lambert at one extinction: the share of a radiance that survives ``range_m`` of air."""
     return np.exp(-extinction_per_m * np.asarray(range_m, np.float64))
 
 
-def through_air(radiance, range_m, extinction_per_m: float, air_radiance: float):
+def through_air(radiance, range_m, path: LwirPath, air_radiance: float):
     """What a camera records of a surface's radiance (W m^-2 sr^-1) seen over ``range_m``:
-    tau L + (1 - tau) L_air."""
-    tau = transmittance(range_m, extinction_per_m)
+    tau L + (1 - tau) L_air, tau the path's band transmittance."""
+    tau = path.transmittance(range_m)
     return tau * np.asarray(radiance, np.float64) + (1.0 - tau) * air_radiance
 
 

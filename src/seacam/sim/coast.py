@@ -217,12 +217,10 @@ def draw_land(scene, camera: Camera, image: np.ndarray, labels: np.ndarray, view
         land = colour * through + haze * (1.0 - through)
         image[mask] = share[:, None] * land + (1.0 - share[:, None]) * image[mask]
     else:
-        extinction = scene.sky.lwir_extinction_per_km / 1000.0
-        t_air = (scene.sky.air_temperature_c if scene.sky.air_temperature_c is not None
-                 else scene.sea.temperature_c - 3.0) + 273.15
         land_l, clear_l, air_l = radiance_of(np.array([terrain.temperature_c + 273.15,
-                                                         scene.sky.clear_sky_temperature_c + 273.15, t_air]))
-        through = np.exp(-extinction * distance)
+                                                         scene.sky.clear_sky_temperature_c + 273.15,
+                                                         scene.air_temperature_c + 273.15]))
+        through = scene.lwir_path.transmittance(distance)
         land = (0.95 * land_l + 0.05 * clear_l) * through + air_l * (1.0 - through)
         image[mask] = share * land + (1.0 - share) * image[mask]
     labels[cover >= 0.5] = LABELS["land"]

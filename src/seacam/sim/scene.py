@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from datetime import datetime
+from functools import lru_cache
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -29,7 +30,7 @@ from seacam.geometry import (
     sphere_point_ned,
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
-from seacam.sim.atmosphere import lwir_extinction_per_m
+from seacam.sim.atmosphere import LwirPath, lwir_extinction_per_m
 from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
 from seacam.terrain.dsm import Dsm
@@ -44,6 +45,8 @@ COLOURS = {  # linear reflectance in R, G, B
     "red": (0.55, 0.04, 0.03), "yellow": (0.75, 0.6, 0.05), "orange": (0.8, 0.25, 0.03), "white": (0.8, 0.8, 0.78),
     "grey": (0.35, 0.36, 0.37), "black": (0.04, 0.04, 0.04), "wood": (0.45, 0.33, 0.2), "ice": (0.78, 0.82, 0.85),
 }
+
+_air_path = lru_cache(maxsize=16)(LwirPath.of_air)  # a table of 4097 x 601 exponentials: once per air
 
 
 # ----------------------------------------------------------------------------- parts of a scene
@@ -252,6 +255,15 @@ class SeaScene:
         if self.sky.lwir_extinction_per_km is not None:
             return self.sky.lwir_extinction_per_km / 1000.0
         return lwir_extinction_per_m(self.air_temperature_c, self.haze.relative_humidity, self.haze.visibility_km)
+
+    @property
+    def lwir_path(self) -> LwirPath:
+        """The 8-14 um air path's band transmittance by range: grey at ``[sky]
+        lwir_extinction_per_km`` if given, else the band's from the humidity, air
+        temperature and visibility (:meth:`seacam.sim.atmosphere.LwirPath.of_air`)."""
+        if self.sky.lwir_extinction_per_km is not None:
+            return LwirPath.grey(self.sky.lwir_extinction_per_km / 1000.0)
+        return _air_path(self.air_temperature_c, self.haze.relative_humidity, self.haze.visibility_km)
 
     def frame_time_s(self, index: int) -> float:
         if isinstance(self.path, PoseTable):

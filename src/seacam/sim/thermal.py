@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from seacam.geometry.earth import effective_radius_m, horizon_distance_m
-from seacam.sim.atmosphere import sea_range_m, through_air
+from seacam.sim.atmosphere import LwirPath, path_transmittance, sea_range_m, through_air
 from seacam.sim.coast import draw_land
 from seacam.sim.frame import (
     LABELS,
@@ -197,9 +197,10 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
            tiles, coarse, mips, mip_variances, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
-           cloud_height, cloud_threshold, cloud_fraction, extinction, earth_radius, cloud_step):
-    """Per pixel: sky, or the sea seen through the air (transmission exp(-extinction r)
-    over the ray's range r to the curved sea of ``earth_radius``, the air's own radiance
+           cloud_height, cloud_threshold, cloud_fraction, path_tau, path_step, earth_radius, cloud_step):
+    """Per pixel: sky, or the sea seen through the air (the band's transmission
+    ``path_tau`` tabulated every ``path_step`` m, :class:`~seacam.sim.atmosphere.LwirPath`,
+    at the ray's range r to the curved sea of ``earth_radius``, the air's own radiance
     filling the rest). The sea's radiance is the average over the pixel's footprint: the
     waves the footprint resolves tilt the local mean surface, the slopes it does not
     resolve (Cox-Munk total less the resolved) enter through the rough-surface look-up, so
@@ -270,7 +271,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             if cover_u <= 0.0:
                 out[v, u] = sky
                 continue
-            transmission = math.exp(-extinction * sea_range_m(dd[u], altitude, earth_radius))
+            transmission = path_transmittance(path_tau, path_step, sea_range_m(dd[u], altitude, earth_radius))
             sea = h0[u] * transmission + air_l * (1.0 - transmission)
             out[v, u] = cover_u * sea + (1.0 - cover_u) * sky
 
@@ -316,7 +317,7 @@ class ThermalCamera:
 class ThermalRadiance:
     """A thermal frame before the camera: band radiance (H, W) float32, W m^-2 sr^-1, the
     labels, the posed camera, the objects' views and coverage, the horizon rows, the sea's
-    temperature (K) and radiance, the air's radiance and the path's extinction (m^-1)."""
+    temperature (K) and radiance, the air's radiance and the air path."""
 
     radiance: np.ndarray
     labels: np.ndarray
@@ -328,7 +329,7 @@ class ThermalRadiance:
     sea_temperature_k: float
     sea_radiance: float
     air_radiance: float
-    extinction_per_m: float
+    path: LwirPath
 
 
 def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | None = None,
@@ -354,13 +355,13 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     fraction = scene.sky.cloud_fraction
     threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
     radiance = np.empty((k.height, k.width), np.float32)
-    extinction = scene.lwir_extinction_per_m
+    path = scene.lwir_path
     _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
            float(camera.position_ned[1]), geometry.altitude_m, max_distance, float(k.fy), tiles, coarse,
            mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
-           extinction, effective_radius_m(camera.radius_m, camera.refraction), int(cloud_step_px))
+           path.tau, path.step_m, effective_radius_m(camera.radius_m, camera.refraction), int(cloud_step_px))
     labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
@@ -369,14 +370,12 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
         # emissivity 0.95; the rest reflects a sky of the clear zenith's radiance
         distance = float(np.linalg.norm(view.foot_ned - camera.position_ned))
         colours = [float(through_air(0.95 * float(np.interp(t_sea + p.delta_t_k, _LUT_T, _LUT_L)) + 0.05 * clear_l,
-                                     distance, extinction, air_l)) for p in view.parts]
+                                     distance, path, air_l)) for p in view.parts]
         label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
-    # the coast reads the path's extinction from [sky]; given it resolved (from the humidity)
-    land_scene = replace(scene, sky=replace(scene.sky, lwir_extinction_per_km=extinction * 1000.0))
-    draw_land(land_scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
+    draw_land(scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
     return ThermalRadiance(radiance, labels, camera, time_s, views, coverage, geometry.horizon_v, t_sea, sea_l,
-                           air_l, extinction)
+                           air_l, path)
 
 
 def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
