@@ -40,8 +40,10 @@ def _case(corridor_end_east_m, blob_reward):
 
 def _choose(grid, context, follower, pattern, result):
     visited0 = np.zeros(grid.rewards.size, np.uint8)
-    return _longer_lookahead(context, result, pattern, follower, grid, visited0, STATE0,
-                             np.array([22.0, 0.0]), 120, PLANNER, CALM)
+    controls, took_pattern = _longer_lookahead(context, result, pattern, follower, grid, visited0, STATE0,
+                                               np.array([22.0, 0.0]), 120, PLANNER, CALM)
+    assert not took_pattern or np.array_equal(controls, pattern[:20])  # the flag names the pattern's plan
+    return controls
 
 
 LONG_LEG = (2000.0, 1.5)  # a 3.8 km leg, a faint blob

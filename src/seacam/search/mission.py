@@ -290,10 +290,10 @@ def simulate_mission(grid: SearchGrid, config: MissionConfig, planner: PlannerCo
             result = solve(context, planner.bounds, planner.pso, rng, warm_start=warm, seeds=seeds)
             controls, feasible = result.controls, result.feasible
             if pattern is not None and long_steps > planner.steps:
-                controls = _longer_lookahead(context, result, pattern, followers[i], here, y0,
-                                             predicted, plans[i].control_at(t0), long_steps,
-                                             planner, wind)
-                feasible = feasible or controls is not result.controls  # the pattern's keeps r_c
+                controls, took_pattern = _longer_lookahead(context, result, pattern, followers[i], here, y0,
+                                                           predicted, plans[i].control_at(t0), long_steps,
+                                                           planner, wind)
+                feasible = feasible or took_pattern  # the pattern's continuation keeps r_c
             solve_ms.append((time.perf_counter() - started) * 1000.0)
             infeasible += not feasible
             new_plan = _Plan(t0, controls, predicted, ts, wind)
@@ -353,7 +353,8 @@ def _pattern_followers(grid: SearchGrid, planner: PlannerConfig, wind: Wind, sta
 
 def _longer_lookahead(context, result, pattern, follower, grid, y0, state0, prev_controls,
                       long_steps, planner, wind):
-    """The plan to fly, (K, 2): the swarm's best or the pattern's continuation, whichever
+    """The plan to fly, ((K, 2), whether it is the pattern's continuation): the swarm's
+    best or the pattern's continuation, whichever
     costs less over ``long_steps`` steps when each is followed, after its K steps, by the
     pattern's L1 law (``follower``, its leg index as now) to the end of the lookahead.
 
@@ -367,9 +368,9 @@ def _longer_lookahead(context, result, pattern, follower, grid, y0, state0, prev
     """
     steps = planner.steps
     if np.array_equal(result.controls, pattern[:steps]):
-        return result.controls
+        return result.controls, False
     if not np.isfinite(result.cost) or context.evaluate(pattern[None, :steps].reshape(1, -1))[0] >= SEPARATION_PENALTY:
-        return result.controls  # the pattern breaks r_c (or the swarm found nothing)
+        return result.controls, False  # the pattern breaks r_c (or the swarm found nothing)
     end = plan_states(state0, result.controls, planner.ts_s, wind.speed_mps, wind.to_rad)[-1]
     tail = follower.controls(end, long_steps - steps, planner.ts_s)
     swarm = np.concatenate([result.controls, tail])
@@ -378,7 +379,9 @@ def _longer_lookahead(context, result, pattern, follower, grid, y0, state0, prev
                                planner.separation_m + planner.separation_margin_m,
                                planner.weights, planner.limits.airspeed_max_mps)
     costs = evaluate_plans(long_context, np.stack([swarm, pattern[:long_steps]]))
-    return result.controls if costs[0] <= costs[1] else pattern[:steps].copy()
+    if costs[0] <= costs[1]:
+        return result.controls, False
+    return pattern[:steps].copy(), True
 
 
 class _PendingPlan:

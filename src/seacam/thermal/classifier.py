@@ -462,6 +462,7 @@ class OnnxClassifier:
 
         self.model = load_model(folder)  # for the input scaling and classes
         self.classes = self.model.classes
+        self.settings = self.model.settings
         options = onnxruntime.SessionOptions()
         options.intra_op_num_threads = 1
         options.inter_op_num_threads = 1

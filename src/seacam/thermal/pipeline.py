@@ -120,13 +120,11 @@ def live_classifier(folder: Path):
     except ImportError:  # the thermal extra without onnxruntime: PyTorch does the same
         return load_model(folder)
     try:
-        classifier = OnnxClassifier(folder)
+        return OnnxClassifier(folder)
     except SeacamError:
         raise
     except Exception as error:  # onnxruntime's own errors: a file it cannot run
         raise BadInputError("--model", f"model.onnx cannot be run ({error})", str(folder)) from None
-    classifier.settings = classifier.model.settings
-    return classifier
 
 
 def _annotate(image8: np.ndarray, objects: list[dict], probabilities, classes, config: PipelineConfig) -> bytes:
