@@ -9,13 +9,14 @@ import math
 import numpy as np
 import pytest
 
+from seacam.geometry.earth import effective_radius_m
 from seacam.sim.render import SceneRenderer
 from seacam.sim.scene_file import load_scene
 from seacam.sim.shading import fresnel_water
 from seacam.sim.thermal import ROUGH_ELEVATIONS, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES, band_radiance, rough_sea_lut
 
-SEA_L, AIR_L = float(band_radiance(288.15)), float(band_radiance(286.15))
-LOG_CLEAR = math.log(1.0 - float(band_radiance(223.15)) / AIR_L)
+SEA_L = float(band_radiance(288.15))
+SKY = load_scene("shore-horizon").lwir_sky(0.0, effective_radius_m(6.371e6))  # the clear sky seen from the sea
 
 
 def _lut_index(variance, elevation_deg):
@@ -26,7 +27,7 @@ def _lut_index(variance, elevation_deg):
 
 
 def test_a_flat_sea_has_the_emissivity_of_smooth_water():
-    lut = rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)
+    lut = rough_sea_lut(SEA_L, SKY)
     for elevation in (2.0, 10.0, 30.0, 60.0, 90.0):
         i, j = _lut_index(0.0, elevation)
         incidence_cos = math.sin(math.radians(elevation))
@@ -46,11 +47,11 @@ def test_rough_sea_emissivity_is_the_facet_average_of_a_monte_carlo(variance, el
     emissivity = 1.0 - fresnel_water(np.clip(cos_i, 0.0, 1.0), 1.22, 0.05)
     expected = float((emissivity * seen).sum() / seen.sum())
     i, j = _lut_index(variance, elevation)
-    assert rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)[0, i, j] == pytest.approx(expected, abs=3e-3)
+    assert rough_sea_lut(SEA_L, SKY)[0, i, j] == pytest.approx(expected, abs=3e-3)
 
 
 def test_roughness_raises_the_emissivity_towards_grazing_views():
-    lut = rough_sea_lut(SEA_L, AIR_L, LOG_CLEAR)
+    lut = rough_sea_lut(SEA_L, SKY)
     smooth, rough = _lut_index(0.0, 5.0), _lut_index(0.06, 5.0)
     assert lut[0][rough] > lut[0][smooth] + 0.2  # Masuda et al. 1988: ~0.45 smooth -> ~0.7 at 5 deg
 

@@ -133,12 +133,16 @@ def test_the_sea_range_is_geometrys_curved_earth(altitude, pitch):
 
 
 # ---------------------------------------------------------------------------- the rendered path
-def test_rendered_sea_is_tau_sea_plus_one_minus_tau_air_at_each_pixels_range():
+def test_rendered_sea_is_tau_sea_plus_one_minus_tau_air_at_each_pixels_range(monkeypatch):
     """Pixel by pixel, the humid frame's sea is tau L_dry + (1 - tau) L_air with tau from
-    the range to geometry's back-projected sea point (same waves, same frame)."""
+    the range to geometry's back-projected sea point (same waves, same frame, and the
+    same sky reflected by the sea: only the path between differs)."""
     humid = shore(0.9)
     dry = dataclasses.replace(humid, sky=dataclasses.replace(humid.sky, lwir_extinction_per_km=0.0))
-    wet, clear = radiance_of(humid), radiance_of(dry)
+    wet = radiance_of(humid)
+    humid_sky = type(humid).lwir_sky
+    monkeypatch.setattr(type(dry), "lwir_sky", lambda self, *args: humid_sky(humid, *args))
+    clear = radiance_of(dry)
     camera = wet.camera
     k = camera.intrinsics
     horizon = int(np.nanmax(wet.horizon_v))

@@ -30,7 +30,7 @@ from seacam.geometry import (
     sphere_point_ned,
 )
 from seacam.geometry.earth import DEFAULT_REFRACTION, local_radius_m
-from seacam.sim.atmosphere import LwirPath, lwir_extinction_per_m
+from seacam.sim.atmosphere import AirColumn, LwirPath, SkyTable, band_radiance, clear_sky_table, lwir_extinction_per_m
 from seacam.sim.sensor import SensorModel
 from seacam.sim.video import Compression
 from seacam.terrain.dsm import Dsm
@@ -47,6 +47,15 @@ COLOURS = {  # linear reflectance in R, G, B
 }
 
 _air_path = lru_cache(maxsize=16)(LwirPath.of_air)  # a table of 4097 x 601 exponentials: once per air
+
+
+@lru_cache(maxsize=32)
+def _sky_table(column: AirColumn, grey_extinction_per_m: float | None, origin_altitude_m: float, radius_m: float,
+               zenith_radiance: float) -> SkyTable:
+    """The clear sky seen from one height (a 1025 x 400 ray integral, ~0.1 s: once per air and height)."""
+    path = (LwirPath.grey(grey_extinction_per_m) if grey_extinction_per_m is not None else
+            _air_path(column.air_temperature_c, column.relative_humidity, column.visibility_km))
+    return clear_sky_table(column, path, origin_altitude_m, radius_m, zenith_radiance)
 
 
 # ----------------------------------------------------------------------------- parts of a scene
@@ -83,11 +92,15 @@ class Sky:
 class Haze:
     """Meteorological visibility (Koschmieder: extinction 3.912 / V), the haze colour, and
     the air's relative humidity (0..1; with the air temperature, the water vapour that
-    dims the LWIR path: :mod:`seacam.sim.atmosphere`). 0.8: a coastal Norwegian summer."""
+    dims the LWIR path: :mod:`seacam.sim.atmosphere`). 0.8: a coastal Norwegian summer.
+    Above the sea (the LWIR sky) the vapour falls with ``vapour_scale_height_km`` (~2 km)
+    and the air cools by ``lapse_rate_k_per_km`` (6.5, the standard atmosphere's)."""
 
     visibility_km: float = 30.0
     rgb: tuple = (0.7, 0.75, 0.8)
     relative_humidity: float = 0.8
+    vapour_scale_height_km: float = 2.0
+    lapse_rate_k_per_km: float = 6.5
 
 
 TERRAIN_COLOURS = {  # linear reflectance in R, G, B
@@ -264,6 +277,21 @@ class SeaScene:
         if self.sky.lwir_extinction_per_km is not None:
             return LwirPath.grey(self.sky.lwir_extinction_per_km / 1000.0)
         return _air_path(self.air_temperature_c, self.haze.relative_humidity, self.haze.visibility_km)
+
+    @property
+    def air_column(self) -> AirColumn:
+        """The air above the sea for the LWIR sky (:class:`seacam.sim.atmosphere.AirColumn`)."""
+        return AirColumn(self.air_temperature_c, self.haze.relative_humidity, self.haze.visibility_km,
+                         self.haze.vapour_scale_height_km * 1000.0, self.haze.lapse_rate_k_per_km / 1000.0)
+
+    def lwir_sky(self, origin_altitude_m: float, radius_m: float) -> SkyTable:
+        """The clear LWIR sky seen from ``origin_altitude_m`` (m, rounded to the mm) over an
+        earth of ``radius_m`` (the effective one), from the same air as the path
+        (:func:`seacam.sim.atmosphere.clear_sky_table`), its zenith at sea level the
+        scene's ``clear_sky_temperature_c``."""
+        grey = self.sky.lwir_extinction_per_km / 1000.0 if self.sky.lwir_extinction_per_km is not None else None
+        zenith = float(band_radiance(self.sky.clear_sky_temperature_c + 273.15))
+        return _sky_table(self.air_column, grey, round(float(origin_altitude_m), 3), float(radius_m), zenith)
 
     def frame_time_s(self, index: int) -> float:
         if isinstance(self.path, PoseTable):

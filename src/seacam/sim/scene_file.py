@@ -439,7 +439,10 @@ def parse_scene(text: str, source: str = "<scene>", base: Path | None = None) ->
     haze_f = f.table_of("haze")
     haze = Haze(visibility_km=haze_f.number("visibility_km", 30.0, 0.05, 1000.0, positive=True),
                 rgb=_colour(haze_f, "rgb", Haze.rgb),
-                relative_humidity=haze_f.number("relative_humidity", Haze.relative_humidity, 0.0, 1.0))
+                relative_humidity=haze_f.number("relative_humidity", Haze.relative_humidity, 0.0, 1.0),
+                vapour_scale_height_km=haze_f.number("vapour_scale_height_km", Haze.vapour_scale_height_km, 0.0, 20.0,
+                                                     positive=True),
+                lapse_rate_k_per_km=haze_f.number("lapse_rate_k_per_km", Haze.lapse_rate_k_per_km, 0.0, 9.8))
     haze_f.done()
     seed = f.integer("seed", 0, 0, 2**63)
     terrain = None

@@ -3,13 +3,15 @@
 Radiance: each wave facet emits epsilon(theta) B(T_sea) and reflects (1 - epsilon) of
 the sky in its mirror direction (Fresnel with water's complex LWIR index 1.22 + 0.05i,
 so the emissivity falls off towards grazing views). The reflected sky is either clear
-(cold, its emissivity growing towards the horizon) or broken cloud (warm), seen through
+(cold at the zenith, rising to the air's radiance at the horizon: the same humid air as
+the path, :func:`seacam.sim.atmosphere.clear_sky_table`) or broken cloud (warm), seen through
 the wave slopes: the two modes of thesis chapter 6 ("the radiance reflected from the
 sky, and the heat emitted from the sea"). Objects are warmer than the sea per class and
 part (a person's head ~15 K, a boat's engine ~25 K). Sea, objects and land are seen
 through the air (:mod:`seacam.sim.atmosphere`: tau L + (1 - tau) L_air over each one's
 range, the sea's along the curved earth), so the far sea blends into the air's radiance,
-which is also the clear sky's at the horizon. The camera adds a fixed
+which the clear sky just above the horizon also nears (its grazing path is ~100 km of sea
+air). The camera adds a fixed
 low-frequency pattern across the frame (thesis figure 6.3), an offset that drifts and
 jumps back at each flat-field correction (FFC), and temporal noise (NETD).
 """
@@ -24,7 +26,18 @@ import numpy as np
 from numba import njit
 
 from seacam.geometry.earth import effective_radius_m, horizon_distance_m
-from seacam.sim.atmosphere import LwirPath, path_transmittance, sea_range_m, through_air
+from seacam.sim.atmosphere import (
+    _LUT_L,
+    _LUT_T,
+    SKY_NODES,
+    LwirPath,
+    SkyTable,
+    band_radiance,
+    path_transmittance,
+    sea_range_m,
+    sky_lookup,
+    through_air,
+)
 from seacam.sim.coast import draw_land
 from seacam.sim.frame import (
     LABELS,
@@ -54,19 +67,6 @@ from seacam.sim.waves import unresolved_slope_variance
 __all__ = ["band_radiance", "render_thermal", "thermal_radiance", "ThermalRadiance", "ThermalCamera",
            "fixed_pattern", "CLOUD_STEP_PX"]
 
-_C1, _C2 = 1.191042972e-16, 1.438776877e-2  # 2 h c^2 (W m^2 / sr), h c / k (m K)
-_LUT_T = np.linspace(180.0, 420.0, 2401)
-
-
-def band_radiance(temperature_k, band_um=(8.0, 14.0)) -> np.ndarray:
-    """Planck radiance integrated over the band, W m^-2 sr^-1."""
-    wavelength = np.linspace(band_um[0], band_um[1], 601)[:, None] * 1e-6
-    t = np.atleast_1d(np.asarray(temperature_k, np.float64))[None, :]
-    spectral = _C1 / wavelength**5 / np.expm1(_C2 / (wavelength * t))
-    return np.trapezoid(spectral, wavelength[:, 0], axis=0).reshape(np.shape(temperature_k))
-
-
-_LUT_L = band_radiance(_LUT_T)
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
 ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
 ROUGH_MAX_VARIANCE, ROUGH_VARIANCES = 0.12, 25  # unresolved mean-square slope 0 ... 0.12
@@ -76,15 +76,50 @@ CLOUD_STEP_PX = 4
 CLOUD_REFINE = 0.02  # ... unless the cover changes by more between two nodes (a cloud's edge): then every pixel
 
 
-def clear_sky_radiance(up, air_l: float, log_clear: float):
-    """Clear LWIR sky along directions of sine elevation ``up``: the air's radiance times
-    the sky's emissivity 1 - (1 - eps_zenith)^(1 / sin e), which grows towards the
-    horizon (the slant path through the moist layer grows as 1 / sin e)."""
-    return air_l * (1.0 - np.exp(log_clear / np.maximum(up, 0.02)))  # as the kernels' _sky_radiance
+@lru_cache(maxsize=1)
+def _rough_sea_weights(nodes: int = 48):
+    """The sky-independent part of :func:`rough_sea_lut`: by unresolved variance and view
+    elevation, the effective emissivity (V, E), the reflectance-weighted share of the
+    facets whose mirror ray meets the sea again (V, E), and of those whose mirror ray
+    goes up, its linear-interpolation weights on the sea-level sky table's sines
+    i / (SKY_NODES - 1) (V, E, SKY_NODES): a new sky is then one matrix product."""
+    x, w = np.polynomial.hermite.hermgauss(nodes)
+    sx, sy = np.meshgrid(x, x, indexing="ij")
+    weight = (w[:, None] * w[None, :]).ravel() / math.pi
+    sx, sy = sx.ravel(), sy.ravel()
+    elevation = np.radians(np.linspace(0.0, 90.0, ROUGH_ELEVATIONS))[:, None]
+    d = np.stack([np.cos(elevation), np.zeros_like(elevation), np.sin(elevation)])  # (3, E, 1) looking down
+    emissivity = np.empty((ROUGH_VARIANCES, ROUGH_ELEVATIONS))
+    to_sea = np.empty((ROUGH_VARIANCES, ROUGH_ELEVATIONS))
+    to_sky = np.zeros((ROUGH_VARIANCES, ROUGH_ELEVATIONS, SKY_NODES))
+    last = SKY_NODES - 1
+    rows = np.broadcast_to(np.arange(ROUGH_ELEVATIONS)[:, None] * SKY_NODES, (ROUGH_ELEVATIONS, len(weight)))
+    for i, variance in enumerate(np.linspace(0.0, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES)):
+        scale = math.sqrt(variance)  # per axis: variance / 2 = scale^2 / 2, the Hermite weight
+        gx, gy = scale * sx[None, :], scale * sy[None, :]
+        norm = np.sqrt(1.0 + gx * gx + gy * gy)
+        n = np.stack([-gx / norm, -gy / norm, -1.0 / norm])  # upward facet normals, (3, 1, N)
+        cos_i = -(d * n).sum(axis=0)  # (E, N)
+        seen = np.clip(cos_i, 0.0, None) * norm * weight[None, :]
+        seen[:, 0] += 1e-300  # never divide by zero at 0 deg
+        seen /= seen.sum(axis=1, keepdims=True)
+        reflect = np.interp(np.clip(cos_i, 0.0, 1.0), np.linspace(0.0, 1.0, len(_WATER_LWIR_LUT)), _WATER_LWIR_LUT)
+        up = -(d[2] + 2.0 * cos_i * n[2])  # the mirror ray's sine elevation
+        emissivity[i] = ((1.0 - reflect) * seen).sum(axis=1)
+        share = reflect * seen
+        to_sea[i] = np.where(up > 0.0, 0.0, share).sum(axis=1)
+        at = np.clip(up, 0.0, 1.0) * last
+        j = np.minimum(at.astype(np.int64), last - 1)
+        f = at - j
+        upward = np.where(up > 0.0, share, 0.0)
+        to_sky[i] = (np.bincount((rows + j).ravel(), (upward * (1.0 - f)).ravel(), to_sky[i].size)
+                     + np.bincount((rows + j + 1).ravel(), (upward * f).ravel(), to_sky[i].size)
+                     ).reshape(ROUGH_ELEVATIONS, SKY_NODES)
+    return emissivity, to_sea, to_sky
 
 
 @lru_cache(maxsize=8)
-def rough_sea_lut(sea_l: float, air_l: float, log_clear: float, nodes: int = 48):
+def rough_sea_lut(sea_l: float, sky: SkyTable):
     """The sea's LWIR emissivity and reflected clear sky, averaged over the facets a
     pixel sees: (2, ROUGH_VARIANCES, ROUGH_ELEVATIONS) float64, [0] the effective
     emissivity, [1] the effective reflected clear-sky radiance (W m^-2 sr^-1), by
@@ -94,32 +129,15 @@ def rough_sea_lut(sea_l: float, air_l: float, log_clear: float, nodes: int = 48)
     Facet slopes are Cox & Munk's isotropic Gaussian (Gauss-Hermite quadrature); each
     facet counts by its area projected on the view (cos of its incidence over its
     normal's vertical, zero when it faces away), emits 1 - Fresnel(1.22 + 0.05i) and
-    reflects the sky in its mirror direction (a mirror ray going down meets the sea
-    again, which emits B(T_sea)). This is Masuda et al.'s (1988) rough-sea emissivity: it
-    stays high towards grazing views where a flat sea's drops, and it is what a pixel
-    covering many waves records (thesis ch. 6: emitted heat plus reflected sky).
+    reflects the clear sky seen from the sea, ``sky``, in its mirror direction (a mirror
+    ray going down meets the sea again, which emits B(T_sea)). This is Masuda et al.'s
+    (1988) rough-sea emissivity: it stays high towards grazing views where a flat sea's
+    drops, and it is what a pixel covering many waves records (thesis ch. 6: emitted
+    heat plus reflected sky).
     """
-    x, w = np.polynomial.hermite.hermgauss(nodes)
-    sx, sy = np.meshgrid(x, x, indexing="ij")
-    weight = (w[:, None] * w[None, :]).ravel() / math.pi
-    sx, sy = sx.ravel(), sy.ravel()
-    elevation = np.radians(np.linspace(0.0, 90.0, ROUGH_ELEVATIONS))[:, None]
-    d = np.stack([np.cos(elevation), np.zeros_like(elevation), np.sin(elevation)])  # (3, E, 1) looking down
-    out = np.empty((2, ROUGH_VARIANCES, ROUGH_ELEVATIONS))
-    for i, variance in enumerate(np.linspace(0.0, ROUGH_MAX_VARIANCE, ROUGH_VARIANCES)):
-        scale = math.sqrt(variance)  # per axis: variance / 2 = scale^2 / 2, the Hermite weight
-        gx, gy = scale * sx[None, :], scale * sy[None, :]
-        norm = np.sqrt(1.0 + gx * gx + gy * gy)
-        n = np.stack([-gx / norm, -gy / norm, -1.0 / norm])  # upward facet normals, (3, 1, N)
-        cos_i = -(d * n).sum(axis=0)  # (E, N)
-        seen = np.clip(cos_i, 0.0, None) * norm * weight[None, :]
-        seen[:, 0] += 1e-300  # never divide by zero at 0 deg
-        reflect = np.interp(np.clip(cos_i, 0.0, 1.0), np.linspace(0.0, 1.0, len(_WATER_LWIR_LUT)), _WATER_LWIR_LUT)
-        up = -(d[2] + 2.0 * cos_i * n[2])  # the mirror ray's sine elevation
-        sky = np.where(up > 0.0, clear_sky_radiance(up, air_l, log_clear), sea_l)
-        total = seen.sum(axis=1)
-        out[0, i] = ((1.0 - reflect) * seen).sum(axis=1) / total
-        out[1, i] = (reflect * sky * seen).sum(axis=1) / total
+    emissivity, to_sea, to_sky = _rough_sea_weights()
+    sky_l = sky.radiance_at(np.linspace(0.0, 1.0, SKY_NODES))  # the table itself where it is the sea level's
+    out = np.stack([emissivity, to_sky @ sky_l + to_sea * sea_l])
     out[:, :, 0] = out[:, :, 1]  # a ray along the surface: the limit
     return out
 
@@ -128,12 +146,12 @@ ROUGH_SINES = 1025  # the kernels' copy of the look-up: view elevations by their
 
 
 @lru_cache(maxsize=8)
-def rough_sea_lut_by_sine(sea_l: float, air_l: float, log_clear: float) -> np.ndarray:
+def rough_sea_lut_by_sine(sea_l: float, sky: SkyTable) -> np.ndarray:
     """:func:`rough_sea_lut` resampled to even steps of the view elevation's sine,
     (2, ROUGH_VARIANCES, ROUGH_SINES): the kernels index it by the incidence cosine
     directly (no arcsine a pixel). Near nadir the look-up is flat in elevation, so it is
     linear in the sine there; towards grazing a step of the sine is 0.06 deg."""
-    lut = rough_sea_lut(sea_l, air_l, log_clear)
+    lut = rough_sea_lut(sea_l, sky)
     elevation_deg = np.linspace(0.0, 90.0, ROUGH_ELEVATIONS)
     at = np.degrees(np.arcsin(np.linspace(0.0, 1.0, ROUGH_SINES)))
     out = np.empty((2, ROUGH_VARIANCES, ROUGH_SINES))
@@ -184,11 +202,12 @@ def _cloud_cover(rn, re, rd, base_n, base_e, cloud_tile, cloud_cell, cloud_heigh
 
 
 @njit(cache=True, inline="always")
-def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_tile, cloud_cell, cloud_height,
-                  cloud_threshold, cloud_fraction):
-    """LWIR sky radiance along a direction leaving the sea surface at (base_n, base_e):
-    the clear sky (:func:`clear_sky_radiance`) and the cloud base by their cover."""
-    clear = air_l * (1.0 - math.exp(log_clear / max(-rd, 0.02)))  # log_clear = log(1 - eps_zenith)
+def _sky_radiance(rn, re, rd, base_n, base_e, sky_l, sky_sine0, sky_step, cloud_l, cloud_tile, cloud_cell,
+                  cloud_height, cloud_threshold, cloud_fraction):
+    """LWIR sky radiance along a direction leaving (base_n, base_e): the clear sky seen
+    from there (``sky_l`` by the sine of the elevation from ``sky_sine0`` every
+    ``sky_step``, :class:`~seacam.sim.atmosphere.SkyTable`) and the cloud base by their cover."""
+    clear = sky_lookup(sky_l, sky_sine0, sky_step, -rd)
     cover = _cloud_cover(rn, re, rd, base_n, base_e, cloud_tile, cloud_cell, cloud_height, cloud_threshold,
                          cloud_fraction)
     return clear * (1.0 - cover) + cloud_l * cover
@@ -196,9 +215,11 @@ def _sky_radiance(rn, re, rd, base_n, base_e, log_clear, air_l, cloud_l, cloud_t
 
 @njit(cache=True, fastmath=SAFE_FASTMATH)
 def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, altitude, max_distance, fpx,
-           tiles, coarse, mips, mip_variances, cells, variances, slope_total, sea_l, log_clear, air_l, cloud_l, cloud_tile, cloud_cell,
-           cloud_height, cloud_threshold, cloud_fraction, path_tau, path_step, earth_radius, cloud_step):
-    """Per pixel: sky, or the sea seen through the air (the band's transmission
+           tiles, coarse, mips, mip_variances, cells, variances, slope_total, sea_l, sky_l, sky_sine0, sky_step, air_l,
+           cloud_l, cloud_tile, cloud_cell, cloud_height, cloud_threshold, cloud_fraction, path_tau, path_step,
+           earth_radius, cloud_step):
+    """Per pixel: sky (the clear sky seen from the camera, ``sky_l``), or the sea seen
+    through the air (the band's transmission
     ``path_tau`` tabulated every ``path_step`` m, :class:`~seacam.sim.atmosphere.LwirPath`,
     at the ray's range r to the curved sea of ``earth_radius``, the air's own radiance
     filling the rest). The sea's radiance is the average over the pixel's footprint: the
@@ -266,8 +287,8 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             cover_u = cover[u]
             sky = 0.0
             if cover_u < 1.0:
-                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, log_clear, air_l, cloud_l, cloud_tile,
-                                    cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
+                sky = _sky_radiance(dn[u], de[u], dd[u], cam_n, cam_e, sky_l, sky_sine0, sky_step, cloud_l,
+                                    cloud_tile, cloud_cell, cloud_height + altitude, cloud_threshold, cloud_fraction)
             if cover_u <= 0.0:
                 out[v, u] = sky
                 continue
@@ -317,7 +338,8 @@ class ThermalCamera:
 class ThermalRadiance:
     """A thermal frame before the camera: band radiance (H, W) float32, W m^-2 sr^-1, the
     labels, the posed camera, the objects' views and coverage, the horizon rows, the sea's
-    temperature (K) and radiance, the air's radiance and the air path."""
+    temperature (K) and radiance, the air's radiance, the air path, and the clear sky seen
+    from the camera and from the sea."""
 
     radiance: np.ndarray
     labels: np.ndarray
@@ -330,6 +352,8 @@ class ThermalRadiance:
     sea_radiance: float
     air_radiance: float
     path: LwirPath
+    sky_from_camera: SkyTable
+    sky_from_sea: SkyTable
 
 
 def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | None = None,
@@ -346,9 +370,12 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     t_sea = scene.sea.temperature_c + 273.15
     sea_l = float(np.interp(t_sea, _LUT_T, _LUT_L))
     t_air = scene.air_temperature_c + 273.15
-    air_l = float(np.interp(t_air, _LUT_T, _LUT_L))  # the sky's radiance at the horizon, the path's
+    air_l = float(np.interp(t_air, _LUT_T, _LUT_L))  # the path's emission
     clear_l = float(np.interp(scene.sky.clear_sky_temperature_c + 273.15, _LUT_T, _LUT_L))
-    log_clear = math.log(1.0 - min(clear_l / air_l, 0.999))  # the kernels take log(1 - eps)
+    radius = effective_radius_m(camera.radius_m, camera.refraction)
+    sky_sea = scene.lwir_sky(0.0, radius)  # what the waves reflect
+    # what the camera sees above the horizon (a frame near nadir has no sky: the sea's table)
+    sky_camera = sky_sea if geometry.all_sea else scene.lwir_sky(geometry.altitude_m, radius)
     cloud_l = float(np.interp(scene.sky.cloud_temperature_c + 273.15, _LUT_T, _LUT_L))
     if clouds is None:
         clouds = _cloud_tile(scene.seed)
@@ -356,12 +383,13 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
     radiance = np.empty((k.height, k.width), np.float32)
     path = scene.lwir_path
-    _shade(radiance, rough_sea_lut_by_sine(sea_l, air_l, log_clear), geometry.rays_coarse, float(geometry.step),
+    _shade(radiance, rough_sea_lut_by_sine(sea_l, sky_sea), geometry.rays_coarse, float(geometry.step),
            geometry.horizon_v, _sky_is_up(geometry), geometry.all_sea, float(camera.position_ned[0]),
            float(camera.position_ned[1]), geometry.altitude_m, max_distance, float(k.fy), tiles, coarse,
-           mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l, log_clear, air_l, cloud_l, clouds,
+           mips, mip_variances, cells, variances, unresolved_slope_variance(scene.sea.wind_speed_mps), sea_l,
+           sky_camera.radiance, sky_camera.sine0, sky_camera.step, air_l, cloud_l, clouds,
            scene.sky.cloud_cell_m / 20.0, scene.sky.cloud_height_m, threshold, float(np.clip(fraction, 0.0, 1.0)),
-           path.tau, path.step_m, effective_radius_m(camera.radius_m, camera.refraction), int(cloud_step_px))
+           path.tau, path.step_m, radius, int(cloud_step_px))
     labels = sea_labels(geometry)
     views = object_views(scene, camera, time_s, waves)
     views.sort(key=lambda view: -float(np.linalg.norm(view.foot_ned - camera.position_ned)))
@@ -375,7 +403,7 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
         coverage.append(composite(radiance, view, colours, k.width, k.height, labels, label, waves, camera))
     draw_land(scene, camera, radiance, labels, views, coverage, "thermal", radiance_of=band_radiance)  # hook: sim.coast
     return ThermalRadiance(radiance, labels, camera, time_s, views, coverage, geometry.horizon_v, t_sea, sea_l,
-                           air_l, path)
+                           air_l, path, sky_camera, sky_sea)
 
 
 def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
