@@ -33,8 +33,8 @@ vapour pressure (its self-broadening: the self part falls twice as fast as the v
 and temperature, plus the aerosol's; a ray's absorber amount is its equivalent range at
 the sea, u = int k(z(s)) / k(0) ds along the ray over the curved (effective) earth, so
 its band transmittance is the sea path's tau(u) (the continuum's spectral shape is the
-same at every height in Roberts' fit; the aerosol's differs but is under 1 % of k at a
-visibility over 10 km). The sky's radiance is the band form of Schwarzschild's solution:
+same at every height in Roberts' fit; the aerosol's differs: 5 % of k at a visibility
+of 10 km, 2 % at 30 km). The sky's radiance is the band form of Schwarzschild's solution:
 the sum over the ray's steps of B(T(z)) times the drop of tau(u) over the step; what the
 continuum leaves out of the band (the band edges' water lines, CO2, ozone) is one grey
 absorber mixed with the vapour (tau(u) exp(-beta u)), beta the one that gives the scene's
