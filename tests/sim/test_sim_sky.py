@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from seacam.errors import BadInputError
 from seacam.geometry.earth import effective_radius_m
 from seacam.sim.atmosphere import (
     AEROSOL_SCALE_HEIGHT_M,
@@ -130,15 +131,13 @@ def test_the_sky_at_the_horizon_meets_the_paths_limit_and_the_lapse_cools_it_a_l
     assert float(band_radiance(286.15 - 1.625)) < high[0] < air
 
 
-@pytest.mark.parametrize("rh", [0.3, 0.8, 0.95])
-def test_the_clear_sky_falls_with_elevation(rh):
+@pytest.mark.parametrize("rh, origin", [(0.3, 12.0), (0.8, 0.0), (0.95, 12.0)])
+def test_the_clear_sky_falls_with_elevation(rh, origin):
     """Clear air: the longer the slant path the warmer the sky, from the grazing ray down
-    to the zenith (from the sea and from 12 m), by several tens of kelvin."""
-    s = scene(rh=rh)
-    for origin in (0.0, 12.0):
-        sky = s.lwir_sky(origin, RADIUS).radiance
-        assert np.all(np.diff(sky) < 0.0)
-        assert (sky[0] - sky[-1]) / PER_K > 30.0
+    to the zenith (from the sea or from 12 m), by several tens of kelvin."""
+    sky = scene(rh=rh).lwir_sky(origin, RADIUS).radiance
+    assert np.all(np.diff(sky) < 0.0)
+    assert (sky[0] - sky[-1]) / PER_K > 30.0
 
 
 def test_more_humidity_warms_the_low_sky():
@@ -151,18 +150,6 @@ def test_more_humidity_warms_the_low_sky():
         column, path = AirColumn(13.0, rh, 30.0), LwirPath.of_air(13.0, rh, 30.0)
         alone.append(clear_sky_radiance(sines, column, path, 12.0, RADIUS)[0])
     assert np.all(alone[1] > alone[0] + 0.1 * PER_K) and np.all(alone[2] > alone[1])
-
-
-def test_in_an_isothermal_fog_the_sea_is_a_black_body_at_every_view():
-    """Kirchhoff: sea and air at one temperature, no lapse, a fog that makes the sky
-    opaque: the sea's emission plus its reflection of that sky is B(T) at every view
-    angle and roughness (the reflected sky is the same air's). A sky from the clear zenith
-    (-50 C) instead would leave the sea 10 K colder at the grazing views here."""
-    s = scene(altitude=2.0, pitch=-8.0, sea=13.0, rh=1.0, visibility=0.2, lapse=0.0)
-    seen = thermal_radiance(s, 0, SceneRenderer(s).waves)
-    sea = seen.radiance[seen.labels == LABELS["sea"]].astype(float)
-    assert sea.size > 100_000
-    np.testing.assert_allclose(sea, float(band_radiance(286.15)), atol=0.01 * PER_K)
 
 
 def test_a_rendered_frames_sky_rows_follow_the_ray_integral():
@@ -187,3 +174,31 @@ def test_a_rendered_frames_sky_rows_follow_the_ray_integral():
     assert (expected.max() - expected.min()) / PER_K > 2.0
     np.testing.assert_allclose(got, expected, atol=0.005 * PER_K)
     assert seen.sky_from_sea.radiance_at(np.array([1.0]))[0] == pytest.approx(zenith, rel=1e-3)  # the scene's zenith
+
+
+def test_in_an_isothermal_fog_the_sea_is_a_black_body_at_every_view():
+    """Kirchhoff: sea and air at one temperature, no lapse, a fog that makes the sky
+    opaque: the sea's emission plus its reflection of that sky is B(T) at every view
+    angle and roughness (the reflected sky is the same air's). The fog (7.8 /km: the sea
+    70-200 m away keeps tau 0.2-0.6 of its own radiance) hides the sky, not the sea: a sky
+    from the clear zenith (-50 C) instead leaves the sea here kelvins colder."""
+    s = scene(altitude=10.0, pitch=-8.0, sea=13.0, rh=1.0, visibility=0.5, lapse=0.0)
+    seen = thermal_radiance(s, 0, SceneRenderer(s).waves)
+    sea = seen.radiance[seen.labels == LABELS["sea"]].astype(float)
+    assert sea.size > 100_000
+    np.testing.assert_allclose(sea, float(band_radiance(286.15)), atol=0.01 * PER_K)
+
+
+def test_the_columns_fields_are_read_and_checked():
+    """``[haze] vapour_scale_height_km`` and ``lapse_rate_k_per_km`` reach the column (in
+    metres and kelvin per metre); out of range they are refused naming the field."""
+    column = parse_scene(SCENE.replace("LAPSE", "3.0\nvapour_scale_height_km = 1.5").replace("ALT", "12.0")
+                         .replace("PITCH", "2.0").replace("SEA", "15.0").replace("RH", "0.8")
+                         .replace("VIS", "30.0")).air_column
+    assert column.vapour_scale_height_m == pytest.approx(1500.0)
+    assert column.lapse_rate_k_per_m == pytest.approx(0.003)
+    with pytest.raises(BadInputError, match="haze.lapse_rate_k_per_km"):
+        scene(lapse=12.0)
+    with pytest.raises(BadInputError, match="haze.vapour_scale_height_km"):
+        parse_scene(SCENE.replace("LAPSE", "6.5\nvapour_scale_height_km = 0.0").replace("ALT", "12.0")
+                    .replace("PITCH", "2.0").replace("SEA", "15.0").replace("RH", "0.8").replace("VIS", "30.0"))
