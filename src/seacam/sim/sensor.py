@@ -120,40 +120,57 @@ _NOISE_BLOCK = 1024  # normals drawn a block at a time (8 KiB: stays in the L1 c
 
 
 @njit(cache=True)
-def _quantise_streamed(signal, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out):
+def _quantise_streamed(signal, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out, first=0, with_noise=True):
     """:func:`_quantise` with the noise drawn in the same pass, no 4-byte normal per value
-    written and read back. Value i's normal is a function of (seed, i) alone: the ziggurat
-    of SplitMix64's i-th output (its state seed + (i + 1) golden), which 99 % of draws
-    pass at once; the rest go on (wedge, tail, retries) with the stream seeded by that
-    output. So a block's draws carry no state from one to the next and its first loop has
-    no call or exit (a 4K RGB frame's 25 M values: 1.4 times the speed of one stream drawn
-    in order, and the same distribution)."""
+    written and read back; ``signal`` (and ``out``) hold the values ``first`` on of the
+    image (a row of the fused pass, :func:`_sensor_rows`). Value i's normal is a function
+    of (seed, i) alone: the ziggurat (Marsaglia & Tsang's, a 32-bit draw: the layer from
+    its low 7 bits, the position from its high 25) of half i % 2 of SplitMix64's
+    (i // 2)-th output (its state seed + (i // 2 + 1) golden), which 99 % of draws pass at
+    once; the rest go on (wedge, tail, retries) with the stream seeded by that output
+    and half. So a block's draws carry no state from one to the next and its first loops
+    have no call or exit, and one 64-bit mix serves two values."""
     read2 = noise_scale * noise_scale
     base = np.uint64(seed)
-    z = np.empty(_NOISE_BLOCK)
+    z = np.zeros(_NOISE_BLOCK)
+    halves = np.empty(_NOISE_BLOCK + 2, np.uint64)
+    low = np.uint64(0xFFFFFFFF)
     n = signal.shape[0]
     for start in range(0, n, _NOISE_BLOCK):
         m = min(_NOISE_BLOCK, n - start)
-        for j in range(m):  # the ziggurat's rectangles; NaN: go on below
-            bits = _mix64(base + np.uint64(start + j + 1) * _GOLDEN)
-            layer = bits & np.uint64(127)
-            hz = np.int64(bits >> np.uint64(32)) - 2147483648
-            z[j] = hz * zw[layer] if abs(hz) < zk[layer] else np.nan
-        for j in range(m):
+        i0 = first + start
+        pair0 = i0 >> 1
+        for p in range((i0 + m + 1) // 2 - pair0 if with_noise else 0):  # one mix, two 32-bit draws
+            bits = _mix64(base + np.uint64(pair0 + p + 1) * _GOLDEN)
+            halves[2 * p], halves[2 * p + 1] = bits & low, bits >> np.uint64(32)
+        # slices: every index below is a loop counter (no negative-index wrap to test: vectorised)
+        draws, values, counts = halves[i0 & 1:(i0 & 1) + m], signal[start:start + m], out[start:start + m]
+        for j in range(m if with_noise else 0):  # the ziggurat's rectangles; NaN: go on below
+            h = draws[j]
+            layer = h & np.uint64(127)
+            hz = np.int64(h & np.uint64(0xFFFFFF80)) - 2147483648
+            # through int32 to float: AVX2 converts those a vector at a time, not int64s
+            x = np.float64(np.int32(hz)) * zw[layer]
+            z[j] = x if abs(hz) < zk[layer] else np.nan
+        for j in range(m if with_noise else 0):
             if z[j] != z[j]:
-                bits = _mix64(base + np.uint64(start + j + 1) * _GOLDEN)
-                z[j] = _ziggurat(bits, bits, zk, zw, zf)[1]
+                h = draws[j]
+                # the 64-bit form _ziggurat reads (layer low, position high); its retries'
+                # stream from the output and the half
+                bits = ((h & np.uint64(0xFFFFFF80)) << np.uint64(32)) | (h & np.uint64(127))
+                state = _mix64(base + np.uint64(((i0 + j) >> 1) + 1) * _GOLDEN) + np.uint64((i0 + j) & 1)
+                z[j] = _ziggurat(bits, state, zk, zw, zf)[1]
         for j in range(m):
-            value = signal[start + j] * full_scale + 0.5
-            if shot_scale > 0.0 and signal[start + j] > 0.0:
-                value += z[j] * np.sqrt(read2 + signal[start + j] * shot_scale)
+            value = values[j] * full_scale + 0.5
+            if shot_scale > 0.0 and values[j] > 0.0:
+                value += z[j] * np.sqrt(read2 + values[j] * shot_scale)
             else:
                 value += z[j] * noise_scale
             if value < 0.0:
                 value = 0.0
             elif value > full_scale:
                 value = full_scale
-            out[start + j] = int(value)
+            counts[j] = int(value)
 
 
 @dataclass(frozen=True)
@@ -227,7 +244,33 @@ class SensorModel:
         image = np.asarray(image_float)
         if image.ndim not in (2, 3):
             raise BadInputError("image_float", f"must be (H, W) or (H, W, C), got {image.shape}")
-        work = image.astype(np.float32, copy=False)
+        noise_scale = self.noise_std * self.full_scale / 255.0
+        # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
+        shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
+        noisy = self.noise_std > 0 or self.full_well_e > 0
+        out = np.empty(image.shape, dtype=self.dtype)
+        if self.noise_draw == "stream":
+            seed = int(rng.integers(0, 2**63)) if noisy else 0
+            self._fused(image, motion_px, row_shift_px, seed, noisy, noise_scale, shot_scale, out)
+            return out
+        signal = np.ascontiguousarray(self.optics(image, motion_px, row_shift_px)).reshape(-1)
+        if noisy:
+            noise = rng.standard_normal(signal.size, dtype=np.float32)
+        else:
+            noise = np.zeros(1, dtype=np.float32)
+        _quantise(signal, noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
+        return out
+
+    def _gauss_size(self) -> int:
+        """The optics blur's kernel size: out to 3.5 sigma."""
+        return 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
+
+    def optics(self, image: np.ndarray, motion_px: np.ndarray | None = None,
+               row_shift_px: np.ndarray | None = None) -> np.ndarray:
+        """The linear stages of :meth:`apply` one after the other over the whole image, as
+        float32 (motion kernel, row shifts, Gaussian; borders mirrored). The "generator"
+        noise draw quantises this; the "stream" one runs the same stages fused by rows."""
+        work = np.asarray(image).astype(np.float32, copy=False)
         if motion_px is not None:
             kernel, anchor = motion_kernel(motion_px)
             if kernel.size > 1:
@@ -235,27 +278,28 @@ class SensorModel:
         if row_shift_px is not None:
             work = _shift_rows(work, np.asarray(row_shift_px, np.float32))
         if self.blur_sigma_px > 0:
-            # kernel out to 3.5 sigma; BORDER_REFLECT keeps the edges unbiased
-            size = 2 * int(np.ceil(3.5 * self.blur_sigma_px)) + 1
-            work = cv2.GaussianBlur(work, (size, size), self.blur_sigma_px,
-                                    borderType=cv2.BORDER_REFLECT)
-        out = np.empty(work.shape, dtype=self.dtype)
-        noise_scale = self.noise_std * self.full_scale / 255.0
-        # shot noise: Gaussian limit of Poisson, variance signal * full_well electrons -> grey levels^2
-        shot_scale = self.full_scale ** 2 / self.full_well_e if self.full_well_e > 0 else 0.0
-        signal = np.ascontiguousarray(work).reshape(-1)
-        noisy = self.noise_std > 0 or self.full_well_e > 0
-        if noisy and self.noise_draw == "stream":
-            seed = int(rng.integers(0, 2**63))
-            _quantise_streamed(signal, seed, float(self.full_scale), noise_scale, shot_scale, _ZIG_K, _ZIG_W,
-                               _ZIG_F, out.reshape(-1))
-            return out
-        if noisy:
-            noise = rng.standard_normal(work.size, dtype=np.float32)
-        else:
-            noise = np.zeros(1, dtype=np.float32)
-        _quantise(signal, noise, float(self.full_scale), noise_scale, shot_scale, out.reshape(-1))
-        return out
+            size = self._gauss_size()  # BORDER_REFLECT keeps the edges unbiased
+            work = cv2.GaussianBlur(work, (size, size), self.blur_sigma_px, borderType=cv2.BORDER_REFLECT)
+        return work
+
+    def _fused(self, image, motion_px, row_shift_px, seed, noisy, noise_scale, shot_scale, out):
+        """:meth:`optics` and the streamed noise and quantisation in one pass over the rows
+        (:func:`_sensor_rows`) into ``out``."""
+        work = np.ascontiguousarray(image, np.float32)
+        work = work.reshape(work.shape[0], work.shape[1], -1)
+        kernel, anchor = motion_kernel(motion_px) if motion_px is not None else (np.ones((1, 1), np.float32), (0, 0))
+        rows, cols = np.nonzero(kernel)  # row-major, the order cv2.filter2D sums them in
+        gauss = (cv2.getGaussianKernel(self._gauss_size(), self.blur_sigma_px, ktype=cv2.CV_32F).ravel()
+                 if self.blur_sigma_px > 0 else np.ones(1, np.float32))
+        shift = (np.ascontiguousarray(row_shift_px, np.float64).reshape(-1, 2) if row_shift_px is not None
+                 else np.zeros((0, 2)))
+        if len(shift) not in (0, work.shape[0]):
+            raise BadInputError("row_shift_px", f"must be ({work.shape[0]}, 2), got {np.shape(row_shift_px)}")
+        motion_dv, motion_du, motion_w = _groups_of_four(rows - anchor[1], cols - anchor[0], kernel[rows, cols])
+        r = len(gauss) // 2
+        _, gauss_du, gauss_w = _groups_of_four(np.zeros(len(gauss)), np.arange(-r, r + 1), gauss)
+        _sensor_rows(work, motion_dv, motion_du, motion_w, shift, gauss_du, gauss_w, seed, float(self.full_scale),
+                     noise_scale, shot_scale, noisy, _ZIG_K, _ZIG_W, _ZIG_F, out.reshape(work.shape[0], -1))
 
 
 def _shift_rows(image: np.ndarray, shift_px: np.ndarray) -> np.ndarray:
@@ -277,34 +321,165 @@ def _reflect(i, n):
 
 @njit(cache=True)
 def _shift_rows_kernel(image, shift, out):
-    """out[v, u] = image bilinear at (u + shift[v, 0], v + shift[v, 1]); one shift a row, so
-    its weights are the row's (a fraction of what a general remap costs): inside the row
-    the output is a fixed blend of four source values at one offset, a loop over the
-    row's values that the compiler vectorises; only the columns near the edges mirror."""
+    """out[v, u] = image bilinear at (u + shift[v, 0], v + shift[v, 1]) (:func:`_shift_row`
+    on the two source rows of each row)."""
     height, width, channels = image.shape
     for v in range(height):
         y = v + shift[v, 1]
         y0 = math.floor(y)
-        fy = np.float32(y - y0)
         i0, i1 = _reflect(int(y0), height), _reflect(int(y0) + 1, height)
-        x = shift[v, 0]
-        x0 = math.floor(x)
-        fx = np.float32(x - x0)
-        base = int(x0)
-        w00, w01 = (1 - fy) * (1 - fx), (1 - fy) * fx
-        w10, w11 = fy * (1 - fx), fy * fx
-        row0, row1, dst = image[i0].reshape(-1), image[i1].reshape(-1), out[v].reshape(-1)
-        # columns u whose source columns u + base and u + base + 1 both lie inside
-        lo, hi = min(max(-base, 0), width), min(max(width - 1 - base, 0), width)
-        offset = base * channels
-        for q in range(lo * channels, hi * channels):
-            dst[q] = (w00 * row0[q + offset] + w01 * row0[q + offset + channels]
-                      + w10 * row1[q + offset] + w11 * row1[q + offset + channels])
-        for u in list(range(0, lo)) + list(range(max(hi, lo), width)):
-            j0, j1 = _reflect(u + base, width), _reflect(u + base + 1, width)
-            for c in range(channels):
-                dst[u * channels + c] = (w00 * row0[j0 * channels + c] + w01 * row0[j1 * channels + c]
-                                         + w10 * row1[j0 * channels + c] + w11 * row1[j1 * channels + c])
+        _shift_row(image[i0].reshape(-1), image[i1].reshape(-1), shift[v, 0], y - y0, width, channels,
+                   out[v].reshape(-1))
+
+
+@njit(cache=True, inline="always")
+def _edge_columns(lo, hi, width):
+    """The columns outside [lo, hi) (those whose sources mirror at an edge)."""
+    edges = np.empty(lo + width - max(hi, lo), np.int64)
+    edges[:lo] = np.arange(lo)
+    edges[lo:] = np.arange(max(hi, lo), width)
+    return edges
+
+
+@njit(cache=True)
+def _shift_row(row0, row1, x, fy, width, channels, dst):
+    """dst[u] = bilinear at column u + x between two source rows (weights 1 - fy, fy),
+    mirrored at the edges: one shift a row, so its weights are the row's (a fraction of
+    what a general remap costs): inside the row the output is a fixed blend of four
+    source values at one offset, a loop the compiler vectorises; only the columns near
+    the edges mirror. Rows are flat (W * C,) float32."""
+    x0 = math.floor(x)
+    fx = np.float32(x - x0)
+    fy = np.float32(fy)
+    one = np.float32(1.0)
+    base = int(x0)
+    w00, w01 = (one - fy) * (one - fx), (one - fy) * fx
+    w10, w11 = fy * (one - fx), fy * fx
+    # columns u whose source columns u + base and u + base + 1 both lie inside
+    lo, hi = min(max(-base, 0), width), min(max(width - 1 - base, 0), width)
+    # slices, so that every index is a loop counter (no negative-index wrap to test: vectorised)
+    a, b = lo * channels + base * channels, hi * channels + base * channels
+    d = dst[lo * channels:hi * channels]
+    p00, p01, p10, p11 = row0[a:b], row0[a + channels:b + channels], row1[a:b], row1[a + channels:b + channels]
+    for q in range(d.shape[0]):
+        d[q] = w00 * p00[q] + w01 * p01[q] + w10 * p10[q] + w11 * p11[q]
+    for u in _edge_columns(lo, hi, width):
+        j0, j1 = _reflect(u + base, width), _reflect(u + base + 1, width)
+        for c in range(channels):
+            dst[u * channels + c] = (w00 * row0[j0 * channels + c] + w01 * row0[j1 * channels + c]
+                                     + w10 * row1[j0 * channels + c] + w11 * row1[j1 * channels + c])
+
+
+@njit(cache=True, inline="always")
+def _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst):
+    """:func:`_correlate4` at one column u, its sources mirrored."""
+    j0, j1 = _reflect(u + o0, width) * channels, _reflect(u + o1, width) * channels
+    j2, j3 = _reflect(u + o2, width) * channels, _reflect(u + o3, width) * channels
+    for c in range(channels):
+        dst[u * channels + c] += w0 * s0[j0 + c] + w1 * s1[j1 + c] + w2 * s2[j2 + c] + w3 * s3[j3 + c]
+
+
+@njit(cache=True)
+def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, dst):
+    """dst[u] += sum over four taps t of weights[t] * s_t[u + offsets[t]] along flat
+    (W * C,) rows, mirrored at the edges: four taps in one pass over the row (a pass
+    costs its memory traffic, not its arithmetic; unused taps have weight 0)."""
+    o0, o1, o2, o3 = offsets[0], offsets[1], offsets[2], offsets[3]
+    w0, w1, w2, w3 = weights[0], weights[1], weights[2], weights[3]
+    lo = min(max(max(-o0, -o1), max(max(-o2, -o3), 0)), width)  # columns whose sources all lie inside
+    hi = max(min(min(width - o0, width - o1), min(min(width - o2, width - o3), width)), lo)
+    n0, n1 = lo * channels, hi * channels
+    d = dst[n0:n1]  # slices, so that every index is the loop counter (no negative-index wrap: vectorised)
+    p0, p1 = s0[n0 + o0 * channels:n1 + o0 * channels], s1[n0 + o1 * channels:n1 + o1 * channels]
+    p2, p3 = s2[n0 + o2 * channels:n1 + o2 * channels], s3[n0 + o3 * channels:n1 + o3 * channels]
+    for q in range(d.shape[0]):
+        d[q] += w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
+    for u in range(lo):
+        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst)
+    for u in range(hi, width):
+        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst)
+
+
+def _groups_of_four(offsets_v, offsets_u, weights):
+    """Taps padded with zero weights to a multiple of four: (G, 4) row and column offsets
+    and weights for :func:`_correlate4`."""
+    n = -(-len(weights) // 4) * 4
+    pad = n - len(weights)
+    return (np.concatenate([offsets_v, np.zeros(pad)]).astype(np.int64).reshape(-1, 4),
+            np.concatenate([offsets_u, np.zeros(pad)]).astype(np.int64).reshape(-1, 4),
+            np.concatenate([weights, np.zeros(pad)]).astype(np.float32).reshape(-1, 4))
+
+
+@njit(cache=True)
+def _motion_row(image, y, taps_dv, taps_du, taps_w, rows, keys):
+    """Slot of ``rows`` holding row y (mirrored) of the image correlated with the motion
+    kernel (taps in groups of four: row and column offsets from the anchor, weights),
+    computed on a miss. ``keys`` says which row each slot holds: a collision only costs
+    a recomputation."""
+    height, width, channels = image.shape
+    slot = y % keys.shape[0]
+    if keys[slot] != y:
+        dst = rows[slot]
+        dst[:] = 0.0
+        for g in range(taps_w.shape[0]):
+            dv = taps_dv[g]
+            _correlate4(image[_reflect(y + dv[0], height)].reshape(-1), image[_reflect(y + dv[1], height)].reshape(-1),
+                        image[_reflect(y + dv[2], height)].reshape(-1), image[_reflect(y + dv[3], height)].reshape(-1),
+                        taps_du[g], taps_w[g], width, channels, dst)
+        keys[slot] = y
+    return slot
+
+
+@njit(cache=True)
+def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed, full_scale, noise_scale, shot_scale,
+                 with_noise, zk, zw, zf, out):
+    """The sensor's stages in one pass over the rows, as :meth:`SensorModel.apply` runs them
+    one after the other over the image (motion kernel, rolling-shutter row shifts, the
+    separable Gaussian, streamed noise and quantisation; every border mirrored as cv2's
+    BORDER_REFLECT): each output row from the few rows above and below it, kept in small
+    rings of rows that stay in the cache, so no stage writes a whole float image (a 4K RGB
+    frame's is 100 MB a stage). ``image`` (H, W, C) float32; ``shift`` (H, 2) or empty;
+    ``gauss`` the 2r + 1 taps (r = 0: none); ``out`` (H, W * C) integers."""
+    height, width, channels = image.shape
+    n = width * channels
+    r = -int(gauss_du[0, 0])
+    no_offsets = np.zeros(4, np.int64)
+    with_shift = shift.shape[0] == height
+    motion_rows = np.empty((2 * r + 8, n), np.float32)
+    motion_keys = np.full(2 * r + 8, -1, np.int64)
+    blurred = np.empty((2 * r + 1, n), np.float32)  # shifted rows blurred along the row
+    blurred_keys = np.full(2 * r + 1, -1, np.int64)
+    shifted = np.empty(n, np.float32)
+    column = np.empty(n, np.float32)
+    for v in range(height):
+        for i in range(2 * r + 1):
+            w = _reflect(v + i - r, height)
+            s = w % (2 * r + 1)
+            if blurred_keys[s] == w:
+                continue
+            if with_shift:
+                y = w + shift[w, 1]
+                y0 = math.floor(y)
+                a0 = _motion_row(image, _reflect(int(y0), height), taps_dv, taps_du, taps_w, motion_rows,
+                                 motion_keys)
+                a1 = _motion_row(image, _reflect(int(y0) + 1, height), taps_dv, taps_du, taps_w, motion_rows,
+                                 motion_keys)
+                _shift_row(motion_rows[a0], motion_rows[a1], shift[w, 0], y - y0, width, channels, shifted)
+            else:
+                shifted[:] = motion_rows[_motion_row(image, w, taps_dv, taps_du, taps_w, motion_rows, motion_keys)]
+            dst = blurred[s]
+            dst[:] = 0.0
+            for g in range(gauss_w.shape[0]):
+                _correlate4(shifted, shifted, shifted, shifted, gauss_du[g], gauss_w[g], width, channels, dst)
+            blurred_keys[s] = w
+        column[:] = 0.0
+        for g in range(gauss_w.shape[0]):  # down the column: the rows at offsets gauss_du from v
+            du = gauss_du[g]
+            _correlate4(blurred[_reflect(v + du[0], height) % (2 * r + 1)], blurred[_reflect(v + du[1], height) % (2 * r + 1)],
+                        blurred[_reflect(v + du[2], height) % (2 * r + 1)], blurred[_reflect(v + du[3], height) % (2 * r + 1)],
+                        no_offsets, gauss_w[g], width, channels, column)
+        _quantise_streamed(column, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out[v], v * n,
+                           with_noise)
 
 
 def motion_kernel(path_px: np.ndarray, oversample: int = 8) -> tuple[np.ndarray, tuple[int, int]]:
