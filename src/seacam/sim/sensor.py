@@ -438,8 +438,9 @@ def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed
     separable Gaussian, streamed noise and quantisation; every border mirrored as cv2's
     BORDER_REFLECT): each output row from the few rows above and below it, kept in small
     rings of rows that stay in the cache, so no stage writes a whole float image (a 4K RGB
-    frame's is 100 MB a stage). ``image`` (H, W, C) float32; ``shift`` (H, 2) or empty;
-    ``gauss`` the 2r + 1 taps (r = 0: none); ``out`` (H, W * C) integers."""
+    frame's is 100 MB a stage). ``image`` (H, W, C) float32; the motion kernel's and the
+    Gaussian's taps in groups of four (:func:`_groups_of_four`; the Gaussian's offsets
+    -r..r, r = 0: none); ``shift`` (H, 2) or empty; ``out`` (H, W * C) integers."""
     height, width, channels = image.shape
     n = width * channels
     r = -int(gauss_du[0, 0])
@@ -474,10 +475,9 @@ def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed
             blurred_keys[s] = w
         column[:] = 0.0
         for g in range(gauss_w.shape[0]):  # down the column: the rows at offsets gauss_du from v
-            du = gauss_du[g]
-            _correlate4(blurred[_reflect(v + du[0], height) % (2 * r + 1)], blurred[_reflect(v + du[1], height) % (2 * r + 1)],
-                        blurred[_reflect(v + du[2], height) % (2 * r + 1)], blurred[_reflect(v + du[3], height) % (2 * r + 1)],
-                        no_offsets, gauss_w[g], width, channels, column)
+            ring = [_reflect(v + dv, height) % (2 * r + 1) for dv in gauss_du[g]]
+            _correlate4(blurred[ring[0]], blurred[ring[1]], blurred[ring[2]], blurred[ring[3]], no_offsets,
+                        gauss_w[g], width, channels, column)
         _quantise_streamed(column, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out[v], v * n,
                            with_noise)
 
