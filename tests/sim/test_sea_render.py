@@ -210,17 +210,21 @@ def test_more_vibration_blurs_more_by_the_motion_during_the_exposure():
 
 # ---------------------------------------------------------------------------- thermal modes
 def _two_gaussian_fit(values, iterations=200):
-    """EM for a two-component Gaussian mixture: (weights, means, stds)."""
+    """EM for a two-component Gaussian mixture: (weights, means, stds). The raw values are
+    integers, so EM runs on the distinct values weighted by their counts (the same fit as
+    over every pixel, a few hundred values instead of ~10^5)."""
+    levels, counts = np.unique(values, return_counts=True)
+    share = counts / counts.sum()
     lo, hi = np.percentile(values, [25, 75])
     mean = np.array([lo, hi], float)
     std = np.array([values.std(), values.std()]) / 2 + 1e-6
     weight = np.array([0.5, 0.5])
     for _ in range(iterations):
-        density = weight / std * np.exp(-0.5 * ((values[:, None] - mean) / std) ** 2)
-        r = density / density.sum(axis=1, keepdims=True)
-        weight = r.mean(axis=0)
-        mean = (r * values[:, None]).sum(0) / r.sum(0)
-        std = np.sqrt((r * (values[:, None] - mean) ** 2).sum(0) / r.sum(0)) + 1e-6
+        density = weight / std * np.exp(-0.5 * ((levels[:, None] - mean) / std) ** 2)
+        r = share[:, None] * density / density.sum(axis=1, keepdims=True)
+        weight = r.sum(axis=0)
+        mean = (r * levels[:, None]).sum(0) / weight
+        std = np.sqrt((r * (levels[:, None] - mean) ** 2).sum(0) / weight) + 1e-6
     return weight, mean, std
 
 
