@@ -25,6 +25,78 @@ P_REACH, P_INV, P_TMODE, P_BAND, P_POTW, P_POTL = 21, 22, 23, 24, 25, 26
 N_PARAMS = 27
 
 
+# Cephes (S. L. Moshier) minimax coefficients of sin, cos on [-pi/4, pi/4] and of tan as
+# x + x^3 P(x^2) / Q(x^2) there; pi/4 split in three for the exact reduction (Cody-Waite)
+_SIN = (1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
+        -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1)
+_COS = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
+        2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2)
+_PIO4_1, _PIO4_2, _PIO4_3 = 7.85398125648498535156e-1, 3.77489470793079817668e-8, 2.69515142907905952645e-15
+_TAN_P = (-1.30936939181383777646e4, 1.15351664838587416140e6, -1.79565251976484877988e7)
+_TAN_Q = (1.36812963470692954678e4, -1.32089234440210967447e6, 2.50083801823357915839e7,
+          -5.38695755929454629881e7)
+QUARTER_PI = 0.25 * math.pi
+
+
+# no fast-math here: reassociating the three-part reduction would undo its precision
+@njit(cache=True)
+def sincos_nb(x):
+    """(sin x, cos x) with one range reduction, within 1 ulp of math.sin/math.cos (tested);
+    libm's for |x| >= 1e6, where the three-part reduction loses digits. The rollout needs
+    both of the course every step, and two libm calls were a quarter of its time."""
+    if not abs(x) < 1e6:
+        return math.sin(x), math.cos(x)
+    sign = 1.0
+    if x < 0.0:
+        x = -x
+        sign = -1.0
+    octant = int(x * (4.0 / math.pi))
+    y = float(octant)
+    if octant & 1:  # reduce to the nearest multiple of pi/4, |z| <= pi/4
+        octant += 1
+        y += 1.0
+    octant &= 7
+    z = ((x - y * _PIO4_1) - y * _PIO4_2) - y * _PIO4_3
+    zz = z * z
+    s = z + z * zz * (((((_SIN[0] * zz + _SIN[1]) * zz + _SIN[2]) * zz + _SIN[3]) * zz
+                       + _SIN[4]) * zz + _SIN[5])
+    c = 1.0 - 0.5 * zz + zz * zz * (((((_COS[0] * zz + _COS[1]) * zz + _COS[2]) * zz
+                                      + _COS[3]) * zz + _COS[4]) * zz + _COS[5])
+    if octant == 0:
+        return sign * s, c
+    if octant == 2:
+        return sign * c, -s
+    if octant == 4:
+        return -sign * s, -c
+    return -sign * c, s
+
+
+@njit(cache=True)
+def tan_nb(x):
+    """tan x, within 1 ulp of math.tan (tested); a rational function for |x| <= pi/4 (the
+    default roll limit), libm's beyond. About 4x cheaper than libm's tan here."""
+    if not abs(x) <= QUARTER_PI:
+        return math.tan(x)
+    z = x * x
+    return x + x * z * ((_TAN_P[0] * z + _TAN_P[1]) * z + _TAN_P[2]) / (
+        (((z + _TAN_Q[0]) * z + _TAN_Q[1]) * z + _TAN_Q[2]) * z + _TAN_Q[3])
+
+
+@njit(cache=True, fastmath=FAST)
+def step_sc(north, east, course, u_v, tan_phi, wind_speed, sin_wind_to, cos_wind_to, ts):
+    """:func:`step_nb` given tan(u_phi) and the sine and cosine of the wind's direction,
+    which the rollout computes once per control and once per solve."""
+    s, c = sincos_nb(course)
+    # sin/cos of (psi_w - chi) by angle addition
+    sw = sin_wind_to * c - cos_wind_to * s
+    cw = cos_wind_to * c + sin_wind_to * s
+    sin_crab = wind_speed / u_v * sw           # sin(chi - psi), from A.3
+    cos_crab = math.sqrt(1.0 - sin_crab * sin_crab)
+    v_g = u_v * cos_crab + wind_speed * cw     # A.2
+    course_rate = GRAVITY / v_g * tan_phi * cos_crab  # A.1, cos(chi - psi)
+    return north + ts * v_g * c, east + ts * v_g * s, course + ts * course_rate, v_g
+
+
 @njit(cache=True, fastmath=FAST)
 def step_nb(north, east, course, u_v, u_phi, wind_speed, wind_to, ts):
     """One forward-Euler step (A.4) of the coordinated turn in wind (A.1-A.3); scalars.
@@ -32,19 +104,11 @@ def step_nb(north, east, course, u_v, u_phi, wind_speed, wind_to, ts):
     Returns (north, east, course, ground_speed). The ground speed is the along-course
     sum of air and wind velocity, equal to A.2 since their cross-course parts cancel.
     """
-    c = math.cos(course)
-    s = math.sin(course)
-    # sin/cos of (psi_w - chi) by angle addition: one sincos per step
-    sw = math.sin(wind_to) * c - math.cos(wind_to) * s
-    cw = math.cos(wind_to) * c + math.sin(wind_to) * s
-    sin_crab = wind_speed / u_v * sw           # sin(chi - psi), from A.3
-    cos_crab = math.sqrt(1.0 - sin_crab * sin_crab)
-    v_g = u_v * cos_crab + wind_speed * cw     # A.2
-    course_rate = GRAVITY / v_g * math.tan(u_phi) * cos_crab  # A.1, cos(chi - psi)
-    return north + ts * v_g * c, east + ts * v_g * s, course + ts * course_rate, v_g
+    return step_sc(north, east, course, u_v, tan_nb(u_phi), wind_speed, math.sin(wind_to),
+                   math.cos(wind_to), ts)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, inline="always")
 def _cover_step(north, east, params, rewards, visited0, stamp, eval_id, log):
     """Reward of the cells newly covered at (north, east), marking them in ``stamp`` and
     appending their flat indices to ``log`` (``log[0]`` counts them; a log of size 1
@@ -82,7 +146,7 @@ def _cover_step(north, east, params, rewards, visited0, stamp, eval_id, log):
     return gained
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, inline="always")
 def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_idx, band):
     """F after section A.2: distance to the nearest cell unvisited at the start of the
     solve (not in y_0) whose reward is at least ``band`` x the highest such reward (band
@@ -112,7 +176,7 @@ def _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_phi, cand_id
     return math.sqrt(best2)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, inline="always")
 def _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_idx):
     """A.18: min over unvisited cells of distance / reward (0 if none is left).
 
@@ -136,7 +200,7 @@ def _terminal(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_lb2, cand_id
     return math.sqrt(best2)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True, fastmath=FAST, inline="always")
 def _potential_at(north, east, params, rewards, potential, log):
     """The reward potential left at (north, east): ``potential`` (the y_0-unvisited
     rewards smoothed by exp(-d^2 / 2L^2), at the cell centres) bilinearly interpolated
@@ -165,31 +229,64 @@ def _potential_at(north, east, params, rewards, potential, log):
 
 
 @njit(cache=True, fastmath=FAST)
-def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
-                  cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
-    """Cost of one control vector ``controls`` = (u_v0, u_phi0, u_v1, ...) (module doc)."""
+def _rollout_paths(positions, params, paths_ne):
+    """Positions (north, east) after each of the K steps of every row of ``positions``
+    (P, 2K) into ``paths_ne`` (P, K, 2). One rollout is a chain of dependent steps; the
+    rows are stepped side by side so that the CPU overlaps independent rollouts."""
+    n_rows = positions.shape[0]
     steps = int(params[P_K])
     ts = params[P_TS]
+    wind_speed = params[P_WS]
+    sin_wind_to = math.sin(params[P_WTO])
+    cos_wind_to = math.cos(params[P_WTO])
+    course = np.full(n_rows, params[P_X0C])
     north = params[P_X0N]
     east = params[P_X0E]
-    course = params[P_X0C]
+    for p in range(n_rows):
+        paths_ne[p, 0, 0] = north
+        paths_ne[p, 0, 1] = east
+    for k in range(steps):
+        for p in range(n_rows):
+            prev_n = paths_ne[p, max(k - 1, 0), 0] if k > 0 else north
+            prev_e = paths_ne[p, max(k - 1, 0), 1] if k > 0 else east
+            n, e, c, _ = step_sc(prev_n, prev_e, course[p], positions[p, 2 * k],
+                                 tan_nb(positions[p, 2 * k + 1]), wind_speed, sin_wind_to,
+                                 cos_wind_to, ts)
+            paths_ne[p, k, 0] = n
+            paths_ne[p, k, 1] = e
+            course[p] = c
+
+
+@njit(cache=True, fastmath=FAST, inline="always")
+def _path_cost(controls, path_ne, params, rewards, visited0, stamp, eval_id, others,
+               cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
+    """Cost (module doc) of one control vector ``controls`` = (u_v0, u_phi0, u_v1, ...)
+    whose positions after each step are ``path_ne`` (K, 2)."""
+    steps = int(params[P_K])
     prev_v = params[P_UV1]
     prev_phi = params[P_UPHI1]
-    r_c2 = params[P_RC] * params[P_RC]
+    r_c = params[P_RC]
+    r_c2 = r_c * r_c
+    weight_v = params[P_B]
+    weight_phi = params[P_C]
     collected = 0.0
     summed = 0.0
     smooth = 0.0
     penalty = 0.0
     n_others = others.shape[0]
+    north = params[P_X0N]
+    east = params[P_X0E]
     log[0] = 0
     for k in range(steps):
         u_v = controls[2 * k]
         u_phi = controls[2 * k + 1]
-        smooth += params[P_B] * (u_v - prev_v) ** 2 + params[P_C] * (u_phi - prev_phi) ** 2
+        dv = u_v - prev_v
+        dphi = u_phi - prev_phi
+        smooth += weight_v * dv * dv + weight_phi * dphi * dphi
         prev_v = u_v
         prev_phi = u_phi
-        north, east, course, _ = step_nb(north, east, course, u_v, u_phi,
-                                         params[P_WS], params[P_WTO], ts)
+        north = path_ne[k, 0]
+        east = path_ne[k, 1]
         collected += _cover_step(north, east, params, rewards, visited0, stamp, eval_id, log)
         summed += collected
         for j in range(n_others):
@@ -197,7 +294,7 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
             de = east - others[j, k, 1]
             d2 = dn * dn + de * de
             if d2 < r_c2:
-                penalty += 1.0 + (params[P_RC] - math.sqrt(d2)) / params[P_RC]
+                penalty += 1.0 + (r_c - math.sqrt(d2)) / r_c
     if params[P_TMODE] == 0.0:
         terminal = _terminal_max_reward(north, east, stamp, eval_id, cand_ne, cand_inv2, cand_idx,
                                         params[P_BAND])
@@ -210,14 +307,17 @@ def _rollout_cost(controls, params, rewards, visited0, stamp, eval_id, others,
             + params[P_PEN] * penalty)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _evaluate_many(positions, costs, params, rewards, visited0, stamp, counter, others,
                    cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
     """Costs of every row of ``positions`` (P, 2K) into ``costs`` (P,)."""
+    paths_ne = np.empty((positions.shape[0], int(params[P_K]), 2))
+    _rollout_paths(positions, params, paths_ne)
     for p in range(positions.shape[0]):
         counter[0] += 1
-        costs[p] = _rollout_cost(positions[p], params, rewards, visited0, stamp, counter[0],
-                                 others, cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log)
+        costs[p] = _path_cost(positions[p], paths_ne[p], params, rewards, visited0, stamp,
+                              counter[0], others, cand_ne, cand_inv2, cand_lb2, cand_idx,
+                              potential, log)
 
 
 @njit(cache=True)
@@ -298,14 +398,25 @@ def _plan_states(state0, controls, ts, wind_speed, wind_to):
 
 
 @njit(cache=True)
-def _uniform(state):
-    """xorshift64* -> float in [0, 1); ``state`` is a (1,) uint64 array."""
-    x = state[0]
+def _xorshift(x):
+    """One xorshift64* draw: (next state, float in [0, 1)); scalars, so that the state
+    stays in a register in the PSO's loops (through an array it was a chain of stores
+    and loads)."""
+    x = np.uint64(x)  # an int64 would shift in its sign
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)
     x ^= x >> np.uint64(27)
+    # the top 53 bits fit an int64 exactly, and int64 -> float is one instruction
+    top = np.int64((x * np.uint64(2685821657736338717)) >> np.uint64(11))
+    return x, float(top) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
+def _uniform(state):
+    """xorshift64* -> float in [0, 1); ``state`` is a (1,) uint64 array."""
+    x, value = _xorshift(state[0])
     state[0] = x
-    return float((x * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return value
 
 
 @njit(cache=True)
@@ -318,15 +429,6 @@ def _init_swarm(x, v, lo, hi, rng_state):
 
 
 @njit(cache=True)
-def _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others,
-                    cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log):
-    for p in range(x.shape[0]):
-        counter[0] += 1
-        costs[p] = _rollout_cost(x[p], params, rewards, visited0, stamp, counter[0], others,
-                                 cand_ne, cand_inv2, cand_lb2, cand_idx, potential, log)
-
-
-@njit(cache=True)
 def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state, costs,
              params, rewards, visited0, stamp, counter, others, cand_ne, cand_inv2, cand_lb2,
              cand_idx, potential, log):
@@ -335,11 +437,14 @@ def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state
     n_part, dims = x.shape
     for _ in range(n_iter):
         g = g_index[0]
+        state = rng_state[0]
         for p in range(n_part):
             for d in range(dims):
                 span = hi[d] - lo[d]
-                vel = (w * v[p, d] + c1 * _uniform(rng_state) * (best_x[p, d] - x[p, d])
-                       + c2 * _uniform(rng_state) * (best_x[g, d] - x[p, d]))
+                state, r1 = _xorshift(state)
+                state, r2 = _xorshift(state)
+                vel = (w * v[p, d] + c1 * r1 * (best_x[p, d] - x[p, d])
+                       + c2 * r2 * (best_x[g, d] - x[p, d]))
                 vel = min(max(vel, -span), span)
                 pos = x[p, d] + vel
                 if pos < lo[d]:
@@ -350,8 +455,9 @@ def _iterate(x, v, best_x, best_cost, g_index, n_iter, lo, hi, coeffs, rng_state
                     vel = 0.0
                 x[p, d] = pos
                 v[p, d] = vel
-        _evaluate_swarm(x, costs, params, rewards, visited0, stamp, counter, others, cand_ne,
-                        cand_inv2, cand_lb2, cand_idx, potential, log)
+        rng_state[0] = state
+        _evaluate_many(x, costs, params, rewards, visited0, stamp, counter, others, cand_ne,
+                       cand_inv2, cand_lb2, cand_idx, potential, log)
         for p in range(n_part):
             if costs[p] < best_cost[p]:
                 best_cost[p] = costs[p]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seacam.errors import BadInputError
-from seacam.search._kernels import _evaluate_swarm, _init_swarm, _iterate
+from seacam.search._kernels import _evaluate_many, _init_swarm, _iterate
 from seacam.search.cost import CostContext
 
 __all__ = ["PSOConfig", "PlanResult", "solve", "shift_warm_start"]
@@ -112,7 +112,7 @@ def solve(context: CostContext, bounds, config: PSOConfig, rng: np.random.Genera
         v[1:1 + len(seeds)] = 0.0
     costs = np.empty(n_part)
     ctx = context.kernel_args
-    _evaluate_swarm(x, costs, *ctx)
+    _evaluate_many(x, costs, *ctx)
     best_x = x.copy()
     best_cost = costs.copy()
     g_index = np.array([int(np.argmin(best_cost))], dtype=np.int64)
