@@ -98,6 +98,7 @@ def test_compare_prints_a_table(capsys):
     (["search", "pattern", "--kind", "spiral", "--out", "x.plan"], "--kind"),
     (["search", "compare", "--uavs", "a,b"], "--uavs"),
     (["search", "compare", "--baseline", "zigzag"], "--baseline"),
+    (["search", "simulate", "--lookahead-s", "-1"], "--lookahead-s"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, args, field):
     assert main(args) == 2
@@ -244,3 +245,27 @@ def test_simulate_a_person_in_the_water_drifting(capsys):
     assert report["drift_ne_mps"] == pytest.approx([leeway, 0.5 + leeway], abs=1e-12)
     assert main(["search", "simulate", "--target", "raft"]) == 2
     assert "--target" in capsys.readouterr().err
+
+
+def test_lookahead_option_reaches_the_planner(capsys, tmp_path, monkeypatch):
+    import seacam.cli.search as cli
+    import seacam.search.experiment as experiment
+
+    seen = []
+    run_mpc, run_missions = experiment.run_mpc, cli.run_missions
+
+    def spy_mpc(scenario, *args, **kwargs):
+        seen.append(scenario.planner.lookahead_s)
+        return run_mpc(scenario, *args, **kwargs)
+
+    def spy_missions(scenario, *args, **kwargs):
+        seen.append(scenario.planner.lookahead_s)
+        return run_missions(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(experiment, "run_mpc", spy_mpc)
+    monkeypatch.setattr(cli, "run_missions", spy_missions)
+    assert main(["search", "plan", "--kind", "mpc", *WHERE, *SMALL_AREA, *FAST, "--duration-min", "0.05",
+                 "--out", str(tmp_path / "p"), "--json", "--lookahead-s", "0"]) == 0
+    assert main(["search", "simulate", "--uavs", "1", "--duration-min", "0.05", *SMALL_AREA, *FAST, "--json",
+                 "--lookahead-s", "45"]) == 0
+    assert seen == [0.0, 45.0]  # the default, 120 s, is PlannerConfig's

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
 
@@ -210,6 +210,11 @@ class Flight:
     drift_particles: int
     drift_netcdf: Optional[Path]
     drift_offset_min: float
+    lookahead_s: float
+
+    def planned(self, scenario):
+        """``scenario`` with the planner's longer lookahead set to --lookahead-s."""
+        return replace(scenario, planner=replace(scenario.planner, lookahead_s=float(self.lookahead_s)))
 
     def wind_value(self):
         return _wind(self.wind_speed_mps, self.wind_from_deg, self.wind)
@@ -276,6 +281,10 @@ _FLIGHT_OPTIONS = {
     "drift_offset_min": opt.number_option(0.0, "--drift-offset-min",
                                           "Launch this many minutes after the start of the --drift-netcdf run.",
                                           0.0, 1_000_000.0),
+    "lookahead_s": opt.number_option(120.0, "--lookahead-s",
+                                     "MPC: seconds over which the swarm's plan is judged against the IAMSAR "
+                                     "pattern's continuation before it is flown (docs/search.md, departure 8); "
+                                     "0: the swarm's plan is always flown.", 0.0, 3600.0),
 }
 flight_options = opt.option_group("flight", Flight, _FLIGHT_OPTIONS)
 
@@ -608,6 +617,7 @@ def _mpc_routes(grid, sweep_, flight, uavs, seed, tolerance_m, side_m, datum):
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), uavs, flight.duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
                                   flight.limits(), drift_ne=drift.drift_ne, target=drift.particles)
+        scenario = flight.planned(scenario)
         result = run_mpc(scenario, uavs, 1, seed)[0]
     return track_routes(result, tolerance_m)
 
@@ -665,6 +675,7 @@ def simulate_cmd(
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations,
                                             time_budget_s=budget),
                                   flight.limits(), separation_m, delay_s, drift.drift_ne, drift.particles)
+        scenario = flight.planned(scenario)
     if centre is not None:
         lat, lon, datum_from = *centre, "the --poc-map GeoTIFF's centre"
     elif datum is not None:
@@ -818,6 +829,7 @@ def compare_cmd(
         scenario = setup.scenario(grid, sweep_, flight.wind_value(), max(counts), duration_min,
                                   PSOConfig(particles=flight.particles, iterations=flight.iterations),
                                   flight.limits(), drift_ne=drift.drift_ne, target=drift.particles)
+        scenario = flight.planned(scenario)
     settings = {**flight.settings(), "--seed": seed}
     in_process = workers is None and scheduler is None
     options = opt.batch_options(workers, scheduler, force, "search runs", progress=not in_process)
