@@ -86,7 +86,7 @@ def test_batched_costs_equal_the_reference_and_each_row_alone():
     grid = poc_eq_a19((14, 14), 100.0)
     centres = grid.cell_centres_ne()
     visited = (centres[..., 0] > 200.0) & (centres[..., 1] < -100.0)
-    steps, ts, wind = 8, 1.0, Wind(9.9, math.radians(45.0))
+    steps, ts, wind = 8, 1.0, Wind(9.9, math.radians(70.0))  # not 45: sin = cos there
     state0 = np.array([-150.0, 120.0, 0.4])
     others = np.zeros((1, steps, 2))
     others[0, :, 0] = np.linspace(-40.0, 60.0, steps)  # crossing ahead: some plans breach r_c
