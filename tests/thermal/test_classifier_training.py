@@ -1,6 +1,7 @@
 """Training and test-time options of the classifier: the eight-view average is exactly
 invariant to the chip's flips and quarter turns (and survives the ONNX export), and the
-balanced class weight moves a constant input's answer from the class prior to even odds."""
+balanced class weight moves a constant input's answer from the class prior to even odds, and
+the learning rate falls where the validation loss stops falling."""
 
 import numpy as np
 
@@ -48,3 +49,20 @@ def test_balanced_class_weight_gives_a_constant_input_even_odds():
         gaps[weight] = float(logits[0] - logits[1])
     assert abs(gaps["none"] - np.log(3.0)) < 0.35
     assert abs(gaps["balanced"]) < 0.35
+
+
+def test_learning_rate_falls_on_a_plateau_and_training_still_reaches_the_optimum():
+    # the constant input of the test above, 48 : 16: nothing to learn but the class shares,
+    # so the validation loss soon stops falling; the rate is cut by 0.3 each time it has
+    # not improved for 2 epochs. The best loss is still the entropy of the shares (the
+    # validation split is stratified: 9 : 3), the optimum of cross-entropy
+    chips = np.full((64, 24, 24), 100, np.uint8)
+    areas = np.ones(64)
+    labels = np.array([0] * 48 + [1] * 16)
+    base = dict(max_epochs=30, patience=30, batch_size=16, seed=2, dropout=0.0, augment=False, learning_rate=0.02)
+    entropy = -(0.75 * np.log(0.75) + 0.25 * np.log(0.25))
+    for lr_patience in (0, 2):
+        model = train(chips, areas, labels, ["common", "rare"], TrainSettings(**base, lr_patience=lr_patience))
+        assert abs(model.summary["val_loss"] - entropy) < 0.01
+        rate = model.summary["final_learning_rate"]
+        assert rate == 0.02 if lr_patience == 0 else rate < 0.02 * 0.3  # cut at least twice on the plateau

@@ -48,7 +48,10 @@ class TrainSettings:
     accident no longer decides; eight network passes a chip, so off by default for the live
     pipeline); ``class_weight``: "none", or "balanced" to weight each
     class's loss by the inverse of its share of the training split (a rare class is not
-    traded away for the common ones); ``seed``."""
+    traded away for the common ones); ``lr_patience``: 0 keeps the learning rate, else it
+    is multiplied by ``lr_factor`` after that many epochs without a better validation loss
+    (and again after as many more): Adam's steps shrink where the loss has stopped falling,
+    so training settles in fewer epochs than at one rate; ``seed``."""
 
     use_area: bool = True
     bits: int = 8
@@ -63,6 +66,8 @@ class TrainSettings:
     chip_scale: str = "dataset"
     average_views: bool = False
     class_weight: str = "none"
+    lr_patience: int = 0
+    lr_factor: float = 0.3
     seed: int = 0
 
     def __post_init__(self):
@@ -76,6 +81,9 @@ class TrainSettings:
             raise BadInputError("--chip-scale", f"must be 'dataset' or 'chip', got {self.chip_scale!r}")
         if self.class_weight not in ("none", "balanced"):
             raise BadInputError("--class-weight", f"must be 'none' or 'balanced', got {self.class_weight!r}")
+        if self.lr_patience < 0 or not 0.0 < self.lr_factor < 1.0:
+            raise BadInputError("--lr-patience", f"must be >= 0 with a factor in (0, 1), got {self.lr_patience}, "
+                                f"{self.lr_factor}")
         if self.patience < 1 or self.max_epochs < 1:
             raise BadInputError("--patience", "patience and max epochs must be >= 1")
 
@@ -89,19 +97,23 @@ def _net(classes: int, input_px: int, use_area: bool, dropout: float):
 
         def __init__(self):
             super().__init__()
-            self.features = nn.Sequential(nn.Conv2d(1, 30, 5), nn.ReLU(), nn.MaxPool2d(2),
-                                          nn.Conv2d(30, 15, 3), nn.ReLU(), nn.MaxPool2d(2), nn.Flatten())
+            # max-pool before ReLU: the same function (both are monotone, max(relu) =
+            # relu(max)) with the ReLU on a quarter of the values; the weights keep their names
+            self.features = nn.Sequential(nn.Conv2d(1, 30, 5), nn.MaxPool2d(2), nn.ReLU(),
+                                          nn.Conv2d(30, 15, 3), nn.MaxPool2d(2), nn.ReLU(), nn.Flatten())
             side = ((input_px - 4) // 2 - 2) // 2
             self.head = nn.Sequential(nn.Linear(15 * side * side + int(use_area), 128), nn.ReLU(), nn.Dropout(dropout),
                                       nn.Linear(128, 50), nn.ReLU(), nn.Dropout(dropout), nn.Linear(50, classes))
 
         def forward(self, chips, area):
-            flat = self.features(chips)
+            # channels-last: OpenCV-like (N, H, W, C) memory, where oneDNN's CPU convolutions
+            # and pooling run about twice as fast for these 1- and 30-channel layers
+            flat = self.features(chips.contiguous(memory_format=torch.channels_last))
             if use_area:
                 flat = torch.cat([flat, area], dim=1)
             return self.head(flat)
 
-    return ThermalNet()
+    return ThermalNet().to(memory_format=torch.channels_last)
 
 
 def _views(x):
@@ -258,7 +270,8 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
         loss_of = nn.CrossEntropyLoss(weight=weight)
 
         xv, av = torch.from_numpy(x[val_i]), torch.from_numpy(a[val_i])
-        best, best_state, best_epoch, epoch = math.inf, None, 0, 0
+        best, best_state, best_epoch, epoch, last_cut = math.inf, None, 0, 0, 0
+        learning_rate = settings.learning_rate
         for epoch in range(settings.max_epochs):
             net.train()
             order = rng.permutation(train_i)
@@ -280,10 +293,15 @@ def train(chips: np.ndarray, areas_m2: np.ndarray, labels: np.ndarray, classes: 
                 best_state = {k: v.clone() for k, v in net.state_dict().items()}
             elif epoch - best_epoch >= settings.patience:
                 break
+            elif settings.lr_patience and epoch - max(best_epoch, last_cut) >= settings.lr_patience:
+                learning_rate *= settings.lr_factor
+                last_cut = epoch
+                for group in optimiser.param_groups:
+                    group["lr"] = learning_rate
         net.load_state_dict(best_state)
         model.temperature = _fit_temperature(model.logits(raw[val_i], np.asarray(areas_m2)[val_i]), labels[val_i])
         val_p = model.probabilities(raw[val_i], np.asarray(areas_m2)[val_i])
-        model.summary = {"epochs": epoch + 1, "best_epoch": best_epoch + 1, "val_loss": best,
+        model.summary = {"epochs": epoch + 1, "best_epoch": best_epoch + 1, "val_loss": best, "final_learning_rate": learning_rate,
                          "val_accuracy": float(np.mean(val_p.argmax(axis=1) == labels[val_i])),
                          "train_count": int(len(train_i)), "val_count": int(len(val_i))}
     return model
@@ -348,12 +366,13 @@ def cross_validate(chips, areas_m2, labels, classes, groups, settings: TrainSett
     """k-fold cross-validation repeated ``runs`` times (6.3.3, 6.4): each run its own fold
     split and seeds. Returns the accuracies per run (mean over folds), their mean and
     standard deviation, the models' mean accuracy on their own validation splits (to
-    choose settings by, never the test folds), the summed confusion matrix, per-class recall and the ECE of the
-    calibrated test probabilities."""
+    choose settings by, never the test folds), each fold's accuracy and its model's best and
+    last epoch, the summed confusion matrix, per-class recall and the ECE of the calibrated
+    test probabilities."""
     labels = np.asarray(labels, int)
     n = len(classes)
     confusion = np.zeros((n, n), int)
-    run_accuracy, probabilities, truths, val_accuracy = [], [], [], []
+    run_accuracy, probabilities, truths, val_accuracy, epochs, every_fold = [], [], [], [], [], []
     for run in range(runs):
         fold_accuracy = []
         for k, test in enumerate(fold_indices(groups, folds, settings.seed + 1000 * run)):
@@ -364,15 +383,18 @@ def cross_validate(chips, areas_m2, labels, classes, groups, settings: TrainSett
             confusion += np.array(result["confusion"])
             fold_accuracy.append(result["accuracy"])
             val_accuracy.append(model.summary["val_accuracy"])
+            epochs.append((model.summary["best_epoch"], model.summary["epochs"]))
             probabilities.append(model.probabilities(chips[test], areas_m2[test]))
             truths.append(labels[test])
             if progress is not None:
                 progress(run, k, result["accuracy"])
         run_accuracy.append(float(np.mean(fold_accuracy)))
+        every_fold += fold_accuracy
     recall = {c: (float(confusion[i, i] / confusion[i].sum()) if confusion[i].sum() else None)
               for i, c in enumerate(classes)}
     return {"folds": folds, "runs": runs, "accuracy_runs": run_accuracy,
             "val_accuracy_mean": float(np.mean(val_accuracy)),
+            "fold_accuracy": every_fold, "best_epochs": [b for b, _ in epochs], "epochs": [e for _, e in epochs],
             "accuracy_mean": float(np.mean(run_accuracy)), "accuracy_std": float(np.std(run_accuracy)),
             "confusion": confusion.tolist(), "classes": list(classes), "recall": recall,
             "ece": expected_calibration_error(np.concatenate(probabilities), np.concatenate(truths)),
