@@ -32,7 +32,7 @@ from seacam.io.atomic import atomic_write_bytes, atomic_write_text
 from seacam.io.jsonfile import dumps_json
 from seacam.io.tables import csv_text, read_csv_rows
 
-__all__ = ["ChipConfig", "LabelRule", "auto_label", "chip_side_px", "cut_chip", "Dataset", "write_dataset",
+__all__ = ["ChipConfig", "LabelRule", "auto_label", "chip_side_px", "resolving_input_px", "cut_chip", "Dataset", "write_dataset",
            "read_dataset", "LABEL_COLUMNS", "FORMAT"]
 
 FORMAT = "seacam-thermal-chips/1"
@@ -75,6 +75,16 @@ def auto_label(area_m2: float, rule: LabelRule = LabelRule()) -> str:
 def chip_side_px(pixel_m: float, config: ChipConfig) -> int:
     """Side in frame pixels of the window covering the largest object and its margins."""
     return max(3, int(math.ceil((config.largest_object_m + 2.0 * config.margin_m) / pixel_m)))
+
+
+def resolving_input_px(config: ChipConfig, pixel_m: float) -> int:
+    """The ``input_px`` at which a chip's pixel is no larger than a camera ground pixel of
+    ``pixel_m`` metres: ``ceil((largest_object_m + 2 margin_m) / pixel_m)``. An object seen
+    through pixels of that size (or coarser) keeps every one of them in its chip; finer
+    ones are averaged down (INTER_AREA)."""
+    if not pixel_m > 0:
+        raise BadInputError("pixel_m", f"must be > 0, got {pixel_m}")
+    return int(math.ceil((config.largest_object_m + 2.0 * config.margin_m) / pixel_m - 1e-9))
 
 
 def cut_chip(image: np.ndarray, centre_px, side_px: int, input_px: int) -> np.ndarray:
