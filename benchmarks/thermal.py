@@ -8,7 +8,8 @@ a gradient-boosting baseline on hand-made chip features, same folds, same run.
     python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR] [--hituav-only]
 
 ``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
-variants 1), at most 30 epochs with patience 8 instead of 500 and 50. The flight is
+variants 1), at most 30 epochs with patience 8 instead of 500 and 50 (HIT-UAV: 60 and 10,
+where its falling learning rate settles within them). The flight is
 rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the objects
 (about a tenth of the frames, ``seacam.thermal.simdata.render_windows``), into ``--work``
 (kept: a second run renders nothing); ``--sim`` takes rendered sequences instead
@@ -20,7 +21,7 @@ accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (64
 detection + classification + tracking, one core; pipeline_cpu_fps by CPU time),
 contrast_area_accuracy_8bit/16bit (gradient boosting on peak contrast and area alone),
 hituav_cv_accuracy, hituav_baseline_accuracy (and hituav_recall, hituav_confusion, hituav_ece,
-hituav_cpu_s), ece, the validation accuracies. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
+hituav_cpu_s, hituav_input_px, each fold's accuracy and best/last epoch), ece, the validation accuracies. Thesis: 92.5% (area), 92.0% (no area), 92.1% (16 bit).
 """
 
 import os
@@ -102,31 +103,43 @@ def sim_dataset(flights, work: Path, config: PipelineConfig, spec) -> dict:
 
 
 # HIT-UAV's chips: an 8 m window (cars, not buses, are the largest objects: 6 m with 1 m
-# each side) at 32 px, 0.25 m a pixel: a person is ~2 px across, where the camera's own
-# ground pixel is 0.08-0.17 m (nadir, 60-130 m, 13 mm lens). 48 px (0.17 m) is the next
-# thing to measure (docs/thermal.md); it was not finished in the time this round had
-HITUAV_CHIPS = dict(largest_object_m=6.0, margin_m=1.0, input_px=32)
+# each side), resampled to the side at which a chip's pixel is the median chip's ground
+# pixel (importer.coco_ground_pixels_m, chips.resolving_input_px): half the chips keep
+# every camera pixel, the other half (higher, more oblique) are averaged down. 0.161 m
+# with the 13 mm lens: 50 px. At 32 px (0.25 m) a person was ~2 px across; the finest
+# ground pixel (0.073 m, 60 m nadir) would need 110 px, ~5 times a 50-px chip's training
+# time, more than the quick run can spend (docs/thermal.md)
+HITUAV_CHIPS = dict(largest_object_m=6.0, margin_m=1.0)
 # the view average: chosen on the validation splits (docs/thermal.md); off for the live
 # pipeline's simulator model, where it would cost eight network passes a chip
 HITUAV_TRAIN = dict(average_views=True)
+# Adam at 3e-3, cut by 0.3 after 4 epochs without a better validation loss: at one rate of
+# 1e-3 the quick run's best epoch was its last (27-30 of 30) in every fold; chosen on fold
+# 1's validation split (docs/thermal.md). --quick: at most 60 epochs, patience 10 (the
+# full run 500 and 50), so that the best epoch comes well before the last
+HITUAV_TRAIN = dict(HITUAV_TRAIN, learning_rate=3e-3, lr_patience=4)
+HITUAV_QUICK = dict(max_epochs=60, patience=10)
 
 
 def hituav_dataset(work: Path) -> Path:
     folder = work / "hituav-dataset"  # rebuilt each run: it follows the importer
     shutil.rmtree(folder, ignore_errors=True)
-    from seacam.io.poses import POSE_COLUMNS
+    from seacam.io.poses import POSE_COLUMNS, read_pose_table
     from seacam.io.tables import csv_text
+    from seacam.thermal.chips import ChipConfig, resolving_input_px
+    from seacam.thermal.importer import coco_ground_pixels_m
 
     names = sorted(p.name for p in (HITUAV / "images").iterdir())
     poses = work / "hituav-poses.csv"
     poses.write_text(csv_text(POSE_COLUMNS, hituav_pose_rows(names, 45.75, 126.63)))
-    from seacam.io.poses import read_pose_table
-    from seacam.thermal.chips import ChipConfig
-
+    table = read_pose_table(poses)
+    spec = load_camera(ROOT / "benchmarks" / "cameras" / "dji-zenmuse-xt2-13mm.toml")
+    pixel_m = float(np.median(coco_ground_pixels_m(HITUAV / "val.json", HITUAV / "images", table, spec)))
     config = ChipConfig(**HITUAV_CHIPS)
-    rows, chips, classes = import_coco(HITUAV / "val.json", HITUAV / "images", read_pose_table(poses),
-                                       load_camera(ROOT / "benchmarks" / "cameras" / "dji-zenmuse-xt2-13mm.toml"),
-                                       config)
+    config = ChipConfig(**HITUAV_CHIPS, input_px=resolving_input_px(config, pixel_m))
+    log(f"HIT-UAV: median ground pixel {pixel_m:.3f} m, chips of {config.input_px} px over "
+        f"{config.largest_object_m + 2 * config.margin_m:g} m")
+    rows, chips, classes = import_coco(HITUAV / "val.json", HITUAV / "images", table, spec, config)
     write_dataset(folder, rows, chips, None, chip_meta(config, classes, "HIT-UAV val (Suo et al. 2023, CC BY 4.0)"))
     return folder
 
@@ -185,18 +198,20 @@ def contrast_cv(data, folds: int, seed: int) -> dict:
     return result
 
 
-def hituav_part(work: Path, settings: TrainSettings, folds: int) -> dict:
+def hituav_part(work: Path, settings: TrainSettings, folds: int, quick: bool) -> dict:
     """The real HIT-UAV chips: the CNN in ``folds``-fold cross-validation (one run, folds by
     image) and the gradient-boosting baseline on the same folds; the JSON's hituav_ fields."""
     hituav = read_dataset(hituav_dataset(work))
+    training = {**HITUAV_TRAIN, **(HITUAV_QUICK if quick else {})}
     log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}, "
-        f"chips {HITUAV_CHIPS}, training {HITUAV_TRAIN}")
+        f"chips {HITUAV_CHIPS}, training {training}")
     start = time.process_time()
     h_cv = cross_validate(hituav.chips8, hituav.areas_m2, hituav.labels, hituav.classes, hituav.groups,
-                          replace(settings, **HITUAV_TRAIN), folds, 1,
+                          replace(settings, **training), folds, 1,
                           lambda r, k, a: log(f"  HIT-UAV fold {k + 1}: {a:.3f}"))
     cpu = time.process_time() - start
-    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f} (validation {h_cv['val_accuracy_mean']:.4f}, {cpu:.0f} s CPU), "
+    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f} (validation {h_cv['val_accuracy_mean']:.4f}, {cpu:.0f} s CPU, "
+        f"best epoch {h_cv['best_epochs']} of {h_cv['epochs']}), "
         f"recall {h_cv['recall']}, confusion {h_cv['confusion']}")
     try:
         baseline = baseline_cv(hituav, folds, settings.seed)
@@ -207,7 +222,8 @@ def hituav_part(work: Path, settings: TrainSettings, folds: int) -> dict:
     return {"hituav_cv_accuracy": h_cv["accuracy_mean"], "hituav_baseline_accuracy": baseline,
             "hituav_ece": h_cv["ece"], "hituav_val_accuracy": h_cv["val_accuracy_mean"],
             "hituav_recall": h_cv["recall"], "hituav_confusion": h_cv["confusion"], "hituav_classes": h_cv["classes"],
-            "hituav_cpu_s": cpu, "hituav_input_px": HITUAV_CHIPS["input_px"], **{f"hituav_{k}": v
+            "hituav_best_epochs": h_cv["best_epochs"], "hituav_epochs": h_cv["epochs"],
+            "hituav_fold_accuracy": h_cv["fold_accuracy"], "hituav_cpu_s": cpu, "hituav_input_px": int(hituav.chips8.shape[1]), **{f"hituav_{k}": v
                                                                                  for k, v in HITUAV_TRAIN.items()}}
 
 
@@ -270,7 +286,7 @@ def main() -> None:
     if args.quick:
         settings = replace(settings, max_epochs=30, patience=8)
     if args.hituav_only:
-        figures = hituav_part(work, settings, folds)
+        figures = hituav_part(work, settings, folds, args.quick)
         print(json.dumps({**figures, "quick": args.quick, "max_epochs": settings.max_epochs,
                           "patience": settings.patience, "seconds": time.perf_counter() - began}))
         return
@@ -307,7 +323,7 @@ def main() -> None:
     brightness = contrast_cv(data, folds, settings.seed)
     log(f"peak contrast + area alone (gradient boosting): 8 bit {brightness[8]:.4f}, 16 bit {brightness[16]:.4f}")
 
-    hituav = hituav_part(work, settings, folds)
+    hituav = hituav_part(work, settings, folds, args.quick)
     recall = {c: stats["found"].get(c, 0) / n for c, n in stats["total"].items() if n}
     found_all = sum(stats["found"].values()) / max(1, sum(stats["total"].values()))
     person = "person" if "person" in data.classes else data.classes[0]

@@ -59,7 +59,7 @@ def test_learning_rate_falls_on_a_plateau_and_training_still_reaches_the_optimum
     chips = np.full((64, 24, 24), 100, np.uint8)
     areas = np.ones(64)
     labels = np.array([0] * 48 + [1] * 16)
-    base = dict(max_epochs=30, patience=30, batch_size=16, seed=2, dropout=0.0, augment=False, learning_rate=0.02)
+    base = dict(max_epochs=15, patience=15, batch_size=16, seed=2, dropout=0.0, augment=False, learning_rate=0.02)
     entropy = -(0.75 * np.log(0.75) + 0.25 * np.log(0.25))
     for lr_patience in (0, 2):
         model = train(chips, areas, labels, ["common", "rare"], TrainSettings(**base, lr_patience=lr_patience))
