@@ -224,7 +224,7 @@ def hituav_part(work: Path, settings: TrainSettings, folds: int, quick: bool) ->
             "hituav_recall": h_cv["recall"], "hituav_confusion": h_cv["confusion"], "hituav_classes": h_cv["classes"],
             "hituav_best_epochs": h_cv["best_epochs"], "hituav_epochs": h_cv["epochs"],
             "hituav_fold_accuracy": h_cv["fold_accuracy"], "hituav_cpu_s": cpu, "hituav_input_px": int(hituav.chips8.shape[1]), **{f"hituav_{k}": v
-                                                                                 for k, v in HITUAV_TRAIN.items()}}
+                                                                                 for k, v in training.items()}}
 
 
 def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
