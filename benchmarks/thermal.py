@@ -211,28 +211,34 @@ def hituav_part(work: Path, settings: TrainSettings, folds: int) -> dict:
                                                                                  for k, v in HITUAV_TRAIN.items()}}
 
 
-def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
-    """Frames per second of pose -> camera, detection, chips, classification and tracking,
-    frames in memory: (wall clock, CPU time of this process). The model runs as the live
-    pipeline runs it: saved, and its ONNX export loaded by ``live_classifier``."""
+def pipeline_inputs(folders, model, n: int) -> dict:
+    """The first ``n`` frames of ``folders`` in memory with their poses and 16 -> 8 bit
+    mapping, and the model as the live pipeline runs it: saved, and its ONNX export
+    loaded by ``live_classifier``."""
     import tempfile
 
     from seacam.thermal.classifier import save_model
     from seacam.thermal.pipeline import live_classifier
 
     frames = [f for folder in folders for f in sim_frames(Path(folder)) if f.path.with_suffix(".json").is_file()][:n]
-    poses = table_of(truth_pose_rows(frames))
     images = [load_thermal(f) for f in frames]
-    norm = normalisation_of(iter(images))
     with tempfile.TemporaryDirectory() as folder:
         save_model(model, Path(folder))
         classifier = live_classifier(Path(folder))
+    return {"frames": frames, "images": images, "poses": table_of(truth_pose_rows(frames)),
+            "norm": normalisation_of(iter(images)), "classifier": classifier}
+
+
+def run_pipeline(inputs: dict, config: PipelineConfig, spec) -> list[dict]:
+    """Pose -> camera, detection, chips, classification and tracking through the frames
+    of :func:`pipeline_inputs`, a new background model: the tracks."""
+    classifier, poses = inputs["classifier"], inputs["poses"]
     detector = Detector(config.detector)
-    start, cpu = time.perf_counter(), time.process_time()
     records = []
-    for f, image in zip(frames, images):
+    for f, image in zip(inputs["frames"], inputs["images"]):
         pose = poses.for_frame(f.name)
-        objects, _, _ = frame_objects(detector, image, norm, camera_from_pose(spec, pose), config.chips, (8,))
+        objects, _, _ = frame_objects(detector, image, inputs["norm"], camera_from_pose(spec, pose), config.chips,
+                                      (8,))
         if objects:
             p = classifier.probabilities(np.stack([o["chip8"] for o in objects]),
                                          np.array([o["geometry"].area_m2 for o in objects]))
@@ -240,8 +246,133 @@ def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[
                 records.append({"frame": f.name, "time_s": pose.time_s,
                                 "lat_deg": o["geometry"].lat_deg, "lon_deg": o["geometry"].lon_deg,
                                 **{f"p_{c}": float(x) for c, x in zip(classifier.classes, q)}})
-    track(records, classifier.classes, config)
-    return len(frames) / (time.perf_counter() - start), len(frames) / (time.process_time() - cpu)
+    return track(records, classifier.classes, config)
+
+
+def pipeline_fps(folders, model, config: PipelineConfig, spec, n: int) -> tuple[float, float]:
+    """Frames per second of :func:`run_pipeline` over the first ``n`` frames of
+    ``folders``, frames in memory: (wall clock, CPU time of this process)."""
+    inputs = pipeline_inputs(folders, model, n)
+    start, cpu = time.perf_counter(), time.process_time()
+    run_pipeline(inputs, config, spec)
+    return len(inputs["frames"]) / (time.perf_counter() - start), len(inputs["frames"]) / (time.process_time() - cpu)
+
+
+# the per-stage table: (stage, the profiled functions whose time it is). Python functions
+# count with what they call (cumulative), OpenCV's and numpy's own calls by themselves
+PROFILE_STAGES = [
+    ("pose -> camera", [("poses.py", "for_frame"), ("poses.py", "camera_from_pose")]),
+    ("16 -> 8 bit", [("frames.py", "to_8bit")]),
+    ("FFC check (median)", [("detect.py", "_median_u8")]),
+    ("flatten (sea pattern)", [("detect.py", "flatten")]),
+    ("GMM learn+search", [("detect.py", "_apply")]),
+    ("GMM restart", [("detect.py", "_restart")]),
+    ("noise estimate", [("detect.py", "_centre_and_mad_u8")]),
+    ("morphology", [("~", "cv2.morphologyEx"), ("~", "cv2.threshold")]),
+    ("components + boundary", [("detect.py", "_blobs")]),
+    ("geometry", [("objects.py", "objects_geometry")]),
+    ("chips", [("chips.py", "cut_chip"), ("chips.py", "chip_side_px")]),
+    ("ONNX classification", [("classifier.py", "probabilities")]),
+    ("tracking", [("pipeline.py", "track")]),
+]
+
+
+def pipeline_profile(folders, model, config: PipelineConfig, spec, n: int) -> dict:
+    """CPU milliseconds a frame of each stage of :func:`run_pipeline` (cProfile with the
+    process's CPU clock; the profiler's own cost inflates the many small Python calls, so
+    the table ranks the stages and the fps runs give the speed). "components +
+    boundary" is ``_blobs`` less the noise estimate and the morphology it calls."""
+    import cProfile
+    import pstats
+
+    inputs = pipeline_inputs(folders, model, n)
+    profiler = cProfile.Profile(time.process_time)
+    profiler.runcall(run_pipeline, inputs, config, spec)
+    stats = pstats.Stats(profiler).stats
+    frames = len(inputs["frames"])
+
+    def seconds(where, name):
+        total = 0.0
+        for (path, _, function), (_, _, own, cumulative, _) in stats.items():
+            if path.endswith(where) and (name in function if path == "~" else function == name):
+                total += own if path == "~" else cumulative
+        return total
+
+    table = {stage: 1000.0 * sum(seconds(w, f) for w, f in parts) / frames for stage, parts in PROFILE_STAGES}
+    table["components + boundary"] -= table["noise estimate"] + table["morphology"]
+    table["total (profiled)"] = 1000.0 * sum(s[2] for s in stats.values()) / frames
+    log("stage                       CPU ms a frame (cProfile)")
+    for stage, ms in table.items():
+        log(f"  {stage:26s} {ms:7.3f}")
+    return table
+
+
+def pipeline_flight(seed: int, frames: int, n: int, work: Path) -> list[Path]:
+    """The first passes of flight ``seed`` (of ``frames`` frames) holding at least ``n``
+    frames, rendered into the folder the full run renders the flight into (frames there
+    are kept; the passes' windows are kept beside them in windows.json)."""
+    scene = load_scene("thermal-flight")
+    folder = work / f"flight-{seed}-{frames}"
+    cache = folder / "windows.json"
+    if cache.is_file():
+        windows = [tuple(w) for w in json.loads(cache.read_text())]
+    else:
+        windows = view_windows(scene, frames)
+        folder.mkdir(parents=True, exist_ok=True)
+        cache.write_text(json.dumps(windows))
+    taken, count = [], 0
+    for first, last in windows:
+        if count >= n:
+            break
+        taken.append((first, last))
+        count += last - first + 1
+    start = time.process_time()
+    passes = render_windows(scene, seed, taken, folder)
+    log(f"seed {seed}: the first {len(taken)} passes, {count} frames ({time.process_time() - start:.0f} s CPU to render)")
+    return passes
+
+
+def pipeline_only(args, config: PipelineConfig, spec, settings: TrainSettings) -> dict:
+    """``pipeline_fps`` alone: the first ``--pipeline-frames`` frames of the first seed's
+    flight, a model trained (the --quick settings) on their labelled detections, then the
+    live pipeline timed ``--repeats`` times; ``--profile`` adds a per-stage CPU table."""
+    passes = pipeline_flight(args.seeds[0], args.frames, args.pipeline_frames, Path(args.work))
+    frames = [f for p in passes for f in sim_frames(p) if f.path.with_suffix(".json").is_file()]
+    norm = normalisation_of(load_thermal(f) for f in frames)
+    rows, chips, found, total, false = [], [], {}, {}, 0
+    for p in passes:
+        sequence = [f for f in sim_frames(p) if f.path.with_suffix(".json").is_file()]
+        result = labelled_objects(sequence, table_of(truth_pose_rows(sequence)), spec, norm, config)
+        rows += result["rows"]
+        chips += result["chips8"]
+        for c, k in result["total"].items():
+            total[c] = total.get(c, 0) + k
+            found[c] = found.get(c, 0) + result["found"].get(c, 0)
+        false += result["false"]
+    log(f"{len(frames)} frames: found {found} of {total}, {false} detections on no object")
+    if args.model:
+        from seacam.thermal.classifier import load_model
+
+        model = load_model(Path(args.model))
+        log(f"model: {args.model} {model.classes}")
+    else:
+        classes = [c for c in SIM_CLASSES if any(r["label"] == c for r in rows)]
+        start = time.process_time()
+        model = train(np.stack(chips), np.array([r["area_m2"] for r in rows]),
+                      np.array([classes.index(r["label"]) for r in rows]), classes,
+                      replace(settings, max_epochs=30, patience=8))
+        log(f"model: {len(rows)} chips {classes}, trained in {time.process_time() - start:.0f} s CPU")
+    runs = [pipeline_fps(passes, model, config, spec, args.pipeline_frames) for _ in range(args.repeats)]
+    for wall, cpu in runs:
+        log(f"pipeline: {wall:.1f} frames/s wall clock, {cpu:.1f} frames/s of CPU time")
+    figures = {"pipeline_fps": float(np.median([r[0] for r in runs])),
+               "pipeline_cpu_fps": float(np.median([r[1] for r in runs])),
+               "pipeline_cpu_fps_runs": [r[1] for r in runs], "pipeline_frames": min(len(frames), args.pipeline_frames),
+               "detection_found": sum(found.values()), "detection_total": sum(total.values()),
+               "detection_false": false}
+    if args.profile:
+        figures["stage_cpu_ms_per_frame"] = pipeline_profile(passes, model, config, spec, args.pipeline_frames)
+    return figures
 
 
 def main() -> None:
@@ -254,6 +385,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="*", default=[6, 7], help="seeds to render")
     parser.add_argument("--frames", type=int, default=4000, help="frames of each flight")
     parser.add_argument("--hituav-only", action="store_true", help="the HIT-UAV part alone")
+    parser.add_argument("--pipeline-only", action="store_true", help="pipeline_fps alone (first frames of a flight)")
+    parser.add_argument("--pipeline-frames", type=int, default=300, help="frames --pipeline-only times")
+    parser.add_argument("--repeats", type=int, default=3, help="--pipeline-only: timed runs (median reported)")
+    parser.add_argument("--profile", action="store_true", help="--pipeline-only: per-stage CPU ms a frame")
+    parser.add_argument("--model", help="--pipeline-only: a saved model folder instead of training one")
     args = parser.parse_args()
     began = time.perf_counter()
     import torch
@@ -273,6 +409,10 @@ def main() -> None:
         figures = hituav_part(work, settings, folds)
         print(json.dumps({**figures, "quick": args.quick, "max_epochs": settings.max_epochs,
                           "patience": settings.patience, "seconds": time.perf_counter() - began}))
+        return
+    if args.pipeline_only:
+        figures = pipeline_only(args, config, spec, settings)
+        print(json.dumps({**figures, "seconds": time.perf_counter() - began}))
         return
     if args.sim:
         flights = [sorted(Path(s).glob("pass_*")) or [Path(s)] for s in args.sim]

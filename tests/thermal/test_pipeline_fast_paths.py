@@ -4,6 +4,7 @@ geometry in one call, and the classifier through onnxruntime."""
 
 from dataclasses import replace
 
+import cv2
 import numpy as np
 
 from seacam.geometry import Camera, camera_attitude, load_camera
@@ -27,6 +28,7 @@ def test_one_histogram_gives_the_median_and_the_median_absolute_deviation():
     rng = np.random.default_rng(11)
     samples = [rng.normal(128, 4, (64, 80)), rng.normal(3, 6, (50, 50)), rng.normal(250, 9, (40, 70)),
                rng.exponential(20, (60, 60)), rng.integers(0, 256, (33, 47))]
+    samples.append(rng.normal(128, 4, (100, 120))[::2, 1::3])  # a strided view, as the detector passes
     for sample in samples:
         sample = np.clip(np.rint(sample), 0, 255).astype(np.uint8)
         centre = lower_median(sample)
@@ -149,3 +151,38 @@ def test_the_frames_between_do_not_teach_the_model():
 
     assert seen_on(2, odd) == list(range(1, 300, 2))
     assert seen_on(1, odd)[-1] < 250
+
+
+def test_the_closing_in_the_foregrounds_box_gives_the_frames_blobs():
+    # blobs touching the top, right and bottom edges (where OpenCV's closing reaches past
+    # the raw box) and two in the middle, one with a gap the 3 x 3 closing fills, one too
+    # faint (5 levels < 11 sigma of the noise of 1 level) and a cold one (polarity)
+    mask = np.zeros((96, 128), np.uint8)
+    mask[1:4, 40:46] = 255  # a row below the top edge
+    mask[30:36, 124:128] = 255
+    mask[92:95, 10:13] = 255
+    mask[50:55, 60:64] = 255
+    mask[50:55, 65:69] = 255  # one column away: closed into the blob on its left
+    mask[70:74, 90:94] = 255
+    mask[10:14, 100:104] = 255
+    flat = np.full(mask.shape, 128, np.uint8)
+    flat[mask > 0] = 228
+    flat[70:74, 90:94] = 133  # faint
+    flat[10:14, 100:104] = 20  # cold
+    for polarity in ("warm", "both"):
+        config = DetectorConfig(polarity=polarity)
+        found = Detector(config)._blobs(mask, flat)
+        # the plain way: the whole frame closed, its components, each tested
+        closed = cv2.morphologyEx((mask > 0).astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+        count, labels = cv2.connectedComponents(closed, connectivity=8)
+        expected = []
+        for i in range(1, count):
+            rows, cols = np.nonzero(labels == i)
+            levels = flat[rows, cols].astype(int) - 128
+            if (np.abs(levels) if polarity == "both" else levels).max() >= 11:
+                expected.append(sorted(zip(cols.tolist(), rows.tolist())))
+        got = [sorted(map(tuple, b.pixels_px.astype(int).tolist())) for b in found]
+        assert sorted(got) == sorted(expected)
+        assert len(expected) == (5 if polarity == "both" else 4)  # the gap closed: one blob
+        top = next(b for b in found if b.box_px[1] <= 1)
+        assert top.box_px[1] == 0  # the closing reached row 0, as the frame's does

@@ -33,3 +33,19 @@ def test_a_jump_beyond_the_gate_starts_a_new_track():
     p = (0.0, 0.0, 0.0, 1.0)
     records = [detection(0, 0.0, 0.0, p), detection(1, 0.5, 0.0, p), detection(2, 30.0, 0.0, p)]
     assert [t["detections"] for t in track(records, CLASSES, PipelineConfig(gate_m=8.0))] == [2, 1]
+
+
+def test_a_track_unseen_longer_than_the_gap_ends_and_its_mean_is_its_own():
+    # a person seen on frames 0-3, gone 3 s (> max_gap_s 2), seen again on the same spot:
+    # a second track, whose mean P(person) is of its own detections (0.1), not of both
+    seen = (0.0, 0.9, 0.1, 0.0)
+    faint = (0.0, 0.1, 0.9, 0.0)
+    records = [detection(k, 0.0, 0.0, seen) for k in range(4)]
+    records += [detection(k, 0.0, 0.0, faint) for k in range(31, 35)]
+    first, second = track(records, CLASSES, PipelineConfig(max_gap_s=2.0))
+    assert (first["detections"], second["detections"]) == (4, 4)
+    assert first["alert"] is not None and second["alert"] is None
+    assert abs(second["probabilities"]["person"] - 0.1) < 1e-12 and second["class"] == "buoy"
+    # within the gap it is one track: mean P(person) (4 x 0.9 + 4 x 0.1) / 8 = 0.5
+    (joined,) = track(records, CLASSES, PipelineConfig(max_gap_s=4.0))
+    assert joined["detections"] == 8 and abs(joined["probabilities"]["person"] - 0.5) < 1e-12

@@ -88,16 +88,25 @@ def _histogram_median(histogram: np.ndarray) -> int:
     return int(np.searchsorted(cumulative, (cumulative[-1] + 1) // 2))
 
 
+def _histogram_u8(values: np.ndarray) -> np.ndarray:
+    """The counts of each of the 256 levels in 8-bit ``values`` (any strides): OpenCV's
+    histogram, half np.bincount's time with the copy a strided view needs; exact (float32
+    counts are whole numbers to 2^24 pixels)."""
+    if values.size >= 1 << 24:
+        return np.bincount(values.ravel(), minlength=256)
+    return cv2.calcHist([values], [0], None, [256], [0, 256]).ravel().astype(np.int64)
+
+
 def _median_u8(values: np.ndarray) -> float:
     """The (lower) median of 8-bit values from their histogram: a tenth of np.median's time."""
-    return float(_histogram_median(np.bincount(values.ravel(), minlength=256)))
+    return float(_histogram_median(_histogram_u8(values)))
 
 
 def _centre_and_mad_u8(values: np.ndarray) -> tuple[int, int]:
     """The (lower) median of 8-bit values and the (lower) median of their absolute
     deviations from it, both from one histogram: |value - centre| = d counts the bins
     centre + d and centre - d, so no second pass over the pixels is needed."""
-    histogram = np.bincount(values.ravel(), minlength=256)
+    histogram = _histogram_u8(values)
     centre = _histogram_median(histogram)
     deviations = np.zeros(256, np.int64)
     above = histogram[centre:]
@@ -210,24 +219,40 @@ class Detector:
         _, mad = _centre_and_mad_u8(flat[::2, ::2])
         noise = max(1.0, 1.4826 * mad)
         mask = cv2.threshold(mask, 127, 1, cv2.THRESH_BINARY)[1]  # MOG2 may mark shadows (127); none here
-        if c.close_px > 1:
-            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
-        # the components of the foreground's bounding box only (a few objects in a frame)
+        # everything below works in the foreground's bounding box (a few objects in a frame):
+        # the closing of that box grown by the closing's reach is the closing of the frame
+        # there (outside it both are empty), a fraction of the frame's pass; the closed
+        # foreground's own bounding box (it can reach past the raw one at the frame's edge)
+        # then holds the components
         cu, cv, cw, ch = cv2.boundingRect(mask)
         if cw == 0:
             return []
-        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask[cv:cv + ch, cu:cu + cw],
-                                                                           connectivity=8)
-        contrast = flat[cv:cv + ch, cu:cu + cw].astype(np.float32) - 128.0
-        if c.polarity == "both":
-            contrast = np.abs(contrast)
+        if c.close_px > 1:
+            height, width = mask.shape
+            gu, gv = max(0, cu - c.close_px), max(0, cv - c.close_px)
+            grown = mask[gv:min(height, cv + ch + c.close_px), gu:min(width, cu + cw + c.close_px)]
+            closed = cv2.morphologyEx(grown, cv2.MORPH_CLOSE, np.ones((c.close_px, c.close_px), np.uint8))
+            cu, cv, cw, ch = cv2.boundingRect(closed)
+            box = closed[cv:cv + ch, cu:cu + cw]
+            cu, cv = cu + gu, cv + gv
+        else:
+            box = mask[cv:cv + ch, cu:cu + cw]
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(box, connectivity=8)
+        flat_box = flat[cv:cv + ch, cu:cu + cw]
+        # a blob's strongest level off the sea (128), compared in whole levels: the flat
+        # frame is uint8, so no float copy of the box is needed
+        threshold = c.contrast_sigmas * noise
         blobs = []
         for i in range(1, count):
             u0, v0, w, h, area = (int(x) for x in stats[i])
             if not c.min_area_px <= area <= c.max_area_px:
                 continue
             window = (labels[v0:v0 + h, u0:u0 + w] == i).astype(np.uint8)
-            if contrast[v0:v0 + h, u0:u0 + w][window > 0].max() < c.contrast_sigmas * noise:
+            levels = flat_box[v0:v0 + h, u0:u0 + w][window > 0]
+            strongest = int(levels.max()) - 128
+            if c.polarity == "both":
+                strongest = max(strongest, 128 - int(levels.min()))
+            if strongest < threshold:
                 continue
             rows, cols = np.nonzero(window)
             pixels = np.column_stack([cols + u0, rows + v0]).astype(float)

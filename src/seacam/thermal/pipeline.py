@@ -197,15 +197,16 @@ def track(records: list[dict], classes: list[str], config: PipelineConfig) -> li
     if not records:
         return []
     origin = LocalFrame(float(records[0]["lat_deg"]), float(records[0]["lon_deg"]))
-    person = next((c for c in classes if c.lower() in PERSON_NAMES), None)
+    person = next((k for k, c in enumerate(classes) if c.lower() in PERSON_NAMES), None)
     tracks: list[dict] = []
+    live: list[dict] = []  # tracks seen within max_gap_s: frames come in time order, so one that ends stays ended
     by_frame: dict = {}
     for r in records:
         by_frame.setdefault((float(r["time_s"]), r["frame"]), []).append(r)
     for (time_s, frame), detections in sorted(by_frame.items(), key=lambda kv: kv[0][0]):
         points = origin.geodetic_to_ned(np.array([float(d["lat_deg"]) for d in detections]),
                                         np.array([float(d["lon_deg"]) for d in detections]), 0.0)[:, :2]
-        live = [t for t in tracks if time_s - t["last_time_s"] <= config.max_gap_s]
+        live = [t for t in live if time_s - t["last_time_s"] <= config.max_gap_s]
         taken = set()
         pairs = sorted(((float(np.hypot(*(p - t["position"]))), i, t["id"], t) for i, p in enumerate(points)
                         for t in live), key=lambda x: x[:3])
@@ -218,27 +219,29 @@ def track(records: list[dict], classes: list[str], config: PipelineConfig) -> li
         for i, d in enumerate(detections):
             t = assigned.get(i)
             if t is None:
-                t = {"id": len(tracks) + 1, "points": [], "probabilities": [], "first_frame": frame,
-                     "first_time_s": time_s, "alert": None, "lat": [], "lon": []}
+                # running sums, not lists: the mean at each detection costs the same however long the track
+                t = {"id": len(tracks) + 1, "detections": 0, "probability_sum": np.zeros(len(classes)),
+                     "first_frame": frame, "first_time_s": time_s, "alert": None, "lat_sum": 0.0, "lon_sum": 0.0}
                 tracks.append(t)
-            t["points"].append(points[i])
+                live.append(t)
+            t["detections"] += 1
             t["position"] = points[i]
             t["last_time_s"], t["last_frame"] = time_s, frame
-            t["lat"].append(float(d["lat_deg"]))
-            t["lon"].append(float(d["lon_deg"]))
+            t["lat_sum"] += float(d["lat_deg"])
+            t["lon_sum"] += float(d["lon_deg"])
             if classes:
-                t["probabilities"].append([float(d[f"p_{c}"]) for c in classes])
-                mean = np.mean(t["probabilities"], axis=0)
-                if person is not None and t["alert"] is None and mean[classes.index(person)] >= config.person_alert:
-                    t["alert"] = {"frame": frame, "time_s": time_s, "p_person": float(mean[classes.index(person)])}
+                t["probability_sum"] += [float(d[f"p_{c}"]) for c in classes]
+                p_person = None if person is None else t["probability_sum"][person] / t["detections"]
+                if p_person is not None and t["alert"] is None and p_person >= config.person_alert:
+                    t["alert"] = {"frame": frame, "time_s": time_s, "p_person": float(p_person)}
     result = []
     for t in tracks:
-        mean = np.mean(t["probabilities"], axis=0) if t["probabilities"] else None
+        mean = t["probability_sum"] / t["detections"] if classes else None
         best = None if mean is None else classes[int(np.argmax(mean))]
-        result.append({"id": t["id"], "detections": len(t["points"]), "first_frame": t["first_frame"],
+        result.append({"id": t["id"], "detections": t["detections"], "first_frame": t["first_frame"],
                        "last_frame": t["last_frame"], "first_time_s": t["first_time_s"],
-                       "last_time_s": t["last_time_s"], "lat_deg": float(np.mean(t["lat"])),
-                       "lon_deg": float(np.mean(t["lon"])),
+                       "last_time_s": t["last_time_s"], "lat_deg": t["lat_sum"] / t["detections"],
+                       "lon_deg": t["lon_sum"] / t["detections"],
                        "probabilities": None if mean is None else dict(zip(classes, map(float, mean))),
                        "class": best if mean is None or mean.max() >= config.other_alert else "unsure",
                        "alert": t["alert"]})
