@@ -14,6 +14,11 @@ rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the
 (kept: a second run renders nothing); ``--sim`` takes rendered sequences instead
 (``seacam sim render thermal-flight --out DIR --seed S``, or a folder of pass_* folders).
 ``--hituav-only``: the HIT-UAV part alone (no flight; its JSON has the hituav_ fields).
+``--pipeline-only``: pipeline_fps alone, on the first passes of the first seed's flight
+holding ``--pipeline-frames`` frames (rendered into the same cache), a model trained on
+their detections with the --quick settings (or ``--model DIR``), timed ``--repeats``
+times; ``--profile`` adds the per-stage CPU milliseconds a frame (cProfile). It rebuilds
+``--work``'s sim-dataset as the full run does: do not run both on one --work at once.
 
 Last line: JSON with accuracy_mean, accuracy_std (area, 8 bit), accuracy_no_area,
 accuracy_16bit, human_recall, detection_recall (per class too), pipeline_fps (640 x 512,
@@ -268,7 +273,7 @@ PROFILE_STAGES = [
     ("GMM learn+search", [("detect.py", "_apply")]),
     ("GMM restart", [("detect.py", "_restart")]),
     ("noise estimate", [("detect.py", "_centre_and_mad_u8")]),
-    ("morphology", [("~", "cv2.morphologyEx"), ("~", "cv2.threshold")]),
+    ("morphology", [("~", "<morphologyEx>"), ("~", "<threshold>")]),
     ("components + boundary", [("detect.py", "_blobs")]),
     ("geometry", [("objects.py", "objects_geometry")]),
     ("chips", [("chips.py", "cut_chip"), ("chips.py", "chip_side_px")]),
@@ -337,39 +342,25 @@ def pipeline_only(args, config: PipelineConfig, spec, settings: TrainSettings) -
     flight, a model trained (the --quick settings) on their labelled detections, then the
     live pipeline timed ``--repeats`` times; ``--profile`` adds a per-stage CPU table."""
     passes = pipeline_flight(args.seeds[0], args.frames, args.pipeline_frames, Path(args.work))
-    frames = [f for p in passes for f in sim_frames(p) if f.path.with_suffix(".json").is_file()]
-    norm = normalisation_of(load_thermal(f) for f in frames)
-    rows, chips, found, total, false = [], [], {}, {}, 0
-    for p in passes:
-        sequence = [f for f in sim_frames(p) if f.path.with_suffix(".json").is_file()]
-        result = labelled_objects(sequence, table_of(truth_pose_rows(sequence)), spec, norm, config)
-        rows += result["rows"]
-        chips += result["chips8"]
-        for c, k in result["total"].items():
-            total[c] = total.get(c, 0) + k
-            found[c] = found.get(c, 0) + result["found"].get(c, 0)
-        false += result["false"]
-    log(f"{len(frames)} frames: found {found} of {total}, {false} detections on no object")
+    stats = sim_dataset([passes], Path(args.work), config, spec)  # the detection recall, and the chips to train on
     if args.model:
         from seacam.thermal.classifier import load_model
 
         model = load_model(Path(args.model))
         log(f"model: {args.model} {model.classes}")
     else:
-        classes = [c for c in SIM_CLASSES if any(r["label"] == c for r in rows)]
+        data = read_dataset(Path(args.work) / "sim-dataset")
         start = time.process_time()
-        model = train(np.stack(chips), np.array([r["area_m2"] for r in rows]),
-                      np.array([classes.index(r["label"]) for r in rows]), classes,
-                      replace(settings, max_epochs=30, patience=8))
-        log(f"model: {len(rows)} chips {classes}, trained in {time.process_time() - start:.0f} s CPU")
+        model = train(data.chips8, data.areas_m2, data.labels, data.classes, replace(settings, max_epochs=30, patience=8))
+        log(f"model: {len(data)} chips {data.classes}, trained in {time.process_time() - start:.0f} s CPU")
     runs = [pipeline_fps(passes, model, config, spec, args.pipeline_frames) for _ in range(args.repeats)]
     for wall, cpu in runs:
         log(f"pipeline: {wall:.1f} frames/s wall clock, {cpu:.1f} frames/s of CPU time")
     figures = {"pipeline_fps": float(np.median([r[0] for r in runs])),
                "pipeline_cpu_fps": float(np.median([r[1] for r in runs])),
-               "pipeline_cpu_fps_runs": [r[1] for r in runs], "pipeline_frames": min(len(frames), args.pipeline_frames),
-               "detection_found": sum(found.values()), "detection_total": sum(total.values()),
-               "detection_false": false}
+               "pipeline_cpu_fps_runs": [r[1] for r in runs], "pipeline_frames": min(stats["frames"], args.pipeline_frames),
+               "detection_found": sum(stats["found"].values()), "detection_total": sum(stats["total"].values()),
+               "detection_false": stats["false"]}
     if args.profile:
         figures["stage_cpu_ms_per_frame"] = pipeline_profile(passes, model, config, spec, args.pipeline_frames)
     return figures
