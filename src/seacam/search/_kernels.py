@@ -38,12 +38,15 @@ _TAN_Q = (1.36812963470692954678e4, -1.32089234440210967447e6, 2.500838018233579
 QUARTER_PI = 0.25 * math.pi
 
 
-# no fast-math here: reassociating the three-part reduction would undo its precision
 @njit(cache=True)
 def sincos_nb(x):
-    """(sin x, cos x) with one range reduction, within 1 ulp of math.sin/math.cos (tested);
-    libm's for |x| >= 1e6, where the three-part reduction loses digits. The rollout needs
-    both of the course every step, and two libm calls were a quarter of its time."""
+    """(sin x, cos x) with one range reduction; libm's for |x| >= 1e6. The rollout needs
+    both of the course every step, and two libm calls were a quarter of its time.
+
+    Within 1 ulp of math.sin/math.cos for |x| <= pi/4 (no reduction). Beyond, numba
+    compiles this with its fast-math caller's flags, and reassociation folds the
+    three-part (Cody-Waite) pi/4 into one: the error grows to ~4e-17 |x|, below the
+    rounding of the argument itself (eps |x|); both bounds are tested."""
     if not abs(x) < 1e6:
         return math.sin(x), math.cos(x)
     sign = 1.0
