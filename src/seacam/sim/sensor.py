@@ -32,17 +32,25 @@ def _quantise(signal, noise, full_scale, noise_scale, shot_scale, out):
     with_noise = noise.shape[0] == signal.shape[0]
     read2 = noise_scale * noise_scale
     for i in range(signal.shape[0]):
-        value = signal[i] * full_scale + 0.5
-        if with_noise:
-            if shot_scale > 0.0 and signal[i] > 0.0:
-                value += noise[i] * np.sqrt(read2 + signal[i] * shot_scale)
-            else:
-                value += noise[i] * noise_scale
-        if value < 0.0:
-            value = 0.0
-        elif value > full_scale:
-            value = full_scale
-        out[i] = int(value)  # value >= 0: truncation of value + 0.5 rounds half up
+        out[i] = _count(signal[i], noise[i] if with_noise else 0.0, full_scale, read2,
+                        noise_scale, shot_scale)
+
+
+@njit(cache=True)
+def _count(signal, z, full_scale, read2, noise_scale, shot_scale):
+    """One value's count: round(clip(signal * full_scale + z * std, 0, full_scale)) with
+    std the read noise (``read2`` its square) and shot noise of variance
+    ``signal * shot_scale`` added; ``z`` a standard normal draw (0: no noise)."""
+    value = signal * full_scale + 0.5
+    if shot_scale > 0.0 and signal > 0.0:
+        value += z * np.sqrt(read2 + signal * shot_scale)
+    else:
+        value += z * noise_scale
+    if value < 0.0:
+        value = 0.0
+    elif value > full_scale:
+        value = full_scale
+    return int(value)  # value >= 0: truncation of value + 0.5 rounds half up
 
 
 def _ziggurat_tables(layers: int = 128):
@@ -161,16 +169,7 @@ def _quantise_streamed(signal, seed, full_scale, noise_scale, shot_scale, zk, zw
                 state = _mix64(base + np.uint64(((i0 + j) >> 1) + 1) * _GOLDEN) + np.uint64((i0 + j) & 1)
                 z[j] = _ziggurat(bits, state, zk, zw, zf)[1]
         for j in range(m):
-            value = values[j] * full_scale + 0.5
-            if shot_scale > 0.0 and values[j] > 0.0:
-                value += z[j] * np.sqrt(read2 + values[j] * shot_scale)
-            else:
-                value += z[j] * noise_scale
-            if value < 0.0:
-                value = 0.0
-            elif value > full_scale:
-                value = full_scale
-            counts[j] = int(value)
+            counts[j] = _count(values[j], z[j], full_scale, read2, noise_scale, shot_scale)
 
 
 @dataclass(frozen=True)
