@@ -50,7 +50,9 @@ def _count(signal, z, full_scale, read2, noise_scale, shot_scale):
         value = 0.0
     elif value > full_scale:
         value = full_scale
-    return int(value)  # value >= 0: truncation of value + 0.5 rounds half up
+    # value >= 0: truncation of value + 0.5 rounds half up; through int32, which AVX2
+    # converts a vector at a time (a float to int64 it converts one value at a time)
+    return np.int32(value)
 
 
 def _ziggurat_tables(layers: int = 128):
