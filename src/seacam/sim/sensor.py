@@ -133,45 +133,59 @@ _NOISE_BLOCK = 1024  # normals drawn a block at a time (8 KiB: stays in the L1 c
 def _quantise_streamed(signal, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out, first=0, with_noise=True):
     """:func:`_quantise` with the noise drawn in the same pass, no 4-byte normal per value
     written and read back; ``signal`` (and ``out``) hold the values ``first`` on of the
-    image (a row of the fused pass, :func:`_sensor_rows`). Value i's normal is a function
-    of (seed, i) alone: the ziggurat (Marsaglia & Tsang's, a 32-bit draw: the layer from
-    its low 7 bits, the position from its high 25) of half i % 2 of SplitMix64's
-    (i // 2)-th output (its state seed + (i // 2 + 1) golden), which 99 % of draws pass at
-    once; the rest go on (wedge, tail, retries) with the stream seeded by that output
-    and half. So a block's draws carry no state from one to the next and its first loops
-    have no call or exit, and one 64-bit mix serves two values."""
-    read2 = noise_scale * noise_scale
-    base = np.uint64(seed)
+    image (a row of the fused pass, :func:`_sensor_rows`), a block of
+    :data:`_NOISE_BLOCK` at a time (:func:`_normals_block`)."""
     z = np.zeros(_NOISE_BLOCK)
     halves = np.empty(_NOISE_BLOCK + 2, np.uint64)
-    low = np.uint64(0xFFFFFFFF)
     n = signal.shape[0]
     for start in range(0, n, _NOISE_BLOCK):
         m = min(_NOISE_BLOCK, n - start)
-        i0 = first + start
-        pair0 = i0 >> 1
-        for p in range((i0 + m + 1) // 2 - pair0 if with_noise else 0):  # one mix, two 32-bit draws
-            bits = _mix64(base + np.uint64(pair0 + p + 1) * _GOLDEN)
-            halves[2 * p], halves[2 * p + 1] = bits & low, bits >> np.uint64(32)
-        # slices: every index below is a loop counter (no negative-index wrap to test: vectorised)
-        draws, values, counts = halves[i0 & 1:(i0 & 1) + m], signal[start:start + m], out[start:start + m]
-        for j in range(m if with_noise else 0):  # the ziggurat's rectangles; NaN: go on below
+        if with_noise:
+            _normals_block(seed, first + start, m, zk, zw, zf, halves, z)
+        _count_block(signal[start:start + m], z, full_scale, noise_scale, shot_scale, out[start:start + m])
+
+
+@njit(cache=True)
+def _normals_block(seed, i0, m, zk, zw, zf, halves, z):
+    """z[:m] = the standard normals of values i0 ... i0 + m - 1 (``halves`` (m + 2,)
+    scratch). Value i's normal is a function of (seed, i) alone: the ziggurat (Marsaglia &
+    Tsang's, a 32-bit draw: the layer from its low 7 bits, the position from its high 25)
+    of half i % 2 of SplitMix64's (i // 2)-th output (its state seed + (i // 2 + 1)
+    golden), which 99 % of draws pass at once; the rest go on (wedge, tail, retries) with
+    the stream seeded by that output and half. So a block's draws carry no state from one
+    to the next and its first loops have no call or exit, and one 64-bit mix serves two
+    values."""
+    base = np.uint64(seed)
+    low = np.uint64(0xFFFFFFFF)
+    pair0 = i0 >> 1
+    for p in range((i0 + m + 1) // 2 - pair0):  # one mix, two 32-bit draws
+        bits = _mix64(base + np.uint64(pair0 + p + 1) * _GOLDEN)
+        halves[2 * p], halves[2 * p + 1] = bits & low, bits >> np.uint64(32)
+    # slices: every index below is a loop counter (no negative-index wrap to test: vectorised)
+    draws = halves[i0 & 1:(i0 & 1) + m]
+    for j in range(m):  # the ziggurat's rectangles; NaN: go on below
+        h = draws[j]
+        layer = h & np.uint64(127)
+        hz = np.int64(h & np.uint64(0xFFFFFF80)) - 2147483648
+        # through int32 to float: AVX2 converts those a vector at a time, not int64s
+        x = np.float64(np.int32(hz)) * zw[layer]
+        z[j] = x if abs(hz) < zk[layer] else np.nan
+    for j in range(m):
+        if z[j] != z[j]:
             h = draws[j]
-            layer = h & np.uint64(127)
-            hz = np.int64(h & np.uint64(0xFFFFFF80)) - 2147483648
-            # through int32 to float: AVX2 converts those a vector at a time, not int64s
-            x = np.float64(np.int32(hz)) * zw[layer]
-            z[j] = x if abs(hz) < zk[layer] else np.nan
-        for j in range(m if with_noise else 0):
-            if z[j] != z[j]:
-                h = draws[j]
-                # the 64-bit form _ziggurat reads (layer low, position high); its retries'
-                # stream from the output and the half
-                bits = ((h & np.uint64(0xFFFFFF80)) << np.uint64(32)) | (h & np.uint64(127))
-                state = _mix64(base + np.uint64(((i0 + j) >> 1) + 1) * _GOLDEN) + np.uint64((i0 + j) & 1)
-                z[j] = _ziggurat(bits, state, zk, zw, zf)[1]
-        for j in range(m):
-            counts[j] = _count(values[j], z[j], full_scale, read2, noise_scale, shot_scale)
+            # the 64-bit form _ziggurat reads (layer low, position high); its retries'
+            # stream from the output and the half
+            bits = ((h & np.uint64(0xFFFFFF80)) << np.uint64(32)) | (h & np.uint64(127))
+            state = _mix64(base + np.uint64(((i0 + j) >> 1) + 1) * _GOLDEN) + np.uint64((i0 + j) & 1)
+            z[j] = _ziggurat(bits, state, zk, zw, zf)[1]
+
+
+@njit(cache=True)
+def _count_block(values, z, full_scale, noise_scale, shot_scale, counts):
+    """counts[j] = :func:`_count` of values[j] with the normal z[j] (zeros: no noise)."""
+    read2 = noise_scale * noise_scale
+    for j in range(values.shape[0]):
+        counts[j] = _count(values[j], z[j], full_scale, read2, noise_scale, shot_scale)
 
 
 @dataclass(frozen=True)
@@ -372,19 +386,22 @@ def _shift_row(row0, row1, x, fy, width, channels, dst):
 
 
 @njit(cache=True, inline="always")
-def _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst):
+def _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, first, dst):
     """:func:`_correlate4` at one column u, its sources mirrored."""
     j0, j1 = _reflect(u + o0, width) * channels, _reflect(u + o1, width) * channels
     j2, j3 = _reflect(u + o2, width) * channels, _reflect(u + o3, width) * channels
     for c in range(channels):
-        dst[u * channels + c] += w0 * s0[j0 + c] + w1 * s1[j1 + c] + w2 * s2[j2 + c] + w3 * s3[j3 + c]
+        value = w0 * s0[j0 + c] + w1 * s1[j1 + c] + w2 * s2[j2 + c] + w3 * s3[j3 + c]
+        dst[u * channels + c] = value if first else dst[u * channels + c] + value
 
 
 @njit(cache=True)
-def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, dst):
-    """dst[u] += sum over four taps t of weights[t] * s_t[u + offsets[t]] along flat
+def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, first, dst):
+    """dst[u] (+)= sum over four taps t of weights[t] * s_t[u + offsets[t]] along flat
     (W * C,) rows, mirrored at the edges: four taps in one pass over the row (a pass
-    costs its memory traffic, not its arithmetic; unused taps have weight 0)."""
+    costs its memory traffic, not its arithmetic; unused taps have weight 0). ``first``:
+    the first group of a sum writes dst (0 + x is x: the same values as zeroing dst
+    first, one pass over the row fewer)."""
     o0, o1, o2, o3 = offsets[0], offsets[1], offsets[2], offsets[3]
     w0, w1, w2, w3 = weights[0], weights[1], weights[2], weights[3]
     lo = min(max(max(-o0, -o1), max(max(-o2, -o3), 0)), width)  # columns whose sources all lie inside
@@ -393,12 +410,16 @@ def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, dst):
     d = dst[n0:n1]  # slices, so that every index is the loop counter (no negative-index wrap: vectorised)
     p0, p1 = s0[n0 + o0 * channels:n1 + o0 * channels], s1[n0 + o1 * channels:n1 + o1 * channels]
     p2, p3 = s2[n0 + o2 * channels:n1 + o2 * channels], s3[n0 + o3 * channels:n1 + o3 * channels]
-    for q in range(d.shape[0]):
-        d[q] += w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
+    if first:
+        for q in range(d.shape[0]):
+            d[q] = w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
+    else:
+        for q in range(d.shape[0]):
+            d[q] += w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
     for u in range(lo):
-        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst)
+        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, first, dst)
     for u in range(hi, width):
-        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, dst)
+        _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, first, dst)
 
 
 def _groups_of_four(offsets_v, offsets_u, weights):
@@ -421,12 +442,11 @@ def _motion_row(image, y, taps_dv, taps_du, taps_w, rows, keys):
     slot = y % keys.shape[0]
     if keys[slot] != y:
         dst = rows[slot]
-        dst[:] = 0.0
         for g in range(taps_w.shape[0]):
             dv = taps_dv[g]
             _correlate4(image[_reflect(y + dv[0], height)].reshape(-1), image[_reflect(y + dv[1], height)].reshape(-1),
                         image[_reflect(y + dv[2], height)].reshape(-1), image[_reflect(y + dv[3], height)].reshape(-1),
-                        taps_du[g], taps_w[g], width, channels, dst)
+                        taps_du[g], taps_w[g], width, channels, g == 0, dst)
         keys[slot] = y
     return slot
 
@@ -438,10 +458,12 @@ def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed
     one after the other over the image (motion kernel, rolling-shutter row shifts, the
     separable Gaussian, streamed noise and quantisation; every border mirrored as cv2's
     BORDER_REFLECT): each output row from the few rows above and below it, kept in small
-    rings of rows that stay in the cache, so no stage writes a whole float image (a 4K RGB
-    frame's is 100 MB a stage). ``image`` (H, W, C) float32; the motion kernel's and the
-    Gaussian's taps in groups of four (:func:`_groups_of_four`; the Gaussian's offsets
-    -r..r, r = 0: none); ``shift`` (H, 2) or empty; ``out`` (H, W * C) integers."""
+    rings of rows, so no stage writes a whole float image (a 4K RGB frame's is 100 MB a
+    stage); the column blur, the noise and the counts a block of :data:`_NOISE_BLOCK`
+    values at a time, which stays in the L1 cache. ``image`` (H, W, C) float32; the motion
+    kernel's and the Gaussian's taps in groups of four (:func:`_groups_of_four`; the
+    Gaussian's offsets -r..r, r = 0: none); ``shift`` (H, 2) or empty; ``out`` (H, W * C)
+    integers."""
     height, width, channels = image.shape
     n = width * channels
     r = -int(gauss_du[0, 0])
@@ -452,7 +474,10 @@ def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed
     blurred = np.empty((2 * r + 1, n), np.float32)  # shifted rows blurred along the row
     blurred_keys = np.full(2 * r + 1, -1, np.int64)
     shifted = np.empty(n, np.float32)
-    column = np.empty(n, np.float32)
+    column = np.empty(_NOISE_BLOCK, np.float32)
+    z = np.zeros(_NOISE_BLOCK)
+    halves = np.empty(_NOISE_BLOCK + 2, np.uint64)
+    ring = np.empty((gauss_w.shape[0], 4), np.int64)
     for v in range(height):
         for i in range(2 * r + 1):
             w = _reflect(v + i - r, height)
@@ -467,20 +492,27 @@ def _sensor_rows(image, taps_dv, taps_du, taps_w, shift, gauss_du, gauss_w, seed
                 a1 = _motion_row(image, _reflect(int(y0) + 1, height), taps_dv, taps_du, taps_w, motion_rows,
                                  motion_keys)
                 _shift_row(motion_rows[a0], motion_rows[a1], shift[w, 0], y - y0, width, channels, shifted)
-            else:
-                shifted[:] = motion_rows[_motion_row(image, w, taps_dv, taps_du, taps_w, motion_rows, motion_keys)]
+                source = shifted
+            else:  # the motion row itself (no other is computed before it is blurred)
+                source = motion_rows[_motion_row(image, w, taps_dv, taps_du, taps_w, motion_rows, motion_keys)]
             dst = blurred[s]
-            dst[:] = 0.0
             for g in range(gauss_w.shape[0]):
-                _correlate4(shifted, shifted, shifted, shifted, gauss_du[g], gauss_w[g], width, channels, dst)
+                _correlate4(source, source, source, source, gauss_du[g], gauss_w[g], width, channels, g == 0, dst)
             blurred_keys[s] = w
-        column[:] = 0.0
         for g in range(gauss_w.shape[0]):  # down the column: the rows at offsets gauss_du from v
-            ring = [_reflect(v + dv, height) % (2 * r + 1) for dv in gauss_du[g]]
-            _correlate4(blurred[ring[0]], blurred[ring[1]], blurred[ring[2]], blurred[ring[3]], no_offsets,
-                        gauss_w[g], width, channels, column)
-        _quantise_streamed(column, seed, full_scale, noise_scale, shot_scale, zk, zw, zf, out[v], v * n,
-                           with_noise)
+            for t in range(4):
+                ring[g, t] = _reflect(v + gauss_du[g, t], height) % (2 * r + 1)
+        for start in range(0, n, _NOISE_BLOCK):
+            m = min(_NOISE_BLOCK, n - start)
+            block = column[:m]
+            for g in range(gauss_w.shape[0]):
+                # a row, then its slice: a C-contiguous 1-d array (vectorised), as every row here
+                _correlate4(blurred[ring[g, 0]][start:start + m], blurred[ring[g, 1]][start:start + m],
+                            blurred[ring[g, 2]][start:start + m], blurred[ring[g, 3]][start:start + m], no_offsets,
+                            gauss_w[g], m, 1, g == 0, block)
+            if with_noise:
+                _normals_block(seed, v * n + start, m, zk, zw, zf, halves, z)
+            _count_block(block, z, full_scale, noise_scale, shot_scale, out[v][start:start + m])
 
 
 def motion_kernel(path_px: np.ndarray, oversample: int = 8) -> tuple[np.ndarray, tuple[int, int]]:
