@@ -206,8 +206,10 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     draw_land(scene, camera, image, labels, views, coverage, "visible", light)  # hook: seacam.sim.coast
-    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
-    shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
+    # the frame's own camera is mid-exposure and mid-readout: not posed again
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s, mid=camera) if motion else None
+    shifts = (_rolling_shifts(scene, time_s, k.height, camera) if motion and scene.sensor.rolling_shutter_s > 0
+              else None)
     raw = replace(scene.sensor, noise_draw="stream").apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, {})
 
@@ -218,10 +220,11 @@ def _rgb(value):
     return COLOURS[value] if isinstance(value, str) else value
 
 
-def _rolling_shifts(scene: SeaScene, time_s: float, height: int) -> np.ndarray:
-    """(H, 2) shifts of each row: the image displacement at its readout instant."""
+def _rolling_shifts(scene: SeaScene, time_s: float, height: int, camera=None) -> np.ndarray:
+    """(H, 2) shifts of each row: the image displacement at its readout instant (``camera``:
+    the one at ``time_s`` when the caller has it)."""
     readout = scene.sensor.rolling_shutter_s
-    path = motion_path_px(scene, time_s, readout, samples=9)
+    path = motion_path_px(scene, time_s, readout, samples=9, mid=camera)
     if path is None:
         return None
     rows = np.linspace(0.0, 1.0, len(path))

@@ -1,0 +1,58 @@
+"""The visible frame poses its camera once: the motion path and the rolling shutter's row
+shifts take the frame's own camera as mid-exposure, and are what posing it again gives."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from seacam.sim import visible
+from seacam.sim.frame import motion_path_px
+from seacam.sim.render import SceneRenderer
+from seacam.sim.scene import SeaScene
+from seacam.sim.scene_file import parse_scene
+
+SCENE = """
+name = "moving-visible"
+frames = 2
+seed = 3
+[camera]
+name = "flir-tau2-19mm"
+render = "visible"
+exposure_ms = 8.0
+rolling_shutter_ms = 20.0
+[path]
+altitude_m = 60.0
+speed_mps = 12.0
+camera_attitude_deg = [0.0, -40.0, 0.0]
+attitude_noise_deg = [0.5, 0.5, 0.3]
+[[path.vibration]]
+axis = "pitch"
+amplitude_px = 1.5
+frequency_hz = 60.0
+[sea]
+wind_speed_mps = 5.0
+"""
+
+
+def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(monkeypatch):
+    scene = parse_scene(SCENE)
+    renderer = SceneRenderer(scene)
+    time_s = scene.frame_time_s(1)
+    posed = []
+    original = SeaScene.camera_at
+
+    def counted(self, t, index=None):
+        posed.append(t)
+        return original(self, t, index)
+
+    monkeypatch.setattr(SeaScene, "camera_at", counted)
+    frame = renderer.render(1)
+    assert posed.count(time_s) == 1
+    monkeypatch.setattr(SeaScene, "camera_at", original)
+    # the same path and row shifts as posing the camera again (the pixel of a moving,
+    # vibrating camera: a path of pixels, not zero)
+    again = motion_path_px(scene, time_s, scene.sensor.exposure_s)
+    assert np.abs(again).max() > 0.5
+    np.testing.assert_array_equal(frame.motion_px, again)
+    np.testing.assert_array_equal(visible._rolling_shifts(scene, time_s, 512, frame.camera),
+                                  visible._rolling_shifts(scene, time_s, 512))
