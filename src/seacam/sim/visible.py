@@ -158,9 +158,18 @@ class RenderedFrame:
 
 def _tone(linear: np.ndarray) -> np.ndarray:
     """The camera's tone curve: gamma 1/2 (near sRGB's 1/2.2, and a square root is cheap)
-    of linear radiance clipped to [0, 1]."""
-    np.clip(linear, 0.0, 1.0, out=linear)
-    return np.sqrt(linear, out=linear)
+    of linear radiance clipped to [0, 1], in place ((H, W, 3) float32)."""
+    _tone_flat(linear.reshape(-1))
+    return linear
+
+
+@njit(cache=True)
+def _tone_flat(values):
+    """values = sqrt(clip(values, 0, 1)) in one pass (float32: the square root correctly
+    rounded as numpy's; a clip and a square root apart were two passes over 100 MB)."""
+    zero, one = np.float32(0.0), np.float32(1.0)
+    for i in range(values.shape[0]):
+        values[i] = np.sqrt(min(max(values[i], zero), one))
 
 
 def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:

@@ -1,5 +1,7 @@
-"""The visible frame poses its camera once: the motion path and the rolling shutter's row
-shifts take the frame's own camera as mid-exposure, and are what posing it again gives."""
+"""The visible frame's stages around its kernel: the camera posed once (the motion path and
+the rolling shutter's row shifts take the frame's own camera as mid-exposure, and are what
+posing it again gives); the tone curve in one pass, bit for bit the clip and square root
+it replaced."""
 
 from __future__ import annotations
 
@@ -56,3 +58,17 @@ def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(
     np.testing.assert_array_equal(frame.motion_px, again)
     np.testing.assert_array_equal(visible._rolling_shifts(scene, time_s, 512, frame.camera),
                                   visible._rolling_shifts(scene, time_s, 512))
+
+
+def test_the_tone_curve_is_the_clipped_square_root_bit_for_bit():
+    """Gamma 1/2 of radiance clipped to [0, 1]: bit for bit numpy's clip then square root
+    (the two passes it replaced, kept here as the reference), on values below 0, above 1,
+    the ends themselves and tiny ones; and its square gives the clipped radiance back."""
+    rng = np.random.default_rng(4)
+    linear = (rng.random((40, 50, 3), dtype=np.float32) * 1.4 - 0.2)
+    linear.reshape(-1)[:6] = [0.0, 1.0, -0.0, 1e-30, np.nextafter(np.float32(1), np.float32(0)), 2.5]
+    reference = np.sqrt(np.clip(linear, 0.0, 1.0))
+    toned = visible._tone(linear.copy())
+    assert toned.dtype == np.float32
+    np.testing.assert_array_equal(toned.view(np.uint32), reference.view(np.uint32))
+    np.testing.assert_allclose(toned.astype(np.float64) ** 2, np.clip(linear, 0.0, 1.0), rtol=2.5e-7, atol=1e-37)
