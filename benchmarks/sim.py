@@ -137,16 +137,17 @@ def thermal_stages(renderer, indices, scene):
 
 
 def sensor_alone(scene, shape, repeats):
-    """Seconds of the sensor model the renderers use (its noise drawn as a stream) on one image."""
+    """Seconds (wall, this process's CPU) of the sensor model the renderers use (its noise
+    drawn as a stream) on one image."""
     from dataclasses import replace
 
     sensor = replace(scene.sensor, noise_draw="stream")
     image = np.random.default_rng(0).random(shape, dtype=np.float32)
     rng = np.random.default_rng(1)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for _ in range(repeats):
         sensor.apply(image, rng)
-    return (time.perf_counter() - start) / repeats
+    return (time.perf_counter() - start) / repeats, (time.process_time() - cpu) / repeats
 
 
 def _stretch(image):
@@ -434,8 +435,8 @@ def main():
     renderer_v.render(indices_v[0])
     v_frame, v_kernel, v_truth, v_objects, v_cpu, v_stages = time_render(renderer_v, visible, indices_v, scene_v)
 
-    sensor_t = sensor_alone(scene_t, (512, 640), 10)
-    sensor_v = sensor_alone(scene_v, (2160, 3840, 3), 2)
+    sensor_t, sensor_t_cpu = sensor_alone(scene_t, (512, 640), 10)
+    sensor_v, sensor_v_cpu = sensor_alone(scene_v, (2160, 3840, 3), 2)
     print(f"thermal 640 x 512: {1 / t_frame:6.1f} fps ({t_frame * 1e3:.1f} ms: kernel {t_kernel * 1e3:.1f}, "
           f"truth {t_truth * 1e3:.1f}; sensor alone {sensor_t * 1e3:.1f} ms), {t_objects:.1f} objects; "
           f"{1 / t_cpu:.1f} CPU fps, CPU ms: objects {t_stages['objects'] * 1e3:.1f}, motion "
@@ -448,9 +449,11 @@ def main():
         "thermal_fps": round(1 / t_frame, 2), "visible_fps": round(1 / v_frame, 3),
         "thermal_ms": round(t_frame * 1e3, 2), "thermal_kernel_ms": round(t_kernel * 1e3, 2),
         "thermal_truth_ms": round(t_truth * 1e3, 2), "thermal_sensor_alone_ms": round(sensor_t * 1e3, 2),
+        "thermal_sensor_alone_cpu_ms": round(sensor_t_cpu * 1e3, 2),
         "thermal_objects": t_objects, "thermal_cpu_fps": round(1 / t_cpu, 2), "visible_cpu_fps": round(1 / v_cpu, 3),
         "visible_ms": round(v_frame * 1e3, 1), "visible_kernel_ms": round(v_kernel * 1e3, 1),
         "visible_truth_ms": round(v_truth * 1e3, 1), "visible_sensor_alone_ms": round(sensor_v * 1e3, 1),
+        "visible_sensor_alone_cpu_ms": round(sensor_v_cpu * 1e3, 1),
         "visible_objects": v_objects, "frames": [n_thermal, n_visible],
         **{f"thermal_{k}_cpu_ms": round(v * 1e3, 2) for k, v in t_stages.items()},
         **{f"visible_{k}_cpu_ms": round(v * 1e3, 1) for k, v in v_stages.items()}, **profile_json, **extra,
