@@ -391,8 +391,8 @@ def _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels,
     j0, j1 = _reflect(u + o0, width) * channels, _reflect(u + o1, width) * channels
     j2, j3 = _reflect(u + o2, width) * channels, _reflect(u + o3, width) * channels
     for c in range(channels):
-        value = w0 * s0[j0 + c] + w1 * s1[j1 + c] + w2 * s2[j2 + c] + w3 * s3[j3 + c]
-        dst[u * channels + c] = value if first else dst[u * channels + c] + value
+        dst[u * channels + c] = ((np.float32(0.0) if first else dst[u * channels + c])
+                                 + (w0 * s0[j0 + c] + w1 * s1[j1 + c] + w2 * s2[j2 + c] + w3 * s3[j3 + c]))
 
 
 @njit(cache=True)
@@ -400,7 +400,7 @@ def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, first, dst):
     """dst[u] (+)= sum over four taps t of weights[t] * s_t[u + offsets[t]] along flat
     (W * C,) rows, mirrored at the edges: four taps in one pass over the row (a pass
     costs its memory traffic, not its arithmetic; unused taps have weight 0). ``first``:
-    the first group of a sum writes dst (0 + x is x: the same values as zeroing dst
+    the first group of a sum starts from 0, not from dst (the same values as zeroing dst
     first, one pass over the row fewer)."""
     o0, o1, o2, o3 = offsets[0], offsets[1], offsets[2], offsets[3]
     w0, w1, w2, w3 = weights[0], weights[1], weights[2], weights[3]
@@ -410,12 +410,9 @@ def _correlate4(s0, s1, s2, s3, offsets, weights, width, channels, first, dst):
     d = dst[n0:n1]  # slices, so that every index is the loop counter (no negative-index wrap: vectorised)
     p0, p1 = s0[n0 + o0 * channels:n1 + o0 * channels], s1[n0 + o1 * channels:n1 + o1 * channels]
     p2, p3 = s2[n0 + o2 * channels:n1 + o2 * channels], s3[n0 + o3 * channels:n1 + o3 * channels]
-    if first:
-        for q in range(d.shape[0]):
-            d[q] = w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
-    else:
-        for q in range(d.shape[0]):
-            d[q] += w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q]
+    zero = np.float32(0.0)
+    for q in range(d.shape[0]):  # one loop for both (a second copy of it cost compile time)
+        d[q] = (zero if first else d[q]) + (w0 * p0[q] + w1 * p1[q] + w2 * p2[q] + w3 * p3[q])
     for u in range(lo):
         _taps_at(s0, s1, s2, s3, o0, o1, o2, o3, w0, w1, w2, w3, u, width, channels, first, dst)
     for u in range(hi, width):
