@@ -18,7 +18,7 @@ name = "moving-visible"
 frames = 2
 seed = 3
 [camera]
-name = "flir-tau2-19mm"
+file = "CAMERA"
 render = "visible"
 exposure_ms = 8.0
 rolling_shutter_ms = 20.0
@@ -36,8 +36,20 @@ wind_speed_mps = 5.0
 """
 
 
-def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(monkeypatch):
-    scene = parse_scene(SCENE)
+# a small frame (the Tau2's angles of view at a quarter of its pixels): the test stays fast
+CAMERA = """
+name = "small"
+width_px = 160
+height_px = 128
+pixel_pitch_um = 17.0
+focal_length_mm = 4.75
+"""
+
+
+def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(monkeypatch, tmp_path):
+    camera_file = tmp_path / "small.toml"
+    camera_file.write_text(CAMERA)
+    scene = parse_scene(SCENE.replace("CAMERA", camera_file.as_posix()))
     renderer = SceneRenderer(scene)
     time_s = scene.frame_time_s(1)
     posed = []
@@ -56,8 +68,9 @@ def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(
     again = motion_path_px(scene, time_s, scene.sensor.exposure_s)
     assert np.abs(again).max() > 0.5
     np.testing.assert_array_equal(frame.motion_px, again)
-    np.testing.assert_array_equal(visible._rolling_shifts(scene, time_s, 512, frame.camera),
-                                  visible._rolling_shifts(scene, time_s, 512))
+    height = frame.camera.intrinsics.height
+    np.testing.assert_array_equal(visible._rolling_shifts(scene, time_s, height, frame.camera),
+                                  visible._rolling_shifts(scene, time_s, height))
 
 
 def test_the_tone_curve_is_the_clipped_square_root_bit_for_bit():
