@@ -158,9 +158,18 @@ class RenderedFrame:
 
 def _tone(linear: np.ndarray) -> np.ndarray:
     """The camera's tone curve: gamma 1/2 (near sRGB's 1/2.2, and a square root is cheap)
-    of linear radiance clipped to [0, 1]."""
-    np.clip(linear, 0.0, 1.0, out=linear)
-    return np.sqrt(linear, out=linear)
+    of linear radiance clipped to [0, 1], in place ((H, W, 3) float32)."""
+    _tone_flat(linear.reshape(-1))
+    return linear
+
+
+@njit(cache=True)
+def _tone_flat(values):
+    """values = sqrt(clip(values, 0, 1)) in one pass (float32: the square root correctly
+    rounded as numpy's; a clip and a square root apart were two passes over 100 MB)."""
+    zero, one = np.float32(0.0), np.float32(1.0)
+    for i in range(values.shape[0]):
+        values[i] = np.sqrt(min(max(values[i], zero), one))
 
 
 def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True) -> RenderedFrame:
@@ -206,8 +215,10 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
         label = LABELS["ice"] if view.obj.cls in ICE_CLASSES else LABELS["object"]
         coverage.append(composite(image, view, colours, k.width, k.height, labels, label, waves, camera))
     draw_land(scene, camera, image, labels, views, coverage, "visible", light)  # hook: seacam.sim.coast
-    path = motion_path_px(scene, time_s, scene.sensor.exposure_s) if motion else None
-    shifts = _rolling_shifts(scene, time_s, k.height) if motion and scene.sensor.rolling_shutter_s > 0 else None
+    # the frame's own camera is mid-exposure and mid-readout: not posed again
+    path = motion_path_px(scene, time_s, scene.sensor.exposure_s, mid=camera) if motion else None
+    shifts = (_rolling_shifts(scene, time_s, k.height, camera) if motion and scene.sensor.rolling_shutter_s > 0
+              else None)
     raw = replace(scene.sensor, noise_draw="stream").apply(_tone(image), rng, motion_px=path, row_shift_px=shifts)
     return RenderedFrame(raw, labels, camera, time_s, views, coverage, geometry.horizon_v, path, {})
 
@@ -218,10 +229,11 @@ def _rgb(value):
     return COLOURS[value] if isinstance(value, str) else value
 
 
-def _rolling_shifts(scene: SeaScene, time_s: float, height: int) -> np.ndarray:
-    """(H, 2) shifts of each row: the image displacement at its readout instant."""
+def _rolling_shifts(scene: SeaScene, time_s: float, height: int, camera=None) -> np.ndarray:
+    """(H, 2) shifts of each row: the image displacement at its readout instant (``camera``:
+    the one at ``time_s`` when the caller has it)."""
     readout = scene.sensor.rolling_shutter_s
-    path = motion_path_px(scene, time_s, readout, samples=9)
+    path = motion_path_px(scene, time_s, readout, samples=9, mid=camera)
     if path is None:
         return None
     rows = np.linspace(0.0, 1.0, len(path))
