@@ -30,9 +30,10 @@ def test_detect_chips_train_evaluate_run_end_to_end(make_sequence, write_frames,
     assert {line.split(",")[1] for line in labels[1:]} >= {"pallet", "person-or-buoy"}
     model = tmp_path / "model"
     assert main(["thermal", "train", str(ds), "--out", str(model), "--max-epochs", "5", "--patience", "3",
-                 "--lr-patience", "2"]) == 0
+                 "--lr-patience", "2", "--learning-rate", "0.002"]) == 0
     assert (model / "model.onnx").is_file() and (model / "model.json").is_file()
-    assert json.loads((model / "model.json").read_text())["settings"]["lr_patience"] == 2  # reaches training
+    settings = json.loads((model / "model.json").read_text())["settings"]
+    assert settings["lr_patience"] == 2 and settings["learning_rate"] == 0.002  # reach training
     capsys.readouterr()
     assert main(["thermal", "evaluate", str(model), str(ds), "--json", "--onnx"]) == 0
     result = json.loads(capsys.readouterr().out)

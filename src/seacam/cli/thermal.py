@@ -37,6 +37,18 @@ def _clip_option():
                          "16->8 bit mapping (0: thesis min/max).", 0.0, 0.49)
 
 
+def _model_scale_option():
+    return typer.Option(2, "--model-scale", help="The mixture models blocks of N x N pixels, each block's most "
+                        "extreme pixel (2: a quarter of the time; 1: every pixel, the plain detector); 1 or 2.",
+                        callback=_check_model_scale, metavar="1|2")
+
+
+def _check_model_scale(value: int) -> int:
+    if value not in (1, 2):
+        raise BadInputError("--model-scale", f"must be 1 or 2, got {value}")
+    return value
+
+
 def _annotate_option():
     return typer.Option(True, "--annotate/--no-annotate", help="Write annotated frames.")
 
@@ -80,11 +92,18 @@ def _normalisation(frames, range_counts: Optional[str], clip_fraction: float):
     return normalisation_of(readable(), clip_fraction)
 
 
-def _pipeline_config(method: str, person_alert: float, chunk_frames: int, annotate: bool):
+def _pipeline_config(method: str, person_alert: float, chunk_frames: int, annotate: bool,
+                     model_scale: Optional[int] = None):
+    """The pipeline's settings; ``model_scale`` None keeps DetectorConfig's."""
+    from dataclasses import replace
+
     from seacam.thermal.detect import DetectorConfig
     from seacam.thermal.pipeline import PipelineConfig
 
-    return PipelineConfig(detector=DetectorConfig(method=method), person_alert=person_alert,
+    detector = DetectorConfig(method=method)
+    if model_scale is not None:
+        detector = replace(detector, model_scale=model_scale)
+    return PipelineConfig(detector=detector, person_alert=person_alert,
                           chunk_frames=chunk_frames, annotate=annotate)
 
 
@@ -101,6 +120,7 @@ def detect_command(
     camera: str = camera_option(),
     out: Path = out_dir_option("Folder for detections.csv, annotated/ and the manifest.", required=True),
     method: str = _method_option(),
+    model_scale: int = _model_scale_option(),
     range_counts: Optional[str] = _range_option(),
     clip_fraction: float = _clip_option(),
     annotate: bool = _annotate_option(),
@@ -113,8 +133,9 @@ def detect_command(
     found, table, spec = _frames_and_poses(frames, poses, camera)
     _check_out(out, ["detections.csv"], force)
     norm = _normalisation(found, range_counts, clip_fraction)
-    summary = run_stream(found, table, spec, norm, _pipeline_config(method, 0.2, 200, annotate), out, None, force,
-                         settings={"camera": camera, "poses": str(poses), "method": method})
+    config = _pipeline_config(method, 0.2, 200, annotate, model_scale)
+    summary = run_stream(found, table, spec, norm, config, out, None, force,
+                         settings={"camera": camera, "poses": str(poses), "method": method, "model_scale": model_scale})
     _report(summary, out, json_out)
 
 
@@ -263,6 +284,8 @@ def train_command(
     lr_patience: int = number_option(0, "--lr-patience", "Epochs without a better validation loss after which "
                                      "the learning rate is cut by 0.3 (and again after as many more); 0 keeps "
                                      "it.", 0, 10_000),
+    learning_rate: float = number_option(1e-3, "--learning-rate", "Adam's learning rate.", 0.0, None,
+                                         open_low=True),
     seed: int = seed_option(),
     force: bool = force_option(),
     json_out: bool = json_option(),
@@ -280,7 +303,8 @@ def train_command(
     chips = data.chips(bits)
     settings = TrainSettings(use_area=not no_area, bits=bits, dropout=dropout, patience=patience,
                              max_epochs=max_epochs, chip_scale=chip_scale, jitter=jitter, average_views=average_views,
-                             class_weight=class_weight, lr_patience=lr_patience, seed=seed)
+                             class_weight=class_weight, learning_rate=learning_rate, lr_patience=lr_patience,
+                             seed=seed)
     report = {}
     if folds:
         def progress(run, fold, accuracy):
@@ -345,6 +369,7 @@ def run_command(
     person_alert: float = number_option(0.2, "--person-alert", "P(person) of a track that raises an alert "
                                         "(lower than for other classes, 6.5).", 0.0, 1.0, open_low=True),
     method: str = _method_option(),
+    model_scale: int = _model_scale_option(),
     range_counts: Optional[str] = _range_option(),
     clip_fraction: float = _clip_option(),
     annotate: bool = _annotate_option(),
@@ -359,7 +384,8 @@ def run_command(
     found, table, spec = _frames_and_poses(frames, poses, camera)
     _check_out(out, ["detections.csv", "tracks.geojson", "alerts.csv"], force)
     norm = _normalisation(found, range_counts, clip_fraction)
-    summary = run_stream(found, table, spec, norm, _pipeline_config(method, person_alert, 200, annotate), out,
-                         model, force, settings={"camera": camera, "poses": str(poses), "model": str(model),
-                                                 "method": method, "person_alert": person_alert})
+    config = _pipeline_config(method, person_alert, 200, annotate, model_scale)
+    summary = run_stream(found, table, spec, norm, config, out, model, force,
+                         settings={"camera": camera, "poses": str(poses), "model": str(model), "method": method,
+                                   "model_scale": model_scale, "person_alert": person_alert})
     _report(summary, out, json_out)
