@@ -113,7 +113,9 @@ def sim_dataset(flights, work: Path, config: PipelineConfig, spec) -> dict:
 # pixel (importer.coco_ground_pixels_m, chips.resolving_input_px) is 96 px with the
 # 25 mm lens (0.084 m); a 96-px chip costs ~3.7 times a 48-px one's training time, more
 # than the quick run can spend on this machine, so the side is capped at HITUAV_INPUT_PX
-# (0.167 m a chip pixel: a person's ~1 m box 6 px across; docs/thermal.md)
+# (0.167 m a chip pixel: a person's ~1 m box 6 px across; docs/thermal.md). 64 px was
+# measured on fold 1's validation split (the test fold unseen): 0.931 against 48 px's
+# 0.940, at 2.7 times the CPU (48 epochs against 34), so 48 stays
 HITUAV_CAMERA = "dji-zenmuse-xt2-25mm.toml"
 HITUAV_INPUT_PX = 48
 HITUAV_CHIPS = dict(largest_object_m=6.0, margin_m=1.0)
