@@ -400,7 +400,7 @@ def main() -> None:
     parser.add_argument("--hituav-only", action="store_true", help="the HIT-UAV part alone")
     parser.add_argument("--pipeline-only", action="store_true", help="pipeline_fps alone (first frames of a flight)")
     parser.add_argument("--pipeline-frames", type=int, default=300, help="frames --pipeline-only times")
-    parser.add_argument("--repeats", type=int, default=3, help="--pipeline-only: timed runs (median reported)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs of the pipeline (median reported)")
     parser.add_argument("--profile", action="store_true", help="--pipeline-only: per-stage CPU ms a frame")
     parser.add_argument("--model", help="--pipeline-only: a saved model folder instead of training one")
     args = parser.parse_args()
@@ -455,8 +455,12 @@ def main() -> None:
     no_area = cv("no area, 8 bit", data.chips8, replace(settings, use_area=False), 1 if args.quick else runs)
     bits16 = cv("area, 16 bit", data.chips16, replace(settings, bits=16), 1 if args.quick else runs)
     model = train(data.chips8, data.areas_m2, data.labels, data.classes, settings)
-    fps, cpu_fps = pipeline_fps(flights[0], model, config, spec, 200 if args.quick else 1000)
-    log(f"pipeline: {fps:.1f} frames/s wall clock, {cpu_fps:.1f} frames/s of CPU time (one core, shared machine)")
+    # timed --repeats times, the median reported (as --pipeline-only does): the first run
+    # also pays for loading the numba kernels and the ONNX session
+    timed = [pipeline_fps(flights[0], model, config, spec, 200 if args.quick else 1000) for _ in range(args.repeats)]
+    fps, cpu_fps = float(np.median([t[0] for t in timed])), float(np.median([t[1] for t in timed]))
+    log(f"pipeline: {fps:.1f} frames/s wall clock, {cpu_fps:.1f} frames/s of CPU time (median of {len(timed)} runs, "
+        f"CPU frames/s each {[round(t[1], 1) for t in timed]}; one core, shared machine)")
     brightness = contrast_cv(data, folds, settings.seed)
     log(f"peak contrast + area alone (gradient boosting): 8 bit {brightness[8]:.4f}, 16 bit {brightness[16]:.4f}")
 
@@ -470,6 +474,7 @@ def main() -> None:
         "human_recall": main_cv["recall"][person], "detection_recall": found_all,
         "detection_recall_per_class": recall, "false_detections_per_frame": stats["false"] / stats["frames"],
         "labelled_objects": len(data), "pipeline_fps": fps, "pipeline_cpu_fps": cpu_fps,
+        "pipeline_cpu_fps_runs": [t[1] for t in timed],
         "contrast_area_accuracy_8bit": brightness[8], "contrast_area_accuracy_16bit": brightness[16], **hituav, "ece": main_cv["ece"],
         "confusion": main_cv["confusion"], "classes": data.classes, "runs": runs, "folds": folds,
         "quick": args.quick, "max_epochs": settings.max_epochs, "patience": settings.patience,
