@@ -240,7 +240,7 @@ def object_views(scene: SeaScene, camera: Camera, time_s: float, waves=None) -> 
     lifts = np.zeros(len(feet))
     riding = np.array([obj.cls not in ("ice", "polygon") for obj in scene.objects], bool)
     if waves is not None and riding.any():  # every object's wave height in one sampling
-        lifts[riding] = waves.sample(feet[riding, 0], feet[riding, 1], 0.0)[0]
+        lifts[riding] = waves.sample_height(feet[riding, 0], feet[riding, 1], 0.0)
     for index, obj in enumerate(scene.objects):
         north, east = feet[index]
         lift = float(lifts[index])
@@ -341,7 +341,7 @@ def waves_visibility(camera: Camera, waves, views: list[ObjectView], windows: li
         near.append(points[candidate])
         footprints.append(np.full(int(candidate.sum()), to_object / camera.intrinsics.fy))
     near_all = np.vstack(near)
-    eta_all = waves.sample(near_all[:, 0], near_all[:, 1], np.concatenate(footprints))[0] if len(near_all) \
+    eta_all = waves.sample_height(near_all[:, 0], near_all[:, 1], np.concatenate(footprints)) if len(near_all) \
         else np.zeros(0, np.float32)
     out = []
     for view, (r0, c0, shape), (candidate, height, line_shape), points, eta in zip(

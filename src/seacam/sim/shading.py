@@ -80,11 +80,17 @@ def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
         if len(layers) > 3:
             pair = long_slopes[2 * first:2 * (first + m * m)].reshape(m, m, 2)
             pair[:, :, 0], pair[:, :, 1] = layers[3], layers[4]
-    mip_variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in levels])
+    mip_variances = np.array([_slope_variance(t) for t in levels])
     cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad), 1.0 / c.cell_m]
                       for c in waves.cascades])
-    variances = np.array([float(np.var(t[1]) + np.var(t[2])) for t in waves._tiles], np.float64)
+    # the coarse tile is its own level 0: its variance once, not twice
+    variances = np.array([mip_variances[0]] + [_slope_variance(t) for t in waves._tiles[1:]], np.float64)
     return slopes, pyramid, long_slopes, mip_variances, cells, variances
+
+
+def _slope_variance(layers) -> float:
+    """The slope variance of a tile's (height, slope x, slope y, ...) fields, as float32 sums."""
+    return float(np.var(layers[1]) + np.var(layers[2]))
 
 
 @njit(cache=True)
@@ -261,8 +267,8 @@ def wave_sample_row(slopes, pyramid, long_slopes, mip_variances, cells, variance
     ((W,) north, east, footprint, metres; tiles of :func:`wave_tiles`), into the (W,)
     arrays: the coarse tile's height, slope_n, slope_e, the resolved slope variance, and
     the slope_n, slope_e of the long waves alone (sn0, se0 of length 0: not wanted, not
-    computed). A pixel of negative footprint is skipped (its outputs are left as they
-    are).
+    computed; likewise a ``height`` of length 0: the heights are not fetched). A pixel of
+    negative footprint is skipped (its outputs are left as they are).
 
     The coarse tile (the long waves) is read at the footprint level whose cells match the
     footprint (2^l cells: the surface averaged over it), linearly between two levels, so
@@ -278,6 +284,7 @@ def wave_sample_row(slopes, pyramid, long_slopes, mip_variances, cells, variance
     n = slopes.shape[1]
     width = north.shape[0]
     with_long = sn0.shape[0] > 0
+    with_height = height.shape[0] > 0  # the thermal kernel reads slopes only
     cs, sn_, inv_cell = cells[0, 1], cells[0, 2], cells[0, 3]
     var = variances[0]
     far, smallest = 0, math.inf
@@ -297,7 +304,8 @@ def wave_sample_row(slopes, pyramid, long_slopes, mip_variances, cells, variance
         a00, a01, a10, a11 = 3 * c00, 3 * c01, 3 * c10, 3 * c11
         gx = _fetch(pyramid, 0, a00, a01, a10, a11, fx, fy)
         gy = _fetch(pyramid, 1, a00, a01, a10, a11, fx, fy)
-        height[u] = _fetch(pyramid, 2, a00, a01, a10, a11, fx, fy)
+        if with_height:
+            height[u] = _fetch(pyramid, 2, a00, a01, a10, a11, fx, fy)
         sn[u], se[u] = cs * gx - sn_ * gy, sn_ * gx + cs * gy
         resolved[u] = var
         if with_long:
@@ -310,7 +318,9 @@ def wave_sample_row(slopes, pyramid, long_slopes, mip_variances, cells, variance
         if fp * inv_cell > 1.0:
             h, a, b, r, a0, b0 = _coarse_sample(pyramid, long_slopes, mip_variances, n, cs, sn_, inv_cell,
                                                 north[u], east[u], fp, with_long)
-            height[u], sn[u], se[u], resolved[u] = h, a, b, r
+            sn[u], se[u], resolved[u] = a, b, r
+            if with_height:
+                height[u] = h
             if with_long:
                 sn0[u], se0[u] = a0, b0
     for c in range(1, slopes.shape[0]):

@@ -65,7 +65,7 @@ from seacam.sim.visible import RenderedFrame
 from seacam.sim.waves import unresolved_slope_variance
 
 __all__ = ["band_radiance", "render_thermal", "thermal_radiance", "ThermalRadiance", "ThermalCamera",
-           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX"]
+           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX", "cloud_threshold"]
 
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
 ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
@@ -184,6 +184,20 @@ def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
     return ((field - field.mean()) / field.std()).astype(np.float32)
 
 
+def cloud_threshold(cloud_tile: np.ndarray, fraction: float) -> float:
+    """The level of the cloud tile (:func:`_cloud_tile`) that ``fraction`` (0 < f < 1) of
+    its cells exceed: its (1 - fraction) quantile, numpy's linear rule."""
+    tile = np.ascontiguousarray(cloud_tile)
+    return _tile_quantile(tile.tobytes(), tile.dtype.str, float(1.0 - fraction))
+
+
+@lru_cache(maxsize=8)
+def _tile_quantile(tile_bytes: bytes, dtype: str, q: float) -> float:
+    """:func:`cloud_threshold` by the tile's bytes: a scene's tile is the same every frame,
+    and its quantile (a partition of 65536 values, ~1-3 ms) is then found once."""
+    return float(np.quantile(np.frombuffer(tile_bytes, dtype), q))
+
+
 @njit(cache=True, inline="always")
 def _cloud_cover(rn, re, rd, base_n, base_e, cloud_tile, cloud_cell, cloud_height, cloud_threshold, cloud_fraction):
     """Fraction of broken cloud along a direction leaving (base_n, base_e) (0: a clear sky).
@@ -236,8 +250,8 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
     # each pixel's radiance in one pass
     dn, de, dd, cover = np.empty(width), np.empty(width), np.empty(width), np.empty(width)
     north, east, footprint = np.empty(width), np.empty(width), np.empty(width)
-    h0, sn, se, resolved, sn0, se0 = (np.empty(width), np.empty(width), np.empty(width), np.empty(width),
-                                      np.empty(width), np.empty(width))
+    no_heights = np.empty(0)  # the heights do not enter the radiance: not fetched
+    sn, se, resolved, sn0, se0 = np.empty(width), np.empty(width), np.empty(width), np.empty(width), np.empty(width)
     cloud = np.zeros(width)
     clouds = cloud_threshold < 50.0
     for v in range(height):
@@ -254,7 +268,7 @@ def _shade(out, rough, rays, step, horizon_v, sky_up, all_sea, cam_n, cam_e, alt
             sea_pixels += cover[u] > 0.0
         if sea_pixels:
             wave_sample_row(tiles, coarse, mips, mip_variances, cells, variances, north, east, footprint,
-                            h0, sn, se, resolved, sn0, se0)
+                            no_heights, sn, se, resolved, sn0, se0)
         if sea_pixels and clouds:
             # broken cloud in the mirror direction of the long waves, at the coarse nodes of the row
             u = 0
@@ -390,7 +404,7 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     if clouds is None:
         clouds = _cloud_tile(scene.seed)
     fraction = scene.sky.cloud_fraction
-    threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else float(np.quantile(clouds, 1.0 - fraction)))
+    threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else cloud_threshold(clouds, fraction))
     cloud_cell, cloud_fraction = scene.sky.cloud_cell_m / 20.0, float(np.clip(fraction, 0.0, 1.0))
     radiance = np.empty((k.height, k.width), np.float32)
     path = scene.lwir_path

@@ -184,12 +184,17 @@ class _Cascade:
         if not hasattr(self, "_half"):
             cut = (slice(None), slice(0, half))
             long_pass = np.zeros((0, 0)) if self.long_pass is None else np.ascontiguousarray(self.long_pass[cut])
-            self._half = tuple(np.ascontiguousarray(a) for a in (self.h0[cut], self.h0_minus_conj[cut],
-                                                                  self.omega[cut], self.kn[cut], self.ke[cut]))
+            # a grid's wavenumbers repeat their magnitude (signs, swapped axes, i^2 + j^2 alike):
+            # ~1/5 of the half spectrum's frequencies are distinct, and each one's phase is then
+            # one cosine and sine a frame (the same values: the same product omega t)
+            frequencies, which = np.unique(self.omega[cut], return_inverse=True)
+            self._half = tuple(np.ascontiguousarray(a) for a in (self.h0[cut], self.h0_minus_conj[cut], frequencies,
+                                                                  which.reshape(self.n, half).astype(np.int32),
+                                                                  self.kn[cut], self.ke[cut]))
             self._half += (long_pass,)
-        h0, h0_minus_conj, omega, kn, ke, long_pass = self._half
+        h0, h0_minus_conj, frequencies, which, kn, ke, long_pass = self._half
         spectra = np.empty((3 if long_pass.size == 0 else 5,) + h0.shape, np.complex64)
-        _evolve(h0, h0_minus_conj, omega, kn, ke, long_pass, float(time_s), spectra)
+        _evolve(h0, h0_minus_conj, frequencies, which, kn, ke, long_pass, float(time_s), spectra)
         out = []
         k2 = (self.kn**2 + self.ke**2)[:, :half] if count > 1 else None
         for level in range(count):
@@ -211,16 +216,20 @@ class _Cascade:
 
 
 @njit(cache=True)
-def _evolve(h0, h0_minus_conj, omega, kn, ke, long_pass, time_s, spectra):
+def _evolve(h0, h0_minus_conj, frequencies, which, kn, ke, long_pass, time_s, spectra):
     """Tessendorf's half spectrum at ``time_s`` into ``spectra`` (3 or 5, n, n/2 + 1)
     complex64, in one pass in double precision: the heights h = h0 e^{i w t} +
     conj(h0(-k)) e^{-i w t}, the slopes i k_x h, i k_y h and, where ``long_pass`` is not
-    empty, the long waves' slopes (those times ``long_pass``)."""
+    empty, the long waves' slopes (those times ``long_pass``); each mode's angular
+    frequency w is ``frequencies[which[i, j]]`` (rad/s, the distinct ones)."""
     with_long = long_pass.size > 0
+    cos_wt, sin_wt = np.empty(frequencies.size), np.empty(frequencies.size)
+    for q in range(frequencies.size):
+        wt = frequencies[q] * time_s
+        cos_wt[q], sin_wt[q] = math.cos(wt), math.sin(wt)
     for i in range(h0.shape[0]):
         for j in range(h0.shape[1]):
-            wt = omega[i, j] * time_s
-            c, s = math.cos(wt), math.sin(wt)
+            c, s = cos_wt[which[i, j]], sin_wt[which[i, j]]
             a, b = h0[i, j].real, h0[i, j].imag
             p, q = h0_minus_conj[i, j].real, h0_minus_conj[i, j].imag
             hr = (a * c - b * s) + (p * c + q * s)  # h0 (c + i s) + conj-term (c - i s)
@@ -310,6 +319,16 @@ class WaveField:
         spans there) is left out: its waves are below the pixel and belong to the
         unresolved slope statistics, not to a sampled (aliased) value.
         """
+        return self._sample(north_m, east_m, min_wavelength_m, True)
+
+    def sample_height(self, north_m: np.ndarray, east_m: np.ndarray,
+                      min_wavelength_m: np.ndarray | float = 0.0) -> np.ndarray:
+        """:meth:`sample`'s height alone (the same float32 values, m), the slopes not
+        sampled: what objects riding the waves and the waves hiding them need."""
+        return self._sample(north_m, east_m, min_wavelength_m, False)[0]
+
+    def _sample(self, north_m, east_m, min_wavelength_m, with_slopes: bool):
+        """:meth:`sample`; without ``with_slopes`` the slopes stay zero (one remap a tile, not three)."""
         height = np.zeros(np.shape(north_m), np.float32)
         slope_n = np.zeros(np.shape(north_m), np.float32)
         slope_e = np.zeros(np.shape(north_m), np.float32)
@@ -333,8 +352,10 @@ class WaveField:
             xr = np.pad(x.ravel(), (0, padded - size)).reshape(-1, row)
             yr = np.pad(y.ravel(), (0, padded - size)).reshape(-1, row)
             values = [cv2.remap(tile, xr, yr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP).ravel()[:size]
-                      .reshape(shape) for tile in tiles]
+                      .reshape(shape) for tile in (tiles if with_slopes else tiles[:1])]
             height += values[0] * weight
+            if not with_slopes:
+                continue
             # slopes from the tile's axes back to north/east
             slope_n += (c * values[1] - s * values[2]) * weight
             slope_e += (s * values[1] + c * values[2]) * weight
