@@ -1,13 +1,13 @@
 """The thermal frame's lean paths give the values of the full ones they replace, bit for
-bit: the row sampler without heights (the thermal kernel reads slopes only), the wave
-heights sampled alone (objects riding and hidden by the waves), the tiles' variances
-(the coarse tile's once) and the cloud tile's threshold found once a tile."""
+bit: the wave heights sampled alone (objects riding and hidden by the waves), the tiles'
+variances (the coarse tile's once) and the cloud tile's threshold found once a tile (the
+row sampler without heights: tests/sim/test_sim_waves.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from seacam.sim.shading import wave_sample_row, wave_tiles
+from seacam.sim.shading import wave_tiles
 from seacam.sim.thermal import _cloud_tile, cloud_threshold
 from seacam.sim.waves import WaveField, WaveSpectrum
 
@@ -15,25 +15,6 @@ from seacam.sim.waves import WaveField, WaveSpectrum
 def _field(time_s):
     field = WaveField(WaveSpectrum(7.0, fetch_m=30e3), np.random.default_rng(4), fine_cell_m=0.05)
     return field.at(time_s)
-
-
-def test_the_row_sampler_without_heights_gives_the_same_slopes():
-    """Footprints from 1 cm to 300 m (every branch: the finer tiles, the coarse levels,
-    their fade), with the long waves: slopes, resolved variance and long slopes equal the
-    call that also fetches heights, which are far from zero (the call did fetch them)."""
-    field = _field(12.5)
-    tiles = wave_tiles(field, 12.5)
-    rng = np.random.default_rng(3)
-    width = 400
-    footprint = np.geomspace(0.01, 300.0, width)
-    north, east = rng.uniform(-800.0, 800.0, width), rng.uniform(-800.0, 800.0, width)
-    full = [np.full(width, np.nan) for _ in range(6)]
-    wave_sample_row(*tiles, north, east, footprint, *full)
-    lean = [np.full(width, np.nan) for _ in range(5)]
-    wave_sample_row(*tiles, north, east, footprint, np.empty(0), *lean)
-    for name, got, want in zip(("slope_n", "slope_e", "resolved", "long_n", "long_e"), lean, full[1:]):
-        assert np.array_equal(got, want), name
-    assert np.std(full[0][:200]) > 0.01  # metres of swell: the full call's heights are real
 
 
 def test_heights_sampled_alone_are_the_full_samplings_heights():

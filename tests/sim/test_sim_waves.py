@@ -117,7 +117,8 @@ def test_row_sampler_is_the_documented_rule_at_every_footprint():
     with both finer tiles, a finer tile fading, the coarse tile's levels and the blend
     between two, its fade past the last level) equals the rule read point by point from
     the FFT fields (numpy bilinear, the levels as WaveField made them), to float32's
-    precision; the finer tiles' share, which a dropped tile would lose, is far above it."""
+    precision; the finer tiles' share, which a dropped tile would lose, is far above it.
+    Asked for no heights (the thermal kernel's call), the rest is the same bit for bit."""
     field = _field().at(12.5)
     tiles = wave_tiles(field, 12.5)
     rng = np.random.default_rng(3)
@@ -126,6 +127,9 @@ def test_row_sampler_is_the_documented_rule_at_every_footprint():
     north, east = rng.uniform(-800.0, 800.0, width), rng.uniform(-800.0, 800.0, width)
     got = [np.full(width, np.nan) for _ in range(6)]
     wave_sample_row(*tiles, north, east, footprint, *got)
+    lean = [np.full(width, np.nan) for _ in range(5)]
+    wave_sample_row(*tiles, north, east, footprint, np.empty(0), *lean)
+    assert all(np.array_equal(a, b) for a, b in zip(lean, got[1:]))
     want = _reference(field, north, east, footprint)
     slope_scale = math.sqrt(tiles[3][0])
     for k, name in enumerate(("height", "slope_n", "slope_e", "resolved")):
