@@ -38,13 +38,13 @@ def _clip_option():
 
 
 def _model_scale_option():
-    return typer.Option(2, "--model-scale", help="The mixture models blocks of N x N pixels, each block's most "
-                        "extreme pixel (2: a quarter of the time; 1: every pixel, the plain detector); 1 or 2.",
-                        callback=_check_model_scale, metavar="1|2")
+    return typer.Option(None, "--model-scale", help="The mixture models blocks of N x N pixels, each block's most "
+                        "extreme pixel (2: a quarter of the time; 1: every pixel, the plain detector); 1 or 2 "
+                        "[default: the detector's, 2].", callback=_check_model_scale, metavar="1|2")
 
 
-def _check_model_scale(value: int) -> int:
-    if value not in (1, 2):
+def _check_model_scale(value: Optional[int]) -> Optional[int]:
+    if value is not None and value not in (1, 2):
         raise BadInputError("--model-scale", f"must be 1 or 2, got {value}")
     return value
 
@@ -120,7 +120,7 @@ def detect_command(
     camera: str = camera_option(),
     out: Path = out_dir_option("Folder for detections.csv, annotated/ and the manifest.", required=True),
     method: str = _method_option(),
-    model_scale: int = _model_scale_option(),
+    model_scale: Optional[int] = _model_scale_option(),
     range_counts: Optional[str] = _range_option(),
     clip_fraction: float = _clip_option(),
     annotate: bool = _annotate_option(),
@@ -135,7 +135,7 @@ def detect_command(
     norm = _normalisation(found, range_counts, clip_fraction)
     config = _pipeline_config(method, 0.2, 200, annotate, model_scale)
     summary = run_stream(found, table, spec, norm, config, out, None, force,
-                         settings={"camera": camera, "poses": str(poses), "method": method, "model_scale": model_scale})
+                         settings={"camera": camera, "poses": str(poses), "method": method, "model_scale": config.detector.model_scale})
     _report(summary, out, json_out)
 
 
@@ -369,7 +369,7 @@ def run_command(
     person_alert: float = number_option(0.2, "--person-alert", "P(person) of a track that raises an alert "
                                         "(lower than for other classes, 6.5).", 0.0, 1.0, open_low=True),
     method: str = _method_option(),
-    model_scale: int = _model_scale_option(),
+    model_scale: Optional[int] = _model_scale_option(),
     range_counts: Optional[str] = _range_option(),
     clip_fraction: float = _clip_option(),
     annotate: bool = _annotate_option(),
@@ -387,5 +387,5 @@ def run_command(
     config = _pipeline_config(method, person_alert, 200, annotate, model_scale)
     summary = run_stream(found, table, spec, norm, config, out, model, force,
                          settings={"camera": camera, "poses": str(poses), "model": str(model), "method": method,
-                                   "model_scale": model_scale, "person_alert": person_alert})
+                                   "model_scale": config.detector.model_scale, "person_alert": person_alert})
     _report(summary, out, json_out)
