@@ -135,7 +135,8 @@ def detect_command(
     norm = _normalisation(found, range_counts, clip_fraction)
     config = _pipeline_config(method, 0.2, 200, annotate, model_scale)
     summary = run_stream(found, table, spec, norm, config, out, None, force,
-                         settings={"camera": camera, "poses": str(poses), "method": method, "model_scale": config.detector.model_scale})
+                         settings={"camera": camera, "poses": str(poses), "method": method,
+                                   "model_scale": config.detector.model_scale})
     _report(summary, out, json_out)
 
 
