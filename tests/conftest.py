@@ -56,13 +56,20 @@ def dask_scheduler() -> Iterator[str]:
     ``--workers 2`` starts) shared by the capabilities' ``--scheduler`` tests: starting a
     cluster costs tens of seconds in a fresh clone (each worker imports seacam and loads its
     compiled kernels), so the session pays it once. ``--workers N`` itself is tested in
-    tests/io/test_batch.py."""
+    tests/io/test_batch.py. The cluster lives until the session ends, so its idle cost
+    counts: distributed's stack profiler (every 10 ms) off and its event-loop, system and
+    memory monitors at 1 s instead of 20-500 ms take a worker's idle CPU from ~7.5 % to
+    ~1 % of a core (measured on the 2-core machine), time the other tests get back."""
     import logging
 
+    import dask
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster:
+    quiet = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+             "distributed.admin.system-monitor.interval": "1s",
+             "distributed.worker.memory.monitor-interval": "1s"}
+    with dask.config.set(quiet), LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                              dashboard_address=None, silence_logs=logging.ERROR) as cluster:
         yield cluster.scheduler_address
 
 
