@@ -415,7 +415,9 @@ def main():
     renderer_t = SceneRenderer(scene_t)
     pass_t = frames_with_objects(scene_t, renderer_t, 4, 0, 120, 1)
     indices_t = [pass_t[i % len(pass_t)] for i in range(n_thermal)]
-    renderer_t.render(indices_t[0])  # compile / warm up
+    # compile / warm up the render and its truth: the truth's first call loads its numba
+    # kernels and pyproj (~1.7 s), which is not a frame's cost
+    frame_truth(scene_t, indices_t[0], renderer_t.render(indices_t[0]), "x.png", "x_labels.png")
     t_frame, t_kernel, t_truth, t_objects, t_cpu, t_stages = time_render(renderer_t, thermal, indices_t, scene_t)
     t_profile = thermal_stages(renderer_t, indices_t, scene_t)
     print("thermal CPU ms per frame by stage: " + ", ".join(f"{k} {v:.2f}" for k, v in t_profile.items()))
@@ -432,7 +434,7 @@ def main():
     renderer_v = SceneRenderer(scene_v)
     pass_v = frames_with_objects(scene_v, renderer_v, 4, 1500, 2000, 50)
     indices_v = [pass_v[i % len(pass_v)] for i in range(n_visible)]
-    renderer_v.render(indices_v[0])
+    frame_truth(scene_v, indices_v[0], renderer_v.render(indices_v[0]), "x.png", "x_labels.png")
     v_frame, v_kernel, v_truth, v_objects, v_cpu, v_stages = time_render(renderer_v, visible, indices_v, scene_v)
 
     sensor_t, sensor_t_cpu = sensor_alone(scene_t, (512, 640), 10)

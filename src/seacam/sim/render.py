@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from seacam.sim.scene import SeaScene
-from seacam.sim.thermal import _cloud_tile, fixed_pattern, render_thermal
+from seacam.sim.thermal import _cloud_tile, fixed_pattern, render_thermal, scene_cloud_threshold
 from seacam.sim.video import compress
 from seacam.sim.visible import RenderedFrame, render_visible
 from seacam.sim.waves import WaveField, WaveSpectrum
@@ -34,12 +34,15 @@ class SceneRenderer:
         k = scene.camera.intrinsics
         self._pattern = fixed_pattern(k.width, k.height, self.seed) if scene.kind == "thermal" else None
         self._clouds = _cloud_tile(self.seed) if scene.kind == "thermal" else None
+        # its threshold once a scene, not each frame (a quantile of 65536 cells)
+        self._cloud_threshold = scene_cloud_threshold(scene, self._clouds) if scene.kind == "thermal" else None
 
     def render(self, index: int, motion: bool = True) -> RenderedFrame:
         """Frame ``index`` (0-based) with its truth."""
         rng = np.random.default_rng([self.seed, 2, int(index)])
         if self.scene.kind == "thermal":
-            frame = render_thermal(self.scene, index, self.waves, rng, motion, self._pattern, self._clouds)
+            frame = render_thermal(self.scene, index, self.waves, rng, motion, self._pattern, self._clouds,
+                                   self._cloud_threshold)
         else:
             frame = render_visible(self.scene, index, self.waves, rng, motion)
         frame.image = compress(frame.image, self.scene.compression)  # hook: seacam.sim.video

@@ -50,19 +50,20 @@ def level_offset(n: int, level: int) -> int:
     return 4 * (n * n - m * m) // 3
 
 
-def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
+def wave_tiles(waves, time_s: float, max_footprint: float = math.inf, long_slopes: bool = True):
     """The wave field's tiles at a time as kernel inputs (the coarse tile's footprint
     levels only as far as a pixel footprint of ``max_footprint`` metres reads them,
     :func:`coarse_levels_needed`): (C, n, n, 2) float32 slopes of every tile (x, y on
     each tile's axes; the finer tiles are read from here), the coarse tile's footprint
     levels 0..L-1 as a flat float32 pyramid of 3 values a cell (slope x, slope y,
     height; level l is (n / 2^l)^2 cells from :func:`level_offset`, level 0 the tile
-    itself) and one of 2 (its long waves' slopes x, y), (L,) the coarse tile's slope
+    itself) and one of 2 (its long waves' slopes x, y; empty without ``long_slopes``:
+    then not computed, for a kernel that does not read them), (L,) the coarse tile's slope
     variance at each level, (C, 4) cell sizes, the cosine and sine of each tile's turn
     and the cells per metre, (C,) slope variances. The values of a cell lie side by side
     and a level's cells are contiguous: a pixel's bilinear fetch at any level reads four
     cells of one array, which stay in the cache from pixel to pixel along a row."""
-    waves.at(time_s, coarse_levels_needed(waves, max_footprint))
+    waves.at(time_s, coarse_levels_needed(waves, max_footprint), long_slopes)
     n = waves._tiles[0][0].shape[0]
     if n & (n - 1):
         raise ValueError(f"wave tiles must be a power of two a side, got {n}")
@@ -72,12 +73,13 @@ def wave_tiles(waves, time_s: float, max_footprint: float = math.inf):
     levels = waves._levels[0]
     cells_total = level_offset(n, len(levels))
     pyramid = np.empty(3 * cells_total, np.float32)
-    long_slopes = np.zeros(2 * cells_total, np.float32)
+    with_long = long_slopes
+    long_slopes = np.zeros(2 * cells_total if with_long else 0, np.float32)
     for level, layers in enumerate(levels):
         m, first = n >> level, level_offset(n, level)
         cell = pyramid[3 * first:3 * (first + m * m)].reshape(m, m, 3)
         cell[:, :, 0], cell[:, :, 1], cell[:, :, 2] = layers[1], layers[2], layers[0]
-        if len(layers) > 3:
+        if with_long:
             pair = long_slopes[2 * first:2 * (first + m * m)].reshape(m, m, 2)
             pair[:, :, 0], pair[:, :, 1] = layers[3], layers[4]
     mip_variances = np.array([_slope_variance(t) for t in levels])

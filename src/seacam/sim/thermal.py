@@ -65,7 +65,7 @@ from seacam.sim.visible import RenderedFrame
 from seacam.sim.waves import unresolved_slope_variance
 
 __all__ = ["band_radiance", "render_thermal", "thermal_radiance", "ThermalRadiance", "ThermalCamera",
-           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX", "cloud_threshold"]
+           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX", "cloud_threshold", "scene_cloud_threshold"]
 
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
 ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
@@ -186,16 +186,9 @@ def _cloud_tile(seed: int, n: int = 256) -> np.ndarray:
 
 def cloud_threshold(cloud_tile: np.ndarray, fraction: float) -> float:
     """The level of the cloud tile (:func:`_cloud_tile`) that ``fraction`` (0 < f < 1) of
-    its cells exceed: its (1 - fraction) quantile, numpy's linear rule."""
-    tile = np.ascontiguousarray(cloud_tile)
-    return _tile_quantile(tile.tobytes(), tile.dtype.str, float(1.0 - fraction))
-
-
-@lru_cache(maxsize=8)
-def _tile_quantile(tile_bytes: bytes, dtype: str, q: float) -> float:
-    """:func:`cloud_threshold` by the tile's bytes: a scene's tile is the same every frame,
-    and its quantile (a partition of 65536 values, ~1-3 ms) is then found once."""
-    return float(np.quantile(np.frombuffer(tile_bytes, dtype), q))
+    its cells exceed: its (1 - fraction) quantile, numpy's linear rule (a partition of the
+    tile's cells, ~1-3 ms: :class:`~seacam.sim.render.SceneRenderer` finds it once a scene)."""
+    return float(np.quantile(np.asarray(cloud_tile), 1.0 - fraction))
 
 
 @njit(cache=True, inline="always")
@@ -381,10 +374,20 @@ class ThermalRadiance:
     sky_from_sea: SkyTable
 
 
+def scene_cloud_threshold(scene: SeaScene, clouds: np.ndarray) -> float:
+    """The kernel's cloud threshold for the scene's cloud fraction on tile ``clouds``:
+    100 (above any cell: a clear sky) at fraction 0, -100 (overcast) at 1, else
+    :func:`cloud_threshold`."""
+    fraction = scene.sky.cloud_fraction
+    return 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else cloud_threshold(clouds, fraction))
+
+
 def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | None = None,
-                     cloud_step_px: int = CLOUD_STEP_PX) -> ThermalRadiance:
+                     cloud_step_px: int = CLOUD_STEP_PX, threshold: float | None = None) -> ThermalRadiance:
     """Frame ``index``'s scene radiance: sea, sky, objects and land, each seen through the
-    air; ``cloud_step_px`` 1 computes the reflected broken cloud at every pixel."""
+    air; ``cloud_step_px`` 1 computes the reflected broken cloud at every pixel;
+    ``threshold``: :func:`scene_cloud_threshold` of ``clouds`` when the caller holds it
+    (None: found here)."""
     time_s = scene.frame_time_s(index)
     camera = scene.camera_at(time_s, index)
     k = camera.intrinsics
@@ -404,7 +407,8 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
     if clouds is None:
         clouds = _cloud_tile(scene.seed)
     fraction = scene.sky.cloud_fraction
-    threshold = 100.0 if fraction <= 0 else (-100.0 if fraction >= 1 else cloud_threshold(clouds, fraction))
+    if threshold is None:
+        threshold = scene_cloud_threshold(scene, clouds)
     cloud_cell, cloud_fraction = scene.sky.cloud_cell_m / 20.0, float(np.clip(fraction, 0.0, 1.0))
     radiance = np.empty((k.height, k.width), np.float32)
     path = scene.lwir_path
@@ -435,9 +439,11 @@ def thermal_radiance(scene: SeaScene, index: int, waves, clouds: np.ndarray | No
 
 
 def render_thermal(scene: SeaScene, index: int, waves, rng: np.random.Generator, motion: bool = True,
-                   pattern: np.ndarray | None = None, clouds: np.ndarray | None = None) -> RenderedFrame:
-    """Frame ``index`` of a thermal scene: uint16 raw counts and its truth."""
-    seen = thermal_radiance(scene, index, waves, clouds)
+                   pattern: np.ndarray | None = None, clouds: np.ndarray | None = None,
+                   threshold: float | None = None) -> RenderedFrame:
+    """Frame ``index`` of a thermal scene: uint16 raw counts and its truth (``clouds`` and
+    its ``threshold``, :func:`scene_cloud_threshold`: held by the caller, or None)."""
+    seen = thermal_radiance(scene, index, waves, clouds, threshold=threshold)
     time_s, camera, t_sea, sea_l = seen.time_s, seen.camera, seen.sea_temperature_k, seen.sea_radiance
     k = camera.intrinsics
     model = ThermalCamera(counts_per_k=scene.counts_per_k, fixed_pattern_k=scene.fixed_pattern_k,

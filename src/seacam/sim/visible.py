@@ -180,9 +180,11 @@ def render_visible(scene: SeaScene, index: int, waves, rng: np.random.Generator,
     geometry = frame_geometry(camera)
     max_distance = horizon_distance_m(geometry.altitude_m, camera.radius_m, camera.refraction)
     # the levels as far as the footprint along the line of sight reads them: it bounds this
-    # kernel's footprint (the geometric mean of along and across it) from above
+    # kernel's footprint (the geometric mean of along and across it) from above; the kernel
+    # reads no long-wave slopes (they move the thermal sky's clouds): not computed
     tiles, pyramid, long_slopes, mip_variances, cells, variances = wave_tiles(
-        waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)))
+        waves, time_s, max_footprint_m(geometry.rays_coarse, geometry.altitude_m, max_distance, float(k.fy)),
+        long_slopes=False)
     sun = sun_direction_ned(scene.sun_elevation_deg, scene.sun_azimuth_deg)
     sun_up = max(math.sin(math.radians(scene.sun_elevation_deg)), 0.0)
     light = 0.3 + 0.9 * sun_up

@@ -174,12 +174,14 @@ class _Cascade:
         float32 (n, n)."""
         return self.levels(time_s, 1)[0]
 
-    def levels(self, time_s: float, count: int) -> list[tuple[np.ndarray, ...]]:
+    def levels(self, time_s: float, count: int, long_slopes: bool = True) -> list[tuple[np.ndarray, ...]]:
         """:meth:`fields` averaged over footprints of 1, 2, 4, ... cells: level L is the
         surface low-passed by a pixel footprint of 2^L cells (a box's equivalent Gaussian,
         sigma = 2^L cell / sqrt 12, on its wavenumbers) and sampled on n / 2^L cells of
         2^L cells each, as a mip-map but exact (the sum of the tile's own modes). The long
-        waves' slopes take the wider of the two filters. Level 0 is :meth:`fields`."""
+        waves' slopes take the wider of the two filters (not computed without ``long_slopes``:
+        the visible kernel does not read them; the other fields are the same values). Level 0
+        is :meth:`fields`."""
         half = self.n // 2 + 1  # the fields are real: the half spectrum holds them (irfft2)
         if not hasattr(self, "_half"):
             cut = (slice(None), slice(0, half))
@@ -193,6 +195,8 @@ class _Cascade:
                                                                   self.kn[cut], self.ke[cut]))
             self._half += (long_pass,)
         h0, h0_minus_conj, frequencies, which, kn, ke, long_pass = self._half
+        if not long_slopes:
+            long_pass = np.zeros((0, 0))
         spectra = np.empty((3 if long_pass.size == 0 else 5,) + h0.shape, np.complex64)
         _evolve(h0, h0_minus_conj, frequencies, which, kn, ke, long_pass, float(time_s), spectra)
         out = []
@@ -287,16 +291,19 @@ class WaveField:
     def shortest_wavelength_m(self) -> float:
         return 2.0 * self.cascades[-1].cell_m
 
-    def at(self, time_s: float, coarse_levels: int | None = None) -> "WaveField":
+    def at(self, time_s: float, coarse_levels: int | None = None, long_slopes: bool = True) -> "WaveField":
         """Evaluate the tiles at ``time_s`` (cached for the same time), the coarse tile with
         its first ``coarse_levels`` footprint levels (level 0 the tile itself; None: all
         ``level_counts[0]``): a frame whose pixels all see the sea close by reads none of
-        the far levels, and their inverse FFTs are a third of a near-nadir frame's tiles."""
+        the far levels, and their inverse FFTs are a third of a near-nadir frame's tiles.
+        Without ``long_slopes`` the coarse tile's long-wave slopes (two of its five inverse
+        FFTs a level) are not computed unless they already are."""
         wanted = self.level_counts[0] if coarse_levels is None else min(max(int(coarse_levels), 1),
                                                                            self.level_counts[0])
-        if self.time_s != time_s or len(self._levels[0]) < wanted:
+        has_long = self._levels is not None and len(self._levels[0][0]) > 3
+        if self.time_s != time_s or len(self._levels[0]) < wanted or (long_slopes and not has_long):
             counts = [wanted] + self.level_counts[1:]
-            self._levels = [c.levels(time_s, count) for c, count in zip(self.cascades, counts)]
+            self._levels = [c.levels(time_s, count, long_slopes) for c, count in zip(self.cascades, counts)]
             self._tiles = [levels[0] for levels in self._levels]
             self.time_s = time_s
         return self
@@ -352,7 +359,7 @@ class WaveField:
             xr = np.pad(x.ravel(), (0, padded - size)).reshape(-1, row)
             yr = np.pad(y.ravel(), (0, padded - size)).reshape(-1, row)
             values = [cv2.remap(tile, xr, yr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP).ravel()[:size]
-                      .reshape(shape) for tile in (tiles if with_slopes else tiles[:1])]
+                      .reshape(shape) for tile in (tiles[:3] if with_slopes else tiles[:1])]
             height += values[0] * weight
             if not with_slopes:
                 continue
