@@ -101,3 +101,22 @@ def test_the_thermal_renderer_finds_its_cloud_threshold_once(monkeypatch, tmp_pa
         alone = thermal.render_thermal(scene, index, renderer.waves, rng, True, renderer._pattern, renderer._clouds)
         np.testing.assert_array_equal(frame.image, alone.image)
     assert len(calls) == 3  # found again in each frame rendered without it
+
+
+def test_the_footprint_levels_filters_are_found_once_and_stay_right():
+    """The levels' box filters are found once a tile (held, the same arrays frame after
+    frame), and the levels at a second instant equal a fresh field's at that instant, bit
+    for bit (a held filter does not carry anything of the first instant)."""
+    time_a, time_b, count = 1.3, 7.9, 4
+    held = _field()
+    coarse = held.cascades[0]
+    coarse.levels(time_a, count)
+    filters = dict(coarse._level_filters)
+    assert sorted(filters) == [1, 2, 3]
+    second = coarse.levels(time_b, count)
+    assert all(coarse._level_filters[level] is filters[level] for level in filters)
+    fresh = _field().cascades[0].levels(time_b, count)
+    for got, want in zip(second, fresh):
+        assert len(got) == len(want) == 5
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)

@@ -70,7 +70,7 @@ def test_a_visible_frame_poses_its_camera_once_at_its_time_with_the_same_motion(
     np.testing.assert_array_equal(frame.motion_px, again)
     height = frame.camera.intrinsics.height
     np.testing.assert_array_equal(visible._rolling_shifts(scene, time_s, height, frame.camera),
-                                  visible._rolling_shifts(scene, time_s, height))
+                                  visible._rolling_shifts(scene, time_s, height, scene.camera_at(time_s)))
 
 
 def test_the_tone_curve_is_the_clipped_square_root_bit_for_bit():

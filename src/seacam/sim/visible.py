@@ -231,9 +231,9 @@ def _rgb(value):
     return COLOURS[value] if isinstance(value, str) else value
 
 
-def _rolling_shifts(scene: SeaScene, time_s: float, height: int, camera=None) -> np.ndarray:
+def _rolling_shifts(scene: SeaScene, time_s: float, height: int, camera) -> np.ndarray:
     """(H, 2) shifts of each row: the image displacement at its readout instant (``camera``:
-    the one at ``time_s`` when the caller has it)."""
+    the scene's camera at ``time_s``, which the frame has posed)."""
     readout = scene.sensor.rolling_shutter_s
     path = motion_path_px(scene, time_s, readout, samples=9, mid=camera)
     if path is None:

@@ -200,23 +200,38 @@ class _Cascade:
         spectra = np.empty((3 if long_pass.size == 0 else 5,) + h0.shape, np.complex64)
         _evolve(h0, h0_minus_conj, frequencies, which, kn, ke, long_pass, float(time_s), spectra)
         out = []
-        k2 = (self.kn**2 + self.ke**2)[:, :half] if count > 1 else None
         for level in range(count):
             m = self.n >> level
             if level == 0:
                 part = spectra
             else:
-                rows = np.r_[0:m // 2, self.n - m // 2:self.n]  # the wavenumbers below the level's Nyquist
-                sigma2 = (2.0**level * self.cell_m) ** 2 / 12.0
-                box = np.exp(-0.5 * sigma2 * k2[rows, :m // 2 + 1]).astype(np.float32)
+                rows, box, long_box = self._filters(level)
                 part = spectra[:, rows, :m // 2 + 1] * box
                 if long_pass.size:  # the long waves' slopes: the wider filter of the two
-                    part[3:] = spectra[1:3, rows, :m // 2 + 1] * np.minimum(box, long_pass[rows, :m // 2 + 1])
+                    part[3:] = spectra[1:3, rows, :m // 2 + 1] * long_box
             # the sum of the modes: no 1 / m^2 on the inverse ("forward" puts it on the forward
             # transform; m^2 is a power of two, so this is the backward transform times m^2 exactly)
             fields = scipy.fft.irfft2(part, s=(m, m), axes=(1, 2), workers=1, norm="forward")
             out.append(tuple(fields.astype(np.float32, copy=False)))
         return out
+
+    def _filters(self, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Footprint level ``level``'s (>= 1) rows of the half spectrum below its Nyquist,
+        its box filter (float32, on those rows and the first m / 2 + 1 columns) and the
+        long waves' (the wider of the box and ``long_pass``; None without it): the same
+        every frame, so found once a tile."""
+        if not hasattr(self, "_level_filters"):
+            self._level_filters = {}
+        if level not in self._level_filters:
+            m = self.n >> level
+            half = self.n // 2 + 1
+            k2 = (self.kn**2 + self.ke**2)[:, :half]
+            rows = np.r_[0:m // 2, self.n - m // 2:self.n]  # the wavenumbers below the level's Nyquist
+            sigma2 = (2.0**level * self.cell_m) ** 2 / 12.0
+            box = np.exp(-0.5 * sigma2 * k2[rows, :m // 2 + 1]).astype(np.float32)
+            long_box = None if self.long_pass is None else np.minimum(box, self.long_pass[:, :half][rows, :m // 2 + 1])
+            self._level_filters[level] = (rows, box, long_box)
+        return self._level_filters[level]
 
 
 @njit(cache=True)
