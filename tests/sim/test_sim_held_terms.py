@@ -12,15 +12,7 @@ from seacam.sim.render import SceneRenderer
 from seacam.sim.scene_file import parse_scene
 from seacam.sim.shading import wave_tiles
 from seacam.sim.waves import WaveField, WaveSpectrum
-
-# a small frame (the Tau2's angles of view at a quarter of its pixels): the tests stay fast
-CAMERA = """
-name = "small"
-width_px = 160
-height_px = 128
-pixel_pitch_um = 17.0
-focal_length_mm = 4.75
-"""
+from test_sim_visible_stages import CAMERA  # its small frame (160 x 128): the tests stay fast
 
 SCENE = """
 name = "small-RENDER"

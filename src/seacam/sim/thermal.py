@@ -65,7 +65,8 @@ from seacam.sim.visible import RenderedFrame
 from seacam.sim.waves import unresolved_slope_variance
 
 __all__ = ["band_radiance", "render_thermal", "thermal_radiance", "ThermalRadiance", "ThermalCamera",
-           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX", "cloud_threshold", "scene_cloud_threshold"]
+           "fixed_pattern", "object_reflected_sky", "OBJECT_EMISSIVITY", "CLOUD_STEP_PX", "cloud_threshold",
+           "scene_cloud_threshold"]
 
 _WATER_LWIR_LUT = fresnel_lut(1.22, 0.05)  # reflectance of water at 10 um (Hale & Querry)
 ROUGH_ELEVATIONS = 181  # view elevations 0, 0.5, ..., 90 deg above the mean surface
