@@ -127,6 +127,10 @@ HITUAV_TRAIN = dict(average_views=True)
 # 1's validation split (docs/thermal.md). --quick: at most 60 epochs, patience 10 (the
 # full run 500 and 50), so that the best epoch comes well before the last
 HITUAV_TRAIN = dict(HITUAV_TRAIN, learning_rate=3e-3, lr_patience=4)
+# dropout 0.2, the thesis's other setting (6.3.2): on the validation splits 0.9548 against
+# 0.9397 at 0.5 (the same folds and seeds; 96-px chips at 0.5 made 0.9440 at ~12 times the
+# CPU: not taken; docs/thermal.md)
+HITUAV_TRAIN = dict(HITUAV_TRAIN, dropout=0.2)
 HITUAV_QUICK = dict(max_epochs=60, patience=10)
 
 
