@@ -111,11 +111,12 @@ def sim_dataset(flights, work: Path, config: PipelineConfig, spec) -> dict:
 # each side; with the 25 mm lens a car's box is ~6.3 m long at the median, blur and
 # rotation in it). The side that keeps the camera's resolution at the median chip's ground
 # pixel (importer.coco_ground_pixels_m, chips.resolving_input_px) is 96 px with the
-# 25 mm lens (0.084 m); a 96-px chip costs ~3.7 times a 48-px one's training time, more
-# than the quick run can spend on this machine, so the side is capped at HITUAV_INPUT_PX
-# (0.167 m a chip pixel: a person's ~1 m box 6 px across; docs/thermal.md). 64 px was
-# measured on fold 1's validation split (the test fold unseen): 0.931 against 48 px's
-# 0.940, at 2.7 times the CPU (48 epochs against 34), so 48 stays
+# 25 mm lens (0.084 m); 96-px chips cost five times the 48-px ones' training CPU and, all
+# five folds measured, gained 0.0043 on the validation splits (within their spread), so the
+# side is capped at HITUAV_INPUT_PX (0.167 m a chip pixel: a person's ~1 m box 6 px
+# across; docs/thermal.md). 64 px was measured on fold 1's validation split (the test fold
+# unseen): 0.931 against 48 px's 0.940, at 2.7 times the CPU (48 epochs against 34), so 48
+# stays
 HITUAV_CAMERA = "dji-zenmuse-xt2-25mm.toml"
 HITUAV_INPUT_PX = 48
 HITUAV_CHIPS = dict(largest_object_m=6.0, margin_m=1.0)
@@ -128,8 +129,7 @@ HITUAV_TRAIN = dict(average_views=True)
 # full run 500 and 50), so that the best epoch comes well before the last
 HITUAV_TRAIN = dict(HITUAV_TRAIN, learning_rate=3e-3, lr_patience=4)
 # dropout 0.2, the thesis's other setting (6.3.2): on the validation splits 0.9548 against
-# 0.9397 at 0.5 (the same folds and seeds; 96-px chips at 0.5 made 0.9440 at ~12 times the
-# CPU: not taken; docs/thermal.md)
+# 0.9397 at 0.5 and 0.9456 at 0.1 (the same folds and seeds; docs/thermal.md)
 HITUAV_TRAIN = dict(HITUAV_TRAIN, dropout=0.2)
 HITUAV_QUICK = dict(max_epochs=60, patience=10)
 
