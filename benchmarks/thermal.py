@@ -212,33 +212,39 @@ def contrast_cv(data, folds: int, seed: int) -> dict:
     return result
 
 
-def hituav_part(work: Path, settings: TrainSettings, folds: int, quick: bool) -> dict:
-    """The real HIT-UAV chips: the CNN in ``folds``-fold cross-validation (one run, folds by
-    image) and the gradient-boosting baseline on the same folds; the JSON's hituav_ fields."""
+def hituav_part(work: Path, settings: TrainSettings, folds: int, runs: int, quick: bool) -> dict:
+    """The real HIT-UAV chips: the CNN in ``folds``-fold cross-validation repeated ``runs``
+    times (folds by image, each run its own split and seeds) and the gradient-boosting
+    baseline on each run's folds; the JSON's hituav_ fields (accuracies: means over runs)."""
     hituav = read_dataset(hituav_dataset(work))
     training = {**HITUAV_TRAIN, **(HITUAV_QUICK if quick else {})}
     log(f"HIT-UAV: {len(hituav)} chips {dict(zip(hituav.classes, np.bincount(hituav.labels).tolist()))}, "
         f"chips {HITUAV_CHIPS}, training {training}")
     start = time.process_time()
     h_cv = cross_validate(hituav.chips8, hituav.areas_m2, hituav.labels, hituav.classes, hituav.groups,
-                          replace(settings, **training), folds, 1,
-                          lambda r, k, a: log(f"  HIT-UAV fold {k + 1}: {a:.3f}"))
+                          replace(settings, **training), folds, runs,
+                          lambda r, k, a: log(f"  HIT-UAV run {r + 1} fold {k + 1}: {a:.3f}"))
     cpu = time.process_time() - start
-    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f} (validation {h_cv['val_accuracy_mean']:.4f}, {cpu:.0f} s CPU, "
+    log(f"HIT-UAV CNN: {h_cv['accuracy_mean']:.4f} +- {h_cv['accuracy_std']:.4f} (runs {h_cv['accuracy_runs']}, "
+        f"validation {h_cv['val_accuracy_mean']:.4f}, {cpu:.0f} s CPU, "
         f"best epoch {h_cv['best_epochs']} of {h_cv['epochs']}), "
         f"recall {h_cv['recall']}, confusion {h_cv['confusion']}")
     try:
-        baseline = baseline_cv(hituav, folds, settings.seed)
-        log(f"HIT-UAV gradient boosting on chip features: {baseline:.4f}")
+        # the seeds cross_validate gives each run's split
+        baseline_runs = [baseline_cv(hituav, folds, settings.seed + 1000 * run) for run in range(runs)]
+        baseline = float(np.mean(baseline_runs))
+        log(f"HIT-UAV gradient boosting on chip features: {baseline:.4f} (runs {baseline_runs})")
     except ImportError:
-        baseline = None
+        baseline, baseline_runs = None, None
         log("scikit-learn is not installed: no gradient-boosting baseline")
-    return {"hituav_cv_accuracy": h_cv["accuracy_mean"], "hituav_baseline_accuracy": baseline,
+    return {"hituav_cv_accuracy": h_cv["accuracy_mean"], "hituav_cv_accuracy_std": h_cv["accuracy_std"],
+            "hituav_cv_accuracy_runs": h_cv["accuracy_runs"], "hituav_baseline_accuracy": baseline,
+            "hituav_baseline_accuracy_runs": baseline_runs,
             "hituav_ece": h_cv["ece"], "hituav_val_accuracy": h_cv["val_accuracy_mean"],
             "hituav_recall": h_cv["recall"], "hituav_confusion": h_cv["confusion"], "hituav_classes": h_cv["classes"],
             "hituav_best_epochs": h_cv["best_epochs"], "hituav_epochs": h_cv["epochs"],
-            "hituav_fold_accuracy": h_cv["fold_accuracy"], "hituav_cpu_s": cpu, "hituav_input_px": int(hituav.chips8.shape[1]), **{f"hituav_{k}": v
-                                                                                 for k, v in training.items()}}
+            "hituav_fold_accuracy": h_cv["fold_accuracy"], "hituav_cpu_s": cpu, "hituav_runs": runs,
+            "hituav_input_px": int(hituav.chips8.shape[1]), **{f"hituav_{k}": v for k, v in training.items()}}
 
 
 def pipeline_inputs(folders, model, n: int) -> dict:
@@ -423,7 +429,7 @@ def main() -> None:
     if args.quick:
         settings = replace(settings, max_epochs=30, patience=8)
     if args.hituav_only:
-        figures = hituav_part(work, settings, folds, args.quick)
+        figures = hituav_part(work, settings, folds, runs, args.quick)
         print(json.dumps({**figures, "quick": args.quick, "max_epochs": settings.max_epochs,
                           "patience": settings.patience, "seconds": time.perf_counter() - began}))
         return
@@ -468,7 +474,7 @@ def main() -> None:
     brightness = contrast_cv(data, folds, settings.seed)
     log(f"peak contrast + area alone (gradient boosting): 8 bit {brightness[8]:.4f}, 16 bit {brightness[16]:.4f}")
 
-    hituav = hituav_part(work, settings, folds, args.quick)
+    hituav = hituav_part(work, settings, folds, runs, args.quick)
     recall = {c: stats["found"].get(c, 0) / n for c, n in stats["total"].items() if n}
     found_all = sum(stats["found"].values()) / max(1, sum(stats["total"].values()))
     person = "person" if "person" in data.classes else data.classes[0]
