@@ -3,12 +3,12 @@ flight (FLIR Tau2 near nadir at 235-250 m, boat, pallet, a person changing pose,
 motion blur on) through the GMM detector against ground truth, the CNN of figure 6.10 in
 5-fold cross-validation (with area / without / 16 bit), the live pipeline's speed, and
 the real HIT-UAV thermal images (shared/data/hit-uav) in 5-fold cross-validation beside
-a gradient-boosting baseline on hand-made chip features, same folds, same run.
+a gradient-boosting baseline on hand-made chip features, the same folds of each run.
 
     python benchmarks/thermal.py [--quick] [--sim DIR ...] [--work DIR] [--hituav-only]
 
 ``--quick``: 2 repetitions of the cross-validation instead of 10 (the no-area and 16-bit
-variants 1), at most 30 epochs with patience 8 instead of 500 and 50 (HIT-UAV: 60 and 10,
+variants 1; HIT-UAV as the main variant), at most 30 epochs with patience 8 instead of 500 and 50 (HIT-UAV: 60 and 10,
 where its falling learning rate settles within them). The flight is
 rendered for ``--seeds`` over ``--frames`` frames each, only its passes over the objects
 (about a tenth of the frames, ``seacam.thermal.simdata.render_windows``), into ``--work``
