@@ -73,21 +73,20 @@ def wave_tiles(waves, time_s: float, max_footprint: float = math.inf, long_slope
     levels = waves._levels[0]
     cells_total = level_offset(n, len(levels))
     pyramid = np.empty(3 * cells_total, np.float32)
-    with_long = long_slopes
-    long_slopes = np.zeros(2 * cells_total if with_long else 0, np.float32)
+    long_pyramid = np.zeros(2 * cells_total if long_slopes else 0, np.float32)
     for level, layers in enumerate(levels):
         m, first = n >> level, level_offset(n, level)
         cell = pyramid[3 * first:3 * (first + m * m)].reshape(m, m, 3)
         cell[:, :, 0], cell[:, :, 1], cell[:, :, 2] = layers[1], layers[2], layers[0]
-        if with_long:
-            pair = long_slopes[2 * first:2 * (first + m * m)].reshape(m, m, 2)
+        if long_slopes:
+            pair = long_pyramid[2 * first:2 * (first + m * m)].reshape(m, m, 2)
             pair[:, :, 0], pair[:, :, 1] = layers[3], layers[4]
     mip_variances = np.array([_slope_variance(t) for t in levels])
     cells = np.array([[c.cell_m, math.cos(c.rotation_rad), math.sin(c.rotation_rad), 1.0 / c.cell_m]
                       for c in waves.cascades])
     # the coarse tile is its own level 0: its variance once, not twice
     variances = np.array([mip_variances[0]] + [_slope_variance(t) for t in waves._tiles[1:]], np.float64)
-    return slopes, pyramid, long_slopes, mip_variances, cells, variances
+    return slopes, pyramid, long_pyramid, mip_variances, cells, variances
 
 
 def _slope_variance(layers) -> float:
